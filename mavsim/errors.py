@@ -1,0 +1,70 @@
+"""Exceptions of mavsim.
+
+Every error a user can cause is an :class:`InputError` (exit code 2); the CLI prints its
+message on one screen and never a traceback. Anything else is a :class:`MavsimError`
+(exit code 1) or a bug.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+class MavsimError(Exception):
+    """Base class of mavsim's errors; the CLI exits with :attr:`exit_code`."""
+
+    exit_code = 1
+
+
+class InputError(MavsimError):
+    """Bad input: a scenario, an argument or a file. Exit code 2."""
+
+    exit_code = 2
+
+
+@dataclass(frozen=True)
+class Problem:
+    """One problem found in a scenario file.
+
+    Attributes
+    ----------
+    file : str
+        The file, as the user named it (``"<override>"`` for ``--set``).
+    line, col : int or None
+        1-based position of the offending node, when known.
+    key : str
+        Dotted key, e.g. ``"swarm.size"`` (empty for whole-file problems).
+    message : str
+        What is wrong and what is allowed.
+    """
+
+    file: str
+    line: int | None
+    col: int | None
+    key: str
+    message: str
+
+    def __str__(self) -> str:
+        where = self.file
+        if self.line is not None:
+            where += f":{self.line}"
+            if self.col is not None:
+                where += f":{self.col}"
+        key = f" {self.key}:" if self.key else ""
+        return f"{where}:{key} {self.message}"
+
+
+class ScenarioError(InputError):
+    """One or more problems in a scenario; all are reported at once."""
+
+    def __init__(self, problems: list[Problem]) -> None:
+        self.problems = list(problems)
+        super().__init__("\n".join(str(p) for p in self.problems))
+
+
+class TerrainError(InputError):
+    """A terrain that cannot be loaded or used (missing file, empty graph, no network)."""
+
+
+class EngineError(InputError):
+    """A configuration the requested engine cannot simulate (e.g. ``--engine fast``)."""
