@@ -1,0 +1,1 @@
+"""The simulation engines: named random streams, the SimPy engine and the vectorised engine."""
