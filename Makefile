@@ -1,0 +1,51 @@
+# mavsim developer targets. Every target works on a fresh clone: it builds .venv first.
+PYTHON ?= python3
+VENV   := .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.installed
+
+.PHONY: install run test test-slow lint format bench bench-quick paper docs clean
+
+install: $(STAMP)
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e '.[dev,dask,notebooks]'
+	touch $(STAMP)
+
+## run: the main job, offline, on the bundled 10x10 grid scenario
+run: $(STAMP)
+	$(BIN)/mavsim run scenarios/grid10.yaml
+
+## test: the default test suite (the slow tier is `make test-slow`)
+test: $(STAMP)
+	$(BIN)/python -m pytest -n auto -q
+
+test-slow: $(STAMP)
+	$(BIN)/python -m pytest -n auto -q -m slow
+
+lint: $(STAMP)
+	$(BIN)/ruff check .
+	$(BIN)/ruff format --check .
+	$(BIN)/mypy
+
+format: $(STAMP)
+	$(BIN)/ruff format .
+	$(BIN)/ruff check --fix .
+
+bench: $(STAMP)
+	$(BIN)/python benchmarks/run.py
+
+bench-quick: $(STAMP)
+	$(BIN)/python benchmarks/run.py --quick
+
+paper: $(STAMP)
+	$(BIN)/mavsim paper --out paper $(if $(QUICK),--quick,)
+
+docs: $(STAMP)
+	$(BIN)/python -m mavsim.scenario > docs/scenarios.md
+
+clean:
+	rm -rf $(VENV) build dist *.egg-info .pytest_cache .mypy_cache .ruff_cache .hypothesis runs sweeps paper
+	find . -name __pycache__ -type d -prune -exec rm -rf {} +
