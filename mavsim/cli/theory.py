@@ -1,0 +1,173 @@
+"""``mavsim theory``: tables of the closed forms (mavsim.theory)."""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import math
+from typing import Any
+
+from mavsim import theory
+from mavsim.cli._common import add_format_argument, parse_number_list, render_rows
+from mavsim.errors import InputError
+
+TABLES = ("errors", "optimum", "clt")
+
+EPILOG = """\
+tables:
+  errors   one row per (m, p): majority_error p_m, fractional_gain (1-p_m)/(1-p), and
+           plan_success ((1-p_m)(1-q_m))^k when --k is given (q = p unless --q is given;
+           with --q the rows are m x p x q and a q column is added)
+  optimum  one row per m: the p in (0, 1/2] maximising the gain (root finding), the gain
+           there and p_m there (empty where the gain is constant: m = 1, m = 2 random)
+  clt      one row per (m, p): exact p_m beside its normal approximation (continuity
+           corrected) and their absolute and relative errors
+
+examples:
+  mavsim theory --m 1-7 --p 0.1,0.2,0.3
+  mavsim theory --table optimum --m 2-11 --format csv
+  mavsim theory --m 1-21:2 --p 0.2 --k 10 --q 0.1 --tie random --format json
+"""
+
+
+def register(subparsers: Any) -> None:
+    """Add the ``theory`` command."""
+    parser = subparsers.add_parser(
+        "theory",
+        help="closed-form theory of majority voting: p_m, gain, optimum, plan success",
+        description="Print the closed forms of Barbeau et al. (2021): the majority error "
+        "p_m of a swarm of m MAVs whose members err with probability p, the fractional "
+        "gain, the error probability where voting gains most, the normal approximation, "
+        "and the success of a k-segment flight plan.",
+        epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument(
+        "--table", choices=TABLES, default="errors", help="which table (default: errors)"
+    )
+    parser.add_argument(
+        "--m",
+        default="1-7",
+        metavar="LIST",
+        help="swarm sizes: a list or ranges, e.g. 1,3,5 or 2-21 or 1-21:2 (default: 1-7)",
+    )
+    parser.add_argument(
+        "--p",
+        default="0.1,0.2,0.3",
+        metavar="LIST",
+        help="per-MAV error probabilities in [0, 1] (default: 0.1,0.2,0.3)",
+    )
+    parser.add_argument(
+        "--q",
+        default=None,
+        metavar="LIST",
+        help="advice error probabilities for plan_success (default: q = p)",
+    )
+    parser.add_argument(
+        "--k",
+        type=int,
+        default=None,
+        help="segments of the flight plan: adds the plan_success column",
+    )
+    parser.add_argument(
+        "--tie",
+        choices=theory.TIE_POLICIES,
+        default="optimistic",
+        help="exact ties for even m: optimistic (the paper: a tie counts "
+        "as correct), random (fair coin), pessimistic (default: optimistic)",
+    )
+    add_format_argument(parser)
+    parser.set_defaults(func=run)
+
+
+def _probabilities(text: str, what: str) -> list[float]:
+    values = [float(v) for v in parse_number_list(text, integer=False, what=what)]
+    bad = [v for v in values if not 0.0 <= v <= 1.0]
+    if bad:
+        raise InputError(f"{what}: {bad[0]:g} is not a probability; give values in [0, 1]")
+    return values
+
+
+def _sizes(text: str) -> list[int]:
+    values = [int(v) for v in parse_number_list(text, integer=True, what="--m")]
+    bad = [v for v in values if v < 1]
+    if bad:
+        raise InputError(f"--m: {bad[0]} is not a swarm size; give whole numbers >= 1")
+    return values
+
+
+def _finite(x: float) -> float | None:
+    return x if math.isfinite(x) else None
+
+
+def build_rows(args: argparse.Namespace) -> tuple[list[dict[str, Any]], list[str]]:
+    """The rows and columns of the requested table (no printing)."""
+    ms = _sizes(args.m)
+    if args.table == "optimum":
+        rows = []
+        for m in ms:
+            r = theory.optimal_error(m, args.tie)
+            rows.append(
+                {
+                    "m": m,
+                    "p_opt": _finite(r.p_opt),
+                    "gain_opt": _finite(r.gain_opt),
+                    "majority_error_at_opt": _finite(r.majority_error_at_opt),
+                }
+            )
+        return rows, ["m", "p_opt", "gain_opt", "majority_error_at_opt"]
+
+    ps = _probabilities(args.p, "--p")
+    if args.table == "clt":
+        if args.tie != "optimistic":
+            raise InputError(
+                "--table clt approximates the paper's formula: use --tie optimistic (the default)"
+            )
+        rows = []
+        for m, p in itertools.product(ms, ps):
+            exact = float(theory.majority_error(m, p))
+            approx = float(theory.clt_majority_error(m, p))
+            err = abs(approx - exact)
+            rows.append(
+                {
+                    "m": m,
+                    "p": p,
+                    "majority_error": exact,
+                    "clt_majority_error": approx,
+                    "abs_error": err,
+                    "rel_error": err / exact if exact > 0 else None,
+                }
+            )
+        return rows, ["m", "p", "majority_error", "clt_majority_error", "abs_error", "rel_error"]
+
+    if args.k is not None and args.k < 1:
+        raise InputError(f"--k: {args.k} segments; give a whole number >= 1")
+    if args.q is not None and args.k is None:
+        raise InputError("--q is used for plan_success only: give --k as well")
+    qs: list[float | None] = [None]
+    if args.q is not None:
+        qs = list(_probabilities(args.q, "--q"))
+    columns = ["m", "p"] + (["q"] if args.q is not None else [])
+    columns += ["majority_error", "fractional_gain"]
+    if args.k is not None:
+        columns.append("plan_success")
+    rows = []
+    for m, p, q in itertools.product(ms, ps, qs):
+        row: dict[str, Any] = {"m": m, "p": p}
+        if q is not None:
+            row["q"] = q
+        row["majority_error"] = float(theory.majority_error(m, p, args.tie))
+        row["fractional_gain"] = float(theory.fractional_gain(m, p, args.tie))
+        if args.k is not None:
+            row["plan_success"] = float(
+                theory.plan_success(args.k, m, p, p if q is None else q, args.tie)
+            )
+        rows.append(row)
+    return rows, columns
+
+
+def run(args: argparse.Namespace) -> int:
+    """Print the table."""
+    rows, columns = build_rows(args)
+    print(render_rows(rows, columns, args.format))
+    return 0
