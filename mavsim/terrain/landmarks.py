@@ -1,0 +1,336 @@
+"""Landmark selection and the landmark graph (DESIGN.md 3.1).
+
+Landmarks are a subset of the terrain's nodes. Two landmarks are *adjacent* in the landmark
+graph iff a street path joins them that passes through no other landmark: a MAV that
+leaves a landmark along the streets meets one of its neighbours first. The candidate next
+landmarks at a landmark are its neighbours in that graph.
+
+Edge lengths: the straight-line distance for ``flight="straight"`` (MAVs fly), the length
+of the shortest such street path for ``flight="streets"``.
+
+A landmark graph that is not connected (only possible on a disconnected terrain) keeps its
+largest component; the landmarks dropped are listed in :attr:`LandmarkGraph.dropped` and
+in its notes.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import networkx as nx
+import numpy as np
+
+from mavsim.errors import InputError
+from mavsim.terrain import Terrain
+
+if TYPE_CHECKING:
+    from mavsim.scenario import LandmarkSpec
+
+__all__ = ["LandmarkGraph", "build_landmark_graph", "select_landmarks"]
+
+FLIGHTS = ("straight", "streets")
+
+
+def _tag_values(value: Any) -> list[str]:
+    # osmnx's consolidation may merge nodes with different tags into a list.
+    if value is None:
+        return []
+    if isinstance(value, (list, tuple, set, frozenset)):
+        return [str(v) for v in value]
+    return [str(value)]
+
+
+def select_landmarks(
+    terrain: Terrain, spec: LandmarkSpec, rng: np.random.Generator | None = None
+) -> tuple[str, ...]:
+    """Choose the landmarks of ``terrain`` as ``spec.select`` says.
+
+    Parameters
+    ----------
+    terrain : Terrain
+    spec : LandmarkSpec
+        ``all``: every node; ``intersections``: nodes of degree != 2; ``random``: a seeded
+        fraction ``spec.fraction`` of the nodes (at least 2); ``ids``: ``spec.ids``;
+        ``tags``: nodes whose ``highway`` tag is one of ``spec.tags``; ``file``: the
+        terrain's own flags (legacy ``l`` prefix).
+    rng : numpy.random.Generator, optional
+        Needed for ``random`` (the ``landmarks`` stream).
+
+    Returns
+    -------
+    tuple of str
+        The landmark ids, sorted.
+
+    Raises
+    ------
+    InputError
+        Unknown ids, no tagged or flagged nodes, fewer than 2 landmarks.
+    """
+    g = terrain.graph
+    nodes = sorted(g.nodes)
+    how = spec.select
+    chosen: list[str]
+    if how == "all":
+        chosen = nodes
+    elif how == "intersections":
+        chosen = [n for n in nodes if g.degree(n) != 2]
+    elif how == "random":
+        if rng is None:
+            raise InputError("landmarks.select: random needs a random generator")
+        count = max(2, round(spec.fraction * len(nodes)))
+        count = min(count, len(nodes))
+        picks = rng.choice(len(nodes), size=count, replace=False)
+        chosen = [nodes[int(i)] for i in picks]
+    elif how == "ids":
+        ids = [str(i) for i in spec.ids]
+        unknown = [i for i in ids if i not in g]
+        if unknown:
+            shown = ", ".join(repr(u) for u in unknown[:5])
+            more = f" (and {len(unknown) - 5} more)" if len(unknown) > 5 else ""
+            raise InputError(
+                f"landmarks.ids: not a node of terrain {terrain.name!r}: "
+                f"{shown}{more}; node ids look like {nodes[0]!r}"
+            )
+        chosen = list(dict.fromkeys(ids))
+    elif how == "tags":
+        wanted = {str(t) for t in spec.tags}
+        chosen = [
+            n
+            for n in nodes
+            if wanted.intersection(_tag_values((g.nodes[n].get("tags") or {}).get("highway")))
+        ]
+        if not chosen:
+            raise InputError(
+                f"landmarks.select: tags: no node of terrain {terrain.name!r} "
+                f"has a highway tag in {sorted(wanted)}; choose other "
+                "landmarks.tags or landmarks.select: intersections"
+            )
+    elif how == "file":
+        chosen = sorted(terrain.landmark_flags)
+        if not chosen:
+            raise InputError(
+                f"landmarks.select: file: terrain {terrain.name!r} marks no "
+                "landmarks (only legacy vertices.txt files do, with the 'l' "
+                "prefix); choose another landmarks.select"
+            )
+    else:
+        raise InputError(
+            f"landmarks.select: unknown value {how!r}; allowed: all, "
+            "intersections, random, ids, tags, file"
+        )
+    if len(chosen) < 2:
+        raise InputError(
+            f"landmarks.select: {how} gives {len(chosen)} landmark(s) on "
+            f"terrain {terrain.name!r}; a mission needs at least 2"
+        )
+    return tuple(sorted(chosen))
+
+
+def _restricted_dijkstra(
+    adj: Any, source: str, stops: frozenset[str] | set[str], target: str | None = None
+) -> tuple[dict[str, float], dict[str, str]]:
+    """Dijkstra from ``source`` that reaches but never expands nodes in ``stops``.
+
+    Returns distances and predecessors of every node settled (stop nodes included).
+    """
+    dist: dict[str, float] = {source: 0.0}
+    pred: dict[str, str] = {}
+    done: set[str] = set()
+    heap: list[tuple[float, str]] = [(0.0, source)]
+    while heap:
+        d, u = heapq.heappop(heap)
+        if u in done:
+            continue
+        done.add(u)
+        if u == target:
+            break
+        if u != source and u in stops:
+            continue
+        for w, data in adj[u].items():
+            nd = d + data["length_m"]
+            if nd < dist.get(w, math.inf):
+                dist[w] = nd
+                pred[w] = u
+                heapq.heappush(heap, (nd, w))
+    return {n: dist[n] for n in done}, pred
+
+
+@dataclass(eq=False)
+class LandmarkGraph:
+    """The graph over landmarks that a MAV flies on.
+
+    Attributes
+    ----------
+    terrain : Terrain
+        The street graph the landmarks belong to.
+    graph : networkx.Graph
+        Nodes: the landmarks kept; edges join landmarks adjacent through the streets; edge
+        attributes ``length_m`` (as ``flight`` says) and ``street_m`` (the street-path
+        length, always).
+    flight : str
+        ``"straight"`` or ``"streets"``.
+    landmarks : tuple of str
+        The landmarks kept, sorted.
+    dropped : tuple of str
+        Landmarks outside the largest component of the landmark graph (unreachable).
+    notes : tuple of str
+        What the builder did.
+    """
+
+    terrain: Terrain
+    graph: nx.Graph
+    flight: str
+    landmarks: tuple[str, ...]
+    dropped: tuple[str, ...] = ()
+    notes: tuple[str, ...] = ()
+    _paths: dict[tuple[str, str], list[str]] = field(default_factory=dict, repr=False)
+    _street: tuple[dict[str, int], np.ndarray] | None = field(default=None, repr=False)
+
+    def candidates(self, v: str) -> tuple[str, ...]:
+        """The neighbours of landmark ``v`` in the landmark graph, sorted."""
+        return tuple(sorted(self.graph.adj[v]))
+
+    def length_m(self, u: str, v: str) -> float:
+        """Length of the landmark-graph edge ``u``-``v`` (m)."""
+        return float(self.graph.edges[u, v]["length_m"])
+
+    def path(self, u: str, v: str) -> list[str]:
+        """Street nodes from landmark ``u`` to adjacent landmark ``v`` (both included).
+
+        The path is the shortest street path that passes through no other landmark.
+        """
+        if not self.graph.has_edge(u, v):
+            raise InputError(f"landmarks {u!r} and {v!r} are not adjacent in the landmark graph")
+        key = (u, v)
+        if key not in self._paths:
+            stops = set(self.graph.nodes) | set(self.dropped)
+            _, pred = _restricted_dijkstra(self.terrain.graph._adj, u, stops, target=v)
+            nodes = [v]
+            while nodes[-1] != u:
+                nodes.append(pred[nodes[-1]])
+            nodes.reverse()
+            self._paths[key] = nodes
+            self._paths[(v, u)] = nodes[::-1]
+        return list(self._paths[key])
+
+    def street_distance_m(self, u: str, v: str) -> float:
+        """Shortest street-path length between two landmarks (m), through any node.
+
+        Computed for all landmark pairs at once on first use (scipy's Dijkstra).
+        """
+        if self._street is None:
+            self._street = _landmark_street_matrix(self.terrain, self.landmarks)
+        index, matrix = self._street
+        return float(matrix[index[u], index[v]])
+
+    def hop_distances(self, sources: Sequence[str]) -> np.ndarray:
+        """Hop counts from each of ``sources`` to every landmark (rows; columns in
+        :attr:`landmarks` order; ``inf`` where unreachable)."""
+        from scipy.sparse.csgraph import shortest_path
+
+        index = {n: i for i, n in enumerate(self.landmarks)}
+        matrix = nx.to_scipy_sparse_array(
+            self.graph, nodelist=list(self.landmarks), weight=None, format="csr"
+        )
+        return np.asarray(
+            shortest_path(
+                matrix,
+                method="D",
+                directed=False,
+                unweighted=True,
+                indices=[index[s] for s in sources],
+            )
+        )
+
+
+def _landmark_street_matrix(
+    terrain: Terrain, landmarks: Sequence[str]
+) -> tuple[dict[str, int], np.ndarray]:
+    from scipy.sparse.csgraph import dijkstra
+
+    nodes = list(terrain.graph.nodes)
+    pos = {n: i for i, n in enumerate(nodes)}
+    matrix = nx.to_scipy_sparse_array(
+        terrain.graph, nodelist=nodes, weight="length_m", format="csr"
+    )
+    dist = dijkstra(matrix, directed=False, indices=[pos[n] for n in landmarks])
+    cols = [pos[n] for n in landmarks]
+    return {n: i for i, n in enumerate(landmarks)}, np.asarray(dist[:, cols])
+
+
+def build_landmark_graph(
+    terrain: Terrain, landmarks: Iterable[str], flight: str = "straight"
+) -> LandmarkGraph:
+    """Link landmarks that a street path joins through no other landmark.
+
+    Parameters
+    ----------
+    terrain : Terrain
+    landmarks : iterable of str
+        Landmark node ids (e.g. from :func:`select_landmarks`).
+    flight : {"straight", "streets"}
+        Edge lengths: straight-line distance, or the street-path length.
+
+    Returns
+    -------
+    LandmarkGraph
+        Its largest component; unreachable landmarks are listed in ``dropped``.
+
+    Raises
+    ------
+    InputError
+        Unknown flight or landmark ids, fewer than 2 connected landmarks.
+    """
+    if flight not in FLIGHTS:
+        raise InputError(f"mission.flight: unknown value {flight!r}; allowed: straight, streets")
+    g = terrain.graph
+    marks = sorted(set(landmarks))
+    unknown = [n for n in marks if n not in g]
+    if unknown:
+        raise InputError(
+            f"landmarks not in terrain {terrain.name!r}: "
+            + ", ".join(repr(u) for u in unknown[:5])
+        )
+    stops = frozenset(marks)
+    adj = g._adj  # plain dict access: the search runs once per landmark
+    pos = terrain.positions()
+    lg = nx.Graph()
+    lg.add_nodes_from(marks)
+    for s in marks:
+        dist, _ = _restricted_dijkstra(adj, s, stops)
+        for t, street_m in dist.items():
+            if t == s or t not in stops or t < s:
+                continue
+            (xs, ys), (xt, yt) = pos[s], pos[t]
+            straight_m = math.hypot(xt - xs, yt - ys)
+            lg.add_edge(
+                s, t, street_m=street_m, length_m=straight_m if flight == "straight" else street_m
+            )
+    notes: list[str] = [f"{len(marks)} landmarks, {lg.number_of_edges()} landmark-graph edges"]
+    dropped: tuple[str, ...] = ()
+    if lg.number_of_nodes() and not nx.is_connected(lg):
+        comps = sorted(nx.connected_components(lg), key=lambda c: (-len(c), min(c)))
+        keep = comps[0]
+        dropped = tuple(sorted(set(lg.nodes) - keep))
+        lg = lg.subgraph(keep).copy()
+        shown = ", ".join(dropped[:5]) + (" ..." if len(dropped) > 5 else "")
+        notes.append(
+            f"landmark graph has {len(comps)} components; kept the largest "
+            f"({len(keep)} landmarks), dropped {len(dropped)} unreachable: {shown}"
+        )
+    if lg.number_of_nodes() < 2:
+        raise InputError(
+            f"terrain {terrain.name!r}: fewer than 2 connected landmarks; choose more landmarks"
+        )
+    return LandmarkGraph(
+        terrain=terrain,
+        graph=lg,
+        flight=flight,
+        landmarks=tuple(sorted(lg.nodes)),
+        dropped=dropped,
+        notes=tuple(notes),
+    )
