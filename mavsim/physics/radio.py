@@ -1,0 +1,325 @@
+"""Radio models between MAVs: propagation, loss, latency and blackouts (DESIGN.md 3.5).
+
+Delivery is decided per (sender, receiver, message) from the positions at send time:
+
+``ideal``
+    Everyone hears everyone.
+``disk``
+    Delivered iff the distance is at most ``range_m`` (ns-3 RangePropagationLossModel).
+``log_distance``
+    ns-3 LogDistancePropagationLossModel: the received power is
+    ``rx = tx_power_dbm - (reference_loss_db + 10 n log10(d / d0)) - X`` (distances below
+    the reference distance d0 get the reference loss), where X is a per-message
+    log-normal shadowing term N(0, shadowing_sigma_db^2) in dB when sigma > 0; delivered
+    iff ``rx >= rx_sensitivity_dbm``. Without shadowing this is a disk of radius
+    ``d0 10^((tx - sensitivity - reference_loss) / (10 n))``, about 221 m with the ns-3
+    defaults.
+
+After propagation, every model loses a message independently with probability ``loss``.
+During a scheduled blackout ``[start_s, end_s)`` nothing is delivered. Every message
+counts as sent and then as delivered or lost.
+
+Randomness comes only from the generator given to :func:`make_radio` (the ``radio``
+stream). Each message consumes a fixed number of uniform draws whatever its fate (one for
+shadowing if sigma > 0, then one for loss if loss > 0; none for an ideal, lossless
+radio), in the order of the calls and, within :meth:`Radio.deliver_many`, of the
+receivers. So ``deliver_many`` gives exactly the outcomes of the same calls to
+:meth:`Radio.delivered` one receiver at a time, and a blackout or a changed range does
+not shift the draws of later messages.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Sequence
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.special import ndtri
+
+from mavsim.scenario import BlackoutSpec, RadioSpec
+
+#: Radio model names (``radio.model``).
+RADIO_MODELS: tuple[str, ...] = ("ideal", "disk", "log_distance")
+
+
+def log_distance_rx_dbm(
+    distance_m: float | NDArray[Any],
+    *,
+    tx_power_dbm: float,
+    exponent: float,
+    reference_m: float,
+    reference_loss_db: float,
+) -> float | NDArray[np.float64]:
+    """Received power of the ns-3 log-distance model without shadowing (dBm).
+
+    Parameters
+    ----------
+    distance_m : float or ndarray
+        Sender-receiver distance(s), >= 0.
+    tx_power_dbm, exponent, reference_m, reference_loss_db : float
+        Transmit power, path-loss exponent n, reference distance d0 and the loss there.
+
+    Returns
+    -------
+    float or ndarray
+        ``tx - (L0 + 10 n log10(d / d0))`` for d > d0, ``tx - L0`` otherwise.
+    """
+    d = np.maximum(np.asarray(distance_m, dtype=np.float64), reference_m)
+    rx = tx_power_dbm - (reference_loss_db + 10.0 * exponent * np.log10(d / reference_m))
+    return float(rx) if rx.ndim == 0 else rx
+
+
+def log_distance_range_m(
+    *,
+    tx_power_dbm: float,
+    rx_sensitivity_dbm: float,
+    exponent: float,
+    reference_m: float,
+    reference_loss_db: float,
+) -> float:
+    """Largest distance at which the log-distance model (no shadowing) delivers (m).
+
+    ``d0 10^((tx - sensitivity - L0) / (10 n))``; if even the reference loss leaves the
+    signal below the sensitivity, 0 (nothing is ever delivered).
+    """
+    margin_db = tx_power_dbm - rx_sensitivity_dbm - reference_loss_db
+    if margin_db < 0:
+        return 0.0
+    return reference_m * 10.0 ** (margin_db / (10.0 * exponent))
+
+
+def _blackout_windows(
+    blackouts: Iterable[BlackoutSpec | tuple[float, float] | Sequence[float]],
+) -> tuple[tuple[float, float], ...]:
+    windows = []
+    for b in blackouts:
+        if isinstance(b, BlackoutSpec):
+            start, end = float(b.start_s), float(b.end_s)
+        else:
+            start, end = (float(v) for v in b)
+        if end < start:
+            raise ValueError(f"blackout ends before it starts: [{start}, {end})")
+        if end > start:
+            windows.append((start, end))
+    return tuple(sorted(windows))
+
+
+class Radio:
+    """The radio of one replication: decides delivery and counts messages.
+
+    Build it with :func:`make_radio`. Attributes ``sent``, ``delivered_count`` and
+    ``lost`` count (sender, receiver) messages; ``blacked_out`` counts the lost ones that
+    fell in a blackout.
+    """
+
+    __slots__ = (
+        "_draws",
+        "_windows",
+        "blacked_out",
+        "delivered_count",
+        "lost",
+        "model",
+        "rng",
+        "sent",
+        "spec",
+    )
+
+    def __init__(
+        self,
+        spec: RadioSpec,
+        rng: np.random.Generator | None,
+        blackouts: Iterable[BlackoutSpec | tuple[float, float] | Sequence[float]] = (),
+    ) -> None:
+        if spec.model not in RADIO_MODELS:
+            raise ValueError(
+                f"radio.model: unknown model {spec.model!r}; allowed: {', '.join(RADIO_MODELS)}"
+            )
+        self.spec = spec
+        self.model = spec.model
+        self._windows = _blackout_windows(blackouts)
+        shadowing = spec.model == "log_distance" and spec.shadowing_sigma_db > 0
+        self._draws = int(shadowing) + int(spec.loss > 0)
+        if self._draws and rng is None:
+            raise ValueError("this radio draws random numbers: give it the 'radio' stream")
+        self.rng = rng
+        self.sent = 0
+        self.delivered_count = 0
+        self.lost = 0
+        self.blacked_out = 0
+
+    # -- properties --------------------------------------------------------------------
+
+    @property
+    def latency_s(self) -> float:
+        """Delay between sending and delivery of a message (s)."""
+        return float(self.spec.latency_s)
+
+    @property
+    def loss(self) -> float:
+        """Independent loss probability per message."""
+        return float(self.spec.loss)
+
+    @property
+    def range_m(self) -> float:
+        """Largest distance at which a message can be delivered (m).
+
+        ``inf`` for ``ideal``, ``range_m`` for ``disk``, the no-shadowing range for
+        ``log_distance`` (with shadowing, the distance at which half the messages pass).
+        """
+        if self.model == "ideal":
+            return math.inf
+        if self.model == "disk":
+            return float(self.spec.range_m)
+        s = self.spec
+        return log_distance_range_m(
+            tx_power_dbm=s.tx_power_dbm,
+            rx_sensitivity_dbm=s.rx_sensitivity_dbm,
+            exponent=s.exponent,
+            reference_m=s.reference_m,
+            reference_loss_db=s.reference_loss_db,
+        )
+
+    @property
+    def blackouts(self) -> tuple[tuple[float, float], ...]:
+        """The blackout windows ``(start_s, end_s)``, sorted."""
+        return self._windows
+
+    def in_blackout(self, time_s: float) -> bool:
+        """Whether `time_s` lies in a blackout window ``[start_s, end_s)``."""
+        return any(start <= time_s < end for start, end in self._windows)
+
+    # -- delivery ----------------------------------------------------------------------
+
+    def _propagates(self, distance_m: NDArray[np.float64], u_shadow: Any) -> NDArray[np.bool_]:
+        if self.model == "ideal":
+            return np.ones(distance_m.shape, dtype=bool)
+        if self.model == "disk":
+            return np.asarray(distance_m <= self.spec.range_m)
+        s = self.spec
+        rx = np.asarray(
+            log_distance_rx_dbm(
+                distance_m,
+                tx_power_dbm=s.tx_power_dbm,
+                exponent=s.exponent,
+                reference_m=s.reference_m,
+                reference_loss_db=s.reference_loss_db,
+            )
+        )
+        if u_shadow is not None:
+            rx = rx - s.shadowing_sigma_db * ndtri(u_shadow)
+        return np.asarray(rx >= s.rx_sensitivity_dbm)
+
+    def deliver_many(
+        self,
+        sender_xy: Sequence[float] | NDArray[Any],
+        receivers_xy: NDArray[Any] | Sequence[Sequence[float]],
+        time_s: float,
+    ) -> NDArray[np.bool_]:
+        """Decide one message from `sender_xy` to each of several receivers.
+
+        Parameters
+        ----------
+        sender_xy : (2,) array-like
+            Sender position at send time (m).
+        receivers_xy : (n, 2) array-like
+            Receiver positions at send time (m).
+        time_s : float
+            Send time (s), checked against the blackouts.
+
+        Returns
+        -------
+        ndarray of bool, shape (n,)
+            Whether each receiver gets the message; the counters grow by n.
+        """
+        rxy = np.asarray(receivers_xy, dtype=np.float64).reshape(-1, 2)
+        n = rxy.shape[0]
+        u = self.rng.random((n, self._draws)) if (self._draws and self.rng) else None
+        if self.in_blackout(time_s):
+            ok = np.zeros(n, dtype=bool)
+            self.blacked_out += n
+        elif self.model == "ideal" and u is None:
+            ok = np.ones(n, dtype=bool)
+        else:
+            sxy = np.asarray(sender_xy, dtype=np.float64)
+            dist = np.hypot(rxy[:, 0] - sxy[0], rxy[:, 1] - sxy[1])
+            shadow = self.model == "log_distance" and self.spec.shadowing_sigma_db > 0
+            ok = self._propagates(dist, u[:, 0] if (shadow and u is not None) else None)
+            if self.spec.loss > 0 and u is not None:
+                ok &= u[:, -1] >= self.spec.loss
+        delivered = int(np.count_nonzero(ok))
+        self.sent += n
+        self.delivered_count += delivered
+        self.lost += n - delivered
+        return ok
+
+    def delivered(
+        self,
+        sender_xy: Sequence[float] | NDArray[Any],
+        receiver_xy: Sequence[float] | NDArray[Any],
+        time_s: float,
+    ) -> bool:
+        """Decide one message from `sender_xy` to `receiver_xy` sent at `time_s`.
+
+        Returns
+        -------
+        bool
+            True if the message is delivered; the counters are updated either way.
+        """
+        if not self._draws and self.model == "ideal":
+            # Fast path for the common lossless ideal radio: no draws, no numpy.
+            ok = not self.in_blackout(time_s)
+            self.sent += 1
+            if ok:
+                self.delivered_count += 1
+            else:
+                self.lost += 1
+                self.blacked_out += 1
+            return ok
+        rxy = np.asarray(receiver_xy, dtype=np.float64).reshape(1, 2)
+        return bool(self.deliver_many(sender_xy, rxy, time_s)[0])
+
+    def counts(self) -> tuple[int, int, int]:
+        """``(sent, delivered, lost)`` so far."""
+        return self.sent, self.delivered_count, self.lost
+
+    def __repr__(self) -> str:
+        return (
+            f"Radio(model={self.model!r}, range_m={self.range_m:g}, loss={self.loss:g}, "
+            f"sent={self.sent}, delivered={self.delivered_count}, lost={self.lost})"
+        )
+
+
+def make_radio(
+    spec: RadioSpec,
+    rng: np.random.Generator | None,
+    blackouts: Iterable[BlackoutSpec | tuple[float, float] | Sequence[float]] = (),
+) -> Radio:
+    """Build the radio of one replication.
+
+    Parameters
+    ----------
+    spec : RadioSpec
+        The scenario's ``radio`` section.
+    rng : numpy.random.Generator or None
+        The replication's ``radio`` stream (``Streams.get("radio")``); may be None only
+        for a radio that draws nothing (no loss, no shadowing).
+    blackouts : iterable
+        ``FaultsSpec.blackouts`` or ``(start_s, end_s)`` pairs: nothing is delivered in
+        ``[start_s, end_s)``.
+
+    Returns
+    -------
+    Radio
+    """
+    return Radio(spec, rng, blackouts)
+
+
+__all__ = [
+    "RADIO_MODELS",
+    "Radio",
+    "log_distance_range_m",
+    "log_distance_rx_dbm",
+    "make_radio",
+]
