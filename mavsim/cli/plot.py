@@ -1,0 +1,121 @@
+"""``mavsim plot``: figures of sweep results, of the theory and of a scenario's map."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+from mavsim.cli._common import parse_number_list
+
+#: The kinds and metrics of :mod:`mavsim.plot`, repeated here so that building the parser
+#: does not import matplotlib (a test keeps them equal).
+KINDS = ("error-vs-m", "energy-vs-m", "success-vs-k", "gain", "map", "radio")
+METRICS = ("recognition", "advice", "segment", "success", "round-error", "round-accuracy")
+
+EPILOG = """\
+kinds:
+  error-vs-m    a decision error against swarm size (RESULTS: a sweep over swarm.size);
+                --metric recognition|advice|segment|success|round-error|round-accuracy
+  energy-vs-m   energy per MAV, for the swarm and per successful mission against m
+  success-vs-k  mission success against plan length (a sweep over mission.segments)
+  gain          fractional gain (1-p_m)/(1-p) against p, odd/even m (no RESULTS needed)
+  map           RESULTS is a scenario: terrain, landmarks, plan, routes of one replication
+  radio         a decision error against radio.range_m or radio.loss (--x to choose)
+
+examples:
+  mavsim sweep scenarios/grid10.yaml --grid swarm.size=1,3,5,7 --out sweeps/m
+  mavsim plot sweeps/m --kind error-vs-m --metric recognition -o error.png
+  mavsim plot --kind gain --m 2-9 -o gain.pdf
+  mavsim plot scenarios/carleton.yaml --kind map --replication 3 -o map.png
+"""
+
+
+def register(subparsers: Any) -> None:
+    """Add the ``plot`` command."""
+    parser = subparsers.add_parser(
+        "plot",
+        help="draw a figure from sweep results, the theory or a scenario's map",
+        description="Draw one figure (PNG, PDF or SVG, by the output's extension) from a "
+        "sweep folder, from the closed-form theory, or from a scenario.",
+        epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument(
+        "results",
+        nargs="?",
+        metavar="RESULTS",
+        help="sweep folder or summary file; a scenario YAML for --kind map",
+    )
+    parser.add_argument("--kind", required=True, choices=KINDS, help="what to draw")
+    parser.add_argument(
+        "-o", "--out", metavar="FILE", help="output image (.png, .pdf, .svg; default: KIND.png)"
+    )
+    parser.add_argument(
+        "--metric",
+        choices=METRICS,
+        help="error-vs-m, radio: the metric on the y axis (default: segment)",
+    )
+    parser.add_argument("--log", action="store_true", help="error-vs-m: logarithmic y axis")
+    parser.add_argument(
+        "--x",
+        dest="x_key",
+        metavar="KEY",
+        help="radio: the swept key on the x axis (radio.range_m, radio.loss)",
+    )
+    parser.add_argument("--m", metavar="LIST", help="gain: swarm sizes (default: 2-7)")
+    parser.add_argument(
+        "--tie",
+        choices=("optimistic", "random", "pessimistic"),
+        help="gain, radio: tie policy of the closed form",
+    )
+    parser.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="map: override a scenario key (repeatable)",
+    )
+    parser.add_argument("--terrain", metavar="FILE", help="map: replace the scenario's terrain")
+    parser.add_argument("--seed", type=int, help="map: root seed (default: the scenario's)")
+    parser.add_argument(
+        "--replication",
+        type=int,
+        default=0,
+        help="map: the replication whose plan and routes to draw (default 0)",
+    )
+    parser.add_argument(
+        "--no-routes",
+        dest="routes",
+        action="store_false",
+        help="map: draw the plan only, do not simulate",
+    )
+    parser.add_argument("--title", help="figure title")
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Draw the figure and print where it went."""
+    from mavsim.plot import plot_results
+
+    m_values = parse_number_list(args.m, integer=True, what="--m") if args.m else None
+    out = Path(args.out) if args.out else Path(f"{args.kind}.png")
+    written = plot_results(
+        args.results,
+        args.kind,
+        out,
+        metric=args.metric,
+        log_y=args.log,
+        m_values=m_values,
+        tie=args.tie,
+        x_key=args.x_key,
+        overrides=args.overrides,
+        terrain=args.terrain,
+        replication=args.replication,
+        seed=args.seed,
+        routes=args.routes,
+        title=args.title,
+    )
+    print(written)
+    return 0
