@@ -96,6 +96,31 @@ def _out(x: np.ndarray) -> float | np.ndarray:
 
 
 # ------------------------------------------------------------------- binary majority
+#: Below this p, Boost's binomial pmf (``ibeta_derivative``) overflows internally.
+_TINY_P = 1e-200
+
+
+def _binom_pmf(k: Any, n: Any, p: Any) -> np.ndarray:
+    """``P[Binomial(n, p) = k]``, also for subnormal ``p``.
+
+    scipy's pmf is accurate but raises ``OverflowError`` for ``p`` near the smallest
+    floats; there the log form ``log C(n, k) + k log p + (n - k) log1p(-p)`` is exact
+    enough (the value is below ``1e-200`` unless ``k = 0``, where it is ``(1-p)^n``).
+    """
+    k, n, p = np.broadcast_arrays(np.asarray(k), np.asarray(n), np.asarray(p, dtype=float))
+    tiny = p < _TINY_P
+    out = np.empty(p.shape, dtype=float)
+    regular = ~tiny
+    if np.any(regular):
+        out[regular] = stats.binom.pmf(k[regular], n[regular], p[regular])
+    if np.any(tiny):
+        kt, nt, pt = k[tiny], n[tiny], p[tiny]
+        log_c = special.gammaln(nt + 1) - special.gammaln(kt + 1) - special.gammaln(nt - kt + 1)
+        logv = log_c + special.xlogy(kt, pt) + special.xlog1py(nt - kt, -pt)
+        out[tiny] = np.where((kt >= 0) & (kt <= nt), np.exp(logv), 0.0)
+    return out
+
+
 def _tails(m: np.ndarray, p: np.ndarray, tie: str) -> tuple[np.ndarray, np.ndarray]:
     """(error, success) of a majority vote, each computed as a direct tail.
 
@@ -110,7 +135,7 @@ def _tails(m: np.ndarray, p: np.ndarray, tie: str) -> tuple[np.ndarray, np.ndarr
     hi = half + 1
     sure_wrong = stats.binom.sf(hi - 1, m, p)  # P[W >= hi]
     sure_right = stats.binom.cdf(lo, m, p)  # P[W <= lo]
-    tie_mass = np.where(even, stats.binom.pmf(half, m, p), 0.0)
+    tie_mass = np.where(even, _binom_pmf(half, m, p), 0.0)
     w_right = {"optimistic": 1.0, "random": 0.5, "pessimistic": 0.0}[tie]
     error = sure_wrong + (1.0 - w_right) * tie_mass
     success = sure_right + w_right * tie_mass
@@ -239,7 +264,7 @@ def _gain_slope_sign(p: np.ndarray, m: int, tie: str) -> np.ndarray:
     success = _tails(np.full(p.shape, m), p, tie)[1]
     slope = np.zeros_like(p)
     for k in ks:
-        slope -= m * steps[k] * stats.binom.pmf(k, m - 1, p)
+        slope -= m * steps[k] * _binom_pmf(k, m - 1, p)
     return slope * (1.0 - p) + success
 
 
@@ -521,6 +546,6 @@ def plurality_accuracy(m: Any, d: Any, p: Any, q: Any, tie: str = "random") -> f
             continue
         win = _plurality_win_given_correct(mi, di, tie)
         c = np.arange(mi + 1)
-        pmf = stats.binom.pmf(c[None, :], mi, a[mask][:, None])
+        pmf = _binom_pmf(c[None, :], mi, a[mask][:, None])
         result[mask] = np.clip(pmf @ win, 0.0, 1.0)
     return _out(result)
