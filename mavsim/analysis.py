@@ -1,0 +1,393 @@
+"""Aggregation of replication records: Wilson intervals, means, theory (DESIGN.md 3.7, 5).
+
+:func:`summarize` turns the :class:`~mavsim.records.ReplicationRecord` rows of a run into
+the summary object of ``mavsim run --json`` (docs/architecture.md "Run summary"), beside
+the closed-form values of :mod:`mavsim.theory` where the theory applies
+(:func:`theory_conditions`). :func:`theory_for` gives those values for a scenario alone,
+for sweep summaries.
+
+Metric definitions
+------------------
+``mission_success``
+    Fraction of replications with ``success_majority`` (at least ceil(m/2) MAVs reached
+    the target correctly).
+``recognition_decision_error``, ``advice_decision_error``
+    ``sum(*_wrong) / sum(*_decisions)`` over all replications: swarm-level decisions,
+    pooled. Decisions of one replication are treated as independent trials for the
+    Wilson interval; that is exact under the theory's conditions (every decision is an
+    independent vote) and approximate otherwise.
+``segment_error``
+    The probability that an attempted segment goes wrong, estimated as
+    ``failed / attempted`` with, per replication, ``attempted = min(segments_correct + 1,
+    segments)`` and ``failed = 1`` if ``segments_correct < segments`` else 0: a
+    replication attempts its segments in order and stops at the first wrong one (the
+    ``abort`` semantics), so this is the maximum-likelihood estimate of the per-segment
+    error of a geometric process. Its theory is ``1 - (1 - p_m)(1 - q_m)``.
+Means (``energy_j_per_mav``, ``energy_j_swarm``, ``distance_m``, ``flight_time_s``,
+``round_accuracy``) carry a normal-approximation 95% interval (:func:`mean_ci`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping, Sequence
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from mavsim.records import REPLICATION_FIELDS, ReplicationRecord
+
+if TYPE_CHECKING:
+    import pyarrow as pa
+
+    from mavsim.scenario import Scenario
+
+#: Two-sided 95% standard normal quantile.
+Z95 = 1.959964
+
+#: Metrics with a rate (Wilson interval) and a theory value.
+RATE_METRICS: tuple[str, ...] = (
+    "mission_success",
+    "recognition_decision_error",
+    "advice_decision_error",
+    "segment_error",
+)
+#: Metrics with a mean and a normal-approximation interval.
+MEAN_METRICS: tuple[str, ...] = (
+    "round_accuracy",
+    "energy_j_per_mav",
+    "energy_j_swarm",
+    "distance_m",
+    "flight_time_s",
+)
+#: Every metric of a sweep summary row (docs/architecture.md "Sweep output").
+METRICS: tuple[str, ...] = RATE_METRICS + MEAN_METRICS
+
+#: Tie policies under which the closed forms hold (passed on to mavsim.theory).
+THEORY_TIES: tuple[str, ...] = ("optimistic", "random")
+
+
+def wilson_interval(k: float, n: float, z: float = Z95) -> tuple[float, float]:
+    """Wilson score interval for a binomial proportion k / n.
+
+    Parameters
+    ----------
+    k : int
+        Successes, ``0 <= k <= n``.
+    n : int
+        Trials, >= 0.
+    z : float
+        Standard normal quantile (1.959964 for 95%).
+
+    Returns
+    -------
+    (lo, hi) : tuple of float
+        The interval, within [0, 1]; ``(nan, nan)`` when n = 0.
+
+    Examples
+    --------
+    >>> lo, hi = wilson_interval(5, 10)
+    >>> round(lo, 4), round(hi, 4)
+    (0.2366, 0.7634)
+    """
+    if n < 0 or k < 0 or k > n:
+        raise ValueError(f"wilson_interval needs 0 <= k <= n, got k={k}, n={n}")
+    if n == 0:
+        return (math.nan, math.nan)
+    z2 = z * z
+    denom = n + z2
+    centre = (k + z2 / 2.0) / denom
+    half = z / denom * math.sqrt(k * (n - k) / n + z2 / 4.0)
+    # Exact bounds at the edges, free of rounding.
+    lo = 0.0 if k == 0 else max(0.0, centre - half)
+    hi = 1.0 if k == n else min(1.0, centre + half)
+    return (lo, hi)
+
+
+def mean_ci(values: Iterable[float] | NDArray[Any], z: float = Z95) -> tuple[float, float, float]:
+    """Mean with a normal-approximation confidence interval.
+
+    ``mean -+ z s / sqrt(n)`` with the sample standard deviation s (ddof = 1). NaN values
+    are left out (e.g. ``round_accuracy`` of the ``paper`` model).
+
+    Parameters
+    ----------
+    values : iterable of float
+    z : float
+        Standard normal quantile.
+
+    Returns
+    -------
+    (mean, lo, hi) : tuple of float
+        ``(nan, nan, nan)`` without values; ``(x, nan, nan)`` for a single value (no
+        spread can be estimated from one value).
+    """
+    x = np.asarray(list(values) if not isinstance(values, np.ndarray) else values, dtype=float)
+    x = x[~np.isnan(x)]
+    n = x.size
+    if n == 0:
+        return (math.nan, math.nan, math.nan)
+    mean = float(x.mean())
+    if n == 1:
+        return (mean, math.nan, math.nan)
+    half = z * float(x.std(ddof=1)) / math.sqrt(n)
+    return (mean, mean - half, mean + half)
+
+
+# -- theory ---------------------------------------------------------------------------------
+
+
+def theory_conditions(scenario: Scenario) -> list[str]:
+    """Why the closed forms of :mod:`mavsim.theory` do not apply (empty if they do).
+
+    They hold for the ``paper`` model with an ideal lossless radio without blackouts, no
+    failures, no battery limit, binary alternatives, majority rule, ``abort`` on error
+    and an ``optimistic`` or ``random`` tie policy. Advice errors must be per MAV for the
+    advice vote's q_m; with ``advice_scope: shared`` the advice error stays q (see
+    :func:`theory_for`), which is not listed here.
+    """
+    s = scenario
+    reasons = []
+    if s.model != "paper":
+        reasons.append(f"model is {s.model}, not paper")
+    if s.radio.model != "ideal":
+        reasons.append(f"radio.model is {s.radio.model}, not ideal")
+    if s.radio.loss > 0:
+        reasons.append("radio.loss > 0")
+    if s.radio.latency_s > 0 and s.radio.latency_s >= s.radio.vote_window_s:
+        reasons.append("radio.latency_s >= radio.vote_window_s: votes arrive too late")
+    if any(b.end_s > b.start_s for b in s.faults.blackouts):
+        reasons.append("radio blackouts")
+    if s.faults.failure_rate_per_s > 0:
+        reasons.append("faults.failure_rate_per_s > 0")
+    if s.swarm.battery_j is not None:
+        reasons.append("swarm.battery_j is set")
+    if s.errors.alternatives != "binary":
+        reasons.append(f"errors.alternatives is {s.errors.alternatives}, not binary")
+    if s.decision.rule != "majority":
+        reasons.append(f"decision.rule is {s.decision.rule}, not majority")
+    if s.decision.on_error != "abort":
+        reasons.append(f"decision.on_error is {s.decision.on_error}, not abort")
+    if s.decision.tie_break not in THEORY_TIES:
+        reasons.append(f"decision.tie_break is {s.decision.tie_break}")
+    return reasons
+
+
+def _planned_segments(scenario: Scenario) -> int | None:
+    mission = scenario.mission
+    if mission.kind == "path":
+        return mission.segments
+    if mission.kind == "explicit" and mission.landmarks:
+        return len(mission.landmarks) - 1
+    return None  # tours: the number of legs depends on the terrain
+
+
+def _decision_errors(scenario: Scenario) -> tuple[float, float] | None:
+    """(p_m, q_m) when the theory applies, else None."""
+    if theory_conditions(scenario):
+        return None
+    from mavsim.theory import majority_error
+
+    m = scenario.swarm.size
+    tie = scenario.decision.tie_break
+    p_m = float(majority_error(m, scenario.errors.recognition, tie))
+    if scenario.errors.advice_scope == "shared":
+        q_m = float(scenario.errors.advice)  # one wrong sign for all: voting cannot help
+    else:
+        q_m = float(majority_error(m, scenario.errors.advice, tie))
+    return p_m, q_m
+
+
+def theory_for(scenario: Scenario, segments: int | None = None) -> dict[str, float | None]:
+    """Closed-form values of every metric of :data:`METRICS` (None where none applies).
+
+    Parameters
+    ----------
+    scenario : Scenario
+    segments : int, optional
+        Number of segments k of the plan; by default the planned k of a ``path`` or
+        ``explicit`` mission (for tours mission success then has no theory value).
+
+    Returns
+    -------
+    dict
+        metric -> value or None. ``recognition_decision_error`` is p_m,
+        ``advice_decision_error`` q_m (q for ``advice_scope: shared``), ``segment_error``
+        ``1 - (1 - p_m)(1 - q_m)`` and ``mission_success`` ``((1 - p_m)(1 - q_m))^k``
+        (``mavsim.theory.plan_success`` for per-MAV advice).
+    """
+    out: dict[str, float | None] = dict.fromkeys(METRICS)
+    errs = _decision_errors(scenario)
+    if errs is None:
+        return out
+    p_m, q_m = errs
+    out["recognition_decision_error"] = p_m
+    out["advice_decision_error"] = q_m
+    out["segment_error"] = 1.0 - (1.0 - p_m) * (1.0 - q_m)
+    k = segments if segments is not None else _planned_segments(scenario)
+    if k is not None:
+        out["mission_success"] = _mission_success(scenario, k, p_m, q_m)
+    return out
+
+
+def _mission_success(scenario: Scenario, k: int, p_m: float, q_m: float) -> float:
+    if scenario.errors.advice_scope == "shared":
+        return ((1.0 - p_m) * (1.0 - q_m)) ** k
+    from mavsim.theory import plan_success
+
+    s = scenario
+    return float(
+        plan_success(k, s.swarm.size, s.errors.recognition, s.errors.advice, s.decision.tie_break)
+    )
+
+
+# -- summary --------------------------------------------------------------------------------
+
+
+def _columns(
+    records: Sequence[ReplicationRecord] | pa.Table | Any,
+) -> dict[str, NDArray[Any]]:
+    """Record columns as numpy arrays, from records, a pyarrow Table or a DataFrame."""
+    table: Any = records
+    if hasattr(records, "column_names"):  # pyarrow.Table
+        return {name: table.column(name).to_numpy() for name in REPLICATION_FIELDS}
+    if hasattr(records, "columns") and hasattr(records, "__getitem__"):  # pandas.DataFrame
+        return {name: np.asarray(table[name]) for name in REPLICATION_FIELDS}
+    rows = list(records)
+    return {name: np.asarray([getattr(r, name) for r in rows]) for name in REPLICATION_FIELDS}
+
+
+def _num(x: float | None) -> float | None:
+    """JSON-ready number: NaN and infinities become None."""
+    if x is None:
+        return None
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+def _rate(k: float, n: float, theory: float | None) -> dict[str, Any]:
+    lo, hi = wilson_interval(k, n)
+    return {
+        "rate": _num(k / n) if n > 0 else None,
+        "ci95": [_num(lo), _num(hi)],
+        "theory": _num(theory),
+    }
+
+
+def _mean(values: NDArray[Any]) -> dict[str, Any]:
+    mean, lo, hi = mean_ci(values)
+    return {"mean": _num(mean), "ci95": [_num(lo), _num(hi)]}
+
+
+def _sum(col: NDArray[Any]) -> int:
+    return int(col.sum()) if col.size else 0
+
+
+def summarize(
+    records: Sequence[ReplicationRecord] | pa.Table | Any, scenario: Scenario
+) -> dict[str, Any]:
+    """The run summary (``mavsim run --json`` without the run metadata).
+
+    Parameters
+    ----------
+    records : sequence of ReplicationRecord, pyarrow.Table or pandas.DataFrame
+        The replications of one scenario (tables need the record columns).
+    scenario : Scenario
+        The resolved scenario they come from.
+
+    Returns
+    -------
+    dict
+        The keys of docs/architecture.md "Run summary", in that order, with plain JSON
+        types (undefined values such as a rate over zero decisions are None). Rates are
+        ``{"rate", "ci95": [lo, hi], "theory"}`` with 95% Wilson intervals; means are
+        ``{"mean", "ci95"}``. The mission-success theory is the mean over replications
+        of the plan success for each replication's own number of segments.
+    """
+    c = _columns(records)
+    n_reps = int(c["replication"].size)
+    errs = _decision_errors(scenario)
+
+    rec_n, rec_k = _sum(c["recognition_decisions"]), _sum(c["recognition_wrong"])
+    adv_n, adv_k = _sum(c["advice_decisions"]), _sum(c["advice_wrong"])
+    segments = c["segments"].astype(np.int64)
+    correct = c["segments_correct"].astype(np.int64)
+    seg_n = _sum(np.minimum(correct + 1, segments))
+    seg_k = _sum(correct < segments)
+
+    success_theory: float | None = None
+    theory = dict.fromkeys(METRICS)
+    if errs is not None:
+        theory = theory_for(scenario)
+        if n_reps:
+            ks, counts = np.unique(segments, return_counts=True)
+            success_theory = float(
+                sum(
+                    cnt * _mission_success(scenario, int(k), *errs)
+                    for k, cnt in zip(ks, counts, strict=True)
+                )
+                / n_reps
+            )
+        else:
+            success_theory = theory["mission_success"]
+
+    java = scenario.model == "mavsim-java"
+    return {
+        "scenario": scenario.name,
+        "model": scenario.model,
+        "replications": n_reps,
+        "swarm_size": scenario.swarm.size,
+        "recognition_error": scenario.errors.recognition,
+        "advice_error": scenario.errors.advice,
+        "mission_success": _rate(_sum(c["success_majority"]), n_reps, success_theory),
+        "recognition_decision_error": _rate(rec_k, rec_n, theory["recognition_decision_error"]),
+        "advice_decision_error": _rate(adv_k, adv_n, theory["advice_decision_error"]),
+        "segment_error": _rate(seg_k, seg_n, theory["segment_error"]),
+        "round_accuracy": _mean(c["round_accuracy"].astype(float)),
+        "energy_j_per_mav": _mean(c["energy_j_per_mav"].astype(float)),
+        "energy_j_swarm": _mean(c["energy_j_swarm"].astype(float)),
+        "distance_m": _mean(c["distance_m"].astype(float)),
+        "flight_time_s": _mean(c["flight_time_s"].astype(float)),
+        "messages": {
+            "sent": _sum(c["messages_sent"]),
+            "delivered": _sum(c["messages_delivered"]),
+            "lost": _sum(c["messages_lost"]),
+        },
+        "decisions": rec_n + adv_n,
+        "rounds": _sum(c["rounds"]) if java else None,
+        "splits": _sum(c["splits"]),
+        "mavs_lost": _sum(c["mavs_lost"]),
+    }
+
+
+def summary_row(summary: Mapping[str, Any]) -> dict[str, float]:
+    """Flatten a summary into the sweep-summary columns ``M``, ``M_lo``, ``M_hi``,
+    ``M_theory`` for every metric of :data:`METRICS` (NaN where undefined).
+    """
+
+    def f(x: Any) -> float:
+        return math.nan if x is None else float(x)
+
+    row: dict[str, float] = {}
+    for m in METRICS:
+        entry = summary[m]
+        row[m] = f(entry["rate"] if m in RATE_METRICS else entry["mean"])
+        row[f"{m}_lo"], row[f"{m}_hi"] = f(entry["ci95"][0]), f(entry["ci95"][1])
+        row[f"{m}_theory"] = f(entry.get("theory"))
+    return row
+
+
+__all__ = [
+    "MEAN_METRICS",
+    "METRICS",
+    "RATE_METRICS",
+    "THEORY_TIES",
+    "Z95",
+    "mean_ci",
+    "summarize",
+    "summary_row",
+    "theory_conditions",
+    "theory_for",
+    "wilson_interval",
+]
