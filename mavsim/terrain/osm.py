@@ -1,0 +1,338 @@
+"""OpenStreetMap street networks through osmnx 2.x.
+
+Sources (``TerrainSpec``): ``place`` (a name for the Nominatim geocoder), ``bbox``
+``(west, south, east, north)``, ``point`` ``(lat, lon)`` with ``dist_m``, or ``file``
+(a local ``.osm`` / ``.osm.bz2`` XML extract, read with ``osmnx.graph_from_xml``).
+
+Pipeline (the same for every source): keep the edges of ``highway`` ways only, take the
+largest connected component, simplify (nodes with a ``highway`` tag, e.g. crossings and
+traffic signals, are kept as nodes so that they can be landmarks), project to the local
+UTM zone, consolidate intersections closer than ``consolidate_m`` (dead ends kept), and
+convert to an undirected :class:`~mavsim.terrain.Terrain` with ``x``, ``y`` in metres from
+the south-west corner of the network and ``length_m`` on the edges. Node ids are OSM node
+ids (the smallest one for a consolidated cluster) as strings; node ``tags`` keep the
+``highway``, ``junction``, ``railway`` and ``ref`` values (a list after a merge).
+
+Downloads go through osmnx's cache in ``$MAVSIM_CACHE_DIR`` (default: the user cache
+folder, ``~/.cache/mavsim/osmnx``), so a second run works offline. Requests time out after
+``$MAVSIM_OSM_TIMEOUT_S`` seconds (default 7), osmnx's rate-limit pause and its 55 s
+retries are disabled, so that no network means a :class:`~mavsim.errors.TerrainError`
+within 10 s. ``$MAVSIM_OVERPASS_URL`` and ``$MAVSIM_NOMINATIM_URL`` replace the endpoints.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import ipaddress
+import os
+import socket
+import threading
+import time
+from collections.abc import Iterator
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+from urllib.parse import urlsplit
+
+import networkx as nx
+
+from mavsim.errors import TerrainError
+from mavsim.terrain import Terrain
+
+if TYPE_CHECKING:
+    from mavsim.scenario import TerrainSpec
+
+__all__ = ["cache_dir", "graph_to_terrain", "osm_terrain"]
+
+#: Node tags kept in ``Terrain`` node ``tags`` (osmnx's ``useful_tags_node``).
+NODE_TAGS = ("highway", "junction", "railway", "ref")
+DEFAULT_TIMEOUT_S = 7.0
+
+
+def cache_dir() -> Path:
+    """The folder of osmnx's HTTP cache: ``$MAVSIM_CACHE_DIR`` or the user cache folder."""
+    env = os.environ.get("MAVSIM_CACHE_DIR")
+    if env:
+        return Path(env).expanduser()
+    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(base) / "mavsim" / "osmnx"
+
+
+def _timeout_s() -> float:
+    text = os.environ.get("MAVSIM_OSM_TIMEOUT_S", "")
+    try:
+        value = float(text) if text else DEFAULT_TIMEOUT_S
+    except ValueError:
+        raise TerrainError(
+            f"MAVSIM_OSM_TIMEOUT_S must be a number of seconds; got {text!r}"
+        ) from None
+    if not value > 0:
+        raise TerrainError(f"MAVSIM_OSM_TIMEOUT_S must be positive; got {text!r}")
+    return value
+
+
+class _ServerBusyError(OSError):
+    """Overpass or Nominatim answered 429/504 (osmnx would sleep 55 s and retry)."""
+
+
+def _refuse_busy(response: Any, *args: Any, **kwargs: Any) -> None:
+    if response.status_code in (429, 504):
+        raise _ServerBusyError(f"{response.url} answered {response.status_code} {response.reason}")
+
+
+@contextlib.contextmanager
+def _osmnx_settings() -> Iterator[Any]:
+    """osmnx configured to fail fast and cache in :func:`cache_dir`; restored afterwards."""
+    import osmnx as ox
+
+    s = ox.settings
+    timeout = _timeout_s()
+    wanted: dict[str, Any] = {
+        "cache_folder": str(cache_dir()),
+        "use_cache": True,
+        "requests_timeout": timeout,
+        # the server-side query timeout stays generous; only the client waits briefly
+        "overpass_settings": "[out:json][timeout:180]{maxsize}",
+        "overpass_rate_limit": False,
+        "doh_url_template": None,
+        "requests_kwargs": {"hooks": {"response": [_refuse_busy]}},
+        "log_console": False,
+    }
+    if os.environ.get("MAVSIM_OVERPASS_URL"):
+        wanted["overpass_url"] = os.environ["MAVSIM_OVERPASS_URL"]
+    if os.environ.get("MAVSIM_NOMINATIM_URL"):
+        wanted["nominatim_url"] = os.environ["MAVSIM_NOMINATIM_URL"]
+    saved = {k: getattr(s, k) for k in wanted}
+    for k, v in wanted.items():
+        setattr(s, k, v)
+    try:
+        yield ox
+    finally:
+        for k, v in saved.items():
+            setattr(s, k, v)
+
+
+def _resolve(url: str, deadline_s: float) -> None:
+    """Resolve the URL's host within ``deadline_s`` (a dead resolver can block 20 s+)."""
+    host = urlsplit(url).hostname or ""
+    try:
+        ipaddress.ip_address(host)
+        return
+    except ValueError:
+        pass
+    outcome: list[BaseException | None] = []
+
+    def work() -> None:
+        try:
+            socket.getaddrinfo(host, None)
+            outcome.append(None)
+        except OSError as exc:
+            outcome.append(exc)
+
+    worker = threading.Thread(target=work, daemon=True)
+    worker.start()
+    worker.join(deadline_s)
+    if not outcome:
+        raise OSError(f"could not resolve {host!r} within {deadline_s:g} s")
+    if outcome[0] is not None:
+        raise OSError(f"could not resolve {host!r}: {outcome[0]}")
+
+
+def _describe(spec: TerrainSpec) -> str:
+    if spec.place:
+        return f"place {spec.place!r}"
+    if spec.bbox:
+        return "bbox [{}, {}, {}, {}]".format(*spec.bbox)
+    if spec.point:
+        return f"point [{spec.point[0]}, {spec.point[1]}] within {spec.dist_m:g} m"
+    return "nothing"
+
+
+def _download(spec: TerrainSpec) -> tuple[Any, str]:
+    """The raw (unsimplified, all components) MultiDiGraph for a place/bbox/point."""
+    import requests
+
+    what = _describe(spec)
+    started = time.monotonic()
+    with _osmnx_settings() as ox:
+        kw: dict[str, Any] = {
+            "network_type": spec.network_type,
+            "simplify": False,
+            "retain_all": True,
+        }
+        try:
+            if spec.place:
+                _resolve(ox.settings.nominatim_url, 3.0)
+            _resolve(ox.settings.overpass_url, 3.0)
+            if spec.place:
+                g = ox.graph_from_place(spec.place, **kw)
+            elif spec.bbox:
+                g = ox.graph_from_bbox(tuple(float(v) for v in spec.bbox), **kw)
+            elif spec.point:
+                lat, lon = (float(v) for v in spec.point)
+                g = ox.graph_from_point((lat, lon), float(spec.dist_m), **kw)
+            else:
+                raise TerrainError(
+                    "terrain.kind is osm but none of terrain.place, "
+                    "terrain.bbox, terrain.point or terrain.file is set"
+                )
+        except TerrainError:
+            raise
+        except (OSError, requests.RequestException, ValueError, TypeError, KeyError) as exc:
+            waited = time.monotonic() - started
+            raise TerrainError(
+                f"cannot download the OpenStreetMap network for {what} "
+                f"({type(exc).__name__}: {exc}; after {waited:.1f} s). Without network, "
+                "pass a local OSM XML file with --terrain FILE.osm (or set terrain.file); "
+                f"downloads are cached in {cache_dir()} (MAVSIM_CACHE_DIR), and "
+                "MAVSIM_OSM_TIMEOUT_S sets how long to wait"
+            ) from None
+    return g, what
+
+
+def _read_xml(path: str) -> Any:
+    from xml.etree.ElementTree import ParseError
+
+    p = Path(path)
+    if not p.is_file():
+        raise TerrainError(f"terrain.file: OSM file {p} not found")
+    with _osmnx_settings() as ox:
+        try:
+            return ox.graph_from_xml(p, simplify=False, retain_all=True)
+        except (ParseError, OSError, EOFError, ValueError, KeyError) as exc:
+            raise TerrainError(
+                f"terrain.file: cannot read OSM XML {p}: {type(exc).__name__}: {exc}"
+            ) from None
+
+
+def _highway_only(g: Any, notes: list[str]) -> Any:
+    """Drop non-highway edges, then nodes left without edges, then minor components."""
+    drop = [(u, v, k) for u, v, k, d in g.edges(keys=True, data=True) if not d.get("highway")]
+    g.remove_edges_from(drop)
+    lonely = [n for n in g.nodes if g.degree(n) == 0]
+    g.remove_nodes_from(lonely)
+    if drop or lonely:
+        notes.append(
+            f"kept highway ways only: dropped {len(drop)} other edges and "
+            f"{len(lonely)} nodes on no highway"
+        )
+    if g.number_of_nodes() == 0:
+        raise TerrainError("no highway ways in the OpenStreetMap data")
+    comps = sorted(nx.weakly_connected_components(g), key=len, reverse=True)
+    if len(comps) > 1:
+        dropped = sum(len(c) for c in comps[1:])
+        g.remove_nodes_from(n for c in comps[1:] for n in c)
+        notes.append(
+            f"dropped {dropped} nodes outside the largest component "
+            f"({len(comps) - 1} smaller components)"
+        )
+    return g
+
+
+def _node_id(attrs: dict[str, Any], fallback: Any) -> str:
+    orig = attrs.get("osmid_original", attrs.get("osmid", fallback))
+    if isinstance(orig, (list, tuple)):
+        orig = min(orig)
+    if isinstance(orig, str) and orig.startswith("["):  # a list read back from GraphML
+        orig = min(int(v) for v in orig.strip("[]").split(",") if v.strip())
+    return str(orig)
+
+
+def graph_to_terrain(g: Any, *, name: str, source: str, notes: list[str]) -> Terrain:
+    """Convert a projected osmnx MultiDiGraph to an undirected :class:`Terrain`.
+
+    Positions are shifted so that the network's south-west corner is at (0, 0); the
+    graph attributes ``crs`` and ``origin_xy`` say where that is.
+    """
+    if g.number_of_nodes() == 0:
+        raise TerrainError(f"{source}: the street network is empty")
+    ids = {n: _node_id(d, n) for n, d in g.nodes(data=True)}
+    if len(set(ids.values())) != len(ids):  # never expected; keep ids unique regardless
+        ids = {n: str(n) for n in g.nodes}
+    x0 = min(float(d["x"]) for _, d in g.nodes(data=True))
+    y0 = min(float(d["y"]) for _, d in g.nodes(data=True))
+    t = nx.Graph(crs=str(g.graph.get("crs", "")), origin_xy=(x0, y0))
+    for n, d in g.nodes(data=True):
+        tags = {k: d[k] for k in NODE_TAGS if _present(d.get(k))}
+        t.add_node(ids[n], x=float(d["x"]) - x0, y=float(d["y"]) - y0, tags=tags)
+    loops = 0
+    for u, v, d in g.edges(data=True):
+        a, b = ids[u], ids[v]
+        if a == b:
+            loops += 1
+            continue
+        length = float(d.get("length", 0.0))
+        if not length > 0:
+            xa, ya, xb, yb = t.nodes[a]["x"], t.nodes[a]["y"], t.nodes[b]["x"], t.nodes[b]["y"]
+            length = max(((xa - xb) ** 2 + (ya - yb) ** 2) ** 0.5, 1e-3)
+        if not t.has_edge(a, b) or length < t.edges[a, b]["length_m"]:
+            t.add_edge(a, b, length_m=length)
+    if loops:
+        notes.append(f"dropped {loops} self-loop edges")
+    notes.append(
+        f"{t.number_of_nodes()} nodes and {t.number_of_edges()} undirected edges "
+        f"in {t.graph['crs'] or 'a metric CRS'}"
+    )
+    return Terrain(name=name, graph=t, source=source, notes=tuple(notes))
+
+
+def _present(value: Any) -> bool:
+    if value is None:
+        return False
+    try:
+        return not (isinstance(value, float) and value != value)  # NaN from pandas
+    except TypeError:
+        return True
+
+
+def process_osm_graph(
+    g: Any, *, consolidate_m: float, name: str, source: str, notes: list[str]
+) -> Terrain:
+    """Highway filter, largest component, simplification, projection and consolidation."""
+    import osmnx as ox
+
+    g = _highway_only(g, notes)
+    before = g.number_of_nodes()
+    g = ox.simplify_graph(g, node_attrs_include=["highway"])
+    if g.number_of_nodes() < before:
+        notes.append(f"simplified: {before} -> {g.number_of_nodes()} nodes (tagged nodes kept)")
+    g = ox.project_graph(g)
+    if consolidate_m > 0 and g.number_of_nodes() > 1:
+        before = g.number_of_nodes()
+        g = ox.consolidate_intersections(
+            g,
+            tolerance=float(consolidate_m),
+            rebuild_graph=True,
+            dead_ends=True,
+            reconnect_edges=True,
+        )
+        notes.append(
+            f"consolidated intersections within {consolidate_m:g} m: {before} -> "
+            f"{g.number_of_nodes()} nodes"
+        )
+    return graph_to_terrain(g, name=name, source=source, notes=notes)
+
+
+def osm_terrain(spec: TerrainSpec) -> Terrain:
+    """Load an OSM terrain from ``spec.file`` or download it (place, bbox or point).
+
+    Raises
+    ------
+    TerrainError
+        Missing or malformed file, no highway ways, download failure (within 10 s when
+        there is no network; the message names the area and ``--terrain``).
+    """
+    notes: list[str] = []
+    if spec.file:
+        raw = _read_xml(spec.file)
+        name = Path(spec.file).name.split(".")[0]
+        source = str(spec.file)
+        notes.append(f"read OSM XML {Path(spec.file).name}")
+    else:
+        raw, what = _download(spec)
+        name = (spec.place or "osm").split(",")[0].strip() or "osm"
+        source = what
+        notes.append(f"downloaded {what} (network type {spec.network_type})")
+    with _osmnx_settings():
+        return process_osm_graph(
+            raw, consolidate_m=spec.consolidate_m, name=name, source=source, notes=notes
+        )
