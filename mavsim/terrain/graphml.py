@@ -81,7 +81,7 @@ def _from_mavsim(g: nx.Graph, path: Path) -> Terrain:
         if "length_m" not in d:
             raise TerrainError(f"{path}: edge {u!r}-{v!r} has no length_m")
         t.add_edge(str(u), str(v), length_m=float(d["length_m"]))
-    notes = tuple(json.loads(g.graph.get("notes", "[]"))) + (f"read mavsim GraphML {path}",)
+    notes = (*tuple(json.loads(g.graph.get("notes", "[]"))), f"read mavsim GraphML {path}")
     return Terrain(
         name=str(g.graph.get("name") or path.stem),
         graph=t,
