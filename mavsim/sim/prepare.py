@@ -1,0 +1,246 @@
+"""What every replication of a scenario shares, built once: :func:`prepare` -> :class:`Prepared`.
+
+Loading a terrain (an OSM file, a legacy map) and building its landmark graph can take far
+longer than a replication, so they are done once per scenario and reused. A
+:class:`Prepared` holds:
+
+- the terrain and an integer index of its street graph (node ids in sorted order,
+  neighbour lists sorted by id, edge lengths), used by the ``mavsim-java`` model;
+- the landmark set and landmark graph when they are fixed, or the recipe to draw them per
+  replication (``landmarks.per_replication``) from the ``landmarks`` stream;
+- the fixed flight plan when ``mission.per_replication`` is false;
+- the power model;
+- next-hop tables: for a target node, the next hop of every street node on a shortest
+  path toward it (one ``int32`` array of V entries per target, computed lazily with
+  scipy's Dijkstra and cached). Never a V x V matrix: the carleton map with 335 landmark
+  targets needs 335 x 3511 x 4 bytes = 4.7 MB.
+
+Shortest paths that tie (common on grids) are resolved by scipy's Dijkstra from the
+target: the designated next hop of ``v`` is its predecessor in the shortest-path tree
+rooted at the target. Any shortest path is equally valid (DESIGN.md 3.4); with fair vote
+ties the round accuracy does not depend on the choice.
+
+A :class:`Prepared` is picklable (the caches are dropped and rebuilt lazily in the worker),
+so sweeps can ship it to worker processes, or rebuild it there with :func:`prepare`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from mavsim.errors import InputError
+
+if TYPE_CHECKING:
+    from mavsim.mission import Mission
+    from mavsim.physics.energy import PowerModel
+    from mavsim.scenario import Scenario
+    from mavsim.sim.streams import Streams
+    from mavsim.terrain import Terrain
+    from mavsim.terrain.landmarks import LandmarkGraph
+
+__all__ = ["Prepared", "StreetIndex", "prepare"]
+
+
+@dataclass(eq=False)
+class StreetIndex:
+    """The street graph as integer arrays (for the synchronous-round model).
+
+    Attributes
+    ----------
+    ids : list of str
+        Node ids, sorted; node ``i`` is ``ids[i]``.
+    index : dict of str to int
+        Node id -> index.
+    neighbours : list of list of int
+        ``neighbours[i]``: the indices of the neighbours of node ``i``, in id order.
+    lengths_m : list of list of float
+        ``lengths_m[i][j]``: length of the edge to ``neighbours[i][j]`` (m).
+    """
+
+    ids: list[str]
+    index: dict[str, int]
+    neighbours: list[list[int]]
+    lengths_m: list[list[float]]
+    _csr: Any = field(default=None, repr=False)
+    _next: dict[int, np.ndarray] = field(default_factory=dict, repr=False)
+
+    @classmethod
+    def from_terrain(cls, terrain: Terrain) -> StreetIndex:
+        """Index the street graph of `terrain`."""
+        g = terrain.graph
+        ids = sorted(str(n) for n in g.nodes)
+        index = {n: i for i, n in enumerate(ids)}
+        neighbours: list[list[int]] = []
+        lengths: list[list[float]] = []
+        for n in ids:
+            nbrs = sorted(index[str(w)] for w in g.adj[n])
+            neighbours.append(nbrs)
+            lengths.append([float(g.edges[n, ids[j]]["length_m"]) for j in nbrs])
+        return cls(ids, index, neighbours, lengths)
+
+    def _matrix(self) -> Any:
+        if self._csr is None:
+            from scipy.sparse import csr_matrix
+
+            rows, cols, data = [], [], []
+            for i, (nbrs, lens) in enumerate(zip(self.neighbours, self.lengths_m, strict=True)):
+                rows.extend([i] * len(nbrs))
+                cols.extend(nbrs)
+                data.extend(lens)
+            n = len(self.ids)
+            self._csr = csr_matrix((np.asarray(data, dtype=float), (rows, cols)), shape=(n, n))
+        return self._csr
+
+    def next_hops(self, target: int) -> np.ndarray:
+        """Next hop of every node toward node `target` on a shortest street path.
+
+        Parameters
+        ----------
+        target : int
+            Index of the target node.
+
+        Returns
+        -------
+        numpy.ndarray of int32
+            ``hops[v]``: the neighbour of ``v`` to move to; ``hops[target] = target``;
+            ``-1`` where the target is unreachable. Cached per target.
+        """
+        hops = self._next.get(target)
+        if hops is None:
+            from scipy.sparse.csgraph import dijkstra
+
+            _, pred = dijkstra(
+                self._matrix(), directed=False, indices=target, return_predecessors=True
+            )
+            hops = np.asarray(pred, dtype=np.int32)
+            hops[hops < 0] = -1  # scipy marks the root and unreachable nodes with -9999
+            hops[target] = target
+            self._next[target] = hops
+        return hops
+
+    def __getstate__(self) -> dict[str, Any]:
+        # Caches are cheap to rebuild; do not ship them to worker processes.
+        state = dict(self.__dict__)
+        state["_csr"] = None
+        state["_next"] = {}
+        return state
+
+
+@dataclass(eq=False)
+class Prepared:
+    """Everything the replications of one scenario share.
+
+    Attributes
+    ----------
+    scenario : Scenario
+        The scenario it was prepared for (replications may use a copy that differs only in
+        keys that do not touch terrain, landmarks or mission, e.g. ``swarm.size``).
+    terrain : Terrain
+        The loaded terrain.
+    power : PowerModel
+        The power model of ``energy.model``.
+    landmarks : tuple of str or None
+        The fixed landmark set, or None when it is drawn per replication.
+    lgraph : LandmarkGraph or None
+        The landmark graph over ``landmarks`` (None when drawn per replication).
+    mission : Mission or None
+        The one plan shared by all replications (``mission.per_replication: false``), else
+        None.
+    streets : StreetIndex
+        Integer index of the street graph, with cached next-hop tables.
+    """
+
+    scenario: Scenario
+    terrain: Terrain
+    power: PowerModel
+    landmarks: tuple[str, ...] | None
+    lgraph: LandmarkGraph | None
+    mission: Mission | None
+    streets: StreetIndex
+    _terrain_hash: str | None = field(default=None, repr=False)
+
+    @property
+    def terrain_hash(self) -> str:
+        """SHA-256 of the terrain geometry (computed once)."""
+        if self._terrain_hash is None:
+            from mavsim.terrain import terrain_hash
+
+            self._terrain_hash = terrain_hash(self.terrain)
+        return self._terrain_hash
+
+    def landmark_graph(self, streams: Streams) -> LandmarkGraph:
+        """The landmark graph of one replication.
+
+        The fixed one, or (``landmarks.per_replication``) a new selection drawn from the
+        replication's ``landmarks`` stream.
+        """
+        if self.lgraph is not None:
+            return self.lgraph
+        from mavsim.terrain.landmarks import build_landmark_graph, select_landmarks
+
+        s = self.scenario
+        marks = select_landmarks(self.terrain, s.landmarks, streams.get("landmarks"))
+        return build_landmark_graph(self.terrain, marks, s.mission.flight)
+
+    def mission_for(self, streams: Streams, lgraph: LandmarkGraph) -> Mission:
+        """The flight plan of one replication (from its ``mission`` stream)."""
+        if self.mission is not None:
+            return self.mission
+        from mavsim.mission import make_mission
+
+        return make_mission(self.terrain, lgraph, self.scenario.mission, streams.get("mission"))
+
+
+def prepare(scenario: Scenario) -> Prepared:
+    """Load the terrain and build what the replications of `scenario` share.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        A validated scenario.
+
+    Returns
+    -------
+    Prepared
+
+    Raises
+    ------
+    TerrainError, InputError
+        The terrain cannot be loaded, too few landmarks, no mission of the asked length.
+    """
+    from mavsim.physics.energy import get_power_model
+    from mavsim.sim.streams import plan_stream
+    from mavsim.terrain import load_terrain
+    from mavsim.terrain.landmarks import build_landmark_graph, select_landmarks
+
+    terrain = load_terrain(scenario.terrain)
+    if terrain.graph.number_of_nodes() < 2:
+        raise InputError(f"terrain {terrain.name!r} has fewer than 2 nodes")
+    power = get_power_model(scenario.energy.model)
+    spec = scenario.landmarks
+    landmarks: tuple[str, ...] | None = None
+    lgraph = None
+    if not (spec.select == "random" and spec.per_replication):
+        # A random set that is not per replication comes from the root seed alone.
+        rng = plan_stream(scenario.run.seed, "landmarks") if spec.select == "random" else None
+        landmarks = select_landmarks(terrain, spec, rng)
+        lgraph = build_landmark_graph(terrain, landmarks, scenario.mission.flight)
+    mission = None
+    if lgraph is not None and not scenario.mission.per_replication:
+        from mavsim.mission import make_mission
+
+        mission = make_mission(
+            terrain, lgraph, scenario.mission, plan_stream(scenario.run.seed, "mission")
+        )
+    return Prepared(
+        scenario=scenario,
+        terrain=terrain,
+        power=power,
+        landmarks=landmarks,
+        lgraph=lgraph,
+        mission=mission,
+        streets=StreetIndex.from_terrain(terrain),
+    )
