@@ -666,8 +666,7 @@ def _check_tuple(
             ctx.add(
                 path,
                 key,
-                f"expected {_type_text(tp)}, got a list of {len(value)}; "
-                f"{_allowed_text(tp, meta)}",
+                f"wrong length: got a list of {len(value)} values; {_allowed_text(tp, meta)}",
             )
             return _MISSING
         item_types = list(args)
@@ -1430,3 +1429,77 @@ def replace_dotted(scenario: Scenario, mapping: Mapping[str, Any]) -> Scenario:
         raise ScenarioError(problems)
     new = scenario_from_dict(data, source)
     return dataclasses.replace(new, source=scenario.source, locations=scenario.locations)
+
+
+# ------------------------------------------------------------------ feasibility
+
+
+def _problem_for(scenario: Scenario, exc: Exception, fallback_key: str) -> Problem:
+    """Point a terrain/landmark/mission error at the key its message names."""
+    message = str(exc).strip() or type(exc).__name__
+    key = fallback_key
+    head, sep, rest = message.partition(": ")
+    if sep and head in schema():
+        key, message = head, rest
+    file, line, col = scenario.locations.get(
+        key, scenario.locations.get(fallback_key, (scenario.source or "<scenario>", None, None))
+    )
+    if line is None and key.split(".")[0] in SECTIONS:
+        # a key left at its default: point at its section, if the file has one
+        for k, loc in scenario.locations.items():
+            if k.startswith(key.split(".")[0] + ".") and loc[1] is not None:
+                file, line, col = loc
+                break
+    return Problem(file, line, col, key, message)
+
+
+def is_local_terrain(spec: TerrainSpec) -> bool:
+    """True if the terrain can be built without the network (grid or a local file)."""
+    return spec.kind != "osm" or spec.file is not None
+
+
+def check_mission_feasible(scenario: Scenario) -> list[Problem]:
+    """Build the terrain, landmarks and mission of replication 0 and report failures.
+
+    Only local terrains are checked (grids and files); a terrain that would be downloaded
+    is skipped, so validation never touches the network.
+
+    Parameters
+    ----------
+    scenario : Scenario
+
+    Returns
+    -------
+    list of Problem
+        Empty if the mission can be planned; otherwise one problem at the key that the
+        failure concerns (``mission.segments`` for a plan the landmark graph cannot hold).
+    """
+    if not is_local_terrain(scenario.terrain):
+        return []
+    # heavy imports (networkx, osmnx) only when a terrain is really built
+    from mavsim.errors import MavsimError
+    from mavsim.mission import make_mission
+    from mavsim.sim.streams import Streams
+    from mavsim.terrain import load_terrain
+    from mavsim.terrain.landmarks import build_landmark_graph, select_landmarks
+
+    streams = Streams(scenario.run.seed, 0)
+    try:
+        terrain = load_terrain(scenario.terrain)
+    except MavsimError as exc:
+        return [
+            _problem_for(
+                scenario, exc, "terrain.file" if scenario.terrain.file else "terrain.kind"
+            )
+        ]
+    try:
+        landmarks = select_landmarks(terrain, scenario.landmarks, streams.get("landmarks"))
+        lgraph = build_landmark_graph(terrain, landmarks, scenario.mission.flight)
+    except MavsimError as exc:
+        return [_problem_for(scenario, exc, "landmarks.select")]
+    try:
+        make_mission(terrain, lgraph, scenario.mission, streams.get("mission"))
+    except MavsimError as exc:
+        key = "mission.landmarks" if scenario.mission.kind == "explicit" else "mission.segments"
+        return [_problem_for(scenario, exc, key)]
+    return []
