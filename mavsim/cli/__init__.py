@@ -16,7 +16,7 @@ from mavsim.errors import MavsimError
 
 #: Command modules, in the order ``mavsim --help`` lists them. Only commands that work
 #: are listed here.
-COMMANDS: tuple[str, ...] = ("theory",)
+COMMANDS: tuple[str, ...] = ("theory", "validate")
 
 
 class _Parser(argparse.ArgumentParser):
