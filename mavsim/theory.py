@@ -473,18 +473,21 @@ def _plurality_win_given_correct(m: int, d: int, tie: str) -> np.ndarray:
     """
     r = d - 1
     out = np.zeros(m + 1)
+    # split[b][R, t]: probability that a bin, with b bins left, gets t of R remaining votes
+    counts = np.arange(m + 1)
+    split = {
+        b: stats.binom.pmf(counts[None, :], counts[:, None], 1.0 / b) for b in range(1, r + 1)
+    }
     for c in range(1, m + 1):  # c = 0 never wins for m >= 1
         n = m - c
         # state[R, j]: R votes still to place, j wrong bins with exactly c votes so far
         state = np.zeros((n + 1, r + 1))
         state[n, 0] = 1.0
-        remaining = np.arange(n + 1)
         for bins_left in range(r, 0, -1):
             new = np.zeros_like(state)
+            table = split[bins_left]
             for take in range(min(c, n) + 1):
-                # probability that this bin gets `take` of the R remaining votes
-                prob = stats.binom.pmf(take, remaining, 1.0 / bins_left)
-                src = state[take:, :] * prob[take:, None]
+                src = state[take:, :] * table[take : n + 1, take, None]
                 if take == c:
                     new[: n + 1 - take, 1:] += src[:, :-1]
                 else:
