@@ -20,7 +20,7 @@ from __future__ import annotations
 import itertools
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -31,7 +31,7 @@ if TYPE_CHECKING:
     from mavsim.terrain import Terrain
     from mavsim.terrain.landmarks import LandmarkGraph
 
-__all__ = ["Mission", "make_mission"]
+__all__ = ["Mission", "make_mission", "plan_replication"]
 
 #: Sources per batch of breadth-first searches while looking for a k-hop pair.
 _BATCH = 128
@@ -199,3 +199,52 @@ def make_mission(
     if spec.kind == "tour":
         return _tour_mission(lgraph, spec.segments, rng)
     raise InputError(f"mission.kind: unknown value {spec.kind!r}; allowed: path, explicit, tour")
+
+
+def plan_replication(
+    scenario: Any,
+    terrain: Terrain,
+    replication: int = 0,
+    *,
+    lgraph: LandmarkGraph | None = None,
+) -> tuple[tuple[str, ...], LandmarkGraph, Mission]:
+    """Landmarks, landmark graph and mission of one replication of ``scenario``.
+
+    The random draws come from the ``landmarks`` and ``mission`` streams of
+    ``Streams(scenario.run.seed, replication)`` when the section's ``per_replication`` is
+    true, else from the replication-independent ``plan_stream(seed, name)``, so every
+    replication shares one draw.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    terrain : Terrain
+        ``load_terrain(scenario.terrain)``.
+    replication : int
+    lgraph : LandmarkGraph, optional
+        A landmark graph to reuse (only when the landmark set does not change per
+        replication).
+
+    Returns
+    -------
+    landmarks : tuple of str
+    lgraph : LandmarkGraph
+    mission : Mission
+    """
+    from mavsim.sim.streams import Streams, plan_stream
+    from mavsim.terrain.landmarks import build_landmark_graph, select_landmarks
+
+    streams = Streams(scenario.run.seed, replication)
+
+    def stream(name: str, per_replication: bool) -> np.random.Generator:
+        return streams.get(name) if per_replication else plan_stream(scenario.run.seed, name)
+
+    landmarks = select_landmarks(
+        terrain, scenario.landmarks, stream("landmarks", scenario.landmarks.per_replication)
+    )
+    if lgraph is None or set(lgraph.landmarks) | set(lgraph.dropped) != set(landmarks):
+        lgraph = build_landmark_graph(terrain, landmarks, scenario.mission.flight)
+    mission = make_mission(
+        terrain, lgraph, scenario.mission, stream("mission", scenario.mission.per_replication)
+    )
+    return landmarks, lgraph, mission
