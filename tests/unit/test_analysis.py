@@ -1,0 +1,282 @@
+"""Analysis: Wilson intervals, means, the run summary and when theory applies."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from mavsim.analysis import (
+    METRICS,
+    Z95,
+    mean_ci,
+    summarize,
+    summary_row,
+    theory_conditions,
+    theory_for,
+    wilson_interval,
+)
+from mavsim.records import ReplicationRecord, records_table
+from mavsim.scenario import replace_dotted, scenario_from_dict
+
+SUMMARY_KEYS = [
+    "scenario", "model", "replications", "swarm_size", "recognition_error", "advice_error",
+    "mission_success", "recognition_decision_error", "advice_decision_error", "segment_error",
+    "round_accuracy", "energy_j_per_mav", "energy_j_swarm", "distance_m", "flight_time_s",
+    "messages", "decisions", "rounds", "splits", "mavs_lost",
+]  # fmt: skip
+
+
+def p_major(m: int, p: float) -> float:
+    """p_m of the paper, optimistic ties: 1 - sum_{i >= ceil(m/2)} C(m,i) (1-p)^i p^(m-i)."""
+    return 1.0 - sum(
+        math.comb(m, i) * (1 - p) ** i * p ** (m - i) for i in range(math.ceil(m / 2), m + 1)
+    )
+
+
+# -- Wilson ---------------------------------------------------------------------------------
+
+
+def test_wilson_known_values():
+    lo, hi = wilson_interval(5, 10)
+    assert (round(lo, 4), round(hi, 4)) == (0.2366, 0.7634)
+    # k = 0: lo = 0 and hi = z^2 / (n + z^2).
+    lo, hi = wilson_interval(0, 10)
+    assert lo == 0.0
+    assert hi == pytest.approx(Z95**2 / (10 + Z95**2), rel=1e-12)
+    assert wilson_interval(10, 10) == pytest.approx((1 - hi, 1.0))
+    # A textbook case (Newcombe 1998, 81/263): 0.2553-0.3662.
+    lo, hi = wilson_interval(81, 263)
+    assert (round(lo, 4), round(hi, 4)) == (0.2553, 0.3662)
+
+
+def test_wilson_symmetry_and_width():
+    for k in range(0, 21):
+        lo, hi = wilson_interval(k, 20)
+        _lo2, hi2 = wilson_interval(20 - k, 20)
+        assert lo == pytest.approx(1 - hi2, abs=1e-12)
+        assert 0 <= lo <= k / 20 <= hi <= 1
+    assert (
+        np.diff([np.subtract(*wilson_interval(50 * n, 100 * n)[::-1]) for n in (1, 4, 16)]).max()
+        < 0
+    )
+    lo99, hi99 = wilson_interval(5, 10, z=2.575829)
+    assert lo99 < 0.2366
+    assert hi99 > 0.7634
+
+
+def test_wilson_coverage_is_near_nominal():
+    # Exact coverage for p = 0.3, n = 60: sum of Binomial pmf over k whose interval covers p.
+    n, p = 60, 0.3
+    cover = sum(
+        stats.binom.pmf(k, n, p) for k in range(n + 1)
+        if wilson_interval(k, n)[0] <= p <= wilson_interval(k, n)[1]
+    )  # fmt: skip
+    assert 0.93 < cover < 0.97
+
+
+def test_wilson_edge_cases():
+    assert all(math.isnan(x) for x in wilson_interval(0, 0))
+    with pytest.raises(ValueError, match="0 <= k <= n"):
+        wilson_interval(3, 2)
+    with pytest.raises(ValueError, match="0 <= k <= n"):
+        wilson_interval(-1, 2)
+
+
+# -- mean_ci --------------------------------------------------------------------------------
+
+
+def test_mean_ci():
+    mean, lo, hi = mean_ci([1.0, 2.0, 3.0])
+    assert mean == 2.0
+    assert hi - mean == pytest.approx(Z95 * 1.0 / math.sqrt(3))
+    assert mean - lo == pytest.approx(hi - mean)
+    m1 = mean_ci([4.0])
+    assert m1[0] == 4.0
+    assert math.isnan(m1[1])
+    assert math.isnan(m1[2])
+    assert all(math.isnan(x) for x in mean_ci([]))
+    assert all(math.isnan(x) for x in mean_ci([math.nan, math.nan]))
+    # NaNs are left out.
+    assert mean_ci(np.array([1.0, math.nan, 3.0]))[0] == 2.0
+    assert mean_ci([5.0, 5.0, 5.0]) == (5.0, 5.0, 5.0)
+
+
+# -- summarize ------------------------------------------------------------------------------
+
+
+def rec(i: int, **over: object) -> ReplicationRecord:
+    base = ReplicationRecord(
+        replication=i, seed=1, swarm_size=5, segments=5, segments_correct=5,
+        success_all=True, success_any=True, success_majority=True, recognition_decisions=5,
+        recognition_wrong=0, advice_decisions=5, advice_wrong=0, recognition_readings=25,
+        recognition_readings_wrong=0, advice_readings=25, advice_readings_wrong=0, rounds=0,
+        rounds_correct=0, round_accuracy=math.nan, energy_j_per_mav=1000.0,
+        energy_j_swarm=5000.0, distance_m=500.0, flight_time_s=100.0, messages_sent=200,
+        messages_delivered=200, messages_lost=0, splits=0, mavs_lost=0, mavs_failed=0,
+        mavs_battery_out=0, events=400, engine="des",
+    )  # fmt: skip
+    return dataclasses.replace(base, **over)  # type: ignore[arg-type]
+
+
+def hand_made() -> list[ReplicationRecord]:
+    """Four replications of a 5-segment plan; the third fails at segment 3."""
+    return [
+        rec(0, recognition_wrong=0, energy_j_per_mav=1000.0),
+        rec(1, recognition_wrong=1, advice_wrong=1, energy_j_per_mav=1100.0, splits=1),
+        rec(2, segments_correct=2, success_majority=False, recognition_decisions=3,
+            advice_decisions=3, recognition_wrong=1, energy_j_per_mav=900.0, mavs_lost=5,
+            messages_lost=7, messages_delivered=193),
+        rec(3, recognition_wrong=2, energy_j_per_mav=1200.0),
+    ]  # fmt: skip
+
+
+SCEN = scenario_from_dict({"name": "unit", "swarm": {"size": 5}, "errors": {
+    "recognition": 0.2, "advice": 0.1}})  # fmt: skip
+
+
+def test_summary_keys_and_counts():
+    s = summarize(hand_made(), SCEN)
+    assert list(s) == SUMMARY_KEYS
+    assert (s["scenario"], s["model"], s["replications"], s["swarm_size"]) == (
+        "unit",
+        "paper",
+        4,
+        5,
+    )
+    assert (s["recognition_error"], s["advice_error"]) == (0.2, 0.1)
+    assert s["mission_success"]["rate"] == 0.75
+    assert s["mission_success"]["ci95"] == pytest.approx(list(wilson_interval(3, 4)))
+    # recognition: 0 + 1 + 1 + 2 wrong of 5 + 5 + 3 + 5 decisions
+    assert s["recognition_decision_error"]["rate"] == pytest.approx(4 / 18)
+    assert s["recognition_decision_error"]["ci95"] == pytest.approx(list(wilson_interval(4, 18)))
+    assert s["advice_decision_error"]["rate"] == pytest.approx(1 / 18)
+    # segments attempted: 5 + 5 + 3 + 5, one of them failed
+    assert s["segment_error"]["rate"] == pytest.approx(1 / 18)
+    assert s["segment_error"]["ci95"] == pytest.approx(list(wilson_interval(1, 18)))
+    _mean, lo, hi = mean_ci([1000.0, 1100.0, 900.0, 1200.0])
+    assert s["energy_j_per_mav"] == {"mean": pytest.approx(1050.0), "ci95": [lo, hi]}
+    assert s["energy_j_swarm"] == {"mean": 5000.0, "ci95": [5000.0, 5000.0]}
+    assert s["round_accuracy"] == {"mean": None, "ci95": [None, None]}
+    assert s["messages"] == {"sent": 800, "delivered": 793, "lost": 7}
+    assert s["decisions"] == 36
+    assert s["rounds"] is None
+    assert (s["splits"], s["mavs_lost"]) == (1, 5)
+
+
+def test_summary_theory_values():
+    s = summarize(hand_made(), SCEN)
+    pm, qm = p_major(5, 0.2), p_major(5, 0.1)
+    assert s["recognition_decision_error"]["theory"] == pytest.approx(pm, rel=1e-12)
+    assert s["advice_decision_error"]["theory"] == pytest.approx(qm, rel=1e-12)
+    assert s["segment_error"]["theory"] == pytest.approx(1 - (1 - pm) * (1 - qm), rel=1e-12)
+    assert s["mission_success"]["theory"] == pytest.approx(((1 - pm) * (1 - qm)) ** 5, rel=1e-12)
+
+
+def test_mission_theory_follows_each_replications_segments():
+    recs = [rec(0, segments=2, segments_correct=2), rec(1, segments=4, segments_correct=4)]
+    pm, qm = p_major(5, 0.2), p_major(5, 0.1)
+    expected = (((1 - pm) * (1 - qm)) ** 2 + ((1 - pm) * (1 - qm)) ** 4) / 2
+    assert summarize(recs, SCEN)["mission_success"]["theory"] == pytest.approx(expected)
+
+
+def test_summary_accepts_tables_and_dataframes():
+    recs = hand_made()
+    direct = summarize(recs, SCEN)
+    assert summarize(records_table(recs), SCEN) == direct
+    assert summarize(records_table(recs).to_pandas(), SCEN) == direct
+
+
+def test_summary_of_no_records():
+    s = summarize([], SCEN)
+    assert s["replications"] == 0
+    assert s["mission_success"]["rate"] is None
+    assert s["mission_success"]["ci95"] == [None, None]
+    assert s["decisions"] == 0
+
+
+@pytest.mark.parametrize(
+    ("key", "value"),
+    [
+        ("radio.model", "disk"),
+        ("radio.loss", 0.1),
+        ("faults.failure_rate_per_s", 0.001),
+        ("swarm.battery_j", 1e5),
+        ("errors.alternatives", "neighbours"),
+        ("decision.rule", "plurality"),
+        ("decision.on_error", "backtrack"),
+        ("decision.tie_break", "lowest_id"),
+        ("faults.blackouts", [{"start_s": 1.0, "end_s": 2.0}]),
+    ],
+)
+def test_theory_does_not_apply(key, value):
+    sc = replace_dotted(SCEN, {key: value})
+    assert theory_conditions(sc)
+    assert all(v is None for v in theory_for(sc).values())
+    s = summarize(hand_made(), sc)
+    for m in ("mission_success", "recognition_decision_error", "advice_decision_error",
+              "segment_error"):  # fmt: skip
+        assert s[m]["theory"] is None
+        assert s[m]["rate"] is not None
+
+
+def test_theory_applies_to_the_default_paper_scenario():
+    assert theory_conditions(SCEN) == []
+    t = theory_for(SCEN)
+    assert set(t) == set(METRICS)
+    assert t["mission_success"] == pytest.approx(
+        ((1 - p_major(5, 0.2)) * (1 - p_major(5, 0.1))) ** 5
+    )
+    assert t["energy_j_per_mav"] is None
+    assert t["round_accuracy"] is None
+    assert theory_for(SCEN, segments=2)["mission_success"] == pytest.approx(
+        ((1 - p_major(5, 0.2)) * (1 - p_major(5, 0.1))) ** 2
+    )
+
+
+def test_random_tie_makes_even_swarms_like_odd_ones():
+    sc = replace_dotted(SCEN, {"decision.tie_break": "random", "swarm.size": 4})
+    t = theory_for(sc)
+    assert t["recognition_decision_error"] == pytest.approx(p_major(3, 0.2), rel=1e-12)
+    opt = theory_for(replace_dotted(SCEN, {"swarm.size": 4}))
+    assert opt["recognition_decision_error"] == pytest.approx(p_major(4, 0.2), rel=1e-12)
+    assert opt["recognition_decision_error"] < t["recognition_decision_error"]
+
+
+def test_shared_advice_keeps_q():
+    sc = replace_dotted(SCEN, {"errors.advice_scope": "shared"})
+    t = theory_for(sc)
+    assert t["advice_decision_error"] == 0.1
+    assert t["recognition_decision_error"] == pytest.approx(p_major(5, 0.2))
+    assert t["mission_success"] == pytest.approx(((1 - p_major(5, 0.2)) * 0.9) ** 5)
+    assert summarize(hand_made(), sc)["advice_decision_error"]["theory"] == 0.1
+
+
+def test_java_model_summary():
+    sc = scenario_from_dict({"name": "j", "model": "mavsim-java"})
+    recs = [rec(i, rounds=100, rounds_correct=90 + i, round_accuracy=(90 + i) / 100)
+            for i in range(3)]  # fmt: skip
+    s = summarize(recs, sc)
+    assert s["model"] == "mavsim-java"
+    assert s["rounds"] == 300
+    assert s["round_accuracy"]["mean"] == pytest.approx(0.91)
+    _mean, lo, hi = mean_ci([0.90, 0.91, 0.92])
+    assert s["round_accuracy"]["ci95"] == pytest.approx([lo, hi])
+    assert s["mission_success"]["theory"] is None
+    assert "model is mavsim-java, not paper" in theory_conditions(sc)
+
+
+def test_summary_row_flattens_for_sweeps():
+    s = summarize(hand_made(), SCEN)
+    row = summary_row(s)
+    assert set(row) == {
+        f"{m}{suffix}" for m in METRICS for suffix in ("", "_lo", "_hi", "_theory")
+    }
+    assert row["mission_success"] == 0.75
+    assert row["mission_success_lo"] == s["mission_success"]["ci95"][0]
+    assert row["energy_j_per_mav"] == pytest.approx(1050.0)
+    assert math.isnan(row["energy_j_per_mav_theory"])
+    assert math.isnan(row["round_accuracy"])
