@@ -1,0 +1,1057 @@
+"""The vectorised ``fast`` engine (DESIGN.md 3.3, 3.4, 6).
+
+Many replications advance at once as numpy arrays, for the configurations that need no
+geometry:
+
+``paper`` model
+    ideal radio (no loss, no blackouts, no failures), ``on_error: abort``, majority or
+    plurality rule, binary or neighbour alternatives, every tie policy but
+    ``legacy_hash``, per-MAV or shared advice, no battery limit. Under ``abort`` only the
+    MAVs that keep to the plan matter: one group, whose size shrinks as MAVs decide
+    wrongly, so a replication's state is which of its MAVs are still on the plan. Each
+    of the ``2 k`` decisions is one vectorised step over all replications.
+``mavsim-java`` model
+    lockstep walks on the street graph: every round moves every unfinished replication
+    one edge; at landmarks the ``m`` votes of each replication are drawn and counted
+    with one ``bincount``. Next hops toward each target come from one Dijkstra tree per
+    target (never a V x V matrix) and are reused across replications.
+
+Randomness
+----------
+Every draw of replication ``r`` comes from ``Streams(seed, r)``: ``advice`` and
+``recognition`` blocks of uniforms (advice misreads and recognition slips), ``ties``
+for tie breaks and ``mission``/``landmarks`` for the plan, each drawn per replication
+in fixed-size blocks, so a replication's record never depends on which other
+replications share its batch. The engine reproduces the DES's distributions, not its
+draw-by-draw numbers (tested statistically in tests/validation/test_validation_fast.py).
+
+The fast engine does not record per-decision traces; :func:`fast_applicable` says so
+when ``trace`` is requested, so ``engine: auto`` then runs the DES.
+"""
+
+from __future__ import annotations
+
+import functools
+import itertools
+import math
+import time
+import weakref
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from mavsim.errors import EngineError, InputError
+from mavsim.sim.streams import Streams, plan_stream
+
+if TYPE_CHECKING:
+    from mavsim.physics.energy import PowerModel
+    from mavsim.scenario import Scenario
+    from mavsim.terrain import Terrain
+    from mavsim.terrain.landmarks import LandmarkGraph
+
+__all__ = [
+    "FAST_TIE_POLICIES",
+    "choose_values",
+    "fast_applicable",
+    "run_fast",
+    "vote_counts",
+]
+
+IntArray = NDArray[np.int64]
+FloatArray = NDArray[np.float64]
+BoolArray = NDArray[np.bool_]
+
+#: Tie policies the fast engine implements (``legacy_hash`` needs the DES).
+FAST_TIE_POLICIES: tuple[str, ...] = ("optimistic", "random", "lowest_id", "own")
+
+#: Landmark rounds of uniforms drawn per replication at a time (mavsim-java model).
+_JAVA_BLOCK = 64
+
+#: A mavsim-java walk that needs more rounds than this many times the tour's length in
+#: edges (plus a margin) is stopped and counted as a failed tour; a fair walk needs about
+#: one round per edge, so only a swarm that votes mostly wrong gets near it.
+_JAVA_ROUND_FACTOR = 50
+
+
+# ------------------------------------------------------------------ applicability
+def fast_applicable(scenario: Scenario, trace: bool = False) -> tuple[bool, str]:
+    """Whether the fast engine can simulate `scenario`, and why not.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    trace : bool
+        Per-decision records asked for (``--trace``): the fast engine does not make them.
+
+    Returns
+    -------
+    (bool, str)
+        ``(True, "")`` when it applies, else ``(False, reason)`` with a reason that names
+        the scenario keys at fault.
+    """
+    reasons: list[str] = []
+    if trace:
+        reasons.append("it does not record decisions (--trace)")
+    radio, faults = scenario.radio, scenario.faults
+    if radio.model != "ideal":
+        reasons.append(f"radio.model is {radio.model!r} (fast needs 'ideal')")
+    if radio.loss > 0:
+        reasons.append(f"radio.loss is {radio.loss:g} (fast needs 0)")
+    if faults.blackouts:
+        reasons.append("faults.blackouts are scheduled (fast needs none)")
+    if faults.failure_rate_per_s > 0:
+        reasons.append(
+            f"faults.failure_rate_per_s is {faults.failure_rate_per_s:g} (fast needs 0)"
+        )
+    if scenario.swarm.battery_j is not None:
+        reasons.append("swarm.battery_j is set (fast needs no battery limit)")
+    dec = scenario.decision
+    if dec.tie_break not in FAST_TIE_POLICIES:
+        reasons.append(
+            f"decision.tie_break is {dec.tie_break!r} (fast implements "
+            + ", ".join(FAST_TIE_POLICIES)
+            + ")"
+        )
+    if scenario.model == "paper":
+        if dec.on_error != "abort":
+            reasons.append(f"decision.on_error is {dec.on_error!r} (fast needs 'abort')")
+        if scenario.mission.kind not in ("path", "explicit"):
+            reasons.append(
+                f"mission.kind is {scenario.mission.kind!r} (fast flies 'path' or 'explicit' "
+                "plans in the paper model)"
+            )
+    elif scenario.model == "mavsim-java":
+        if dec.rule != "plurality":
+            reasons.append(
+                f"decision.rule is {dec.rule!r} (the mavsim-java model votes by plurality)"
+            )
+        if dec.tie_break == "own":
+            reasons.append("decision.tie_break is 'own' (a mavsim-java swarm never splits)")
+        if scenario.mission.kind != "tour":
+            reasons.append(f"mission.kind is {scenario.mission.kind!r} (fast needs 'tour')")
+    else:
+        reasons.append(f"model {scenario.model!r} is not known to the fast engine")
+    if reasons:
+        return False, "the fast engine cannot run this scenario: " + "; ".join(reasons)
+    return True, ""
+
+
+# ------------------------------------------------------------------- vote kernels
+def vote_counts(values: IntArray, n_values: int, mask: BoolArray | None = None) -> IntArray:
+    """Count the votes of every row.
+
+    Parameters
+    ----------
+    values : ndarray of int, shape (G, m)
+        Vote of MAV j of group g, in ``[0, n_values)``.
+    n_values : int
+        Number of distinct values.
+    mask : ndarray of bool, shape (G, m), optional
+        Which entries vote (MAVs outside the group do not).
+
+    Returns
+    -------
+    ndarray of int, shape (G, n_values)
+        ``counts[g, v]`` = number of voting MAVs of group g that voted ``v``.
+    """
+    g = values.shape[0]
+    flat = values + (np.arange(g, dtype=np.int64) * n_values)[:, None]
+    if mask is None:
+        counts = np.bincount(flat.ravel(), minlength=g * n_values)
+    else:
+        counts = np.bincount(flat[mask], minlength=g * n_values)
+    return counts.reshape(g, n_values)
+
+
+def _kth_true(mask: BoolArray, k: IntArray) -> IntArray:
+    """Column of the ``k[g]``-th (0-based) True of each row of `mask`."""
+    csum = np.cumsum(mask, axis=1)
+    return np.argmax(mask & (csum == (k + 1)[:, None]), axis=1).astype(np.int64)
+
+
+def choose_values(
+    counts: IntArray,
+    threshold: IntArray | None,
+    tie: str,
+    tie_draw: Callable[[IntArray], FloatArray],
+    correct: IntArray,
+    order: IntArray | None = None,
+) -> IntArray:
+    """The value each group adopts (Algorithms 1-2 and the tie policies), or -1.
+
+    Parameters
+    ----------
+    counts : ndarray of int, shape (G, D)
+        Votes per value (from :func:`vote_counts`).
+    threshold : ndarray of int, shape (G,), or None
+        Majority rule: a value needs at least this many votes (``ceil(m/2)``). ``None``:
+        plurality rule (the most voted value wins).
+    tie : {"optimistic", "random", "lowest_id", "own"}
+        Several values qualify (majority: two values with ``m/2`` votes each;
+        plurality: equal top counts): the correct value if it is among them, else a
+        uniform pick (``optimistic``); a uniform pick (``random``, a shared fair draw);
+        the value of lowest id (``lowest_id``, see `order`); nobody adopts (``own``: -1).
+    tie_draw : callable
+        ``tie_draw(rows)`` returns one uniform in [0, 1) for each tied group ``rows``
+        (indices into `counts`); called only when a uniform pick is needed, so a
+        replication's tie stream advances only at its own ties.
+    correct : ndarray of int, shape (G,)
+        The correct value of each group (for ``optimistic``).
+    order : ndarray of int, shape (G, D), optional
+        Rank of each value's id (``lowest_id``); default: the value itself.
+
+    Returns
+    -------
+    ndarray of int, shape (G,)
+        The adopted value, or -1 where every MAV follows its own reading (majority rule
+        without a qualifying value, or an ``own`` tie).
+    """
+    if threshold is None:
+        top = counts.max(axis=1)
+        qualify = (counts == top[:, None]) & (top[:, None] > 0)
+    else:
+        qualify = (counts >= threshold[:, None]) & (counts > 0)
+    n_q = qualify.sum(axis=1)
+    chosen = np.where(n_q >= 1, np.argmax(qualify, axis=1), -1).astype(np.int64)
+    ti = np.flatnonzero(n_q >= 2)
+    if ti.size == 0:
+        return chosen
+    q_t = qualify[ti]
+    if tie == "own":
+        chosen[ti] = -1
+    elif tie == "lowest_id":
+        rank = (
+            np.broadcast_to(np.arange(counts.shape[1]), q_t.shape) if order is None else order[ti]
+        )
+        chosen[ti] = np.argmin(np.where(q_t, rank, np.iinfo(np.int64).max), axis=1)
+    elif tie in ("random", "optimistic"):
+        c = correct[ti]
+        has_correct = q_t[np.arange(ti.size), c]
+        pick = c.copy()
+        need = np.flatnonzero(~has_correct) if tie == "optimistic" else np.arange(ti.size)
+        if need.size:
+            u = np.asarray(tie_draw(ti[need]), dtype=np.float64)
+            n_tied = n_q[ti[need]]
+            k = np.minimum((u * n_tied).astype(np.int64), n_tied - 1)
+            pick[need] = _kth_true(q_t[need], k)
+        chosen[ti] = pick
+    else:
+        raise EngineError(f"the fast engine has no tie policy {tie!r}")
+    return chosen
+
+
+def _wrong_value(u: FloatArray, prob: float, n_alt: IntArray) -> IntArray:
+    """Map a uniform below `prob` to one of `n_alt` wrong values ``1..n_alt``.
+
+    ``u / prob`` is uniform on [0, 1) given ``u < prob``, so one uniform decides both
+    whether a reading is wrong and which wrong value it takes.
+    """
+    frac = u / prob if prob > 0 else np.zeros_like(u)
+    return 1 + np.minimum((frac * n_alt).astype(np.int64), np.maximum(n_alt - 1, 0))
+
+
+# --------------------------------------------------------------- shared structures
+@dataclass
+class _RunContext:
+    """What the fast engine takes from a prepared scenario."""
+
+    terrain: Terrain
+    lgraph: LandmarkGraph | None
+    power: PowerModel
+
+
+def _context(prepared: Any, scenario: Scenario) -> _RunContext:
+    """Terrain, landmark graph and power model, from `prepared` or built here."""
+    from mavsim.physics.energy import get_power_model
+
+    terrain = getattr(prepared, "terrain", None)
+    if terrain is None:
+        from mavsim.terrain import load_terrain
+
+        terrain = load_terrain(scenario.terrain)
+    lgraph = None
+    for name in ("lgraph", "landmark_graph"):
+        lgraph = getattr(prepared, name, None)
+        if lgraph is not None:
+            break
+    power = getattr(prepared, "power", None) or getattr(prepared, "power_model", None)
+    if power is None:
+        power = get_power_model(scenario.energy.model)
+    return _RunContext(terrain=terrain, lgraph=lgraph, power=power)
+
+
+def _fixed_lgraph(ctx: _RunContext, scenario: Scenario) -> LandmarkGraph:
+    """The landmark graph shared by all replications (landmarks not per replication)."""
+    if ctx.lgraph is not None:
+        return ctx.lgraph
+    from mavsim.terrain.landmarks import build_landmark_graph, select_landmarks
+
+    rng = plan_stream(scenario.run.seed, "landmarks")
+    marks = select_landmarks(ctx.terrain, scenario.landmarks, rng)
+    ctx.lgraph = build_landmark_graph(ctx.terrain, marks, scenario.mission.flight)
+    return ctx.lgraph
+
+
+def _landmarks_per_replication(scenario: Scenario) -> bool:
+    spec = scenario.landmarks
+    return spec.select == "random" and spec.per_replication
+
+
+def _base_record(rep: int, scenario: Scenario) -> dict[str, Any]:
+    return {
+        "replication": int(rep),
+        "seed": int(scenario.run.seed),
+        "swarm_size": int(scenario.swarm.size),
+        "messages_lost": 0,
+        "mavs_failed": 0,
+        "mavs_battery_out": 0,
+        "engine": "fast",
+    }
+
+
+# ----------------------------------------------------------- street graph (java)
+@dataclass(eq=False)
+class _StreetTables:
+    """The street graph as CSR arrays, nodes in sorted-id order."""
+
+    nodes: tuple[str, ...]
+    index: dict[str, int]
+    indptr: IntArray
+    indices: IntArray
+    length_m: FloatArray
+    degree: IntArray
+    keys: IntArray  # row * V + column of every CSR entry, sorted
+    _nhl: dict[int, NDArray[np.int16]]
+
+    @classmethod
+    def build(cls, terrain: Terrain) -> _StreetTables:
+        import networkx as nx
+
+        nodes = tuple(sorted(terrain.graph.nodes))
+        mat = nx.to_scipy_sparse_array(
+            terrain.graph, nodelist=list(nodes), weight="length_m", format="csr"
+        )
+        mat.sort_indices()
+        indptr = mat.indptr.astype(np.int64)
+        indices = mat.indices.astype(np.int64)
+        v = len(nodes)
+        rows = np.repeat(np.arange(v, dtype=np.int64), np.diff(indptr))
+        return cls(
+            nodes=nodes,
+            index={n: i for i, n in enumerate(nodes)},
+            indptr=indptr,
+            indices=indices,
+            length_m=np.asarray(mat.data, dtype=np.float64),
+            degree=np.diff(indptr),
+            keys=rows * v + indices,
+            _nhl={},
+        )
+
+    def next_hop_local(self, targets: IntArray) -> NDArray[np.int16]:
+        """Rows: for each target, the local index (in v's neighbour list) of v's next hop.
+
+        One Dijkstra tree per target: the predecessor of v in the tree rooted at t is a
+        next hop from v on a shortest path to t (undirected graph). Rows are cached per
+        target across calls and replications; -1 at the target itself.
+        """
+        from scipy.sparse import csr_array
+        from scipy.sparse.csgraph import dijkstra
+
+        missing = [int(t) for t in np.unique(targets) if int(t) not in self._nhl]
+        if missing:
+            v = len(self.nodes)
+            mat = csr_array((self.length_m, self.indices, self.indptr), shape=(v, v))
+            _, pred = dijkstra(mat, directed=False, indices=missing, return_predecessors=True)
+            cols = np.arange(v, dtype=np.int64)
+            for t, row in zip(missing, pred, strict=True):
+                row = row.astype(np.int64)
+                local = np.full(v, -1, dtype=np.int16)
+                ok = row >= 0
+                pos = np.searchsorted(self.keys, cols[ok] * v + row[ok])
+                local[ok] = (pos - self.indptr[cols[ok]]).astype(np.int16)
+                self._nhl[t] = local
+        return np.stack([self._nhl[int(t)] for t in targets])
+
+
+_STREET_CACHE: weakref.WeakKeyDictionary[Any, _StreetTables] = weakref.WeakKeyDictionary()
+
+
+def _street_tables(terrain: Terrain) -> _StreetTables:
+    """CSR tables of the terrain's street graph, cached per graph object."""
+    key = terrain.graph
+    tables = _STREET_CACHE.get(key)
+    if tables is None:
+        tables = _StreetTables.build(terrain)
+        _STREET_CACHE[key] = tables
+    return tables
+
+
+# --------------------------------------------------------------- java: the walk
+@dataclass
+class _JavaOutcome:
+    rounds: IntArray
+    rounds_correct: IntArray
+    landmark_rounds: IntArray
+    landmark_wrong: IntArray
+    advice_wrong: IntArray
+    recognition_wrong: IntArray
+    readings: IntArray
+    distance_m: FloatArray
+    legs_done: IntArray
+    legs_correct: IntArray
+    finished: BoolArray
+    steps: int
+
+
+class _BlockDraws:
+    """Per-replication uniforms drawn in fixed blocks from that replication's stream."""
+
+    def __init__(self, gens: list[np.random.Generator], shape: tuple[int, ...], block: int):
+        self.gens = gens
+        self.shape = shape
+        self.block = block
+        self.buf = np.empty((len(gens), block, *shape), dtype=np.float64)
+        self.ptr = np.full(len(gens), block, dtype=np.int64)
+
+    def take(self, rows: IntArray) -> FloatArray:
+        """The next draw of each replication in `rows` (each row at most once)."""
+        empty = rows[self.ptr[rows] >= self.block]
+        for r in empty.tolist():
+            self.buf[r] = self.gens[r].random((self.block, *self.shape))
+            self.ptr[r] = 0
+        out = self.buf[rows, self.ptr[rows]]
+        self.ptr[rows] += 1
+        return out
+
+
+def _take_rows(draws: _BlockDraws, reps: IntArray, rows: IntArray) -> FloatArray:
+    return draws.take(reps[rows])
+
+
+def _java_walk(
+    st: _StreetTables,
+    tours: IntArray,
+    is_landmark: BoolArray,
+    m: int,
+    p: float,
+    q: float,
+    tie: str,
+    streams: list[Streams],
+) -> _JavaOutcome:
+    """Lockstep walks of ``R`` swarms along their tours (DESIGN.md 3.4).
+
+    Parameters
+    ----------
+    st : _StreetTables
+    tours : ndarray of int, shape (R, n)
+        Node indices of each replication's tour; the swarm starts at ``tours[r, 0]``.
+    is_landmark : ndarray of bool, shape (R, V)
+        The landmarks of each replication.
+    m, p, q, tie
+        Swarm size, recognition and advice error, tie policy.
+    streams : list of Streams
+        One per replication.
+    """
+    n_rep, n_stop = tours.shape
+    targets = np.unique(tours[:, 1:])
+    row_of = np.full(len(st.nodes), -1, dtype=np.int64)
+    row_of[targets] = np.arange(targets.size)
+    nhl_table = st.next_hop_local(targets)  # (T, V) int16
+    d_max = int(st.degree.max())
+    adv = _BlockDraws([s.get("advice") for s in streams], (m,), _JAVA_BLOCK)
+    rec = _BlockDraws([s.get("recognition") for s in streams], (m,), _JAVA_BLOCK)
+    ties = _BlockDraws([s.get("ties") for s in streams], (), _JAVA_BLOCK)
+
+    cur = tours[:, 0].copy()
+    stop = np.ones(n_rep, dtype=np.int64)
+    tgt = tours[:, 1].copy()
+    zeros_i = np.zeros(n_rep, dtype=np.int64)
+    rounds, rounds_ok = zeros_i.copy(), zeros_i.copy()
+    lm_rounds, lm_wrong = zeros_i.copy(), zeros_i.copy()
+    adv_wrong, rec_wrong, readings = zeros_i.copy(), zeros_i.copy(), zeros_i.copy()
+    legs_ok = zeros_i.copy()
+    leg_clean = np.ones(n_rep, dtype=bool)
+    dist = np.zeros(n_rep, dtype=np.float64)
+    finished = np.zeros(n_rep, dtype=bool)
+    # cap: generous multiple of the tour's length in edges (hop count of the legs)
+    active = np.arange(n_rep, dtype=np.int64)
+    cap = _JAVA_ROUND_FACTOR * (n_stop + 10) * max(1, int(np.sqrt(len(st.nodes))))
+    steps = 0
+    while active.size and steps < cap:
+        steps += 1
+        c = cur[active]
+        t = tgt[active]
+        nh = nhl_table[row_of[t], c].astype(np.int64)
+        move = nh.copy()
+        lmk = is_landmark[active, c]
+        li = np.flatnonzero(lmk)
+        if li.size:
+            reps = active[li]
+            cv = c[li]
+            nhl = nh[li]
+            dm1 = (st.degree[cv] - 1)[:, None]
+            u_adv = adv.take(reps)
+            u_rec = rec.take(reps)
+            # advice: wrong w.p. q (if there is another neighbour), then uniform other
+            a_wrong = (u_adv < q) & (dm1 > 0)
+            j = _wrong_value(u_adv, q, np.broadcast_to(dm1, u_adv.shape)) - 1
+            advised = np.where(a_wrong, j + (j >= nhl[:, None]), nhl[:, None])
+            # recognition: deviates w.p. p to a uniform neighbour other than the advised
+            r_wrong = (u_rec < p) & (dm1 > 0)
+            j2 = _wrong_value(u_rec, p, np.broadcast_to(dm1, u_rec.shape)) - 1
+            vote = np.where(r_wrong, j2 + (j2 >= advised), advised)
+            counts = vote_counts(vote, d_max)
+            chosen = choose_values(
+                counts, None, tie, functools.partial(_take_rows, ties, reps), nhl
+            )
+            move[li] = chosen
+            ok = chosen == nhl
+            lm_rounds[reps] += 1  # reps are distinct
+            lm_wrong[reps] += ~ok
+            adv_wrong[reps] += a_wrong.sum(axis=1)
+            rec_wrong[reps] += r_wrong.sum(axis=1)
+            readings[reps] += m
+            leg_clean[reps] &= ok
+        edge = st.indptr[c] + move
+        nxt = st.indices[edge]
+        dist[active] += st.length_m[edge]
+        rounds[active] += 1
+        rounds_ok[active] += move == nh
+        cur[active] = nxt
+        arrived = nxt == t
+        if arrived.any():
+            ar = active[arrived]
+            legs_ok[ar] += leg_clean[ar]
+            leg_clean[ar] = True
+            stop[ar] += 1
+            done = stop[ar] >= n_stop
+            finished[ar[done]] = True
+            going = ar[~done]
+            tgt[going] = tours[going, stop[going]]
+            active = active[~finished[active]]
+    return _JavaOutcome(
+        rounds=rounds,
+        rounds_correct=rounds_ok,
+        landmark_rounds=lm_rounds,
+        landmark_wrong=lm_wrong,
+        advice_wrong=adv_wrong,
+        recognition_wrong=rec_wrong,
+        readings=readings,
+        distance_m=dist,
+        legs_done=stop - 1,
+        legs_correct=legs_ok,
+        finished=finished,
+        steps=steps,
+    )
+
+
+def _java_tours(
+    ctx: _RunContext, scenario: Scenario, st: _StreetTables, streams: list[Streams]
+) -> tuple[IntArray, BoolArray]:
+    """Each replication's tour (node indices) and landmark mask, as the DES draws them.
+
+    The tour is ``mission.segments`` landmarks (all when null) in the order of
+    ``rng.permutation`` of the sorted landmark list, from the ``mission`` stream (or the
+    shared plan stream when ``mission.per_replication`` is false): the same draw as
+    :func:`mavsim.mission.make_mission`. Random landmark sets drawn per replication use
+    :func:`mavsim.terrain.landmarks.select_landmarks` with the ``landmarks`` stream; a
+    connected street graph keeps every landmark in the landmark graph, so no landmark
+    graph is built for them.
+    """
+    from mavsim.terrain.landmarks import select_landmarks
+
+    n_rep = len(streams)
+    v = len(st.nodes)
+    per_rep_marks = _landmarks_per_replication(scenario)
+    fixed: tuple[str, ...] = ()
+    if not per_rep_marks:
+        fixed = _fixed_lgraph(ctx, scenario).landmarks
+    spec = scenario.mission
+    tours: list[IntArray] = []
+    masks = np.zeros((n_rep, v), dtype=bool)
+    shared_order: IntArray | None = None
+    for i, s in enumerate(streams):
+        marks = (
+            select_landmarks(ctx.terrain, scenario.landmarks, s.get("landmarks"))
+            if per_rep_marks
+            else fixed
+        )
+        idx = np.fromiter((st.index[n] for n in marks), dtype=np.int64, count=len(marks))
+        masks[i, idx] = True
+        count = len(marks) if spec.segments is None else int(spec.segments)
+        if count < 2 or count > len(marks):
+            raise InputError(
+                f"mission.segments: a tour visits between 2 and {len(marks)} landmarks on "
+                f"this terrain; got {count}"
+            )
+        if spec.per_replication:
+            picks = s.get("mission").permutation(len(marks))[:count]
+        else:
+            if shared_order is None:
+                shared_order = plan_stream(s.seed, "mission").permutation(len(marks))[:count]
+            picks = shared_order
+        tours.append(idx[picks])
+    return np.stack(tours), masks
+
+
+def _run_java(ctx: _RunContext, scenario: Scenario, reps: Sequence[int]) -> list[Any]:
+    from mavsim.records import ReplicationRecord
+
+    st = _street_tables(ctx.terrain)
+    streams = [Streams(scenario.run.seed, int(r)) for r in reps]
+    tours, masks = _java_tours(ctx, scenario, st, streams)
+    m = int(scenario.swarm.size)
+    err = scenario.errors
+    out = _java_walk(
+        st,
+        tours,
+        masks,
+        m,
+        float(err.recognition),
+        float(err.advice),
+        scenario.decision.tie_break,
+        streams,
+    )
+    speed = float(scenario.swarm.speed_mps)
+    window = float(scenario.radio.vote_window_s)
+    energy_flight = np.asarray(ctx.power.flight_energy_j(out.distance_m, speed))
+    hover = float(ctx.power.hover_power_w) * window * out.landmark_rounds
+    per_mav = energy_flight + hover
+    flight_time = out.distance_m / speed + window * out.landmark_rounds
+    records = []
+    for i, r in enumerate(reps):
+        ok = bool(out.finished[i])
+        n_lm = int(out.landmark_rounds[i])
+        rounds = int(out.rounds[i])
+        rec = _base_record(int(r), scenario)
+        rec.update(
+            segments=int(tours.shape[1] - 1),
+            segments_correct=int(out.legs_correct[i]),
+            success_all=ok,
+            success_any=ok,
+            success_majority=ok,
+            recognition_decisions=n_lm,
+            recognition_wrong=int(out.landmark_wrong[i]),
+            advice_decisions=n_lm,
+            advice_wrong=int(out.landmark_wrong[i]),
+            recognition_readings=int(out.readings[i]),
+            recognition_readings_wrong=int(out.recognition_wrong[i]),
+            advice_readings=int(out.readings[i]),
+            advice_readings_wrong=int(out.advice_wrong[i]),
+            rounds=rounds,
+            rounds_correct=int(out.rounds_correct[i]),
+            round_accuracy=float(out.rounds_correct[i] / rounds) if rounds else math.nan,
+            energy_j_per_mav=float(per_mav[i]),
+            energy_j_swarm=float(per_mav[i] * m),
+            distance_m=float(out.distance_m[i]),
+            flight_time_s=float(flight_time[i]),
+            messages_sent=n_lm * m,
+            messages_delivered=n_lm * m * (m - 1),
+            splits=0,
+            mavs_lost=0 if ok else m,
+            events=rounds,
+        )
+        records.append(ReplicationRecord(**rec))
+    return records
+
+
+# ------------------------------------------------------------------- paper: plans
+@dataclass(frozen=True)
+class _Plan:
+    """One flight plan as the arrays the paper kernel reads (k segments).
+
+    ``adv_values[i]`` lists the advice values at waypoint i (the correct next landmark
+    first, then the wrong options); ``rec_values[i]`` the recognition values on arrival
+    at waypoint i+1 (the true landmark first, then the confusable ones).
+    """
+
+    waypoints: tuple[str, ...]
+    leg_m: FloatArray
+    adv_values: tuple[tuple[str, ...], ...]
+    rec_values: tuple[tuple[str, ...], ...]
+
+
+def _make_plan(lgraph: LandmarkGraph, waypoints: Sequence[str], alternatives: str) -> _Plan:
+    legs = np.array(
+        [lgraph.length_m(a, b) for a, b in itertools.pairwise(waypoints)], dtype=np.float64
+    )
+    adv: list[tuple[str, ...]] = []
+    rec: list[tuple[str, ...]] = []
+    for a, b in itertools.pairwise(waypoints):
+        wrong_a = [c for c in lgraph.candidates(a) if c != b]
+        wrong_b = [c for c in lgraph.candidates(b) if c != b]
+        if alternatives == "binary":
+            # the single wrong option: the first other candidate (theory is exact)
+            wrong_a, wrong_b = wrong_a[:1] or ["<wrong>"], wrong_b[:1] or ["<wrong>"]
+        adv.append((b, *wrong_a))
+        rec.append((b, *wrong_b))
+    return _Plan(tuple(waypoints), legs, tuple(adv), tuple(rec))
+
+
+@dataclass(eq=False)
+class _PathSampler:
+    """Draws k-hop path plans with the distribution of :func:`mavsim.mission.make_mission`.
+
+    ``make_mission`` takes sources in a random order and keeps the first with a
+    landmark exactly k hops away: a uniform source among those that have one; then a
+    uniform target among them; then the least-length k-hop path (ties: the
+    lexicographically smallest prefix, layer by layer). The sampler draws the same
+    source and target distribution with two integers from the ``mission`` stream and
+    caches each source's layered least-length paths, so a plan costs microseconds.
+    """
+
+    lgraph: LandmarkGraph
+    k: int
+    alternatives: str
+    sources: tuple[int, ...]
+    targets: dict[int, IntArray]
+    hops: FloatArray
+    index: dict[str, int]
+    _plans: dict[tuple[int, int], _Plan]
+
+    @classmethod
+    def build(cls, lgraph: LandmarkGraph, k: int, alternatives: str) -> _PathSampler:
+        marks = lgraph.landmarks
+        hops = np.asarray(lgraph.hop_distances(list(marks)), dtype=np.float64)
+        targets = {i: np.flatnonzero(hops[i] == k) for i in range(len(marks))}
+        sources = tuple(i for i in range(len(marks)) if targets[i].size)
+        if not sources:
+            finite = hops[np.isfinite(hops)]
+            raise InputError(
+                f"mission.segments: {k} segments asked, but the landmark graph allows at "
+                f"most {int(finite.max()) if finite.size else 0} (its diameter in hops, "
+                f"{len(marks)} landmarks); lower mission.segments or choose more landmarks"
+            )
+        index = {n: i for i, n in enumerate(marks)}
+        return cls(lgraph, k, alternatives, sources, targets, hops, index, {})
+
+    def _paths_from(self, s: int) -> None:
+        marks = self.lgraph.landmarks
+        g = self.lgraph.graph
+        row = self.hops[s]
+        best: dict[str, tuple[float, tuple[str, ...]]] = {marks[s]: (0.0, (marks[s],))}
+        for level in range(1, self.k + 1):
+            for j in np.flatnonzero(row == level):
+                v = marks[int(j)]
+                options = [
+                    (best[u][0] + float(g.edges[u, v]["length_m"]), (*best[u][1], v))
+                    for u in g.adj[v]
+                    if u in best and row[self.index[u]] == level - 1
+                ]
+                if options:
+                    best[v] = min(options)
+        for t in self.targets[s]:
+            self._plans[(s, int(t))] = _make_plan(
+                self.lgraph, best[marks[int(t)]][1], self.alternatives
+            )
+
+    def draw(self, rng: np.random.Generator) -> _Plan:
+        s = self.sources[int(rng.integers(len(self.sources)))]
+        cand = self.targets[s]
+        t = int(cand[int(rng.integers(cand.size))])
+        if (s, t) not in self._plans:
+            self._paths_from(s)
+        return self._plans[(s, t)]
+
+
+_SAMPLERS: weakref.WeakKeyDictionary[Any, dict[tuple[int, str], _PathSampler]] = (
+    weakref.WeakKeyDictionary()
+)
+
+#: Above this many landmarks the all-pairs hop matrix is not worth it; plans then come
+#: from :func:`mavsim.mission.make_mission` one by one.
+_SAMPLER_MAX_LANDMARKS = 2500
+
+
+def _paper_plans(ctx: _RunContext, scenario: Scenario, streams: list[Streams]) -> list[_Plan]:
+    """The flight plan of each replication."""
+    from mavsim.mission import make_mission
+
+    spec = scenario.mission
+    alt = scenario.errors.alternatives
+    if _landmarks_per_replication(scenario):
+        from mavsim.terrain.landmarks import build_landmark_graph, select_landmarks
+
+        plans = []
+        for s in streams:
+            marks = select_landmarks(ctx.terrain, scenario.landmarks, s.get("landmarks"))
+            lg = build_landmark_graph(ctx.terrain, marks, spec.flight)
+            mission = make_mission(ctx.terrain, lg, spec, s.get("mission"))
+            plans.append(_make_plan(lg, mission.waypoints, alt))
+        return plans
+    lgraph = _fixed_lgraph(ctx, scenario)
+    if spec.kind != "path" or not spec.per_replication:
+        rng = plan_stream(scenario.run.seed, "mission")
+        mission = make_mission(ctx.terrain, lgraph, spec, rng)
+        plan = _make_plan(lgraph, mission.waypoints, alt)
+        return [plan] * len(streams)
+    if len(lgraph.landmarks) > _SAMPLER_MAX_LANDMARKS:
+        return [
+            _make_plan(
+                lgraph, make_mission(ctx.terrain, lgraph, spec, s.get("mission")).waypoints, alt
+            )
+            for s in streams
+        ]
+    per_graph = _SAMPLERS.setdefault(lgraph, {})
+    key = (int(spec.segments or 0), alt)
+    sampler = per_graph.get(key)
+    if sampler is None:
+        sampler = _PathSampler.build(lgraph, key[0], alt)
+        per_graph[key] = sampler
+    return [sampler.draw(s.get("mission")) for s in streams]
+
+
+# ------------------------------------------------------------------- paper: kernel
+@dataclass
+class _PaperOutcome:
+    on_plan: IntArray
+    segments_correct: IntArray
+    decisions: dict[str, IntArray]
+    wrong: dict[str, IntArray]
+    readings: dict[str, IntArray]
+    readings_wrong: dict[str, IntArray]
+    messages_sent: IntArray
+    messages_delivered: IntArray
+    splits: IntArray
+    energy_j_swarm: FloatArray
+    distance_m_total: FloatArray
+    flight_time_s: FloatArray
+    steps: IntArray
+
+
+def _value_ranks(values: Sequence[tuple[str, ...]], width: int) -> IntArray:
+    """Rank of each value's id among the values of its decision point (``lowest_id``)."""
+    out = np.full((len(values), width), width, dtype=np.int64)
+    for i, vals in enumerate(values):
+        order = sorted(range(len(vals)), key=lambda j: vals[j])
+        out[i, order] = np.arange(len(vals))
+    return out
+
+
+def _paper_kernel(
+    plans: list[_Plan], scenario: Scenario, streams: list[Streams], power: PowerModel
+) -> _PaperOutcome:
+    """All replications of the paper model with abort, one decision at a time."""
+    n_rep = len(plans)
+    m = int(scenario.swarm.size)
+    k = len(plans[0].leg_m)
+    if any(len(p.leg_m) != k for p in plans):
+        raise EngineError("the fast engine needs plans of equal length in one batch")
+    err, dec = scenario.errors, scenario.decision
+    p, q = float(err.recognition), float(err.advice)
+    shared = err.advice_scope == "shared"
+    speed = float(scenario.swarm.speed_mps)
+    window = float(scenario.radio.vote_window_s)
+    hover_j = float(power.hover_power_w) * window
+    legs = np.stack([pl.leg_m for pl in plans])  # (R, k)
+    leg_j = np.asarray(power.flight_energy_j(legs, speed))
+    n_adv = np.array([[len(v) - 1 for v in pl.adv_values] for pl in plans], dtype=np.int64)
+    n_rec = np.array([[len(v) - 1 for v in pl.rec_values] for pl in plans], dtype=np.int64)
+    width = int(max(n_adv.max(), n_rec.max())) + 1
+    ranks: dict[str, IntArray] = {}
+    if dec.tie_break == "lowest_id":
+        ranks["advice"] = np.stack([_value_ranks(pl.adv_values, width) for pl in plans])
+        ranks["recognition"] = np.stack([_value_ranks(pl.rec_values, width) for pl in plans])
+    # every uniform of a replication, drawn in one block from its own streams
+    u_adv = np.stack([s.get("advice").random((k, 1 if shared else m)) for s in streams])
+    u_rec = np.stack([s.get("recognition").random((k, m)) for s in streams])
+
+    def tie_draw(rows: IntArray, live: IntArray) -> FloatArray:
+        return np.array([streams[int(r)].get("ties").random() for r in live[rows]])
+
+    half_m = (m + 1) // 2
+    on = np.ones((n_rep, m), dtype=bool)
+    zeros = np.zeros(n_rep, dtype=np.int64)
+    decisions = {"advice": zeros.copy(), "recognition": zeros.copy()}
+    wrong = {"advice": zeros.copy(), "recognition": zeros.copy()}
+    readings = {"advice": zeros.copy(), "recognition": zeros.copy()}
+    readings_wrong = {"advice": zeros.copy(), "recognition": zeros.copy()}
+    sent, delivered, splits, seg_ok, steps = (zeros.copy() for _ in range(5))
+    clean = np.ones(n_rep, dtype=bool)  # the plan's group has decided right so far
+    e_on = np.zeros(n_rep)  # energy of one MAV still on the plan
+    d_on = np.zeros(n_rep)
+    t_on = np.zeros(n_rep)
+    e_lost = np.zeros(n_rep)  # summed over the MAVs already lost
+    d_lost = np.zeros(n_rep)
+
+    def decide(kind: str, i: int, u: FloatArray, prob: float, n_alt: IntArray) -> None:
+        n = on.sum(axis=1)
+        live = np.flatnonzero(n > 0)
+        if live.size == 0:
+            return
+        o = on[live]
+        nl = n[live]
+        na = n_alt[live]
+        uu = u[live]
+        wrong_read = (uu < prob) & (na > 0)[:, None]
+        alt = _wrong_value(uu, prob, np.broadcast_to(na[:, None], uu.shape))
+        value = np.where(wrong_read, alt, 0)
+        if value.shape[1] == 1:  # shared advice: one reading for everyone
+            wrong_read = np.broadcast_to(wrong_read, o.shape)
+            value = np.broadcast_to(value, o.shape)
+        counts = vote_counts(value, width, o)
+        if dec.rule == "majority":
+            thr = np.full(live.size, half_m) if dec.quorum == "planned" else (nl + 1) // 2
+        else:
+            thr = None
+        order = ranks[kind][live, i] if kind in ranks else None
+        chosen = choose_values(
+            counts,
+            thr,
+            dec.tie_break,
+            lambda rows: tie_draw(rows, live),
+            np.zeros(live.size, np.int64),
+            order,
+        )
+        adopt = chosen >= 0
+        stay = o & np.where(adopt[:, None], (chosen == 0)[:, None], value == 0)
+        n_new = stay.sum(axis=1)
+        lost = nl - n_new
+        # a split: MAVs that follow their own, differing readings part ways
+        differ = np.where(o, value, -1).max(axis=1) != np.where(o, value, width).min(axis=1)
+        splits[live] += (~adopt) & differ
+        is_wrong = n_new < (nl + 1) // 2
+        decisions[kind][live] += 1
+        wrong[kind][live] += is_wrong
+        readings[kind][live] += nl
+        readings_wrong[kind][live] += (wrong_read & o).sum(axis=1)
+        sent[live] += nl
+        delivered[live] += nl * (nl - 1)
+        steps[live] += 1
+        # the vote window is hovered by every MAV of the group; the lost ones stop here
+        e_on[live] += hover_j
+        t_on[live] += window
+        e_lost[live] += lost * e_on[live]
+        d_lost[live] += lost * d_on[live]
+        clean[live] &= ~is_wrong
+        on[live] = stay
+
+    for i in range(k):
+        decide("advice", i, u_adv[:, i, :], q, n_adv[:, i])
+        flying = on.any(axis=1)
+        e_on[flying] += leg_j[flying, i]
+        d_on[flying] += legs[flying, i]
+        t_on[flying] += legs[flying, i] / speed
+        decide("recognition", i, u_rec[:, i, :], p, n_rec[:, i])
+        alive = on.any(axis=1)
+        seg_ok += alive & clean
+    n_final = on.sum(axis=1)
+    return _PaperOutcome(
+        on_plan=n_final,
+        segments_correct=seg_ok,
+        decisions=decisions,
+        wrong=wrong,
+        readings=readings,
+        readings_wrong=readings_wrong,
+        messages_sent=sent,
+        messages_delivered=delivered,
+        splits=splits,
+        energy_j_swarm=e_lost + n_final * e_on,
+        distance_m_total=d_lost + n_final * d_on,
+        flight_time_s=t_on,
+        steps=steps,
+    )
+
+
+def _run_paper(ctx: _RunContext, scenario: Scenario, reps: Sequence[int]) -> list[Any]:
+    from mavsim.records import ReplicationRecord
+
+    streams = [Streams(scenario.run.seed, int(r)) for r in reps]
+    plans = _paper_plans(ctx, scenario, streams)
+    # plans of one batch may differ in length only with per-replication landmark sets
+    by_len: dict[int, list[int]] = {}
+    for i, pl in enumerate(plans):
+        by_len.setdefault(len(pl.leg_m), []).append(i)
+    m = int(scenario.swarm.size)
+    half_m = (m + 1) // 2
+    records: list[Any] = [None] * len(reps)
+    for idx in by_len.values():
+        out = _paper_kernel(
+            [plans[i] for i in idx], scenario, [streams[i] for i in idx], ctx.power
+        )
+        for j, i in enumerate(idx):
+            n_fin = int(out.on_plan[j])
+            rec = _base_record(reps[i], scenario)
+            rec.update(
+                segments=len(plans[i].leg_m),
+                segments_correct=int(out.segments_correct[j]),
+                success_all=n_fin == m,
+                success_any=n_fin > 0,
+                success_majority=n_fin >= half_m,
+                recognition_decisions=int(out.decisions["recognition"][j]),
+                recognition_wrong=int(out.wrong["recognition"][j]),
+                advice_decisions=int(out.decisions["advice"][j]),
+                advice_wrong=int(out.wrong["advice"][j]),
+                recognition_readings=int(out.readings["recognition"][j]),
+                recognition_readings_wrong=int(out.readings_wrong["recognition"][j]),
+                advice_readings=int(out.readings["advice"][j]),
+                advice_readings_wrong=int(out.readings_wrong["advice"][j]),
+                rounds=0,
+                rounds_correct=0,
+                round_accuracy=math.nan,
+                energy_j_per_mav=float(out.energy_j_swarm[j] / m),
+                energy_j_swarm=float(out.energy_j_swarm[j]),
+                distance_m=float(out.distance_m_total[j] / m),
+                flight_time_s=float(out.flight_time_s[j]),
+                messages_sent=int(out.messages_sent[j]),
+                messages_delivered=int(out.messages_delivered[j]),
+                splits=int(out.splits[j]),
+                mavs_lost=m - n_fin,
+                events=int(out.steps[j]),
+            )
+            records[i] = ReplicationRecord(**rec)
+    return records
+
+
+# ------------------------------------------------------------------ the entry point
+def run_fast(
+    prepared: Any, scenario: Scenario, replications: Sequence[int], trace: bool = False
+) -> Any:
+    """Simulate `replications` of `scenario` with the vectorised engine.
+
+    Parameters
+    ----------
+    prepared : Prepared or None
+        From :func:`mavsim.sim.prepare.prepare`: the terrain, landmark graph and power
+        model are taken from it (built here when it is None).
+    scenario : Scenario
+    replications : sequence of int
+        Replication indices; record ``i`` depends only on ``(run.seed, i)``.
+    trace : bool
+        Must be False: the fast engine records no decisions.
+
+    Returns
+    -------
+    RunResult
+        ``engine == "fast"``; ``events`` is the number of vectorised steps.
+
+    Raises
+    ------
+    EngineError
+        When :func:`fast_applicable` says the scenario needs the DES.
+    """
+    from mavsim.sim import RunResult
+
+    ok, why = fast_applicable(scenario, trace)
+    if not ok:
+        raise EngineError(why)
+    t0 = time.perf_counter()
+    reps = [int(r) for r in replications]
+    ctx = _context(prepared, scenario)
+    if not reps:
+        records: list[Any] = []
+    elif scenario.model == "mavsim-java":
+        records = _run_java(ctx, scenario, reps)
+    else:
+        records = _run_paper(ctx, scenario, reps)
+    events = int(sum(r.events for r in records))
+    return RunResult(
+        records=records,
+        decisions=[],
+        engine="fast",
+        events=events,
+        wall_s=time.perf_counter() - t0,
+    )
