@@ -116,6 +116,8 @@ class Radio:
 
     __slots__ = (
         "_draws",
+        "_lossy",
+        "_shadow",
         "_windows",
         "blacked_out",
         "delivered_count",
@@ -139,8 +141,9 @@ class Radio:
         self.spec = spec
         self.model = spec.model
         self._windows = _blackout_windows(blackouts)
-        shadowing = spec.model == "log_distance" and spec.shadowing_sigma_db > 0
-        self._draws = int(shadowing) + int(spec.loss > 0)
+        self._shadow = spec.model == "log_distance" and spec.shadowing_sigma_db > 0
+        self._lossy = spec.loss > 0
+        self._draws = int(self._shadow) + int(self._lossy)
         if self._draws and rng is None:
             raise ValueError("this radio draws random numbers: give it the 'radio' stream")
         self.rng = rng
@@ -235,7 +238,8 @@ class Radio:
         """
         rxy = np.asarray(receivers_xy, dtype=np.float64).reshape(-1, 2)
         n = rxy.shape[0]
-        u = self.rng.random((n, self._draws)) if (self._draws and self.rng) else None
+        # Draw first, whatever the outcome, so the draw count per message is fixed.
+        u = self.rng.random((n, self._draws)) if self._draws and self.rng is not None else None
         if self.in_blackout(time_s):
             ok = np.zeros(n, dtype=bool)
             self.blacked_out += n
@@ -244,9 +248,8 @@ class Radio:
         else:
             sxy = np.asarray(sender_xy, dtype=np.float64)
             dist = np.hypot(rxy[:, 0] - sxy[0], rxy[:, 1] - sxy[1])
-            shadow = self.model == "log_distance" and self.spec.shadowing_sigma_db > 0
-            ok = self._propagates(dist, u[:, 0] if (shadow and u is not None) else None)
-            if self.spec.loss > 0 and u is not None:
+            ok = self._propagates(dist, u[:, 0] if self._shadow and u is not None else None)
+            if self._lossy and u is not None:
                 ok &= u[:, -1] >= self.spec.loss
         delivered = int(np.count_nonzero(ok))
         self.sent += n
@@ -262,23 +265,46 @@ class Radio:
     ) -> bool:
         """Decide one message from `sender_xy` to `receiver_xy` sent at `time_s`.
 
+        The same decision as :meth:`deliver_many` with one receiver, in plain Python
+        (no array overhead) for engines that decide message by message.
+
         Returns
         -------
         bool
             True if the message is delivered; the counters are updated either way.
         """
-        if not self._draws and self.model == "ideal":
-            # Fast path for the common lossless ideal radio: no draws, no numpy.
-            ok = not self.in_blackout(time_s)
-            self.sent += 1
-            if ok:
-                self.delivered_count += 1
+        rng = self.rng
+        u_shadow = rng.random() if self._shadow and rng is not None else None
+        u_loss = rng.random() if self._lossy and rng is not None else None
+        self.sent += 1
+        if self.in_blackout(time_s):
+            self.lost += 1
+            self.blacked_out += 1
+            return False
+        ok = True
+        if self.model != "ideal":
+            d = math.hypot(
+                float(receiver_xy[0]) - float(sender_xy[0]),
+                float(receiver_xy[1]) - float(sender_xy[1]),
+            )
+            if self.model == "disk":
+                ok = d <= self.spec.range_m
             else:
-                self.lost += 1
-                self.blacked_out += 1
-            return ok
-        rxy = np.asarray(receiver_xy, dtype=np.float64).reshape(1, 2)
-        return bool(self.deliver_many(sender_xy, rxy, time_s)[0])
+                sp = self.spec
+                rx = sp.tx_power_dbm - (
+                    sp.reference_loss_db
+                    + 10.0 * sp.exponent * math.log10(max(d, sp.reference_m) / sp.reference_m)
+                )
+                if u_shadow is not None:
+                    rx -= sp.shadowing_sigma_db * float(ndtri(u_shadow))
+                ok = rx >= sp.rx_sensitivity_dbm
+        if ok and u_loss is not None:
+            ok = u_loss >= self.spec.loss
+        if ok:
+            self.delivered_count += 1
+        else:
+            self.lost += 1
+        return ok
 
     def counts(self) -> tuple[int, int, int]:
         """``(sent, delivered, lost)`` so far."""
