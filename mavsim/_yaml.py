@@ -110,7 +110,13 @@ def parse(text: str) -> Located:
         nesting and alias bombs are listed in ``problems``.
     """
     out = Located()
-    loader = _Loader(text)
+    try:
+        # the reader checks for unprintable characters as soon as it is built
+        loader = _Loader(text)
+    except yaml.YAMLError as exc:
+        pos, msg = _yaml_error(exc, text)
+        out.problems.append((pos, (), msg))
+        return out
     try:
         node = loader.get_single_node()
     except yaml.YAMLError as exc:

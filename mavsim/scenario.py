@@ -1445,7 +1445,7 @@ def _problem_for(scenario: Scenario, exc: Exception, fallback_key: str) -> Probl
     file, line, col = scenario.locations.get(
         key, scenario.locations.get(fallback_key, (scenario.source or "<scenario>", None, None))
     )
-    if line is None and key.split(".")[0] in SECTIONS:
+    if key not in scenario.locations and key.split(".")[0] in SECTIONS:
         # a key left at its default: point at its section, if the file has one
         for k, loc in scenario.locations.items():
             if k.startswith(key.split(".")[0] + ".") and loc[1] is not None:
@@ -1574,8 +1574,8 @@ def schema_markdown() -> str:
         "A scenario is a YAML file whose top-level keys are `name`, `description`, `model`, "
         "the sections below and `sweep`. Every key is optional: a missing key takes its "
         "default, so `swarm: {size: 7}` (or even `{}`) is a complete scenario; an empty "
-        "file is rejected. Check files with `mavsim validate FILE...`; every problem is reported at "
-        "once as `FILE:LINE:COL: KEY: message; allowed: ...`.",
+        "file is rejected. Check files with `mavsim validate FILE...`; every problem is "
+        "reported at once as `FILE:LINE:COL: KEY: message; allowed: ...`.",
         "",
         "- Override any key on the command line with its dotted name: `--set swarm.size=7 "
         "--set errors.recognition=0.2` (the value is read as YAML, e.g. `--set "
