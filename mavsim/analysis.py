@@ -30,13 +30,14 @@ Means (``energy_j_per_mav``, ``energy_j_swarm``, ``distance_m``, ``flight_time_s
 from __future__ import annotations
 
 import math
+import operator
 from collections.abc import Iterable, Mapping, Sequence
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from mavsim.records import REPLICATION_FIELDS, ReplicationRecord
+from mavsim.records import REPLICATION_FIELDS, REPLICATION_SCHEMA, ReplicationRecord
 
 if TYPE_CHECKING:
     import pyarrow as pa
@@ -255,7 +256,21 @@ def _columns(
     if hasattr(records, "columns") and hasattr(records, "__getitem__"):  # pandas.DataFrame
         return {name: np.asarray(table[name]) for name in REPLICATION_FIELDS}
     rows = list(records)
-    return {name: np.asarray([getattr(r, name) for r in rows]) for name in REPLICATION_FIELDS}
+    out: dict[str, NDArray[Any]] = {}
+    for name in REPLICATION_FIELDS:
+        get = operator.attrgetter(name)
+        dtype = _NUMPY_DTYPES.get(name)
+        if dtype is None:  # strings
+            out[name] = np.asarray([get(r) for r in rows], dtype=object)
+        else:  # fromiter with a dtype avoids numpy's type inference per element
+            out[name] = np.fromiter(map(get, rows), dtype=dtype, count=len(rows))
+    return out
+
+
+_NUMPY_DTYPES: dict[str, Any] = {
+    f.name: {"int64": np.int64, "double": np.float64, "bool": np.bool_}.get(str(f.type))
+    for f in REPLICATION_SCHEMA
+}
 
 
 def _num(x: float | None) -> float | None:
