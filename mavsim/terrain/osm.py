@@ -15,7 +15,7 @@ ids (the smallest one for a consolidated cluster) as strings; node ``tags`` keep
 
 Downloads go through osmnx's cache in ``$MAVSIM_CACHE_DIR`` (default: the user cache
 folder, ``~/.cache/mavsim/osmnx``), so a second run works offline. Requests time out after
-``$MAVSIM_OSM_TIMEOUT_S`` seconds (default 7), osmnx's rate-limit pause and its 55 s
+``$MAVSIM_OSM_TIMEOUT_S`` seconds (default 6), osmnx's rate-limit pause and its 55 s
 retries are disabled, so that no network means a :class:`~mavsim.errors.TerrainError`
 within 10 s. ``$MAVSIM_OVERPASS_URL`` and ``$MAVSIM_NOMINATIM_URL`` replace the endpoints.
 """
@@ -45,7 +45,7 @@ __all__ = ["cache_dir", "graph_to_terrain", "osm_terrain"]
 
 #: Node tags kept in ``Terrain`` node ``tags`` (osmnx's ``useful_tags_node``).
 NODE_TAGS = ("highway", "junction", "railway", "ref")
-DEFAULT_TIMEOUT_S = 7.0
+DEFAULT_TIMEOUT_S = 6.0
 
 
 def cache_dir() -> Path:
@@ -151,6 +151,11 @@ def _download(spec: TerrainSpec) -> tuple[Any, str]:
     """The raw (unsimplified, all components) MultiDiGraph for a place/bbox/point."""
     import requests
 
+    if not (spec.place or spec.bbox or spec.point):
+        raise TerrainError(
+            "terrain.kind is osm but none of terrain.place, terrain.bbox, terrain.point or "
+            "terrain.file is set"
+        )
     what = _describe(spec)
     started = time.monotonic()
     with _osmnx_settings() as ox:
@@ -167,16 +172,10 @@ def _download(spec: TerrainSpec) -> tuple[Any, str]:
                 g = ox.graph_from_place(spec.place, **kw)
             elif spec.bbox:
                 g = ox.graph_from_bbox(tuple(float(v) for v in spec.bbox), **kw)
-            elif spec.point:
+            else:
+                assert spec.point is not None  # checked above
                 lat, lon = (float(v) for v in spec.point)
                 g = ox.graph_from_point((lat, lon), float(spec.dist_m), **kw)
-            else:
-                raise TerrainError(
-                    "terrain.kind is osm but none of terrain.place, "
-                    "terrain.bbox, terrain.point or terrain.file is set"
-                )
-        except TerrainError:
-            raise
         except (OSError, requests.RequestException, ValueError, TypeError, KeyError) as exc:
             waited = time.monotonic() - started
             raise TerrainError(

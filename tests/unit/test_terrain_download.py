@@ -1,0 +1,247 @@
+"""The OSM download path, for real, against a local server that answers like Overpass.
+
+A ThreadingHTTPServer on 127.0.0.1 serves the fixture's data as Overpass JSON at
+``/api/interpreter`` and a Nominatim search result (a polygon around the fixture) at
+``/nominatim/search``; ``MAVSIM_OVERPASS_URL`` / ``MAVSIM_NOMINATIM_URL`` point osmnx at
+it. Checked: the graph equals the one from the XML file, a second load is served from
+osmnx's cache in ``MAVSIM_CACHE_DIR`` (the server's hit count stays put, also with the
+server shut down), and failures are fast: a closed port, and a server that accepts
+connections but never answers (TerrainError in under 10 s with osmnx's default timeout
+replaced, the message naming the place and ``--terrain``).
+"""
+
+from __future__ import annotations
+
+import json
+import socket
+import threading
+import time
+import xml.etree.ElementTree as ET
+from collections import Counter
+from collections.abc import Iterator
+from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
+from pathlib import Path
+
+import pytest
+from conftest import REPO
+
+from mavsim.errors import TerrainError
+from mavsim.scenario import TerrainSpec
+from mavsim.terrain import load_terrain, terrain_hash
+
+FIXTURE = REPO / "tests" / "fixtures" / "blocks.osm"
+WEST, SOUTH, EAST, NORTH = 6.999, 44.999, 7.006, 45.007  # around every fixture node
+PLACE = "Blocksville, Testland"
+
+
+def overpass_json(path: Path) -> dict:
+    """The OSM XML file as the Overpass API's JSON (``[out:json]``) would return it."""
+    root = ET.parse(path).getroot()
+    elements: list[dict] = []
+    for el in root:
+        tags = {t.get("k"): t.get("v") for t in el.findall("tag")}
+        if el.tag == "node":
+            item = {
+                "type": "node",
+                "id": int(el.get("id")),
+                "lat": float(el.get("lat")),
+                "lon": float(el.get("lon")),
+            }
+        elif el.tag == "way":
+            item = {
+                "type": "way",
+                "id": int(el.get("id")),
+                "nodes": [int(nd.get("ref")) for nd in el.findall("nd")],
+            }
+        else:
+            continue
+        if tags:
+            item["tags"] = tags
+        elements.append(item)
+    return {"version": 0.6, "generator": "Overpass API (mavsim test)", "elements": elements}
+
+
+def nominatim_json() -> list[dict]:
+    ring = [[WEST, SOUTH], [EAST, SOUTH], [EAST, NORTH], [WEST, NORTH], [WEST, SOUTH]]
+    return [
+        {
+            "place_id": 1,
+            "licence": "test",
+            "osm_type": "relation",
+            "osm_id": 1,
+            "lat": str((SOUTH + NORTH) / 2),
+            "lon": str((WEST + EAST) / 2),
+            "class": "boundary",
+            "type": "administrative",
+            "place_rank": 16,
+            "importance": 0.5,
+            "addresstype": "city",
+            "name": "Blocksville",
+            "display_name": PLACE,
+            "boundingbox": [str(SOUTH), str(NORTH), str(WEST), str(EAST)],
+            "geojson": {"type": "Polygon", "coordinates": [ring]},
+        }
+    ]
+
+
+class FakeOSM:
+    """A loopback server that answers like Overpass and Nominatim, counting requests."""
+
+    def __init__(self) -> None:
+        self.hits: Counter[str] = Counter()
+        body_overpass = json.dumps(overpass_json(FIXTURE)).encode()
+        body_nominatim = json.dumps(nominatim_json()).encode()
+        outer = self
+
+        class Handler(BaseHTTPRequestHandler):
+            def _send(self, body: bytes, kind: str = "application/json") -> None:
+                self.send_response(200)
+                self.send_header("Content-Type", kind)
+                self.send_header("Content-Length", str(len(body)))
+                self.end_headers()
+                self.wfile.write(body)
+
+            def do_GET(self) -> None:
+                if self.path.startswith("/nominatim/search"):
+                    outer.hits["nominatim"] += 1
+                    self._send(body_nominatim)
+                else:
+                    outer.hits["other"] += 1
+                    self.send_error(404)
+
+            def do_POST(self) -> None:
+                length = int(self.headers.get("Content-Length", 0))
+                self.rfile.read(length)
+                if self.path == "/api/interpreter":
+                    outer.hits["overpass"] += 1
+                    self._send(body_overpass)
+                else:
+                    outer.hits["other"] += 1
+                    self.send_error(404)
+
+            def log_message(self, *args: object) -> None:
+                pass
+
+        self.server = ThreadingHTTPServer(("127.0.0.1", 0), Handler)
+        self.port = self.server.server_address[1]
+        self.thread = threading.Thread(target=self.server.serve_forever, daemon=True)
+        self.thread.start()
+
+    def close(self) -> None:
+        self.server.shutdown()
+        self.server.server_close()
+
+
+@pytest.fixture
+def fake_osm(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> Iterator[FakeOSM]:
+    srv = FakeOSM()
+    monkeypatch.setenv("MAVSIM_OVERPASS_URL", f"http://127.0.0.1:{srv.port}/api")
+    monkeypatch.setenv("MAVSIM_NOMINATIM_URL", f"http://127.0.0.1:{srv.port}/nominatim/")
+    monkeypatch.setenv("MAVSIM_CACHE_DIR", str(tmp_path / "cache"))
+    monkeypatch.setenv("NO_PROXY", "127.0.0.1,localhost")
+    monkeypatch.delenv("MAVSIM_OSM_TIMEOUT_S", raising=False)
+    try:
+        yield srv
+    finally:
+        srv.close()
+
+
+@pytest.fixture(scope="module")
+def from_file() -> object:
+    return load_terrain(TerrainSpec(kind="osm", file=str(FIXTURE)))
+
+
+def test_bbox_download_then_cache(fake_osm: FakeOSM, tmp_path: Path, from_file: object) -> None:
+    spec = TerrainSpec(kind="osm", bbox=(WEST, SOUTH, EAST, NORTH))
+    t = load_terrain(spec)
+    assert fake_osm.hits["overpass"] == 1
+    assert set(t.graph.nodes) == set(from_file.graph.nodes)
+    assert terrain_hash(t) == terrain_hash(from_file)
+    assert "downloaded bbox" in t.notes[0]
+    assert any((tmp_path / "cache").iterdir())
+    again = load_terrain(spec)
+    assert fake_osm.hits["overpass"] == 1  # served from the cache
+    assert terrain_hash(again) == terrain_hash(t)
+    fake_osm.close()  # and it keeps working with the server gone
+    assert terrain_hash(load_terrain(spec)) == terrain_hash(t)
+
+
+def test_place_download_geocodes_then_caches(fake_osm: FakeOSM, from_file: object) -> None:
+    spec = TerrainSpec(kind="osm", place=PLACE)
+    t = load_terrain(spec)
+    assert fake_osm.hits["nominatim"] == 1
+    assert fake_osm.hits["overpass"] == 1
+    assert set(t.graph.nodes) == set(from_file.graph.nodes)
+    assert t.name == "Blocksville"
+    load_terrain(spec)
+    assert fake_osm.hits == Counter({"nominatim": 1, "overpass": 1})
+
+
+def test_point_download(fake_osm: FakeOSM, from_file: object) -> None:
+    t = load_terrain(TerrainSpec(kind="osm", point=(45.0025, 7.0025), dist_m=900.0))
+    assert fake_osm.hits["overpass"] == 1
+    assert set(t.graph.nodes) == set(from_file.graph.nodes)
+
+
+def _closed_port() -> int:
+    s = socket.socket()
+    s.bind(("127.0.0.1", 0))
+    port = s.getsockname()[1]
+    s.close()
+    return port
+
+
+def test_closed_port_fails_fast_and_says_what_to_do(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    port = _closed_port()
+    monkeypatch.setenv("MAVSIM_OVERPASS_URL", f"http://127.0.0.1:{port}/api")
+    monkeypatch.setenv("MAVSIM_CACHE_DIR", str(tmp_path / "cache"))
+    monkeypatch.setenv("NO_PROXY", "127.0.0.1,localhost")
+    started = time.monotonic()
+    with pytest.raises(TerrainError) as err:
+        load_terrain(TerrainSpec(kind="osm", bbox=(WEST, SOUTH, EAST, NORTH)))
+    assert time.monotonic() - started < 10
+    message = str(err.value)
+    assert f"bbox [{WEST}, {SOUTH}, {EAST}, {NORTH}]" in message
+    assert "--terrain FILE.osm" in message
+    assert "terrain.file" in message
+
+
+def test_silent_server_times_out_within_10_s(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    # accepts TCP connections (kernel backlog) but never reads or answers
+    silent = socket.socket()
+    silent.bind(("127.0.0.1", 0))
+    silent.listen(16)
+    port = silent.getsockname()[1]
+    monkeypatch.setenv("MAVSIM_OVERPASS_URL", f"http://127.0.0.1:{port}/api")
+    monkeypatch.setenv("MAVSIM_NOMINATIM_URL", f"http://127.0.0.1:{port}/nominatim/")
+    monkeypatch.setenv("MAVSIM_CACHE_DIR", str(tmp_path / "cache"))
+    monkeypatch.setenv("NO_PROXY", "127.0.0.1,localhost")
+    monkeypatch.delenv("MAVSIM_OSM_TIMEOUT_S", raising=False)
+    started = time.monotonic()
+    try:
+        with pytest.raises(TerrainError) as err:
+            load_terrain(TerrainSpec(kind="osm", place=PLACE))
+    finally:
+        silent.close()
+    assert time.monotonic() - started < 10
+    assert repr(PLACE) in str(err.value)
+    assert "--terrain" in str(err.value)
+
+
+def test_osmnx_settings_are_restored(fake_osm: FakeOSM) -> None:
+    import osmnx as ox
+
+    before = (ox.settings.requests_timeout, ox.settings.overpass_url, ox.settings.cache_folder)
+    load_terrain(TerrainSpec(kind="osm", bbox=(WEST, SOUTH, EAST, NORTH)))
+    after = (ox.settings.requests_timeout, ox.settings.overpass_url, ox.settings.cache_folder)
+    assert after == before
+
+
+def test_bad_timeout_variable(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("MAVSIM_OSM_TIMEOUT_S", "soon")
+    with pytest.raises(TerrainError, match="MAVSIM_OSM_TIMEOUT_S"):
+        load_terrain(TerrainSpec(kind="osm", bbox=(WEST, SOUTH, EAST, NORTH)))
