@@ -626,11 +626,17 @@ def _check_value(
         return _check_record(inner, value, ctx, path, key)
     else:
         return value
-    return _check_constraints(tp, meta, out, ctx, path, key)
+    return _check_constraints(tp, meta, out, ctx, path, key, shown=value)
 
 
 def _check_constraints(
-    tp: Any, meta: dict[str, Any], value: Any, ctx: _Ctx, path: TreePath, key: str
+    tp: Any,
+    meta: dict[str, Any],
+    value: Any,
+    ctx: _Ctx,
+    path: TreePath,
+    key: str,
+    shown: Any = None,
 ) -> Any:
     choices = meta.get("choices")
     if choices and value not in choices:
@@ -646,7 +652,12 @@ def _check_constraints(
             hi is not None and (value >= hi if meta.get("hi_open") else value > hi)
         )
         if bad:
-            ctx.add(path, key, f"{_show(value)} is out of range; {_allowed_text(tp, meta)}")
+            ctx.add(
+                path,
+                key,
+                f"{_show(value if shown is None else shown)} is out of range; "
+                f"{_allowed_text(tp, meta)}",
+            )
             return _MISSING
     return value
 
