@@ -299,6 +299,15 @@ def _sum(col: NDArray[Any]) -> int:
     return int(col.sum()) if col.size else 0
 
 
+def _decisions(c: Mapping[str, NDArray[Any]]) -> int:
+    """Swarm decisions of the ``mavsim-java`` model: one move vote per landmark round.
+
+    The engines record that vote as a recognition and as an advice decision; it is
+    counted once (the larger of the two per replication).
+    """
+    return _sum(np.maximum(c["recognition_decisions"], c["advice_decisions"]))
+
+
 def summarize(
     records: Sequence[ReplicationRecord] | pa.Table | Any, scenario: Scenario
 ) -> dict[str, Any]:
@@ -318,7 +327,9 @@ def summarize(
         types (undefined values such as a rate over zero decisions are None). Rates are
         ``{"rate", "ci95": [lo, hi], "theory"}`` with 95% Wilson intervals; means are
         ``{"mean", "ci95"}``. The mission-success theory is the mean over replications
-        of the plan success for each replication's own number of segments.
+        of the plan success for each replication's own number of segments. ``decisions``
+        is the number of swarm decisions, recognition plus advice for ``paper``; for
+        ``mavsim-java`` the landmark-round votes, counted once.
     """
     c = _columns(records)
     n_reps = int(c["replication"].size)
@@ -369,7 +380,7 @@ def summarize(
             "delivered": _sum(c["messages_delivered"]),
             "lost": _sum(c["messages_lost"]),
         },
-        "decisions": rec_n + adv_n,
+        "decisions": _decisions(c) if java else rec_n + adv_n,
         "rounds": _sum(c["rounds"]) if java else None,
         "splits": _sum(c["splits"]),
         "mavs_lost": _sum(c["mavs_lost"]),

@@ -7,6 +7,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 from scipy import stats
 
 from mavsim.analysis import (
@@ -76,6 +78,32 @@ def test_wilson_coverage_is_near_nominal():
         if wilson_interval(k, n)[0] <= p <= wilson_interval(k, n)[1]
     )  # fmt: skip
     assert 0.93 < cover < 0.97
+
+
+@given(st.integers(0, 10_000), st.integers(0, 10_000))
+def test_wilson_contains_the_estimate(a, b):
+    k, n = min(a, b), max(a, b)
+    lo, hi = wilson_interval(k, n)
+    if n == 0:
+        assert math.isnan(lo)
+        assert math.isnan(hi)
+    else:
+        assert 0.0 <= lo <= k / n <= hi <= 1.0
+        # Wider for a larger z, narrower for more data at the same proportion.
+        lo2, hi2 = wilson_interval(k, n, z=3.0)
+        assert lo2 <= lo
+        assert hi2 >= hi
+        lo4, hi4 = wilson_interval(4 * k, 4 * n)
+        assert hi4 - lo4 < hi - lo
+
+
+@given(st.lists(st.floats(-1e6, 1e6), min_size=2, max_size=50))
+def test_mean_ci_brackets_the_mean(xs):
+    mean, lo, hi = mean_ci(xs)
+    assert mean == pytest.approx(np.mean(xs), abs=1e-6)
+    assert lo <= mean + 1e-9
+    assert hi >= mean - 1e-9
+    assert hi - lo == pytest.approx(2 * Z95 * np.std(xs, ddof=1) / math.sqrt(len(xs)), abs=1e-6)
 
 
 def test_wilson_edge_cases():
@@ -262,6 +290,8 @@ def test_java_model_summary():
     s = summarize(recs, sc)
     assert s["model"] == "mavsim-java"
     assert s["rounds"] == 300
+    # One move vote per landmark round, recorded as recognition and advice: counted once.
+    assert s["decisions"] == 15
     assert s["round_accuracy"]["mean"] == pytest.approx(0.91)
     _mean, lo, hi = mean_ci([0.90, 0.91, 0.92])
     assert s["round_accuracy"]["ci95"] == pytest.approx([lo, hi])
