@@ -161,6 +161,40 @@ class Prepared:
     mission: Mission | None
     streets: StreetIndex
     _terrain_hash: str | None = field(default=None, repr=False)
+    _positions: dict[str, tuple[float, float]] | None = field(default=None, repr=False)
+    _lg_pred: dict[str, dict[str, str]] = field(default_factory=dict, repr=False)
+
+    def __getstate__(self) -> dict[str, Any]:
+        # Caches are rebuilt lazily where the object lands (e.g. a worker process).
+        state = dict(self.__dict__)
+        state["_positions"] = None
+        state["_lg_pred"] = {}
+        return state
+
+    @property
+    def positions(self) -> dict[str, tuple[float, float]]:
+        """Node id -> ``(x, y)`` of every terrain node (m), computed once."""
+        if self._positions is None:
+            self._positions = self.terrain.positions()
+        return self._positions
+
+    def landmark_next_hop(self, lgraph: LandmarkGraph, x: str, target: str) -> str:
+        """The next landmark after `x` on a shortest landmark path to `target`.
+
+        Shortest by the landmark graph's ``length_m``; among equally short next hops, the
+        smallest id. The predecessor tree of each target is cached when `lgraph` is the
+        prepared (fixed) landmark graph.
+        """
+        if x == target:
+            return target
+        if lgraph is self.lgraph:
+            nxt = self._lg_pred.get(target)
+            if nxt is None:
+                nxt = _next_hop_tree(lgraph, target)
+                self._lg_pred[target] = nxt
+        else:
+            nxt = _next_hop_tree(lgraph, target)
+        return nxt[x]
 
     @property
     def terrain_hash(self) -> str:
@@ -192,6 +226,14 @@ class Prepared:
         from mavsim.mission import make_mission
 
         return make_mission(self.terrain, lgraph, self.scenario.mission, streams.get("mission"))
+
+
+def _next_hop_tree(lgraph: LandmarkGraph, target: str) -> dict[str, str]:
+    """Landmark -> its next landmark on a shortest path to `target` (lowest id on ties)."""
+    import networkx as nx
+
+    pred, _ = nx.dijkstra_predecessor_and_distance(lgraph.graph, target, weight="length_m")
+    return {v: min(p) for v, p in pred.items() if p}
 
 
 def prepare(scenario: Scenario) -> Prepared:

@@ -1,0 +1,693 @@
+"""One replication of the ``paper`` model on SimPy (DESIGN.md 3.3).
+
+The swarm starts at the plan's first landmark v0 as one group. Every decision point of a
+group runs the same steps, each MAV in its own process (:func:`mavsim.sim.mav.mav_process`):
+
+1. reading: advice at a landmark (which candidate leads on toward the next waypoint), or
+   recognition on arrival (which landmark this is);
+2. exchange: every member broadcasts its reading; the radio decides delivery per
+   (sender, receiver) from the positions at send time; the members hover (hover power)
+   for ``radio.vote_window_s``; a message counts if it arrives within the window;
+3. vote (:func:`mavsim.sim.voting.decide`): majority with ``ceil(n/2)``, ``n`` the
+   planned swarm size (``decision.quorum: planned``) or the group's MAVs alive, or
+   plurality; ties per ``decision.tie_break`` with a coin shared by the group;
+4. consequence: members that adopted different values split into groups (``splits``);
+   each group flies its leg in formation (time d/s, energy ``P(s) d / s``) or, after a
+   recognition, carries on at the landmark.
+
+Readings. Advice at physical landmark ``x`` toward the next waypoint ``w``: the correct
+value ``c`` is ``w`` when adjacent, else the next landmark on a shortest landmark path to
+``w``; a wrong reading is ``binary``: the one wrong candidate of the decision point
+``(x, c)``, drawn once per replication from the other candidates; ``neighbours``: a
+uniformly random other candidate per MAV. ``advice_scope: shared`` draws the sign of
+``(x, c)`` once per replication (wrong with probability q) and every MAV reads it. If ``x``
+has no other candidate a wrong advice is impossible and the reading is correct.
+Recognition at ``x``: correct (``x``) with probability ``1 - p``, else a confusable
+landmark, a neighbour of ``x``: ``binary`` one fixed per landmark, ``neighbours`` a random
+one per MAV.
+
+Consequences (``decision.on_error``), for a group that believes it is at waypoint
+``plan[i]`` and flew toward ``e = plan[i+1]``, deciding it is at ``r``:
+
+``abort``
+    a group that adopts a wrong value (advice or recognition) is lost; the MAVs on the
+    correct value carry on.
+``backtrack``
+    ``r == e``: the segment is (believed) done; the landmark is remembered as the last
+    confirmed one. Otherwise the mistake is revealed: the group flies back to the last
+    confirmed landmark and retries the segment, at most ``decision.max_retries`` times
+    per segment; then it gives up (lost).
+``reroute``
+    ``r == e``: carry on; else replan a shortest landmark path from ``r`` to the target.
+
+A group that believes it reached the target stops; its MAVs succeed iff it truly is
+there. A group is also lost after ``20 (k + L)`` legs (k segments, L landmarks), a
+bound that only a pathological error rate reaches. Groups never merge.
+
+Counting (docs/architecture.md "Record fields"): one swarm decision per deciding group
+per decision point, wrong iff fewer than ``ceil(n/2)`` of its ``n`` deciding MAVs end on
+the correct value; ``segments_correct`` is the number of leading plan segments that some
+group flew with every decision correct; messages are counted per (sender, receiver).
+
+Faults: each MAV fails at an exponential time (``faults`` stream); a MAV whose energy
+reaches ``swarm.battery_j`` is lost at that moment (battery out). Both drop out of their
+group before its next vote; blackouts are handled by the radio.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from typing import TYPE_CHECKING, Any
+
+import simpy
+from simpy.core import EmptySchedule
+
+from mavsim.physics.radio import make_radio
+from mavsim.records import DecisionRecord, ReplicationRecord
+from mavsim.sim.mav import FATE_ACTIVE, FATE_DONE, FATE_LOST, Mav, mav_process
+from mavsim.sim.streams import Streams
+from mavsim.sim.voting import decide, group_correct, majority_threshold
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from mavsim.mission import Mission
+    from mavsim.scenario import Scenario
+    from mavsim.sim.prepare import Prepared
+    from mavsim.terrain.landmarks import LandmarkGraph
+
+__all__ = ["Group", "Replication", "run_replication", "run_until_empty"]
+
+ADVICE = 0
+RECOGNITION = 1
+_KIND = ("advice", "recognition")
+
+
+def run_until_empty(env: simpy.Environment) -> int:
+    """Process every scheduled event of `env`; return how many were processed."""
+    step = env.step
+    n = 0
+    try:
+        while True:
+            step()
+            n += 1
+    except EmptySchedule:
+        return n
+
+
+class Uniforms:
+    """Uniform draws in [0, 1) from a generator, in blocks (a scalar numpy draw is slow).
+
+    The sequence is the generator's ``random()`` stream, so it depends only on the stream.
+    """
+
+    __slots__ = ("_buf", "_i", "_rng")
+
+    _BLOCK = 256
+
+    def __init__(self, rng: np.random.Generator) -> None:
+        self._rng = rng
+        self._buf: list[float] = []
+        self._i = 0
+
+    def __call__(self) -> float:
+        i = self._i
+        if i >= len(self._buf):
+            self._buf = self._rng.random(self._BLOCK).tolist()
+            i = 0
+        self._i = i + 1
+        return self._buf[i]
+
+
+class Group:
+    """MAVs that fly together and take their decisions together.
+
+    A new :class:`Group` object is made after every decision (a split makes several),
+    carrying the navigation state on.
+    """
+
+    __slots__ = (
+        "choices",
+        "clean",
+        "coin",
+        "confirmed_idx",
+        "confirmed_x",
+        "correct",
+        "decide_at_s",
+        "deciders",
+        "id",
+        "ideal",
+        "idx",
+        "leg_end",
+        "legs",
+        "members",
+        "open",
+        "pending",
+        "phase",
+        "plan",
+        "rep",
+        "replanned",
+        "resolved",
+        "retries",
+        "tally",
+        "vote_cache",
+        "window_end",
+        "x",
+    )
+
+    def __init__(self, rep: Replication, group_id: int, members: list[Mav], x: str) -> None:
+        self.rep = rep
+        self.id = group_id
+        self.members = members
+        self.x = x  # the landmark where the group physically is (or flies to)
+        self.plan: tuple[str, ...] = rep.mission.waypoints
+        self.idx = 0  # the group believes it is at plan[idx]
+        self.phase = ADVICE
+        self.confirmed_x = x
+        self.confirmed_idx = 0
+        self.retries = 0
+        self.legs = 0
+        self.clean = True  # every decision of this lineage was correct
+        self.replanned = False
+        self.open = False
+        self.leg_end: Any = None
+
+    def inherit(self, parent: Group) -> None:
+        """Carry the navigation state of `parent` over."""
+        self.plan = parent.plan
+        self.idx = parent.idx
+        self.phase = parent.phase
+        self.confirmed_x = parent.confirmed_x
+        self.confirmed_idx = parent.confirmed_idx
+        self.retries = parent.retries
+        self.legs = parent.legs
+        self.clean = parent.clean
+        self.replanned = parent.replanned
+
+    # -- one decision -----------------------------------------------------------------
+    def open_step(self) -> None:
+        """Start a decision: positions, correct value, vote window, who will decide."""
+        rep = self.rep
+        env = rep.env
+        now = env.now
+        self.open = True
+        x = self.x
+        if self.phase == ADVICE:
+            w = self.plan[self.idx + 1]
+            if w == x:
+                # a false belief put the group where it wanted to go: it only recognises
+                self.phase = RECOGNITION
+        if self.phase == ADVICE:
+            self.correct = rep.advice_target(x, self.plan[self.idx + 1])
+        else:
+            self.correct = x
+        cx, cy = rep.pos[x]
+        members = self.members
+        n = len(members)
+        spacing = rep.spacing_m
+        for r, mav in enumerate(members):
+            mav.x = cx + (r - 0.5 * (n - 1)) * spacing
+            mav.y = cy
+            mav.leg = None
+            mav.inbox.clear()
+        self.coin = rep.u_ties()
+        window = rep.window_s
+        self.decide_at_s = now + window
+        self.window_end = env.timeout(window)
+        self.resolved = env.event()
+        self.tally: dict[str, int] = {}
+        self.choices: list[tuple[Mav, str]] = []
+        self.vote_cache: dict[str, str] = {}
+        radio = rep.radio
+        self.ideal = rep.ideal_radio and not radio.in_blackout(now)
+        deciders = 0
+        for mav in members:
+            rep.hover(mav, now, window)
+            if mav.drop_at_s > self.decide_at_s:
+                deciders += 1
+        self.deciders = deciders
+        self.pending = deciders
+
+    def read(self, mav: Mav) -> None:
+        """`mav` reads (advice or recognition) and broadcasts its reading."""
+        rep = self.rep
+        x = self.x
+        correct = self.correct
+        if self.phase == ADVICE:
+            reading = rep.read_advice(x, correct)
+            rep.advice_readings += 1
+            if reading != correct:
+                rep.advice_readings_wrong += 1
+        else:
+            reading = rep.read_recognition(x)
+            rep.recognition_readings += 1
+            if reading != correct:
+                rep.recognition_readings_wrong += 1
+        mav.reading = reading
+        self.tally[reading] = self.tally.get(reading, 0) + 1
+        others = len(self.members) - 1
+        if others <= 0:
+            return
+        if self.ideal:
+            rep.messages_sent += others
+            rep.messages_delivered += others
+            return
+        rep.broadcast(mav, self.members, reading)
+
+    def vote(self, mav: Mav) -> bool:
+        """`mav` votes; returns True if it must wait for the others, False if it closed."""
+        rep = self.rep
+        own = mav.reading
+        n = rep.planned_size if rep.quorum_planned else self.deciders
+        if self.ideal:
+            choice = self.vote_cache.get(own)
+            if choice is None:
+                choice = decide(
+                    self.tally,
+                    own,
+                    n,
+                    rule=rep.rule,
+                    tie_break=rep.tie_break,
+                    correct=self.correct,
+                    coin=self.coin,
+                )
+                self.vote_cache[own] = choice
+        else:
+            counts = mav.inbox
+            counts[own] = counts.get(own, 0) + 1
+            choice = decide(
+                counts,
+                own,
+                n,
+                rule=rep.rule,
+                tie_break=rep.tie_break,
+                correct=self.correct,
+                coin=self.coin,
+            )
+        self.choices.append((mav, choice))
+        self.pending -= 1
+        if self.pending > 0:
+            return True
+        self.resolve()
+        return False
+
+    def resolve(self) -> None:
+        """Everyone voted: count the decision, split, and send each part on its way."""
+        rep = self.rep
+        now = rep.env.now
+        correct = self.correct
+        values = [c for _, c in self.choices]
+        ok = group_correct(values, correct)
+        phase = self.phase
+        if phase == ADVICE:
+            rep.advice_decisions += 1
+            rep.advice_wrong += not ok
+        else:
+            rep.recognition_decisions += 1
+            rep.recognition_wrong += not ok
+        parts: dict[str, list[Mav]] = {}
+        for mav, value in self.choices:
+            parts.setdefault(value, []).append(mav)
+        if rep.trace is not None:
+            votes: dict[str, int] = {}
+            for mav, _ in self.choices:
+                votes[mav.reading] = votes.get(mav.reading, 0) + 1
+            chosen = max(sorted(parts), key=lambda v: len(parts[v]))
+            rep.trace.append(
+                DecisionRecord(
+                    replication=rep.replication,
+                    time_s=float(now),
+                    group=self.id,
+                    landmark=self.x,
+                    kind=_KIND[phase],
+                    segment=self.idx,
+                    votes=json.dumps(dict(sorted(votes.items()))),
+                    chosen=chosen,
+                    correct_value=correct,
+                    correct=ok,
+                    group_size=len(values),
+                )
+            )
+        split = len(parts) > 1
+        if split:
+            rep.splits += len(parts) - 1
+        for value in sorted(parts):
+            mavs = sorted(parts[value], key=lambda m: m.id)
+            sub = Group(rep, rep.new_group_id() if split else self.id, mavs, self.x)
+            sub.inherit(self)
+            for mav in mavs:
+                mav.group = sub
+            if phase == ADVICE:
+                self._after_advice(sub, value)
+            else:
+                self._after_recognition(sub, value)
+        self.resolved.succeed()
+
+    def _after_advice(self, sub: Group, value: str) -> None:
+        rep = self.rep
+        right = value == self.correct
+        if not right and rep.on_error == "abort":
+            rep.lose_group(sub)
+            return
+        sub.clean = self.clean and right
+        sub.phase = RECOGNITION
+        rep.fly(sub, value)
+
+    def _after_recognition(self, sub: Group, r: str) -> None:
+        rep = self.rep
+        x = self.x
+        right = r == x
+        plan = sub.plan
+        expected = plan[sub.idx + 1]
+        mode = rep.on_error
+        if not right and mode == "abort":
+            rep.lose_group(sub)
+            return
+        sub.clean = self.clean and right
+        sub.phase = ADVICE
+        if r == expected:
+            sub.idx += 1
+            if sub.clean and not sub.replanned:
+                rep.segments_correct = max(rep.segments_correct, sub.idx)
+            if mode == "backtrack":
+                sub.confirmed_x, sub.confirmed_idx, sub.retries = x, sub.idx, 0
+        elif mode == "backtrack":
+            sub.retries += 1
+            if sub.retries > rep.max_retries:
+                rep.lose_group(sub)
+                return
+            sub.idx = sub.confirmed_idx
+            if sub.confirmed_x != x:
+                rep.fly(sub, sub.confirmed_x)
+            return
+        else:  # reroute: a shortest landmark path from where the group believes it is
+            sub.plan = rep.shortest_plan(r, rep.target)
+            sub.idx = 0
+            sub.replanned = True
+        if sub.idx == len(sub.plan) - 1:
+            rep.finish_group(sub)
+
+
+class Replication:
+    """The state of one replication of the ``paper`` model (plain attributes)."""
+
+    def __init__(
+        self,
+        prepared: Prepared,
+        scenario: Scenario,
+        replication: int,
+        *,
+        trace: bool = False,
+    ) -> None:
+        s = scenario
+        self.replication = replication
+        self.scenario = s
+        self.prepared = prepared
+        self.streams = streams = Streams(s.run.seed, replication)
+        self.lgraph: LandmarkGraph = prepared.landmark_graph(streams)
+        self.mission: Mission = prepared.mission_for(streams, self.lgraph)
+        self.target = self.mission.waypoints[-1]
+        self.env = simpy.Environment()
+        self.pos = prepared.positions
+        self.power = prepared.power
+        self.speed_mps = float(s.swarm.speed_mps)
+        self.spacing_m = float(s.swarm.formation_spacing_m)
+        self.battery_j = math.inf if s.swarm.battery_j is None else float(s.swarm.battery_j)
+        self.window_s = float(s.radio.vote_window_s)
+        self.hover_w = float(self.power.hover_power_w)
+        self.hover_window_j = self.hover_w * self.window_s
+        self.planned_size = int(s.swarm.size)
+        self.quorum_planned = s.decision.quorum == "planned"
+        self.rule = s.decision.rule
+        self.tie_break = s.decision.tie_break
+        self.on_error = s.decision.on_error
+        self.max_retries = int(s.decision.max_retries)
+        self.p = float(s.errors.recognition)
+        self.q = float(s.errors.advice)
+        self.binary = s.errors.alternatives == "binary"
+        self.shared_advice = s.errors.advice_scope == "shared"
+        self.u_advice = Uniforms(streams.get("advice"))
+        self.u_recog = Uniforms(streams.get("recognition"))
+        self.u_ties = Uniforms(streams.get("ties"))
+        radio_spec = s.radio
+        self.radio = make_radio(radio_spec, streams.get("radio"), s.faults.blackouts)
+        self.ideal_radio = (
+            radio_spec.model == "ideal"
+            and radio_spec.loss == 0
+            and radio_spec.latency_s <= radio_spec.vote_window_s
+        )
+        self.latency_ok = radio_spec.latency_s <= radio_spec.vote_window_s
+        self.trace: list[DecisionRecord] | None = [] if trace else None
+        # per-replication signs and confusions (drawn once per decision point)
+        self._wrong_advice: dict[tuple[str, str], str] = {}
+        self._signs: dict[tuple[str, str], str] = {}
+        self._confusion: dict[str, str] = {}
+        self.max_legs = 20 * (self.mission.segments + len(self.lgraph.landmarks))
+        self._gid = 0
+        # counters
+        self.advice_decisions = self.advice_wrong = 0
+        self.recognition_decisions = self.recognition_wrong = 0
+        self.advice_readings = self.advice_readings_wrong = 0
+        self.recognition_readings = self.recognition_readings_wrong = 0
+        self.messages_sent = self.messages_delivered = self.messages_lost = 0
+        self.splits = 0
+        self.segments_correct = 0
+        rate = float(s.faults.failure_rate_per_s)
+        m = self.planned_size
+        if rate > 0:
+            fails = streams.get("faults").exponential(1.0 / rate, size=m).tolist()
+        else:
+            fails = [math.inf] * m
+        root = Group(self, 0, [], self.mission.waypoints[0])
+        self.mavs = [Mav(i, root, float(fails[i])) for i in range(m)]
+        root.members = list(self.mavs)
+
+    # -- helpers used by groups ---------------------------------------------------------
+    def new_group_id(self) -> int:
+        """A fresh group id."""
+        self._gid += 1
+        return self._gid
+
+    def advice_target(self, x: str, w: str) -> str:
+        """The correct advice at `x` toward waypoint `w`: `w` if adjacent, else a next hop."""
+        if self.lgraph.graph.has_edge(x, w):
+            return w
+        return self.prepared.landmark_next_hop(self.lgraph, x, w)
+
+    def shortest_plan(self, source: str, target: str) -> tuple[str, ...]:
+        """A shortest landmark path from `source` to `target` (next hops, lowest id first)."""
+        plan = [source]
+        while plan[-1] != target:
+            plan.append(self.prepared.landmark_next_hop(self.lgraph, plan[-1], target))
+        return tuple(plan)
+
+    def read_advice(self, x: str, correct: str) -> str:
+        """One MAV's advice reading at `x` whose correct value is `correct`."""
+        if self.shared_advice:
+            key = (x, correct)
+            sign = self._signs.get(key)
+            if sign is None:
+                sign = correct
+                if self.u_advice() < self.q:
+                    sign = self._wrong_choice(x, correct, self.u_advice)
+                self._signs[key] = sign
+            return sign
+        if self.u_advice() >= self.q:
+            return correct
+        if self.binary:
+            key = (x, correct)
+            wrong = self._wrong_advice.get(key)
+            if wrong is None:
+                wrong = self._wrong_choice(x, correct, self.u_advice)
+                self._wrong_advice[key] = wrong
+            return wrong
+        return self._wrong_choice(x, correct, self.u_advice)
+
+    def _wrong_choice(self, x: str, correct: str, u: Uniforms) -> str:
+        others = [c for c in self.lgraph.candidates(x) if c != correct]
+        if not others:
+            return correct  # a dead end: no wrong way to read the sign
+        return others[min(int(u() * len(others)), len(others) - 1)]
+
+    def read_recognition(self, x: str) -> str:
+        """One MAV's recognition of landmark `x`."""
+        if self.u_recog() >= self.p:
+            return x
+        if self.binary:
+            wrong = self._confusion.get(x)
+            if wrong is None:
+                wrong = self._wrong_choice(x, x, self.u_recog)
+                self._confusion[x] = wrong
+            return wrong
+        return self._wrong_choice(x, x, self.u_recog)
+
+    def broadcast(self, sender: Mav, members: list[Mav], reading: str) -> None:
+        """Send `reading` from `sender` to the other members through the radio."""
+        now = self.env.now
+        receivers = [m for m in members if m is not sender]
+        ok = self.radio.deliver_many((sender.x, sender.y), [(m.x, m.y) for m in receivers], now)
+        delivered = int(ok.sum())
+        self.messages_sent += len(receivers)
+        self.messages_delivered += delivered
+        self.messages_lost += len(receivers) - delivered
+        if not self.latency_ok:
+            return  # delivered after the vote window: too late to count
+        for m, got in zip(receivers, ok.tolist(), strict=True):
+            if got:
+                m.inbox[reading] = m.inbox.get(reading, 0) + 1
+
+    def hover(self, mav: Mav, now: float, duration_s: float) -> None:
+        """Charge hover energy for a window; set the MAV's drop time if it ends in it."""
+        self._spend(mav, now, duration_s, self.hover_w * duration_s, 0.0)
+
+    def _spend(
+        self, mav: Mav, now: float, duration_s: float, energy_j: float, distance_m: float
+    ) -> None:
+        end = now + duration_s
+        drop = mav.fail_at_s
+        room = self.battery_j - mav.energy_j
+        if energy_j > room:
+            frac = max(room, 0.0) / energy_j
+            drop = min(drop, now + frac * duration_s)
+        if drop <= end and duration_s >= 0:
+            frac = 0.0 if duration_s == 0 else (drop - now) / duration_s
+            mav.energy_j += frac * energy_j
+            mav.distance_m += frac * distance_m
+            mav.drop_at_s = drop
+        else:
+            mav.energy_j += energy_j
+            mav.distance_m += distance_m
+            mav.drop_at_s = math.inf
+
+    def leg_m(self, a: str, b: str) -> float:
+        """Length of a flight from landmark `a` to `b` (m)."""
+        g = self.lgraph.graph
+        if g.has_edge(a, b):
+            return float(g.edges[a, b]["length_m"])
+        if self.lgraph.flight == "streets":
+            return self.lgraph.street_distance_m(a, b)
+        (xa, ya), (xb, yb) = self.pos[a], self.pos[b]
+        return math.hypot(xb - xa, yb - ya)
+
+    def fly(self, sub: Group, dest: str) -> None:
+        """Send group `sub` from its landmark to `dest` in formation."""
+        env = self.env
+        now = env.now
+        sub.legs += 1
+        if sub.legs > self.max_legs:
+            self.lose_group(sub)
+            return
+        d = self.leg_m(sub.x, dest)
+        duration = d / self.speed_mps
+        energy = self.power.flight_energy_j(d, self.speed_mps)
+        t1 = now + duration
+        sub.leg_end = env.timeout(duration)
+        cx, cy = self.pos[dest]
+        flying = []
+        n = len(sub.members)
+        for r, mav in enumerate(sub.members):
+            x1 = cx + (r - 0.5 * (n - 1)) * self.spacing_m
+            mav.leg = (now, t1, mav.x, mav.y, x1, cy)
+            mav.x, mav.y = x1, cy
+            self._spend(mav, now, duration, energy, d)
+            if mav.drop_at_s >= t1:
+                flying.append(mav)
+        sub.members = flying
+        sub.x = dest
+
+    def drop(self, mav: Mav) -> None:
+        """`mav` failed or ran out of battery now."""
+        if mav.fate != FATE_ACTIVE:
+            return
+        mav.fate = FATE_LOST
+        if mav.fail_at_s <= mav.drop_at_s:
+            mav.failed = True
+        else:
+            mav.battery_out = True
+
+    def lose_group(self, sub: Group) -> None:
+        """The group is lost (aborted or gave up)."""
+        for mav in sub.members:
+            mav.fate = FATE_LOST
+        sub.members = []
+
+    def finish_group(self, sub: Group) -> None:
+        """The group believes it reached the target; it succeeds iff it is there."""
+        there = sub.x == self.target
+        for mav in sub.members:
+            mav.fate = FATE_DONE
+            mav.success = there
+        sub.members = []
+
+    # -- run ----------------------------------------------------------------------------
+    def run(self) -> ReplicationRecord:
+        """Simulate the replication and return its record."""
+        env = self.env
+        for mav in self.mavs:
+            env.process(mav_process(self, mav))
+        events = run_until_empty(env)
+        m = self.planned_size
+        ok = sum(1 for mav in self.mavs if mav.success)
+        energy = [mav.energy_j for mav in self.mavs]
+        lost = sum(1 for mav in self.mavs if mav.fate == FATE_LOST)
+        swarm_j = float(sum(energy))
+        return ReplicationRecord(
+            replication=self.replication,
+            seed=int(self.scenario.run.seed),
+            swarm_size=m,
+            segments=int(self.mission.segments),
+            segments_correct=int(self.segments_correct),
+            success_all=ok == m,
+            success_any=ok > 0,
+            success_majority=ok >= majority_threshold(m),
+            recognition_decisions=self.recognition_decisions,
+            recognition_wrong=self.recognition_wrong,
+            advice_decisions=self.advice_decisions,
+            advice_wrong=self.advice_wrong,
+            recognition_readings=self.recognition_readings,
+            recognition_readings_wrong=self.recognition_readings_wrong,
+            advice_readings=self.advice_readings,
+            advice_readings_wrong=self.advice_readings_wrong,
+            rounds=0,
+            rounds_correct=0,
+            round_accuracy=math.nan,
+            energy_j_per_mav=swarm_j / m,
+            energy_j_swarm=swarm_j,
+            distance_m=float(sum(mav.distance_m for mav in self.mavs)) / m,
+            flight_time_s=float(env.now),
+            messages_sent=self.messages_sent,
+            messages_delivered=self.messages_delivered,
+            messages_lost=self.messages_lost,
+            splits=self.splits,
+            mavs_lost=lost,
+            mavs_failed=sum(1 for mav in self.mavs if mav.failed),
+            mavs_battery_out=sum(1 for mav in self.mavs if mav.battery_out),
+            events=events,
+            engine="des",
+        )
+
+
+def run_replication(
+    prepared: Prepared, scenario: Scenario, replication: int, *, trace: bool = False
+) -> tuple[ReplicationRecord, list[DecisionRecord]]:
+    """Simulate replication `replication` of the ``paper`` model.
+
+    Parameters
+    ----------
+    prepared : Prepared
+        Terrain, landmarks and power model of the scenario.
+    scenario : Scenario
+        The scenario (its ``paper`` semantics).
+    replication : int
+        The replication index; with ``run.seed`` it determines every draw.
+    trace : bool
+        Also return the decision records.
+
+    Returns
+    -------
+    (ReplicationRecord, list of DecisionRecord)
+    """
+    rep = Replication(prepared, scenario, replication, trace=trace)
+    record = rep.run()
+    return record, rep.trace or []
