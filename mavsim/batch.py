@@ -303,6 +303,14 @@ def _canonical(values: Mapping[str, Any]) -> str:
     return json.dumps(dict(values), sort_keys=True, separators=(",", ":"), default=str)
 
 
+def _reason(exc: InputError) -> str:
+    """The problems of a scenario error without the file name (the grid is not a file)."""
+    problems = getattr(exc, "problems", None)
+    if problems:
+        return "; ".join(f"{p.key}: {p.message}" if p.key else p.message for p in problems)
+    return str(exc)
+
+
 def expand(scenario: Scenario, grid: Mapping[str, Sequence[Any]]) -> list[Cell]:
     """Expand a scenario over a grid into validated cells with their seeds.
 
@@ -341,7 +349,7 @@ def expand(scenario: Scenario, grid: Mapping[str, Sequence[Any]]) -> list[Cell]:
             try:
                 replace_dotted(scenario, {key: v})
             except InputError as exc:
-                raise InputError(f"grid {key}={v!r}: {exc}") from None
+                raise InputError(f"--grid {key}={v!r}: {_reason(exc)}") from None
     root_seed = int(scenario.run.seed)
     keys = list(grid)
     cells: list[Cell] = []
@@ -351,7 +359,7 @@ def expand(scenario: Scenario, grid: Mapping[str, Sequence[Any]]) -> list[Cell]:
             resolved = replace_dotted(scenario, raw) if raw else scenario
         except InputError as exc:
             desc = ", ".join(f"{k}={v!r}" for k, v in raw.items())
-            raise InputError(f"grid cell {index} ({desc}): {exc}") from None
+            raise InputError(f"grid cell {index} ({desc}): {_reason(exc)}") from None
         plain = scenario_to_dict(resolved)
         cell_values = {k: _dotted_get(plain, k) for k in keys}
         seed = cell_seed(root_seed, cell_values) if cell_values else root_seed

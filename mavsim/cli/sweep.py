@@ -1,0 +1,210 @@
+"""``mavsim sweep``: a scenario over a grid of keys x replications, in parallel."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import Any
+
+from mavsim.cli._common import add_format_argument
+from mavsim.cli.report import render_summary
+
+EPILOG = """\
+grid:
+  --grid KEY=V1,V2,...  one per swept key (dotted YAML keys, as for --set); numeric
+                        ranges are inclusive, a-b or a-b:step (swarm.size=1-21:2,
+                        errors.recognition=0.1-0.3:0.1); other values are YAML scalars.
+                        A 'sweep:' section of the scenario does the same; the command
+                        line wins per key. Cells are the cartesian product (last key
+                        varies fastest).
+
+reproducibility:
+  Each cell's seed comes from (run.seed, the cell's values); replication i of a cell
+  from (cell seed, i). Results do not depend on --workers, --dask or --chunk-size.
+
+output folder (--out):
+  manifest.json     scenario, grid, cells with their seeds, chunking, versions
+  shards/           one Parquet file per chunk: chunk-<cell>-<first>-<last>.parquet
+  summary.parquet   one row per cell: rates, 95% intervals, theory (also summary.csv)
+  Killed (Ctrl-C or SIGKILL)? Repeat the command with --resume: finished chunks are kept.
+
+--target-ci W:
+  adds chunks to a cell until the 95% half-width of its recognition decision error
+  rate (swarm-level, pooled over replications) is below W, or --max-replications is
+  reached; the summary column 'stopped' says which (target | cap).
+
+examples:
+  mavsim sweep scenarios/grid10.yaml --grid swarm.size=1-9:2 --grid errors.recognition=0.1,0.2
+  mavsim sweep scenarios/grid10.yaml --grid swarm.size=1,3,5 --workers 2 --out out/m135
+  mavsim sweep scenarios/grid10.yaml --grid swarm.size=1,3,5 --dask tcp://10.0.0.5:8786
+  mavsim sweep scenarios/grid10.yaml --grid swarm.size=1-7 --target-ci 0.005
+"""
+
+
+def register(subparsers: Any) -> None:
+    """Add the ``sweep`` command."""
+    parser = subparsers.add_parser(
+        "sweep",
+        help="sweep a scenario over a grid of keys x replications, on all cores or Dask",
+        description="Run a scenario for every combination of the grid values, many "
+        "replications each, on a local process pool or a Dask cluster. Writes one Parquet "
+        "shard per chunk and a summary with 95%% intervals and the theory per cell, and "
+        "prints the summary. Resumable.",
+        epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument("scenario", metavar="SCENARIO", help="scenario YAML file")
+    parser.add_argument(
+        "--grid",
+        action="append",
+        default=[],
+        metavar="KEY=V1,V2,...",
+        help="a swept key and its values (repeatable)",
+    )
+    parser.add_argument(
+        "--replications",
+        "-r",
+        type=int,
+        default=None,
+        metavar="R",
+        help="replications per cell (default: run.replications of the scenario)",
+    )
+    where = parser.add_mutually_exclusive_group()
+    where.add_argument(
+        "--workers",
+        "-j",
+        type=int,
+        default=None,
+        metavar="N",
+        help="local worker processes (default: all cores; 1 runs in this process)",
+    )
+    where.add_argument(
+        "--dask",
+        default=None,
+        metavar="ADDRESS",
+        help="run on a Dask cluster: tcp://host:port of its scheduler, or 'local' for a "
+        "LocalCluster on this machine (needs: pip install 'mavsim[dask]')",
+    )
+    parser.add_argument(
+        "--dask-workers",
+        type=int,
+        default=None,
+        metavar="N",
+        help="with --dask local: number of worker processes (default: all cores)",
+    )
+    parser.add_argument(
+        "--out",
+        "-o",
+        default=None,
+        metavar="DIR",
+        help="output folder (default: <scenario name>-sweep)",
+    )
+    parser.add_argument(
+        "--resume",
+        action="store_true",
+        help="continue the sweep in --out: skip chunks already written",
+    )
+    parser.add_argument(
+        "--target-ci",
+        type=float,
+        default=None,
+        metavar="W",
+        help="add replications per cell until the 95%% half-width of its recognition "
+        "decision error rate is below W",
+    )
+    parser.add_argument(
+        "--max-replications",
+        type=int,
+        default=None,
+        metavar="CAP",
+        help="with --target-ci: at most this many replications per cell (default: 10 x "
+        "--replications)",
+    )
+    parser.add_argument(
+        "--chunk-size",
+        type=int,
+        default=None,
+        metavar="N",
+        help="replications per chunk (default: sized by a pilot run to take ~2 s)",
+    )
+    parser.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a scenario key, e.g. --set errors.advice=0.2 (repeatable)",
+    )
+    parser.add_argument(
+        "--terrain", default=None, metavar="FILE", help="replace the scenario's terrain"
+    )
+    parser.add_argument(
+        "--engine",
+        choices=("auto", "des", "fast"),
+        default=None,
+        help="simulation engine (default: run.engine of the scenario)",
+    )
+    parser.add_argument(
+        "--quiet", "-q", action="store_true", help="no progress bar, only the summary"
+    )
+    add_format_argument(parser)
+    parser.set_defaults(func=run)
+
+
+def _default_out(name: str) -> str:
+    safe = "".join(ch if ch.isalnum() or ch in "-_." else "_" for ch in name) or "sweep"
+    return f"{safe}-sweep"
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the sweep; print the summary on stdout. Exit 1 if any chunk failed."""
+    from mavsim.batch import merge_grid, parse_grid, run_sweep
+    from mavsim.errors import InputError
+    from mavsim.scenario import load_scenario
+
+    if args.dask_workers is not None and args.dask != "local":
+        raise InputError("--dask-workers applies only with --dask local")
+    cli_grid = parse_grid(args.grid)
+    scenario = load_scenario(args.scenario, overrides=args.set, terrain=args.terrain)
+    grid = merge_grid(scenario.sweep, cli_grid)
+    out = args.out or _default_out(scenario.name)
+    interactive = not args.quiet and sys.stderr.isatty()
+    try:
+        result = run_sweep(
+            scenario,
+            grid,
+            replications=args.replications,
+            out_dir=out,
+            workers=args.dask_workers if args.dask else args.workers,
+            dask=args.dask,
+            resume=args.resume,
+            target_ci=args.target_ci,
+            max_replications=args.max_replications,
+            chunk_size=args.chunk_size,
+            quiet=not interactive,
+            engine=args.engine,
+        )
+    except KeyboardInterrupt:
+        print(
+            f"mavsim sweep: interrupted; finished chunks are kept in {out}: repeat the "
+            "command with --resume to continue",
+            file=sys.stderr,
+        )
+        raise
+    for failure in result.failures:
+        print(f"mavsim sweep: {failure}", file=sys.stderr)
+    print(render_summary(result.summary, list(grid), args.format))
+    if interactive:
+        print(
+            f"mavsim sweep: {len(result.summary)} cells, {result.replications_run} "
+            f"replications run in {result.chunks_run} chunks ({result.chunks_skipped} "
+            f"already done), {result.wall_s:.1f} s; results in {out}",
+            file=sys.stderr,
+        )
+    if result.failures:
+        print(
+            f"mavsim sweep: {len(result.failures)} chunks failed; their cells are "
+            "incomplete (fix the cause, then repeat with --resume)",
+            file=sys.stderr,
+        )
+        return 1
+    return 0
