@@ -109,6 +109,22 @@ class DecisionRecord:
     group_size: int
 
 
+def encode_votes(counts: Mapping[Any, int]) -> str:
+    """The canonical ``votes`` string of a :class:`DecisionRecord`.
+
+    JSON of value -> count with string keys in sorted order and no spaces, so the same
+    vote always gives the same bytes (and ``decisions.parquet`` stays reproducible).
+
+    Examples
+    --------
+    >>> encode_votes({"n7": 3, "n2": 2})
+    '{"n2":2,"n7":3}'
+    """
+    return json.dumps(
+        {str(k): int(v) for k, v in counts.items()}, sort_keys=True, separators=(",", ":")
+    )
+
+
 _ARROW_TYPES: dict[Any, pa.DataType] = {
     int: pa.int64(),
     float: pa.float64(),
@@ -463,6 +479,7 @@ __all__ = [
     "DecisionRecord",
     "ReplicationRecord",
     "decisions_table",
+    "encode_votes",
     "make_manifest",
     "package_versions",
     "read_records",

@@ -7,6 +7,7 @@ import json
 import math
 from pathlib import Path
 
+import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
@@ -18,6 +19,7 @@ from mavsim.records import (
     DecisionRecord,
     ReplicationRecord,
     decisions_table,
+    encode_votes,
     read_records,
     records_from_table,
     records_table,
@@ -138,8 +140,6 @@ def test_empty_and_full_tables_have_identical_schemas():
     assert empty.schema.equals(REPLICATION_SCHEMA, check_metadata=True)
     assert decisions_table([]).schema.equals(decisions_table([dec(1)]).schema)
     # Engines may hand in numpy scalars; the schema stays the same.
-    import numpy as np
-
     t = records_table([rec(0, replication=np.int64(0), energy_j_swarm=np.float64(1.0))])
     assert t.schema.equals(REPLICATION_SCHEMA)
 
@@ -181,8 +181,6 @@ def test_failed_write_leaves_old_file_and_no_temp(tmp_path):
 
 
 def test_json_atomic(tmp_path):
-    import numpy as np
-
     obj = {"b": 1, "a": [math.nan, math.inf, np.float64(2.5), np.int32(3)], "c": np.arange(2)}
     path = write_json_atomic(obj, tmp_path / "x" / "o.json")
     text = path.read_text()
@@ -297,3 +295,10 @@ def test_parquet_is_readable_by_pandas(tmp_path):
 def test_path_objects_and_strings(tmp_path: Path):
     p = write_parquet_atomic(records_table([]), str(tmp_path / "e.parquet"))
     assert read_records(str(p)).num_rows == 0
+
+
+def test_encode_votes_is_canonical():
+    a = encode_votes({"n7": 3, "n2": np.int64(2)})
+    assert a == '{"n2":2,"n7":3}'
+    assert encode_votes({"n2": 2, "n7": 3}) == a
+    assert json.loads(encode_votes({5: 1})) == {"5": 1}
