@@ -23,6 +23,11 @@ Metric definitions
     replication attempts its segments in order and stops at the first wrong one (the
     ``abort`` semantics), so this is the maximum-likelihood estimate of the per-segment
     error of a geometric process. Its theory is ``1 - (1 - p_m)(1 - q_m)``.
+    ``segments_correct`` counts the leading plan segments that *some* group flew with
+    every decision correct, so when a swarm splits this measures how far its best
+    group got, which can exceed what ``mission_success`` (a majority of the MAVs at
+    the target) suggests; under the theory's conditions the swarm never splits and the
+    two agree.
 Means (``energy_j_per_mav``, ``energy_j_swarm``, ``distance_m``, ``flight_time_s``,
 ``round_accuracy``) carry a normal-approximation 95% interval (:func:`mean_ci`).
 """
