@@ -1,0 +1,363 @@
+"""``mavsim plan``: the smallest swarm that meets a success target, and its energy."""
+
+from __future__ import annotations
+
+import argparse
+import math
+from typing import Any
+
+from mavsim import plan as planner
+from mavsim import theory
+from mavsim.cli._common import add_format_argument, dumps_json, format_value, render_rows
+from mavsim.errors import InputError
+
+EPILOG = """\
+For every m = 1..--max-m the theory gives the mission success ((1-p_m)(1-q_m))^k, the
+energy of one MAV for the whole mission (flight P(s) d/s over the mission length, plus
+hover power during the 2k vote windows), the swarm's energy (m times that) and the energy
+per successful mission (swarm energy / success). The answer is the smallest m that reaches
+the target (min-m) or, among those, the one with the least energy per successful mission
+(min-energy). A size whose per-MAV energy exceeds swarm.battery_j is infeasible.
+
+From a scenario: p, q, ties, the mission (its k and length, averaged over the plans of
+the first replications), speed, energy model, vote window and battery. --p/--q/--k/--tie
+and --set override them. Without a scenario, the defaults are used and --p, --q and --k
+are required; the mission length is then k x 100 m (the default grid spacing) unless
+--length-m is given.
+
+--verify R simulates R replications at the answer and at the next smaller size (m - 2
+with random ties, else m - 1) and prints the simulated success with its 95% interval
+beside the theory. With the ideal radio and the paper model they agree; otherwise the
+gap is what the theory does not see.
+
+Exit codes: 0 for any answer (also "infeasible"), 2 for bad input.
+
+examples:
+  mavsim plan --p 0.1 --q 0.1 --k 10 --target 0.95
+  mavsim plan scenarios/grid10.yaml --target 0.99 --tie random --objective min-energy
+  mavsim plan scenarios/grid10.yaml --target 0.9 --verify 400 --format json
+"""
+
+
+def register(subparsers: Any) -> None:
+    """Add the ``plan`` command."""
+    parser = subparsers.add_parser(
+        "plan",
+        help="how many MAVs? the smallest swarm that meets a success target, and its energy",
+        description="Find the smallest swarm (or the most energy-frugal one) whose mission "
+        "success reaches a target, from the closed forms and the energy models; optionally "
+        "confirm it with the simulator.",
+        epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument(
+        "scenario", nargs="?", metavar="SCENARIO.yaml", help="scenario file (optional)"
+    )
+    parser.add_argument(
+        "--target",
+        type=float,
+        required=True,
+        metavar="S",
+        help="mission success target, in (0, 1)",
+    )
+    parser.add_argument("--p", type=float, default=None, help="recognition error of one MAV")
+    parser.add_argument("--q", type=float, default=None, help="advice error of one MAV")
+    parser.add_argument("--k", type=int, default=None, help="segments of the flight plan")
+    parser.add_argument(
+        "--length-m",
+        type=float,
+        default=None,
+        metavar="D",
+        help="mission length in metres (default: from the scenario's plans)",
+    )
+    parser.add_argument(
+        "--max-m",
+        type=int,
+        default=101,
+        metavar="M",
+        help="largest swarm size considered (default: 101)",
+    )
+    parser.add_argument(
+        "--tie",
+        choices=theory.TIE_POLICIES,
+        default=None,
+        help="tie policy of the votes (default: the scenario's, else optimistic)",
+    )
+    parser.add_argument(
+        "--objective",
+        choices=planner.OBJECTIVES,
+        default="min-m",
+        help="min-m: fewest MAVs; min-energy: least energy per successful "
+        "mission (default: min-m)",
+    )
+    parser.add_argument(
+        "--verify",
+        type=int,
+        default=None,
+        metavar="R",
+        help="simulate R replications at the answer and the next smaller size",
+    )
+    parser.add_argument(
+        "--engine",
+        choices=("auto", "des", "fast"),
+        default=None,
+        help="simulator engine for --verify (default: the scenario's run.engine)",
+    )
+    parser.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a scenario key (repeatable)",
+    )
+    parser.add_argument(
+        "--terrain",
+        metavar="PATH",
+        default=None,
+        help="replace the scenario's terrain with a local file",
+    )
+    parser.add_argument(
+        "--plot",
+        metavar="FILE",
+        default=None,
+        help="write success and energy per success against m (PNG/PDF/SVG)",
+    )
+    add_format_argument(parser)
+    parser.set_defaults(func=run)
+
+
+def _check_probability(value: float | None, flag: str) -> None:
+    if value is not None and not (math.isfinite(value) and 0.0 <= value <= 1.0):
+        raise InputError(f"{flag}: {value:g} is not a probability; give a value in [0, 1]")
+
+
+def _scenario(args: argparse.Namespace) -> Any:
+    """The scenario with the command-line overrides applied (validated)."""
+    from mavsim.scenario import load_scenario, replace_dotted, scenario_from_dict
+
+    if args.scenario is not None:
+        scenario = load_scenario(args.scenario, args.overrides, args.terrain)
+    else:
+        if args.p is None or args.q is None or args.k is None:
+            missing = [
+                f for f, v in (("--p", args.p), ("--q", args.q), ("--k", args.k)) if v is None
+            ]
+            raise InputError(
+                "without a scenario give " + ", ".join(missing) + " (or a SCENARIO.yaml)"
+            )
+        if args.terrain is not None:
+            raise InputError("--terrain needs a SCENARIO.yaml")
+        scenario = scenario_from_dict({}, "<defaults>")
+        if args.overrides:
+            import yaml
+
+            mapping = {}
+            for text in args.overrides:
+                key, sep, raw = text.partition("=")
+                if not sep or not key.strip():
+                    raise InputError(f"--set: expected KEY=VALUE, got {text!r}")
+                try:
+                    mapping[key.strip()] = yaml.safe_load(raw)
+                except yaml.YAMLError:
+                    raise InputError(f"--set {key.strip()}: cannot read {raw!r}") from None
+            scenario = replace_dotted(scenario, mapping)
+    changes: dict[str, Any] = {}
+    if args.p is not None:
+        changes["errors.recognition"] = args.p
+    if args.q is not None:
+        changes["errors.advice"] = args.q
+    if args.k is not None:
+        if scenario.mission.kind == "explicit":
+            raise InputError(
+                "--k: the scenario's mission is an explicit list of landmarks; its k is fixed"
+            )
+        changes["mission.segments"] = args.k + 1 if scenario.mission.kind == "tour" else args.k
+    if args.tie in ("optimistic", "random"):
+        changes["decision.tie_break"] = args.tie
+    return replace_dotted(scenario, changes) if changes else scenario
+
+
+def _inputs(args: argparse.Namespace, scenario: Any) -> planner.PlanInputs:
+    if args.scenario is None and args.length_m is None:
+        from mavsim.scenario import TerrainSpec
+
+        spacing = TerrainSpec().spacing_m
+        inputs = planner.inputs_from_scenario(scenario, length_m=args.k * spacing, tie=args.tie)
+        note = (
+            f"mission length {args.k} x {spacing:g} m (the default grid spacing); "
+            "set --length-m for your mission"
+        )
+        from dataclasses import replace
+
+        inputs = replace(inputs, notes=(*inputs.notes, note))
+    else:
+        inputs = planner.inputs_from_scenario(scenario, length_m=args.length_m, tie=args.tie)
+    return planner.capture_warnings(inputs)
+
+
+def _joules(x: float | None) -> float | None:
+    """Energies to 0.1 J for text tables (None for undefined)."""
+    return None if x is None or not math.isfinite(x) else round(float(x), 1)
+
+
+def _text(result: planner.PlanResult) -> str:
+    inp = result.inputs
+    lines = [
+        f"mission: k = {inp.k} segments, {format_value(inp.length_m)} m at "
+        f"{format_value(inp.speed_mps)} m/s ({inp.energy_model}), vote window "
+        f"{format_value(inp.vote_window_s)} s, battery "
+        + ("unlimited" if inp.battery_j is None else f"{format_value(inp.battery_j)} J"),
+        f"errors: p = {inp.p:g}, q = {inp.q:g} (advice {inp.advice_scope}), ties {inp.tie}",
+        f"target: mission success >= {result.target:g}, objective {result.objective}, "
+        f"m = 1..{result.max_m}",
+        "",
+    ]
+    if result.feasible and result.m is not None:
+        row = result.row(result.m)
+        lines.append(
+            f"answer: m = {result.m}  (success {format_value(row.success)}, "
+            f"{format_value(_joules(row.energy_j_per_mav))} J per MAV, "
+            f"{format_value(_joules(row.energy_j_swarm))} J for the swarm, "
+            f"{format_value(_joules(row.energy_j_per_success))} J per successful mission)"
+        )
+        if result.min_m != result.min_energy_m:
+            lines.append(
+                f"        fewest MAVs: m = {result.min_m}; least energy per success: "
+                f"m = {result.min_energy_m}"
+            )
+    else:
+        lines.append(f"answer: infeasible: {result.reason}")
+    for note in result.notes:
+        lines.append(f"note: {note}")
+    lines.append("")
+    focus = [m for m in (result.min_m, result.min_energy_m) if m is not None]
+    if not focus:
+        focus = [max(result.table, key=lambda r: (r.success, -r.m)).m]
+    show = sorted({m for f in focus for m in range(f - 3, f + 4) if 1 <= m <= result.max_m})
+    rows = []
+    for m in show:
+        r = result.row(m)
+        mark = []
+        if m == result.min_m:
+            mark.append("min-m")
+        if m == result.min_energy_m:
+            mark.append("min-energy")
+        rows.append(
+            {
+                "m": m,
+                "success": r.success,
+                "energy_j_per_mav": _joules(r.energy_j_per_mav),
+                "energy_j_swarm": _joules(r.energy_j_swarm),
+                "energy_j_per_success": _joules(r.energy_j_per_success),
+                "feasible": r.feasible,
+                "answer": " ".join(mark),
+            }
+        )
+    lines.append(
+        render_rows(
+            rows,
+            [
+                "m",
+                "success",
+                "energy_j_per_mav",
+                "energy_j_swarm",
+                "energy_j_per_success",
+                "feasible",
+                "answer",
+            ],
+            "text",
+        )
+    )
+    if result.verify is not None:
+        v = result.verify
+        lines += [
+            "",
+            f"verify: {v['replications']} replications per size, engine "
+            f"{v['engine']}, seed {v['seed']}",
+        ]
+        vrows = [
+            {
+                "m": r["m"],
+                "simulated": r["success"],
+                "ci95_lo": r["ci95"][0],
+                "ci95_hi": r["ci95"][1],
+                "theory": r["theory"],
+                "gap": r["gap"],
+                "within_ci": r["within_ci"],
+                "energy_j_per_mav_sim": _joules(r["energy_j_per_mav"]),
+            }
+            for r in v["rows"]
+        ]
+        lines.append(
+            render_rows(
+                vrows,
+                [
+                    "m",
+                    "simulated",
+                    "ci95_lo",
+                    "ci95_hi",
+                    "theory",
+                    "gap",
+                    "within_ci",
+                    "energy_j_per_mav_sim",
+                ],
+                "text",
+            )
+        )
+        if v["conditions"]:
+            lines.append("the theory does not model: " + "; ".join(v["conditions"]))
+    return "\n".join(lines)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Plan, optionally verify and plot, and print."""
+    _check_probability(args.p, "--p")
+    _check_probability(args.q, "--q")
+    if args.k is not None and args.k < 1:
+        raise InputError(f"--k: {args.k} segments; give a whole number >= 1")
+    if args.verify is not None and args.verify < 1:
+        raise InputError(f"--verify: {args.verify} replications; give a whole number >= 1")
+    if not (math.isfinite(args.target) and 0.0 < args.target < 1.0):
+        raise InputError(
+            f"--target: {args.target:g}; give a success probability strictly "
+            "between 0 and 1 (no finite swarm is certain to succeed unless "
+            "p = q = 0)"
+        )
+    if args.length_m is not None and not (math.isfinite(args.length_m) and args.length_m >= 0):
+        raise InputError(f"--length-m: {args.length_m:g}; give a length >= 0 m")
+    if args.plot is not None:
+        from mavsim.plot import FORMATS
+
+        if not args.plot.lower().endswith(tuple(FORMATS)):
+            raise InputError(f"--plot {args.plot}: use one of {', '.join(FORMATS)}")
+    scenario = _scenario(args)
+    inputs = _inputs(args, scenario)
+    result = planner.plan(inputs, args.target, args.max_m, args.objective)
+    if args.verify is not None:
+        planner.verify(result, scenario, args.verify, engine=args.engine)
+    if args.plot is not None:
+        from mavsim.plot import save_figure
+
+        save_figure(planner.plan_figure(result), args.plot)
+    if args.format == "json":
+        print(dumps_json(result.to_json()))
+    elif args.format == "csv":
+        table = result.to_json()["table"]
+        print(
+            render_rows(
+                table,
+                [
+                    "m",
+                    "success",
+                    "energy_j_per_mav",
+                    "energy_j_swarm",
+                    "energy_j_per_success",
+                    "feasible",
+                ],
+                "csv",
+            )
+        )
+    else:
+        print(_text(result))
+    return 0
