@@ -25,6 +25,10 @@ NAMES = ("advice", "recognition", "radio", "mission", "landmarks", "ties", "faul
 def test_stream_names_are_the_contract():
     assert tuple(STREAM_ID) == NAMES
     assert len(set(STREAM_ID.values())) == len(NAMES)
+    # The numbers are part of reproducibility: renumbering would change every record.
+    assert dict(STREAM_ID) == {name: i for i, name in enumerate(NAMES)}
+    with pytest.raises(TypeError):
+        STREAM_ID["advice"] = 9  # type: ignore[index]
 
 
 def test_stream_is_the_seed_sequence_of_the_contract():
