@@ -1014,9 +1014,10 @@ def _jsonable_grid(grid: Mapping[str, Sequence[Any]]) -> dict[str, list[Any]]:
     return json.loads(json.dumps({k: list(v) for k, v in grid.items()}, default=str))
 
 
-def _terrain_hash(prepared: Any) -> str | None:
+def _terrain_hash(scenario: Scenario) -> str | None:
+    """The terrain hash of a cell (None if its terrain cannot be prepared here)."""
     try:
-        return str(prepared.terrain_hash)
+        return str(_prepared_for(scenario).terrain_hash)
     except Exception:  # informative only: never fail a sweep over it
         return None
 
@@ -1033,21 +1034,45 @@ def _pilot_seconds_per_replication(
     costs = []
     picks = [cells[0]] if len(cells) == 1 else [cells[0], cells[-1]]
     for cell in picks:
-        prepared = _prepared_for(cell.scenario)
-        n, spent, elapsed = 1, 0.0, 0.0
-        while True:
-            t0 = time.perf_counter()
-            simulate(cell.scenario, replications=range(n), engine=engine, prepared=prepared)
-            elapsed = time.perf_counter() - t0
-            spent += elapsed
-            if spent >= budget_s / len(picks) or n >= replications:
-                break
-            n = min(n * 4, replications)
+        try:
+            prepared = _prepared_for(cell.scenario)
+            n, spent, elapsed = 1, 0.0, 0.0
+            while True:
+                t0 = time.perf_counter()
+                simulate(cell.scenario, replications=range(n), engine=engine, prepared=prepared)
+                elapsed = time.perf_counter() - t0
+                spent += elapsed
+                if spent >= budget_s / len(picks) or n >= replications:
+                    break
+                n = min(n * 4, replications)
+        except Exception as exc:  # the cell's chunks will report it with cell and seed
+            _log.debug("pilot of cell %d failed: %s", cell.index, exc)
+            continue
         costs.append(elapsed / n)
+    if not costs:
+        return DEFAULT_CHUNK_S / 100.0
     return float(np.mean(costs))
 
 
 # -- the sweep -----------------------------------------------------------------------------
+
+
+def _check_fast(cells: Sequence[Cell]) -> None:
+    """``engine="fast"``: every cell must be one the vectorised engine can simulate."""
+    from mavsim.errors import EngineError
+    from mavsim.sim import fast_available
+
+    if not fast_available():
+        raise EngineError("--engine fast: the fast engine (mavsim.sim.fast) is not available")
+    from mavsim.sim.fast import fast_applicable
+
+    for cell in cells:
+        ok, reason = fast_applicable(cell.scenario)
+        if not ok:
+            raise EngineError(
+                f"--engine fast cannot simulate cell {cell.index} ({cell.describe()}): "
+                f"{reason}; use --engine auto or des"
+            )
 
 
 def _write_text_atomic(text: str, path: Path) -> None:
@@ -1155,6 +1180,8 @@ def run_sweep(
     if chunk_size is not None and chunk_size < 1:
         raise InputError(f"--chunk-size {chunk_size}: give at least 1")
     cells = expand(scenario, grid)  # validates everything before anything is written
+    if engine == "fast":
+        _check_fast(cells)
     grid_types = {k: _grid_type([c.values[k] for c in cells]) for k in grid}
 
     folder = Path(out_dir)
@@ -1222,7 +1249,7 @@ def run_sweep(
             "seeds": "cell seed = streams.cell_seed(root_seed, canonical JSON of the "
             "cell's values) (root_seed itself without a grid); replication i of a cell "
             "uses (cell seed, i)",
-            "terrain_hash": _terrain_hash(_PREPARED.get(scenario_hash(cells[0].scenario))),
+            "terrain_hash": _terrain_hash(cells[0].scenario),
             "created_utc": utc_timestamp(),
             "versions": package_versions(),
             "scenario": scenario_to_dict(scenario),
