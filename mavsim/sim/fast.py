@@ -135,7 +135,7 @@ def fast_applicable(scenario: Scenario, trace: bool = False) -> tuple[bool, str]
     else:
         reasons.append(f"model {scenario.model!r} is not known to the fast engine")
     if reasons:
-        return False, "the fast engine cannot run this scenario: " + "; ".join(reasons)
+        return False, "; ".join(reasons)
     return True, ""
 
 
@@ -179,21 +179,23 @@ def choose_values(
     tie_draw: Callable[[IntArray], FloatArray],
     correct: IntArray,
     order: IntArray | None = None,
-) -> IntArray:
-    """The value each group adopts (Algorithms 1-2 and the tie policies), or -1.
+) -> tuple[IntArray, BoolArray]:
+    """What each group decides (Algorithms 1-2 and the tie policies of mavsim.sim.voting).
 
     Parameters
     ----------
     counts : ndarray of int, shape (G, D)
         Votes per value (from :func:`vote_counts`).
     threshold : ndarray of int, shape (G,), or None
-        Majority rule: a value needs at least this many votes (``ceil(m/2)``). ``None``:
-        plurality rule (the most voted value wins).
+        Majority rule: a value needs at least this many votes (``ceil(n/2)`` of the
+        quorum base). ``None``: plurality rule (the most voted value wins).
     tie : {"optimistic", "random", "lowest_id", "own"}
-        Several values qualify (majority: two values with ``m/2`` votes each;
+        Several values qualify (majority: two values with ``n/2`` votes each;
         plurality: equal top counts): the correct value if it is among them, else a
-        uniform pick (``optimistic``); a uniform pick (``random``, a shared fair draw);
-        the value of lowest id (``lowest_id``, see `order`); nobody adopts (``own``: -1).
+        uniform pick (``optimistic``); a uniform pick (``random``, a coin shared by the
+        group); the value of lowest id (``lowest_id``, see `order`); each MAV keeps its
+        own reading if it is among the tied values, the others take the uniform pick
+        (``own``).
     tie_draw : callable
         ``tie_draw(rows)`` returns one uniform in [0, 1) for each tied group ``rows``
         (indices into `counts`); called only when a uniform pick is needed, so a
@@ -205,9 +207,13 @@ def choose_values(
 
     Returns
     -------
-    ndarray of int, shape (G,)
-        The adopted value, or -1 where every MAV follows its own reading (majority rule
-        without a qualifying value, or an ``own`` tie).
+    chosen : ndarray of int, shape (G,)
+        The value adopted by the group's MAVs that do not keep their own reading (-1
+        where all of them keep it).
+    keep_own : ndarray of bool, shape (G, D)
+        ``keep_own[g, v]``: the MAVs of group g that read ``v`` keep it (every value
+        under the majority rule when none qualifies; the tied values of an ``own`` tie).
+        A MAV ends on ``v if keep_own[g, v] else chosen[g]``.
     """
     if threshold is None:
         top = counts.max(axis=1)
@@ -216,31 +222,39 @@ def choose_values(
         qualify = (counts >= threshold[:, None]) & (counts > 0)
     n_q = qualify.sum(axis=1)
     chosen = np.where(n_q >= 1, np.argmax(qualify, axis=1), -1).astype(np.int64)
+    keep_own = np.zeros(counts.shape, dtype=bool)
+    keep_own[n_q == 0] = True
     ti = np.flatnonzero(n_q >= 2)
     if ti.size == 0:
-        return chosen
+        return chosen, keep_own
     q_t = qualify[ti]
-    if tie == "own":
-        chosen[ti] = -1
-    elif tie == "lowest_id":
+    if tie == "lowest_id":
         rank = (
             np.broadcast_to(np.arange(counts.shape[1]), q_t.shape) if order is None else order[ti]
         )
         chosen[ti] = np.argmin(np.where(q_t, rank, np.iinfo(np.int64).max), axis=1)
-    elif tie in ("random", "optimistic"):
-        c = correct[ti]
-        has_correct = q_t[np.arange(ti.size), c]
-        pick = c.copy()
-        need = np.flatnonzero(~has_correct) if tie == "optimistic" else np.arange(ti.size)
-        if need.size:
-            u = np.asarray(tie_draw(ti[need]), dtype=np.float64)
-            n_tied = n_q[ti[need]]
-            k = np.minimum((u * n_tied).astype(np.int64), n_tied - 1)
-            pick[need] = _kth_true(q_t[need], k)
-        chosen[ti] = pick
-    else:
+        return chosen, keep_own
+    if tie not in ("random", "optimistic", "own"):
         raise EngineError(f"the fast engine has no tie policy {tie!r}")
-    return chosen
+    c = correct[ti]
+    pick = c.copy()
+    if tie == "optimistic":
+        need = np.flatnonzero(~q_t[np.arange(ti.size), c])
+    elif tie == "own":
+        keep_own[ti] = q_t
+        # the coin is only read when some voter's reading is outside the tie
+        outside = (counts[ti] > 0) & ~q_t
+        need = np.flatnonzero(outside.any(axis=1))
+        pick[:] = -1
+    else:
+        need = np.arange(ti.size)
+    if need.size:
+        u = np.asarray(tie_draw(ti[need]), dtype=np.float64)
+        n_tied = n_q[ti[need]]
+        k = np.minimum((u * n_tied).astype(np.int64), n_tied - 1)
+        pick[need] = _kth_true(q_t[need], k)
+    chosen[ti] = pick
+    return chosen, keep_own
 
 
 def _wrong_value(u: FloatArray, prob: float, n_alt: IntArray) -> IntArray:
@@ -261,6 +275,7 @@ class _RunContext:
     terrain: Terrain
     lgraph: LandmarkGraph | None
     power: PowerModel
+    streets: Any = None  # mavsim.sim.prepare.StreetIndex, for its cached next hops
 
 
 def _context(prepared: Any, scenario: Scenario) -> _RunContext:
@@ -280,7 +295,9 @@ def _context(prepared: Any, scenario: Scenario) -> _RunContext:
     power = getattr(prepared, "power", None) or getattr(prepared, "power_model", None)
     if power is None:
         power = get_power_model(scenario.energy.model)
-    return _RunContext(terrain=terrain, lgraph=lgraph, power=power)
+    return _RunContext(
+        terrain=terrain, lgraph=lgraph, power=power, streets=getattr(prepared, "streets", None)
+    )
 
 
 def _fixed_lgraph(ctx: _RunContext, scenario: Scenario) -> LandmarkGraph:
@@ -350,26 +367,30 @@ class _StreetTables:
             _nhl={},
         )
 
-    def next_hop_local(self, targets: IntArray) -> NDArray[np.int16]:
+    def next_hop_local(self, targets: IntArray, streets: Any = None) -> NDArray[np.int16]:
         """Rows: for each target, the local index (in v's neighbour list) of v's next hop.
 
-        One Dijkstra tree per target: the predecessor of v in the tree rooted at t is a
-        next hop from v on a shortest path to t (undirected graph). Rows are cached per
-        target across calls and replications; -1 at the target itself.
+        The next hop of v toward t is v's predecessor in a shortest-path tree rooted at t
+        (undirected graph): from ``streets.next_hops`` (the Prepared's cached tables, the
+        same designated hops as the DES) when given, else one Dijkstra tree per target
+        here. Rows are cached per target; -1 at the target itself.
         """
-        from scipy.sparse import csr_array
-        from scipy.sparse.csgraph import dijkstra
-
+        v = len(self.nodes)
         missing = [int(t) for t in np.unique(targets) if int(t) not in self._nhl]
         if missing:
-            v = len(self.nodes)
-            mat = csr_array((self.length_m, self.indices, self.indptr), shape=(v, v))
-            _, pred = dijkstra(mat, directed=False, indices=missing, return_predecessors=True)
+            if streets is not None and list(streets.ids) == list(self.nodes):
+                preds = [np.asarray(streets.next_hops(t), dtype=np.int64) for t in missing]
+            else:
+                from scipy.sparse import csr_array
+                from scipy.sparse.csgraph import dijkstra
+
+                mat = csr_array((self.length_m, self.indices, self.indptr), shape=(v, v))
+                _, pred = dijkstra(mat, directed=False, indices=missing, return_predecessors=True)
+                preds = [row.astype(np.int64) for row in pred]
             cols = np.arange(v, dtype=np.int64)
-            for t, row in zip(missing, pred, strict=True):
-                row = row.astype(np.int64)
+            for t, row in zip(missing, preds, strict=True):
                 local = np.full(v, -1, dtype=np.int16)
-                ok = row >= 0
+                ok = (row >= 0) & (cols != t)
                 pos = np.searchsorted(self.keys, cols[ok] * v + row[ok])
                 local[ok] = (pos - self.indptr[cols[ok]]).astype(np.int16)
                 self._nhl[t] = local
@@ -404,6 +425,9 @@ class _JavaOutcome:
     legs_correct: IntArray
     finished: BoolArray
     steps: int
+    #: Landmark rounds and wrong moves at landmarks of each degree, summed over the batch.
+    by_degree_rounds: IntArray
+    by_degree_wrong: IntArray
 
 
 class _BlockDraws:
@@ -440,6 +464,7 @@ def _java_walk(
     q: float,
     tie: str,
     streams: list[Streams],
+    streets: Any = None,
 ) -> _JavaOutcome:
     """Lockstep walks of ``R`` swarms along their tours (DESIGN.md 3.4).
 
@@ -459,7 +484,7 @@ def _java_walk(
     targets = np.unique(tours[:, 1:])
     row_of = np.full(len(st.nodes), -1, dtype=np.int64)
     row_of[targets] = np.arange(targets.size)
-    nhl_table = st.next_hop_local(targets)  # (T, V) int16
+    nhl_table = st.next_hop_local(targets, streets)  # (T, V) int16
     d_max = int(st.degree.max())
     adv = _BlockDraws([s.get("advice") for s in streams], (m,), _JAVA_BLOCK)
     rec = _BlockDraws([s.get("recognition") for s in streams], (m,), _JAVA_BLOCK)
@@ -479,6 +504,8 @@ def _java_walk(
     # cap: generous multiple of the tour's length in edges (hop count of the legs)
     active = np.arange(n_rep, dtype=np.int64)
     cap = _JAVA_ROUND_FACTOR * (n_stop + 10) * max(1, int(np.sqrt(len(st.nodes))))
+    deg_rounds = np.zeros(d_max + 1, dtype=np.int64)
+    deg_wrong = np.zeros(d_max + 1, dtype=np.int64)
     steps = 0
     while active.size and steps < cap:
         steps += 1
@@ -504,7 +531,7 @@ def _java_walk(
             j2 = _wrong_value(u_rec, p, np.broadcast_to(dm1, u_rec.shape)) - 1
             vote = np.where(r_wrong, j2 + (j2 >= advised), advised)
             counts = vote_counts(vote, d_max)
-            chosen = choose_values(
+            chosen, _ = choose_values(
                 counts, None, tie, functools.partial(_take_rows, ties, reps), nhl
             )
             move[li] = chosen
@@ -515,6 +542,10 @@ def _java_walk(
             rec_wrong[reps] += r_wrong.sum(axis=1)
             readings[reps] += m
             leg_clean[reps] &= ok
+            deg_rounds += np.bincount(dm1[:, 0] + 1, minlength=d_max + 1)
+            deg_wrong += np.bincount(dm1[:, 0] + 1, weights=~ok, minlength=d_max + 1).astype(
+                np.int64
+            )
         edge = st.indptr[c] + move
         nxt = st.indices[edge]
         dist[active] += st.length_m[edge]
@@ -545,6 +576,8 @@ def _java_walk(
         legs_correct=legs_ok,
         finished=finished,
         steps=steps,
+        by_degree_rounds=deg_rounds,
+        by_degree_wrong=deg_wrong,
     )
 
 
@@ -614,6 +647,7 @@ def _run_java(ctx: _RunContext, scenario: Scenario, reps: Sequence[int]) -> list
         float(err.advice),
         scenario.decision.tie_break,
         streams,
+        ctx.streets,
     )
     speed = float(scenario.swarm.speed_mps)
     window = float(scenario.radio.vote_window_s)
@@ -664,8 +698,10 @@ class _Plan:
     """One flight plan as the arrays the paper kernel reads (k segments).
 
     ``adv_values[i]`` lists the advice values at waypoint i (the correct next landmark
-    first, then the wrong options); ``rec_values[i]`` the recognition values on arrival
-    at waypoint i+1 (the true landmark first, then the confusable ones).
+    first, then the other candidates, sorted); ``rec_values[i]`` the recognition values
+    on arrival at waypoint i+1 (the true landmark first, then its neighbours, the
+    confusable landmarks). With ``binary`` alternatives one of the others is the single
+    wrong option of that decision point (drawn per replication, as the DES does).
     """
 
     waypoints: tuple[str, ...]
@@ -674,7 +710,7 @@ class _Plan:
     rec_values: tuple[tuple[str, ...], ...]
 
 
-def _make_plan(lgraph: LandmarkGraph, waypoints: Sequence[str], alternatives: str) -> _Plan:
+def _make_plan(lgraph: LandmarkGraph, waypoints: Sequence[str]) -> _Plan:
     legs = np.array(
         [lgraph.length_m(a, b) for a, b in itertools.pairwise(waypoints)], dtype=np.float64
     )
@@ -683,9 +719,6 @@ def _make_plan(lgraph: LandmarkGraph, waypoints: Sequence[str], alternatives: st
     for a, b in itertools.pairwise(waypoints):
         wrong_a = [c for c in lgraph.candidates(a) if c != b]
         wrong_b = [c for c in lgraph.candidates(b) if c != b]
-        if alternatives == "binary":
-            # the single wrong option: the first other candidate (theory is exact)
-            wrong_a, wrong_b = wrong_a[:1] or ["<wrong>"], wrong_b[:1] or ["<wrong>"]
         adv.append((b, *wrong_a))
         rec.append((b, *wrong_b))
     return _Plan(tuple(waypoints), legs, tuple(adv), tuple(rec))
@@ -705,7 +738,6 @@ class _PathSampler:
 
     lgraph: LandmarkGraph
     k: int
-    alternatives: str
     sources: tuple[int, ...]
     targets: dict[int, IntArray]
     hops: FloatArray
@@ -713,7 +745,7 @@ class _PathSampler:
     _plans: dict[tuple[int, int], _Plan]
 
     @classmethod
-    def build(cls, lgraph: LandmarkGraph, k: int, alternatives: str) -> _PathSampler:
+    def build(cls, lgraph: LandmarkGraph, k: int) -> _PathSampler:
         marks = lgraph.landmarks
         hops = np.asarray(lgraph.hop_distances(list(marks)), dtype=np.float64)
         targets = {i: np.flatnonzero(hops[i] == k) for i in range(len(marks))}
@@ -726,7 +758,7 @@ class _PathSampler:
                 f"{len(marks)} landmarks); lower mission.segments or choose more landmarks"
             )
         index = {n: i for i, n in enumerate(marks)}
-        return cls(lgraph, k, alternatives, sources, targets, hops, index, {})
+        return cls(lgraph, k, sources, targets, hops, index, {})
 
     def _paths_from(self, s: int) -> None:
         marks = self.lgraph.landmarks
@@ -744,9 +776,7 @@ class _PathSampler:
                 if options:
                     best[v] = min(options)
         for t in self.targets[s]:
-            self._plans[(s, int(t))] = _make_plan(
-                self.lgraph, best[marks[int(t)]][1], self.alternatives
-            )
+            self._plans[(s, int(t))] = _make_plan(self.lgraph, best[marks[int(t)]][1])
 
     def draw(self, rng: np.random.Generator) -> _Plan:
         s = self.sources[int(rng.integers(len(self.sources)))]
@@ -757,9 +787,7 @@ class _PathSampler:
         return self._plans[(s, t)]
 
 
-_SAMPLERS: weakref.WeakKeyDictionary[Any, dict[tuple[int, str], _PathSampler]] = (
-    weakref.WeakKeyDictionary()
-)
+_SAMPLERS: weakref.WeakKeyDictionary[Any, dict[int, _PathSampler]] = weakref.WeakKeyDictionary()
 
 #: Above this many landmarks the all-pairs hop matrix is not worth it; plans then come
 #: from :func:`mavsim.mission.make_mission` one by one.
@@ -771,7 +799,6 @@ def _paper_plans(ctx: _RunContext, scenario: Scenario, streams: list[Streams]) -
     from mavsim.mission import make_mission
 
     spec = scenario.mission
-    alt = scenario.errors.alternatives
     if _landmarks_per_replication(scenario):
         from mavsim.terrain.landmarks import build_landmark_graph, select_landmarks
 
@@ -780,27 +807,25 @@ def _paper_plans(ctx: _RunContext, scenario: Scenario, streams: list[Streams]) -
             marks = select_landmarks(ctx.terrain, scenario.landmarks, s.get("landmarks"))
             lg = build_landmark_graph(ctx.terrain, marks, spec.flight)
             mission = make_mission(ctx.terrain, lg, spec, s.get("mission"))
-            plans.append(_make_plan(lg, mission.waypoints, alt))
+            plans.append(_make_plan(lg, mission.waypoints))
         return plans
     lgraph = _fixed_lgraph(ctx, scenario)
     if spec.kind != "path" or not spec.per_replication:
         rng = plan_stream(scenario.run.seed, "mission")
         mission = make_mission(ctx.terrain, lgraph, spec, rng)
-        plan = _make_plan(lgraph, mission.waypoints, alt)
+        plan = _make_plan(lgraph, mission.waypoints)
         return [plan] * len(streams)
     if len(lgraph.landmarks) > _SAMPLER_MAX_LANDMARKS:
         return [
-            _make_plan(
-                lgraph, make_mission(ctx.terrain, lgraph, spec, s.get("mission")).waypoints, alt
-            )
+            _make_plan(lgraph, make_mission(ctx.terrain, lgraph, spec, s.get("mission")).waypoints)
             for s in streams
         ]
     per_graph = _SAMPLERS.setdefault(lgraph, {})
-    key = (int(spec.segments or 0), alt)
-    sampler = per_graph.get(key)
+    k = int(spec.segments or 0)
+    sampler = per_graph.get(k)
     if sampler is None:
-        sampler = _PathSampler.build(lgraph, key[0], alt)
-        per_graph[key] = sampler
+        sampler = _PathSampler.build(lgraph, k)
+        per_graph[k] = sampler
     return [sampler.draw(s.get("mission")) for s in streams]
 
 
@@ -822,10 +847,23 @@ class _PaperOutcome:
     steps: IntArray
 
 
-def _value_ranks(values: Sequence[tuple[str, ...]], width: int) -> IntArray:
-    """Rank of each value's id among the values of its decision point (``lowest_id``)."""
+def _value_ranks(
+    values: Sequence[tuple[str, ...]], width: int, binary_rng: np.random.Generator | None
+) -> IntArray:
+    """Rank of each value's id among the values of its decision point (``lowest_id``).
+
+    Column 0 is the correct value. With `binary_rng`, the single wrong option (column 1)
+    is drawn uniformly among the other candidates, once per decision point, as the DES
+    draws it; its id decides whether the correct value is the lower one.
+    """
     out = np.full((len(values), width), width, dtype=np.int64)
     for i, vals in enumerate(values):
+        if binary_rng is not None:
+            if len(vals) > 1:
+                pick = vals[1 + min(int(binary_rng.random() * (len(vals) - 1)), len(vals) - 2)]
+                vals = (vals[0], pick)
+            else:
+                vals = vals[:1]
         order = sorted(range(len(vals)), key=lambda j: vals[j])
         out[i, order] = np.arange(len(vals))
     return out
@@ -850,11 +888,24 @@ def _paper_kernel(
     leg_j = np.asarray(power.flight_energy_j(legs, speed))
     n_adv = np.array([[len(v) - 1 for v in pl.adv_values] for pl in plans], dtype=np.int64)
     n_rec = np.array([[len(v) - 1 for v in pl.rec_values] for pl in plans], dtype=np.int64)
+    binary = err.alternatives == "binary"
+    if binary:  # one wrong option per decision point; none at a dead end
+        n_adv, n_rec = np.minimum(n_adv, 1), np.minimum(n_rec, 1)
     width = int(max(n_adv.max(), n_rec.max())) + 1
     ranks: dict[str, IntArray] = {}
     if dec.tie_break == "lowest_id":
-        ranks["advice"] = np.stack([_value_ranks(pl.adv_values, width) for pl in plans])
-        ranks["recognition"] = np.stack([_value_ranks(pl.rec_values, width) for pl in plans])
+        ranks["advice"] = np.stack(
+            [
+                _value_ranks(pl.adv_values, width, s.get("advice") if binary else None)
+                for pl, s in zip(plans, streams, strict=True)
+            ]
+        )
+        ranks["recognition"] = np.stack(
+            [
+                _value_ranks(pl.rec_values, width, s.get("recognition") if binary else None)
+                for pl, s in zip(plans, streams, strict=True)
+            ]
+        )
     # every uniform of a replication, drawn in one block from its own streams
     u_adv = np.stack([s.get("advice").random((k, 1 if shared else m)) for s in streams])
     u_rec = np.stack([s.get("recognition").random((k, m)) for s in streams])
@@ -870,7 +921,6 @@ def _paper_kernel(
     readings = {"advice": zeros.copy(), "recognition": zeros.copy()}
     readings_wrong = {"advice": zeros.copy(), "recognition": zeros.copy()}
     sent, delivered, splits, seg_ok, steps = (zeros.copy() for _ in range(5))
-    clean = np.ones(n_rep, dtype=bool)  # the plan's group has decided right so far
     e_on = np.zeros(n_rep)  # energy of one MAV still on the plan
     d_on = np.zeros(n_rep)
     t_on = np.zeros(n_rep)
@@ -898,7 +948,7 @@ def _paper_kernel(
         else:
             thr = None
         order = ranks[kind][live, i] if kind in ranks else None
-        chosen = choose_values(
+        chosen, keep = choose_values(
             counts,
             thr,
             dec.tie_break,
@@ -906,19 +956,19 @@ def _paper_kernel(
             np.zeros(live.size, np.int64),
             order,
         )
-        adopt = chosen >= 0
-        stay = o & np.where(adopt[:, None], (chosen == 0)[:, None], value == 0)
+        kept = np.take_along_axis(keep, value, axis=1)
+        final = np.where(kept, value, chosen[:, None])
+        stay = o & (final == 0)
         n_new = stay.sum(axis=1)
         lost = nl - n_new
-        # a split: MAVs that follow their own, differing readings part ways
-        differ = np.where(o, value, -1).max(axis=1) != np.where(o, value, width).min(axis=1)
-        splits[live] += (~adopt) & differ
+        # the group parts into one group per value its MAVs end on
+        splits[live] += (vote_counts(np.maximum(final, 0), width, o) > 0).sum(axis=1) - 1
         is_wrong = n_new < (nl + 1) // 2
         decisions[kind][live] += 1
         wrong[kind][live] += is_wrong
         readings[kind][live] += nl
         readings_wrong[kind][live] += (wrong_read & o).sum(axis=1)
-        sent[live] += nl
+        sent[live] += nl * (nl - 1)  # ideal radio: every reading reaches every other member
         delivered[live] += nl * (nl - 1)
         steps[live] += 1
         # the vote window is hovered by every MAV of the group; the lost ones stop here
@@ -926,7 +976,6 @@ def _paper_kernel(
         t_on[live] += window
         e_lost[live] += lost * e_on[live]
         d_lost[live] += lost * d_on[live]
-        clean[live] &= ~is_wrong
         on[live] = stay
 
     for i in range(k):
@@ -936,8 +985,9 @@ def _paper_kernel(
         d_on[flying] += legs[flying, i]
         t_on[flying] += legs[flying, i] / speed
         decide("recognition", i, u_rec[:, i, :], p, n_rec[:, i])
-        alive = on.any(axis=1)
-        seg_ok += alive & clean
+        # the DES counts leading segments that some group flew with every decision
+        # correct; under abort the MAVs still on the plan are such a group
+        seg_ok += on.any(axis=1)
     n_final = on.sum(axis=1)
     return _PaperOutcome(
         on_plan=n_final,
@@ -1037,7 +1087,7 @@ def run_fast(
 
     ok, why = fast_applicable(scenario, trace)
     if not ok:
-        raise EngineError(why)
+        raise EngineError(f"the fast engine cannot simulate this scenario: {why}")
     t0 = time.perf_counter()
     reps = [int(r) for r in replications]
     ctx = _context(prepared, scenario)
