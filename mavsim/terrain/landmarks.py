@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import heapq
 import math
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
@@ -262,6 +262,48 @@ def _landmark_street_matrix(
     return {n: i for i, n in enumerate(landmarks)}, np.asarray(dist[:, cols])
 
 
+def _landmark_adjacency(
+    terrain: Terrain, marks: Sequence[str], batch: int = 256
+) -> Iterator[tuple[str, str, float]]:
+    """Pairs ``(s, t, street_m)``, ``s < t``, of landmarks joined through no other landmark.
+
+    One directed graph serves every search: landmark nodes only receive edges (a search
+    stops at the first landmark it meets), and each landmark has a source copy with its
+    outgoing edges. scipy's Dijkstra from the copies, in batches, gives the street length
+    of the shortest landmark-free path to every landmark it reaches.
+    """
+    from scipy.sparse import csr_array
+    from scipy.sparse.csgraph import dijkstra
+
+    g = terrain.graph
+    nodes = list(g.nodes)
+    index = {n: i for i, n in enumerate(nodes)}
+    is_mark = set(marks)
+    copy = {m: len(nodes) + k for k, m in enumerate(marks)}
+    rows: list[int] = []
+    cols: list[int] = []
+    vals: list[float] = []
+    for u, v, w in g.edges(data="length_m"):
+        for a, b in ((u, v), (v, u)):
+            src = copy[a] if a in is_mark else index[a]
+            rows.append(src)
+            cols.append(index[b])
+            vals.append(float(w))
+    size = len(nodes) + len(marks)
+    matrix = csr_array((vals, (rows, cols)), shape=(size, size))
+    matrix.sum_duplicates()  # parallel edges cannot occur in nx.Graph; kept for safety
+    mark_cols = np.array([index[m] for m in marks])
+    for lo in range(0, len(marks), batch):
+        part = marks[lo : lo + batch]
+        dist = dijkstra(matrix, directed=True, indices=[copy[m] for m in part], min_only=False)
+        reach = np.asarray(dist)[:, mark_cols]
+        for i, s in enumerate(part):
+            for j in np.flatnonzero(np.isfinite(reach[i])):
+                t = marks[int(j)]
+                if t > s:
+                    yield s, t, float(reach[i, j])
+
+
 def build_landmark_graph(
     terrain: Terrain, landmarks: Iterable[str], flight: str = "straight"
 ) -> LandmarkGraph:
@@ -295,21 +337,15 @@ def build_landmark_graph(
             f"landmarks not in terrain {terrain.name!r}: "
             + ", ".join(repr(u) for u in unknown[:5])
         )
-    stops = frozenset(marks)
-    adj = g._adj  # plain dict access: the search runs once per landmark
     pos = terrain.positions()
     lg = nx.Graph()
     lg.add_nodes_from(marks)
-    for s in marks:
-        dist, _ = _restricted_dijkstra(adj, s, stops)
-        for t, street_m in dist.items():
-            if t == s or t not in stops or t < s:
-                continue
-            (xs, ys), (xt, yt) = pos[s], pos[t]
-            straight_m = math.hypot(xt - xs, yt - ys)
-            lg.add_edge(
-                s, t, street_m=street_m, length_m=straight_m if flight == "straight" else street_m
-            )
+    for s, t, street_m in _landmark_adjacency(terrain, marks):
+        (xs, ys), (xt, yt) = pos[s], pos[t]
+        straight_m = math.hypot(xt - xs, yt - ys)
+        lg.add_edge(
+            s, t, street_m=street_m, length_m=straight_m if flight == "straight" else street_m
+        )
     notes: list[str] = [f"{len(marks)} landmarks, {lg.number_of_edges()} landmark-graph edges"]
     dropped: tuple[str, ...] = ()
     if lg.number_of_nodes() and not nx.is_connected(lg):
