@@ -16,6 +16,10 @@ class MavsimError(Exception):
     exit_code = 1
 
 
+class MavsimWarning(UserWarning):
+    """Base class of mavsim's warnings (results are computed, but look at them twice)."""
+
+
 class InputError(MavsimError):
     """Bad input: a scenario, an argument or a file. Exit code 2."""
 

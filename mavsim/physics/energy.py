@@ -35,13 +35,9 @@ from typing import Any, ClassVar, overload
 import numpy as np
 from numpy.typing import NDArray
 
-from mavsim.errors import InputError
+from mavsim.errors import InputError, MavsimWarning
 
 FloatArray = NDArray[np.float64]
-
-
-class MavsimWarning(UserWarning):
-    """Base class of mavsim's warnings (results are computed, but look at them twice)."""
 
 
 class SpeedRangeWarning(MavsimWarning):
