@@ -26,6 +26,7 @@ so sweeps can ship it to worker processes, or rebuild it there with :func:`prepa
 
 from __future__ import annotations
 
+from array import array
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
@@ -163,13 +164,28 @@ class Prepared:
     _terrain_hash: str | None = field(default=None, repr=False)
     _positions: dict[str, tuple[float, float]] | None = field(default=None, repr=False)
     _lg_pred: dict[str, dict[str, str]] = field(default_factory=dict, repr=False)
+    _hop_arrays: dict[int, array[int]] = field(default_factory=dict, repr=False)
 
     def __getstate__(self) -> dict[str, Any]:
         # Caches are rebuilt lazily where the object lands (e.g. a worker process).
         state = dict(self.__dict__)
         state["_positions"] = None
         state["_lg_pred"] = {}
+        state["_hop_arrays"] = {}
         return state
+
+    def hop_array(self, target: int) -> array[int]:
+        """:meth:`StreetIndex.next_hops` toward street node `target` as an ``array('i')``.
+
+        Scalar indexing of an ``array`` is several times faster than of a numpy array,
+        which matters in the per-round loop of the ``mavsim-java`` model. Cached.
+        """
+        table = self._hop_arrays.get(target)
+        if table is None:
+            table = array("i")
+            table.frombytes(self.streets.next_hops(target).astype(np.int32).tobytes())
+            self._hop_arrays[target] = table
+        return table
 
     @property
     def positions(self) -> dict[str, tuple[float, float]]:

@@ -1,0 +1,389 @@
+"""The ``mavsim-java`` model on SimPy: the original program's synchronous rounds (DESIGN.md 3.4).
+
+The whole swarm sits on one street-graph vertex and moves one edge per round; it never
+splits. A round coordinator process drives the rounds; each MAV is a process that votes
+when the swarm is at a landmark:
+
+- off landmarks the swarm takes the exact shortest-path next hop toward the current target
+  landmark (no error, no vote);
+- at a landmark of degree ``d`` each MAV reads the advice: the correct next hop with
+  probability ``1 - q``, else a uniformly random other neighbour (``advice`` stream); it
+  follows the advice with probability ``1 - p``, else a uniformly random neighbour other
+  than the advised one (``recognition`` stream); at degree 1 it always takes the only hop;
+- the swarm moves to the plurality of the votes; ties per ``decision.tie_break``:
+  ``random`` a fair draw among the tied vertices (``ties`` stream, the preset),
+  ``optimistic`` the correct hop if tied, ``lowest_id`` the smallest vertex id,
+  ``legacy_hash`` the original's Java HashMap order: smallest ``line mod 16`` (the
+  vertex's 0-based line in ``vertices.txt``), then the first voter (legacy maps only);
+- after any move the correct next hop is recomputed from the new vertex toward the same
+  target; on reaching it the next landmark of the tour becomes the target.
+
+The mission is a tour of the landmarks in seeded random order (``mission`` stream); grids
+draw their landmarks per replication (``landmarks`` stream). The designated next hop is
+the predecessor in scipy's Dijkstra tree from the target (:mod:`mavsim.sim.prepare`);
+with fair vote ties the round accuracy does not depend on which shortest path it is.
+
+A round along an edge of length ``d`` takes ``d / s`` seconds and costs every MAV the power
+model's flight energy (``legacy_quadratic``: ``d (0.95 s^2 - 20.4 s + 130)``); there are
+no vote windows and no hover energy, as in the original.
+
+Records: ``rounds``, ``rounds_correct`` (moves equal to the designated next hop; rounds
+off landmarks count as correct) and ``round_accuracy``. The votes at landmarks are counted
+as advice decisions (``advice_decisions``, ``advice_wrong``: landmark rounds whose move is
+not the designated hop) and their individual votes as advice readings; recognition counts
+are 0. ``segments`` is the number of tour legs and ``segments_correct`` the number of
+leading legs flown without a wrong move. Success: the tour is completed by all, any, or a
+majority of the MAVs (MAVs drop out by ``faults.failure_rate_per_s``; a battery limit
+ends the tour for all, since every MAV spends the same energy). Messages: every voter
+broadcasts its vote to the others at each landmark round, over a perfect radio.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Generator
+from typing import TYPE_CHECKING, Any
+
+import simpy
+
+from mavsim.errors import EngineError
+from mavsim.records import DecisionRecord, ReplicationRecord
+from mavsim.sim.engine import Uniforms, run_until_empty
+from mavsim.sim.streams import Streams
+from mavsim.sim.voting import majority_threshold
+
+if TYPE_CHECKING:
+    from mavsim.scenario import Scenario
+    from mavsim.sim.prepare import Prepared
+
+__all__ = ["JAVA_TIE_BREAKS", "JavaReplication", "check_java_scenario", "run_replication"]
+
+#: Tie policies of the ``mavsim-java`` model.
+JAVA_TIE_BREAKS: tuple[str, ...] = ("random", "optimistic", "lowest_id", "legacy_hash")
+
+
+def check_java_scenario(scenario: Scenario) -> None:
+    """Raise :class:`EngineError` for settings the ``mavsim-java`` model does not have."""
+    s = scenario
+    problems = []
+    if s.decision.rule != "plurality":
+        problems.append(
+            f"decision.rule is {s.decision.rule}; the swarm never splits, so it moves by "
+            "plurality (allowed: plurality)"
+        )
+    if s.decision.tie_break not in JAVA_TIE_BREAKS:
+        problems.append(
+            f"decision.tie_break is {s.decision.tie_break}; allowed: {', '.join(JAVA_TIE_BREAKS)}"
+        )
+    r = s.radio
+    if r.model != "ideal" or r.loss > 0 or r.latency_s > 0 or s.faults.blackouts:
+        problems.append(
+            "the original's radio is perfect: radio.model must be ideal with loss 0, "
+            "latency_s 0 and no faults.blackouts (use model: paper for radio studies)"
+        )
+    if s.mission.kind == "path":
+        problems.append("mission.kind path is not a tour; allowed: tour, explicit")
+    if problems:
+        raise EngineError("mavsim-java model: " + "; ".join(problems))
+
+
+class JavaReplication:
+    """One replication of the ``mavsim-java`` model (plain attributes, lean loops)."""
+
+    def __init__(
+        self, prepared: Prepared, scenario: Scenario, replication: int, *, trace: bool = False
+    ) -> None:
+        check_java_scenario(scenario)
+        s = scenario
+        self.prepared = prepared
+        self.scenario = s
+        self.replication = replication
+        streams = Streams(s.run.seed, replication)
+        lgraph = prepared.landmark_graph(streams)
+        self.mission = prepared.mission_for(streams, lgraph)
+        st = prepared.streets
+        self.streets = st
+        self.neighbours = st.neighbours
+        self.lengths = st.lengths_m
+        self.ids = st.ids
+        is_lm = [False] * len(st.ids)
+        for lm in lgraph.landmarks:
+            is_lm[st.index[lm]] = True
+        self.is_landmark = is_lm
+        self.waypoints = [st.index[w] for w in self.mission.waypoints]
+        self.m = int(s.swarm.size)
+        self.p = float(s.errors.recognition)
+        self.q = float(s.errors.advice)
+        self.speed_mps = float(s.swarm.speed_mps)
+        self.energy_per_m = float(prepared.power.flight_energy_j(1.0, self.speed_mps))
+        self.battery_j = math.inf if s.swarm.battery_j is None else float(s.swarm.battery_j)
+        self.tie_break = s.decision.tie_break
+        self.line_mod16: list[int] | None = None
+        if self.tie_break == "legacy_hash":
+            g = prepared.terrain.graph
+            try:
+                self.line_mod16 = [int(g.nodes[n]["line"]) % 16 for n in st.ids]
+            except KeyError:
+                raise EngineError(
+                    "decision.tie_break legacy_hash needs a legacy map (vertices.txt line "
+                    "numbers); use tie_break: random on other terrains"
+                ) from None
+        self.u_advice = Uniforms(streams.get("advice"))
+        self.u_recog = Uniforms(streams.get("recognition"))
+        self.u_ties = Uniforms(streams.get("ties"))
+        rate = float(s.faults.failure_rate_per_s)
+        if rate > 0:
+            self.fail_at = streams.get("faults").exponential(1.0 / rate, size=self.m).tolist()
+        else:
+            self.fail_at = [math.inf] * self.m
+        self.failed = [False] * self.m
+        self.trace: list[DecisionRecord] | None = [] if trace else None
+        self.env = simpy.Environment()
+        # round state shared with the MAV processes
+        self.go: Any = self.env.event()
+        self.done: Any = None
+        self.nbrs: list[int] = []
+        self.hop = -1
+        self.counts: dict[int, int] = {}
+        self.pending = 0
+        # results
+        self.rounds = 0
+        self.rounds_correct = 0
+        self.decisions = 0
+        self.decisions_wrong = 0
+        self.readings = 0
+        self.readings_wrong = 0
+        self.messages = 0
+        self.distance_m = 0.0
+        self.energy_j = 0.0
+        self.legs_done = 0
+        self.clean_legs = 0
+        self.battery_out = False
+        self.max_rounds = 1000 * len(st.ids) + 100 * len(self.waypoints)
+
+    # -- processes ----------------------------------------------------------------------
+    def mav(self, i: int) -> Generator[Any, Any, None]:
+        """MAV `i`: at every landmark round, read the advice, follow it or not, vote."""
+        env = self.env
+        u_advice, u_recog = self.u_advice, self.u_recog
+        p, q = self.p, self.q
+        fail_at = self.fail_at[i]
+        while True:
+            yield self.go
+            if fail_at <= env.now:
+                self.failed[i] = True
+                return
+            nbrs = self.nbrs
+            hop = self.hop
+            d = len(nbrs)
+            vote = hop
+            if d > 1:
+                if u_advice() < q:  # a wrong advice: any other neighbour
+                    k = int(u_advice() * (d - 1))
+                    if k >= nbrs.index(hop):
+                        k += 1
+                    vote = nbrs[k]
+                if u_recog() < p:  # does not follow it: any neighbour but the advised one
+                    k = int(u_recog() * (d - 1))
+                    if k >= nbrs.index(vote):
+                        k += 1
+                    vote = nbrs[k]
+            counts = self.counts
+            counts[vote] = counts.get(vote, 0) + 1
+            self.pending -= 1
+            if self.pending == 0:
+                self.done.succeed()
+
+    def _plurality(self, counts: dict[int, int], hop: int) -> int:
+        top = max(counts.values())
+        tied = [v for v, c in counts.items() if c == top]
+        if len(tied) == 1:
+            return tied[0]
+        rule = self.tie_break
+        if rule == "optimistic" and hop in tied:
+            return hop
+        if rule == "lowest_id":
+            return min(tied)  # node indices follow the sorted ids
+        if rule == "legacy_hash" and self.line_mod16 is not None:
+            lines = self.line_mod16
+            # dict order is first-voter order; min() keeps the first of equal keys
+            return min(tied, key=lambda v: lines[v])
+        tied.sort()
+        return tied[min(int(self.u_ties() * len(tied)), len(tied) - 1)]
+
+    def coordinator(self) -> Generator[Any, Any, None]:
+        """Drive the synchronous rounds along the tour."""
+        env = self.env
+        neighbours, lengths, is_lm = self.neighbours, self.lengths, self.is_landmark
+        wps = self.waypoints
+        speed = self.speed_mps
+        e_per_m = self.energy_per_m
+        trace = self.trace
+        v = wps[0]
+        rounds = correct = 0
+        clean = True
+        for leg in range(len(wps) - 1):
+            target = wps[leg + 1]
+            table = self.prepared.hop_array(target)
+            while v != target:
+                hop = table[v]
+                if hop < 0:
+                    raise EngineError(
+                        f"no street path from {self.ids[v]!r} to landmark {self.ids[target]!r}"
+                    )
+                if rounds >= self.max_rounds:
+                    self._finish(rounds, correct, completed=False)
+                    return
+                nbrs = neighbours[v]
+                if is_lm[v]:
+                    alive = sum(1 for t in self.fail_at if t > env.now)
+                    if alive == 0:
+                        self._finish(rounds, correct, completed=False)
+                        return
+                    if len(nbrs) == 1:
+                        counts = {hop: alive}
+                        move = hop
+                    else:
+                        self.nbrs, self.hop = nbrs, hop
+                        self.counts = counts = {}
+                        self.pending = alive
+                        self.done = env.event()
+                        go, self.go = self.go, env.event()
+                        go.succeed()
+                        yield self.done
+                        move = self._plurality(counts, hop)
+                    self.decisions += 1
+                    self.readings += alive
+                    self.readings_wrong += alive - counts.get(hop, 0)
+                    self.messages += alive * (alive - 1)
+                    if move != hop:
+                        self.decisions_wrong += 1
+                    if trace is not None:
+                        trace.append(
+                            DecisionRecord(
+                                replication=self.replication,
+                                time_s=float(env.now),
+                                group=0,
+                                landmark=self.ids[v],
+                                kind="move",
+                                segment=leg,
+                                votes=json.dumps(
+                                    {self.ids[k]: c for k, c in sorted(counts.items())}
+                                ),
+                                chosen=self.ids[move],
+                                correct_value=self.ids[hop],
+                                correct=move == hop,
+                                group_size=alive,
+                            )
+                        )
+                else:
+                    move = hop
+                rounds += 1
+                if move == hop:
+                    correct += 1
+                else:
+                    clean = False
+                d = lengths[v][nbrs.index(move)]
+                e = d * e_per_m
+                if self.energy_j + e > self.battery_j:
+                    # every MAV runs dry on this edge at the same moment
+                    frac = max(self.battery_j - self.energy_j, 0.0) / e
+                    self.energy_j = self.battery_j
+                    self.distance_m += frac * d
+                    self.battery_out = True
+                    yield env.timeout(frac * d / speed)
+                    self._finish(rounds, correct, completed=False)
+                    return
+                self.energy_j += e
+                self.distance_m += d
+                yield env.timeout(d / speed)
+                v = move
+            self.legs_done += 1
+            if clean:
+                self.clean_legs += 1
+        self._finish(rounds, correct, completed=True)
+
+    def _finish(self, rounds: int, correct: int, *, completed: bool) -> None:
+        self.rounds, self.rounds_correct = rounds, correct
+        self.completed = completed
+        now = self.env.now
+        for i, t in enumerate(self.fail_at):
+            if t <= now:
+                self.failed[i] = True
+
+    # -- run ----------------------------------------------------------------------------
+    def run(self) -> ReplicationRecord:
+        """Simulate the tour and return the replication record."""
+        env = self.env
+        self.completed = False
+        for i in range(self.m):
+            env.process(self.mav(i))
+        env.process(self.coordinator())
+        events = run_until_empty(env)
+        m = self.m
+        failed = sum(self.failed)
+        lost = m if self.battery_out else failed
+        if not self.completed:
+            lost = m
+        reached = m - lost
+        rounds = self.rounds
+        return ReplicationRecord(
+            replication=self.replication,
+            seed=int(self.scenario.run.seed),
+            swarm_size=m,
+            segments=int(self.mission.segments),
+            segments_correct=int(self.clean_legs),
+            success_all=reached == m,
+            success_any=reached > 0,
+            success_majority=reached >= majority_threshold(m),
+            recognition_decisions=0,
+            recognition_wrong=0,
+            advice_decisions=self.decisions,
+            advice_wrong=self.decisions_wrong,
+            recognition_readings=0,
+            recognition_readings_wrong=0,
+            advice_readings=self.readings,
+            advice_readings_wrong=self.readings_wrong,
+            rounds=rounds,
+            rounds_correct=self.rounds_correct,
+            round_accuracy=self.rounds_correct / rounds if rounds else math.nan,
+            energy_j_per_mav=self.energy_j,
+            energy_j_swarm=self.energy_j * m,
+            distance_m=self.distance_m,
+            flight_time_s=float(env.now),
+            messages_sent=self.messages,
+            messages_delivered=self.messages,
+            messages_lost=0,
+            splits=0,
+            mavs_lost=lost,
+            mavs_failed=failed,
+            mavs_battery_out=m if self.battery_out else 0,
+            events=events,
+            engine="des",
+        )
+
+
+def run_replication(
+    prepared: Prepared, scenario: Scenario, replication: int, *, trace: bool = False
+) -> tuple[ReplicationRecord, list[DecisionRecord]]:
+    """Simulate replication `replication` of the ``mavsim-java`` model.
+
+    Parameters
+    ----------
+    prepared : Prepared
+        Terrain (street graph, next-hop tables), landmarks, power model.
+    scenario : Scenario
+        A ``mavsim-java`` scenario.
+    replication : int
+        Replication index.
+    trace : bool
+        Also return one ``"move"`` decision record per landmark round.
+
+    Returns
+    -------
+    (ReplicationRecord, list of DecisionRecord)
+    """
+    rep = JavaReplication(prepared, scenario, replication, trace=trace)
+    record = rep.run()
+    return record, rep.trace or []
