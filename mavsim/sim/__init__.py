@@ -141,7 +141,7 @@ def simulate(
                 raise EngineError("the fast engine (mavsim.sim.fast) is not available")
         else:
             fast = importlib.import_module("mavsim.sim.fast")
-            ok, reason = fast.fast_applicable(scenario)
+            ok, reason = fast.fast_applicable(scenario, trace=trace)
             if ok:
                 result: RunResult = fast.run_fast(prepared, scenario, reps, trace)
                 if not result.wall_s:

@@ -56,7 +56,6 @@ group before its next vote; blackouts are handled by the radio.
 
 from __future__ import annotations
 
-import json
 import math
 from typing import TYPE_CHECKING, Any
 
@@ -64,7 +63,7 @@ import simpy
 from simpy.core import EmptySchedule
 
 from mavsim.physics.radio import make_radio
-from mavsim.records import DecisionRecord, ReplicationRecord
+from mavsim.records import DecisionRecord, ReplicationRecord, encode_votes
 from mavsim.sim.mav import FATE_ACTIVE, FATE_DONE, FATE_LOST, Mav, mav_process
 from mavsim.sim.streams import Streams
 from mavsim.sim.voting import decide, group_correct, majority_threshold
@@ -322,7 +321,7 @@ class Group:
                     landmark=self.x,
                     kind=_KIND[phase],
                     segment=self.idx,
-                    votes=json.dumps(dict(sorted(votes.items()))),
+                    votes=encode_votes(votes),
                     chosen=chosen,
                     correct_value=correct,
                     correct=ok,

@@ -40,7 +40,6 @@ broadcasts its vote to the others at each landmark round, over a perfect radio.
 
 from __future__ import annotations
 
-import json
 import math
 from collections.abc import Generator
 from typing import TYPE_CHECKING, Any
@@ -48,7 +47,7 @@ from typing import TYPE_CHECKING, Any
 import simpy
 
 from mavsim.errors import EngineError
-from mavsim.records import DecisionRecord, ReplicationRecord
+from mavsim.records import DecisionRecord, ReplicationRecord, encode_votes
 from mavsim.sim.engine import Uniforms, run_until_empty
 from mavsim.sim.streams import Streams
 from mavsim.sim.voting import majority_threshold
@@ -268,9 +267,7 @@ class JavaReplication:
                                 landmark=self.ids[v],
                                 kind="move",
                                 segment=leg,
-                                votes=json.dumps(
-                                    {self.ids[k]: c for k, c in sorted(counts.items())}
-                                ),
+                                votes=encode_votes({self.ids[k]: c for k, c in counts.items()}),
                                 chosen=self.ids[move],
                                 correct_value=self.ids[hop],
                                 correct=move == hop,
