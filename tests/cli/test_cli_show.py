@@ -1,0 +1,170 @@
+"""``mavsim show``: text, JSON keys and values, --set, --terrain, --plot, bad input."""
+
+from __future__ import annotations
+
+import json
+import struct
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from conftest import REPO, SCENARIOS
+
+from mavsim.cli import COMMANDS, main
+
+FIXTURE = REPO / "tests" / "fixtures" / "blocks.osm"
+REQUIRED = (
+    "nodes",
+    "edges",
+    "landmarks",
+    "landmark_edges",
+    "extent_m",
+    "mission_segments",
+    "mission_length_m",
+)
+
+
+@pytest.fixture
+def scenario(tmp_path: Path) -> Path:
+    path = tmp_path / "g.yaml"
+    path.write_text(
+        "name: g\n"
+        "terrain: {kind: grid, rows: 6, cols: 8, spacing_m: 50}\n"
+        "landmarks: {select: all}\n"
+        "mission: {kind: path, segments: 4}\n"
+        "run: {seed: 7}\n"
+    )
+    return path
+
+
+def show_json(capsys: pytest.CaptureFixture[str], *args: str) -> dict:
+    assert main(["show", *args, "--json"]) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+def test_show_is_registered() -> None:
+    assert "show" in COMMANDS
+
+
+def test_json_keys_and_values(scenario: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    facts = show_json(capsys, str(scenario))
+    assert set(REQUIRED) <= set(facts)
+    assert facts["nodes"] == 48
+    assert facts["edges"] == 6 * 7 + 8 * 5
+    assert facts["landmarks"] == 48
+    assert facts["landmark_edges"] == 82
+    assert facts["extent_m"] == [350.0, 250.0]
+    assert facts["mission_segments"] == 4
+    assert facts["mission_length_m"] == pytest.approx(200.0)
+    assert len(facts["mission_waypoints"]) == 5
+    # 4 corners of degree 2, 2 * (6 + 4) border nodes of degree 3, 6 * 4 inner of degree 4
+    assert facts["landmark_degrees"] == {"2": 4, "3": 20, "4": 24}
+    assert facts["street_degrees"] == facts["landmark_degrees"]
+    assert len(facts["terrain_hash"]) == 64
+
+
+def test_set_and_reproducibility(scenario: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    a = show_json(capsys, str(scenario), "--set", "mission.segments=9")
+    b = show_json(capsys, str(scenario), "--set", "mission.segments=9")
+    assert a == b
+    assert a["mission_segments"] == 9
+    c = show_json(capsys, str(scenario), "--set", "mission.segments=9", "--set", "run.seed=8")
+    assert c["mission_waypoints"] != a["mission_waypoints"]
+
+
+def test_terrain_replacement_and_notes(scenario: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    facts = show_json(
+        capsys,
+        str(scenario),
+        "--terrain",
+        str(FIXTURE),
+        "--set",
+        "landmarks.select=intersections",
+        "--set",
+        "mission.segments=2",
+    )
+    assert facts["nodes"] == 16
+    assert facts["edges"] == 24
+    assert facts["terrain"] == "blocks"
+    assert any("outside the largest component" in n for n in facts["notes"])
+
+
+def test_text_output(scenario: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["show", str(scenario)]) == 0
+    out = capsys.readouterr().out
+    assert "nodes             48" in out
+    assert "extent            350 m x 250 m" in out
+    assert "path, 4 segments, 200.0 m" in out
+
+
+def test_plot_writes_a_png(
+    scenario: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "plan.png"
+    facts = show_json(capsys, str(scenario), "--plot", str(out))
+    assert facts["plot"] == str(out)
+    data = out.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n"
+    width, height = struct.unpack(">II", data[16:24])
+    assert width > 300
+    assert height > 200
+    import matplotlib.image as mpimg
+
+    pixels = mpimg.imread(out)
+    assert pixels.shape[:2] == (height, width)
+    assert pixels[..., :3].std() > 0.05  # something is drawn
+
+
+def test_plot_of_a_streets_tour(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    path = tmp_path / "java.yaml"
+    path.write_text(
+        "model: mavsim-java\nterrain: {kind: grid, rows: 5, cols: 5}\nrun: {seed: 3}\n"
+    )
+    out = tmp_path / "tour.png"
+    facts = show_json(capsys, str(path), "--plot", str(out))
+    assert facts["mission_kind"] == "tour"
+    assert facts["flight"] == "streets"
+    assert facts["mission_segments"] == facts["landmarks"] - 1
+    assert out.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_too_many_segments_is_bad_input(
+    scenario: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(["show", str(scenario), "--set", "mission.segments=30"]) == 2
+    err = capsys.readouterr().err
+    assert "mission.segments" in err
+    assert "at most 12" in err
+    assert "Traceback" not in err
+
+
+def test_bad_plot_extension(
+    scenario: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(["show", str(scenario), "--plot", str(tmp_path / "plan.bmpx")]) == 2
+    assert "plan.bmpx" in capsys.readouterr().err
+
+
+def test_missing_scenario_is_bad_input(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["show", str(tmp_path / "absent.yaml")]) == 2
+    assert "absent.yaml" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("name", ["grid10.yaml", "java-grid10.yaml"])
+def test_bundled_grid_scenarios(name: str) -> None:
+    path = SCENARIOS / name
+    if not path.exists():
+        pytest.skip(f"{path} is not in this checkout")
+    proc = subprocess.run(
+        [sys.executable, "-m", "mavsim", "show", str(path), "--json"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+    )
+    assert proc.returncode == 0, proc.stderr
+    facts = json.loads(proc.stdout)
+    assert facts["nodes"] == 100
+    assert facts["edges"] == 180
+    assert facts["extent_m"] == [900.0, 900.0]
