@@ -625,9 +625,12 @@ def plan_figure(result: PlanResult) -> Figure:
     """
     from mavsim.plot import PALETTE, new_figure, plot_style
 
-    ms = np.array([r.m for r in result.table])
-    success = np.array([r.success for r in result.table])
-    per_success = np.array([r.energy_j_per_success for r in result.table])
+    # the sizes around the answer, not the flat tail up to max_m
+    focus = result.m or max(result.table, key=lambda r: (r.success, -r.m)).m
+    shown = result.table[: min(result.max_m, max(20, 3 * focus))]
+    ms = np.array([r.m for r in shown])
+    success = np.array([r.success for r in shown])
+    per_success = np.array([r.energy_j_per_success for r in shown])
     with plot_style():
         fig = new_figure(6.8, 2.8)
         ax1, ax2 = fig.subplots(1, 2, sharex=True)
