@@ -35,7 +35,7 @@ import tempfile
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, cast
 
 import matplotlib as mpl
 import numpy as np
@@ -53,10 +53,13 @@ if TYPE_CHECKING:
     from mavsim.scenario import Scenario
 
 __all__ = [
+    "ENERGY_QUANTITIES",
     "FORMATS",
     "KINDS",
     "METRICS",
     "PALETTE",
+    "draw_energy_vs_m",
+    "draw_error_vs_m",
     "energy_vs_m_figure",
     "error_vs_m_figure",
     "gain_figure",
@@ -156,7 +159,7 @@ _AXIS_LABELS: dict[str, str] = {
 @contextlib.contextmanager
 def plot_style() -> Iterator[None]:
     """Context in which mavsim's rcParams (:data:`STYLE`) apply; restored on exit."""
-    with mpl.rc_context(STYLE):
+    with mpl.rc_context(cast(Any, STYLE)):
         yield
 
 
@@ -460,6 +463,25 @@ def _x_ticks(ax: Axes, xs: np.ndarray) -> None:
 
 
 # ------------------------------------------------------------------------ error-vs-m
+def draw_error_vs_m(
+    ax: Axes, df: pd.DataFrame, metric: str = "segment", *, log_y: bool = False
+) -> None:
+    """Draw a decision error against swarm size on ``ax`` (see :func:`error_vs_m_figure`)."""
+    kind = "error-vs-m"
+    _require(df, ["swarm_size"], kind)
+    x = _x_column(df, ["swarm_size", "swarm.size"], kind, "the swarm size (swarm.size)")
+    column, label, flip = _metric(df, metric, kind)
+    any_theory = _draw_metric(ax, _curves(df, x), x, column, flip)
+    ax.set_xlabel(_AXIS_LABELS["swarm_size"])
+    ax.set_ylabel(label)
+    _x_ticks(ax, df[x].to_numpy(dtype=float))
+    if log_y:
+        ax.set_yscale("log")
+    else:
+        ax.set_ylim(bottom=0.0)
+    _legend(ax, any_theory, loc="best")
+
+
 def error_vs_m_figure(
     df: pd.DataFrame, metric: str = "segment", *, log_y: bool = False, title: str | None = None
 ) -> Figure:
@@ -480,25 +502,12 @@ def error_vs_m_figure(
     -------
     Figure
     """
-    kind = "error-vs-m"
-    _require(df, ["swarm_size"], kind)
-    x = _x_column(df, ["swarm_size", "swarm.size"], kind, "the swarm size (swarm.size)")
-    column, label, flip = _metric(df, metric, kind)
-    curves = _curves(df, x)
     with plot_style():
         fig = new_figure(4.4, 3.1)
         ax = fig.add_subplot()
-        any_theory = _draw_metric(ax, curves, x, column, flip)
-        ax.set_xlabel(_AXIS_LABELS["swarm_size"])
-        ax.set_ylabel(label)
-        _x_ticks(ax, df[x].to_numpy(dtype=float))
-        if log_y:
-            ax.set_yscale("log")
-        else:
-            ax.set_ylim(bottom=0.0)
+        draw_error_vs_m(ax, df, metric, log_y=log_y)
         if title:
             ax.set_title(title)
-        _legend(ax, any_theory, loc="best")
     return fig
 
 
@@ -512,22 +521,72 @@ def _energy_unit(values: np.ndarray) -> tuple[float, str]:
     return 1.0, "J"
 
 
+#: Energy quantities of :func:`draw_energy_vs_m`: name -> axis label.
+ENERGY_QUANTITIES: dict[str, str] = {
+    "energy_j_per_mav": "energy per MAV",
+    "energy_j_swarm": "energy of the swarm",
+    "per_success": "energy per successful mission",
+}
+
+
+def draw_energy_vs_m(
+    ax: Axes, df: pd.DataFrame, quantity: str = "energy_j_per_mav", *, legend: bool = True
+) -> tuple[float, str]:
+    """Draw one energy quantity of :data:`ENERGY_QUANTITIES` against swarm size on ``ax``.
+
+    ``per_success`` is the swarm's mean energy divided by the mission success rate: what
+    a planner pays, on average, for one mission that arrives (failed attempts repeated).
+    Its band combines the two intervals conservatively (``E_lo / S_hi`` to ``E_hi / S_lo``).
+    Returns the scale and unit of the y axis, e.g. ``(1e3, "kJ")``.
+    """
+    kind = "energy-vs-m"
+    if quantity not in ENERGY_QUANTITIES:
+        raise InputError(
+            f"{kind}: unknown quantity {quantity!r}; allowed: {', '.join(ENERGY_QUANTITIES)}"
+        )
+    _require(df, ["swarm_size", "energy_j_per_mav", "energy_j_swarm"], kind)
+    if quantity == "per_success":
+        _require(df, ["mission_success"], kind)
+    x = _x_column(df, ["swarm_size", "swarm.size"], kind, "the swarm size (swarm.size)")
+    curves = _curves(df, x)
+    series = []
+    for curve in curves:
+        r = curve.rows
+        if quantity == "per_success":
+            e, elo, ehi, _ = _series(r, "energy_j_swarm", False)
+            s, slo, shi, _ = _series(r, "mission_success", False)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                v = np.where(s > 0, e / s, np.nan)
+                lo = np.where(shi > 0, elo / shi, np.nan)
+                hi = np.where(slo > 0, ehi / slo, np.nan)
+        else:
+            v, lo, hi, _ = _series(r, quantity, False)
+        series.append((r[x].to_numpy(dtype=float), v, lo, hi))
+    scale, unit = _energy_unit(np.concatenate([s[1] for s in series]))
+    for i, (curve, (xs, v, lo, hi)) in enumerate(zip(curves, series, strict=True)):
+        colour = PALETTE[i % len(PALETTE)]
+        ax.fill_between(xs, lo / scale, hi / scale, color=colour, alpha=0.18, lw=0)
+        ax.plot(xs, v / scale, "o-", color=colour, label=curve.label)
+    ax.set_xlabel(_AXIS_LABELS["swarm_size"])
+    ax.set_ylabel(f"{ENERGY_QUANTITIES[quantity]} ({unit})")
+    ax.set_ylim(bottom=0.0)
+    _x_ticks(ax, df[x].to_numpy(dtype=float))
+    if legend:
+        _legend(ax, False, loc="best")
+    return scale, unit
+
+
 def energy_vs_m_figure(
     df: pd.DataFrame, *, per_success: bool = True, title: str | None = None
 ) -> Figure:
     """Energy per MAV, for the swarm, and per successful mission against swarm size.
-
-    The energy per successful mission is the swarm's mean energy divided by the mission
-    success rate: what a planner pays, on average, for one mission that arrives (with
-    failed attempts repeated). Its band combines the two intervals conservatively
-    (``E_lo / S_hi`` to ``E_hi / S_lo``).
 
     Parameters
     ----------
     df : pandas.DataFrame
         A sweep summary over ``swarm.size``.
     per_success : bool
-        Add the third panel (energy per successful mission).
+        Add the third panel (energy per successful mission), when any mission succeeded.
     title : str, optional
         Figure title.
 
@@ -535,48 +594,18 @@ def energy_vs_m_figure(
     -------
     Figure
     """
-    kind = "energy-vs-m"
-    _require(df, ["swarm_size", "energy_j_per_mav", "energy_j_swarm"], kind)
-    x = _x_column(df, ["swarm_size", "swarm.size"], kind, "the swarm size (swarm.size)")
-    curves = _curves(df, x)
-    panels: list[tuple[str, str]] = [
-        ("energy_j_per_mav", "energy per MAV"),
-        ("energy_j_swarm", "energy of the swarm"),
-    ]
-    with_success = (
+    quantities = ["energy_j_per_mav", "energy_j_swarm"]
+    if (
         per_success
         and "mission_success" in df.columns
         and bool((df["mission_success"].fillna(0) > 0).any())
-    )
-    if with_success:
-        panels.append(("per_success", "energy per successful mission"))
+    ):
+        quantities.append("per_success")
     with plot_style():
-        fig = new_figure(2.6 * len(panels) + 0.4, 2.8)
-        axes = fig.subplots(1, len(panels), squeeze=False)[0]
-        for ax, (column, label) in zip(axes, panels, strict=True):
-            series = []
-            for curve in curves:
-                r = curve.rows
-                if column == "per_success":
-                    e, elo, ehi, _ = _series(r, "energy_j_swarm", False)
-                    s, slo, shi, _ = _series(r, "mission_success", False)
-                    with np.errstate(divide="ignore", invalid="ignore"):
-                        v = np.where(s > 0, e / s, np.nan)
-                        lo = np.where(shi > 0, elo / shi, np.nan)
-                        hi = np.where(slo > 0, ehi / slo, np.nan)
-                else:
-                    v, lo, hi, _ = _series(r, column, False)
-                series.append((r[x].to_numpy(dtype=float), v, lo, hi))
-            scale, unit = _energy_unit(np.concatenate([s[1] for s in series]))
-            for i, (curve, (xs, v, lo, hi)) in enumerate(zip(curves, series, strict=True)):
-                colour = PALETTE[i % len(PALETTE)]
-                ax.fill_between(xs, lo / scale, hi / scale, color=colour, alpha=0.18, lw=0)
-                ax.plot(xs, v / scale, "o-", color=colour, label=curve.label)
-            ax.set_xlabel(_AXIS_LABELS["swarm_size"])
-            ax.set_ylabel(f"{label} ({unit})")
-            ax.set_ylim(bottom=0.0)
-            _x_ticks(ax, df[x].to_numpy(dtype=float))
-        _legend(axes[0], False, loc="best")
+        fig = new_figure(2.6 * len(quantities) + 0.4, 2.8)
+        axes = fig.subplots(1, len(quantities), squeeze=False)[0]
+        for i, (ax, quantity) in enumerate(zip(axes, quantities, strict=True)):
+            draw_energy_vs_m(ax, df, quantity, legend=i == 0)
         if title:
             fig.suptitle(title)
     return fig
@@ -816,7 +845,7 @@ def plot_results(
             fig = success_vs_k_figure(df, title=title)
         else:
             folder = Path(results) if Path(results).is_dir() else None
-            scen = _manifest_scenario(folder)
-            tie_used = tie or (scen or {}).get("decision", {}).get("tie_break", "optimistic")
+            resolved = _manifest_scenario(folder) or {}
+            tie_used = tie or resolved.get("decision", {}).get("tie_break", "optimistic")
             fig = radio_figure(df, metric or "segment", x_key, tie=tie_used, title=title)
     return save_figure(fig, out)

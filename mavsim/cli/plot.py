@@ -99,7 +99,9 @@ def run(args: argparse.Namespace) -> int:
     """Draw the figure and print where it went."""
     from mavsim.plot import plot_results
 
-    m_values = parse_number_list(args.m, integer=True, what="--m") if args.m else None
+    m_values = (
+        [int(m) for m in parse_number_list(args.m, integer=True, what="--m")] if args.m else None
+    )
     out = Path(args.out) if args.out else Path(f"{args.kind}.png")
     written = plot_results(
         args.results,

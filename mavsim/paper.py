@@ -1,0 +1,711 @@
+"""The paper reproduced end to end: tables, figures and a report (``mavsim paper``).
+
+Barbeau, Garcia-Alfaro, Kranakis and Santos, "GPS-Free, Error Tolerant Path Planning for
+Swarms of Micro Aerial Vehicles with Quality Amplification", Sensors 21(14):4731, 2021.
+:func:`reproduce` writes into one folder:
+
+- ``tables/``: the fractional gain ``(1 - p_m)/(1 - p)`` for m = 2..7 and the optimum
+  (the p maximising the gain, by root finding) for m = 2..21, from :mod:`mavsim.theory`;
+- ``figures/figure3.png``: the gain against p, odd and even m in two panels;
+- ``figures/figure5-<map>.png`` and ``figure6-<map>.png``: error and energy against the
+  swarm size m in {1, 3, 5, 7, 10, 15, 20, 30} for p = q in {0.1, 0.2, 0.3}, from sweeps
+  of the ``mavsim-java`` model (the original program) on the original maps, with the same
+  sweeps of the ``paper`` model beside them;
+- ``sweeps/``: the sweep folders (reusable: a second run resumes them);
+- ``REPORT.md``: every table beside the values the paper prints, where they are known, and
+  the differences explained.
+
+The original maps are the Java MAVSIM files in ``<shared>/mavsim-java`` (``shared`` is
+``$MAVSIM_SHARED_DATA``, else ``../shared/data`` next to the repository); without them the
+sweeps run on the bundled 10 x 10 and 25 x 25 grids, which the original also used.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import os
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from mavsim.errors import InputError
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+    from mavsim.scenario import Scenario
+
+__all__ = [
+    "MAPS",
+    "M_VALUES",
+    "PAPER_PRINTED",
+    "P_VALUES",
+    "PaperMap",
+    "PaperResult",
+    "gain_table",
+    "optimum_table",
+    "paper_maps",
+    "reproduce",
+    "shared_data_dir",
+]
+
+#: Swarm sizes of the paper's Figures 5 and 6.
+M_VALUES: tuple[int, ...] = (1, 3, 5, 7, 10, 15, 20, 30)
+
+#: Error probabilities p = q of Figures 5 and 6.
+P_VALUES: tuple[float, ...] = (0.1, 0.2, 0.3)
+
+#: Replications per cell of the published runs, and of ``--quick``.
+REPLICATIONS = 100
+QUICK_REPLICATIONS = 10
+
+#: The original maps (DESIGN.md 3.4, shared/data/README.md).
+MAPS: tuple[str, ...] = ("grid10", "grid25", "carleton", "paris", "unicamp")
+
+#: Maps of ``--quick``: the smallest grid and the smallest street map.
+QUICK_MAPS: tuple[str, ...] = ("grid10", "unicamp")
+
+#: Values printed in the paper that this report checks. Only values known for certain are
+#: quoted; the tables give mavsim's values for every other entry.
+PAPER_PRINTED: dict[str, dict[int, float]] = {"optimum_gain": {5: 1.1917}}
+
+#: p values of the fractional-gain table.
+GAIN_P_VALUES: tuple[float, ...] = (0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.45, 0.5)
+
+#: Plan length k of the ``paper`` model's missions (shorter where a map's landmark graph
+#: has no k-hop shortest path).
+PAPER_SEGMENTS = 5
+
+#: Root seed of every sweep of the reproduction.
+SEED = 20210710
+
+
+# ----------------------------------------------------------------------------- theory
+def gain_table(
+    m_values: Sequence[int] = range(2, 8),
+    p_values: Sequence[float] = GAIN_P_VALUES,
+    tie: str = "optimistic",
+) -> list[dict[str, Any]]:
+    """Fractional gain ``(1 - p_m)/(1 - p)`` for each p (rows) and m (columns ``m=2``...).
+
+    Returns
+    -------
+    list of dict
+        One row per p: ``{"p": p, "m=2": g, ...}``.
+    """
+    from mavsim import theory
+
+    rows = []
+    for p in p_values:
+        row: dict[str, Any] = {"p": float(p)}
+        for m in m_values:
+            row[f"m={m}"] = float(theory.fractional_gain(int(m), float(p), tie=tie))
+        rows.append(row)
+    return rows
+
+
+def optimum_table(m_values: Sequence[int] = range(2, 22)) -> list[dict[str, Any]]:
+    """The optimum of the gain for each m, with optimistic ties and with a fair coin.
+
+    Returns
+    -------
+    list of dict
+        One row per m: ``m``, ``p_opt``, ``gain_opt``, ``p_m_at_opt`` (the paper's
+        optimistic ties), ``gain_opt_fair`` (fair-coin ties, equal to m - 1's for even m),
+        ``paper_gain`` (the printed value, where known, else None).
+    """
+    from mavsim import theory
+
+    printed = PAPER_PRINTED["optimum_gain"]
+    rows = []
+    for m in m_values:
+        opt = theory.optimal_error(int(m))
+        fair = theory.optimal_error(int(m), tie="random")
+        rows.append(
+            {
+                "m": int(m),
+                "p_opt": opt.p_opt,
+                "gain_opt": opt.gain_opt,
+                "p_m_at_opt": opt.majority_error_at_opt,
+                "gain_opt_fair": fair.gain_opt,
+                "paper_gain": printed.get(int(m)),
+            }
+        )
+    return rows
+
+
+# ------------------------------------------------------------------------------- maps
+def shared_data_dir() -> Path | None:
+    """The shared reference data folder, or None when absent.
+
+    ``$MAVSIM_SHARED_DATA`` (the data folder, or its ``mavsim-java`` subfolder) wins;
+    otherwise ``../shared/data`` relative to the repository that holds this package.
+    """
+    env = os.environ.get("MAVSIM_SHARED_DATA")
+    if env:
+        root = Path(env).expanduser()
+        if root.name == "mavsim-java":
+            root = root.parent
+        return root if (root / "mavsim-java").is_dir() else None
+    root = Path(__file__).resolve().parents[1].parent / "shared" / "data"
+    return root if (root / "mavsim-java").is_dir() else None
+
+
+@dataclass(frozen=True)
+class PaperMap:
+    """One map of the reproduction.
+
+    Attributes
+    ----------
+    name : str
+        ``grid10``, ``grid25``, ``carleton``, ``paris`` or ``unicamp``.
+    terrain : dict
+        The scenario's ``terrain`` section.
+    java_landmarks, paper_landmarks : dict
+        The ``landmarks`` sections of the two models: the original drew 25% of grid nodes
+        per run and used the marked landmarks of the street maps; the ``paper`` model's
+        plans on grids use every node as a landmark (the paper's grid).
+    source : str
+        ``"legacy"`` (the original files) or ``"bundled"`` (a generated grid).
+    """
+
+    name: str
+    terrain: dict[str, Any]
+    java_landmarks: dict[str, Any]
+    paper_landmarks: dict[str, Any]
+    source: str
+
+
+def paper_maps(shared: Path | None, names: Sequence[str] | None = None) -> list[PaperMap]:
+    """The maps to sweep: the original files when ``shared`` holds them, else the grids."""
+    grid_java = {"select": "random", "fraction": 0.25, "per_replication": True}
+    out = []
+    for name in names or MAPS:
+        if name not in MAPS:
+            raise InputError(f"paper: unknown map {name!r}; allowed: {', '.join(MAPS)}")
+        is_grid = name.startswith("grid")
+        folder = shared / "mavsim-java" / name if shared else None
+        if folder is not None and (folder / "vertices.txt").is_file():
+            terrain: dict[str, Any] = {"kind": "legacy", "file": str(folder)}
+            source = "legacy"
+        elif is_grid:
+            n = int(name[4:])
+            terrain = {"kind": "grid", "rows": n, "cols": n, "spacing_m": 100.0}
+            source = "bundled"
+        else:
+            continue  # a street map needs the original file
+        java_lm = grid_java if is_grid else {"select": "file"}
+        paper_lm = {"select": "all"} if is_grid else {"select": "file"}
+        out.append(PaperMap(name, terrain, java_lm, paper_lm, source))
+    return out
+
+
+def _java_scenario(pmap: PaperMap, p: float, replications: int) -> Scenario:
+    from mavsim.scenario import scenario_from_dict
+
+    return scenario_from_dict(
+        {
+            "name": f"paper-java-{pmap.name}",
+            "model": "mavsim-java",
+            "terrain": pmap.terrain,
+            "landmarks": pmap.java_landmarks,
+            "errors": {"recognition": p, "advice": p},
+            "run": {"replications": replications, "seed": SEED},
+        },
+        source=f"<paper:{pmap.name}>",
+    )
+
+
+def _paper_segments(pmap: PaperMap) -> int:
+    """The plan length of the ``paper`` model on this map: 5, or the landmark diameter."""
+    import networkx as nx
+
+    from mavsim.scenario import scenario_from_dict
+    from mavsim.sim.streams import plan_stream
+    from mavsim.terrain import load_terrain
+    from mavsim.terrain.landmarks import build_landmark_graph, select_landmarks
+
+    scn = scenario_from_dict({"terrain": pmap.terrain, "landmarks": pmap.paper_landmarks})
+    terrain = load_terrain(scn.terrain)
+    marks = select_landmarks(terrain, scn.landmarks, plan_stream(SEED, "landmarks"))
+    lg = build_landmark_graph(terrain, marks, "straight")
+    if lg.graph.number_of_nodes() < 2:
+        raise InputError(f"paper: map {pmap.name} has fewer than two landmarks")
+    return max(1, min(PAPER_SEGMENTS, int(nx.diameter(lg.graph))))
+
+
+def _paper_scenario(pmap: PaperMap, p: float, replications: int, segments: int) -> Scenario:
+    from mavsim.scenario import scenario_from_dict
+
+    return scenario_from_dict(
+        {
+            "name": f"paper-paper-{pmap.name}",
+            "model": "paper",
+            "terrain": pmap.terrain,
+            "landmarks": pmap.paper_landmarks,
+            "mission": {"kind": "path", "segments": segments, "flight": "straight"},
+            "swarm": {"speed_mps": 5.0},
+            "errors": {
+                "recognition": p,
+                "advice": p,
+                "alternatives": "binary",
+                "advice_scope": "per_mav",
+            },
+            "decision": {"rule": "majority", "tie_break": "optimistic", "on_error": "abort"},
+            "radio": {"model": "ideal"},
+            "energy": {"model": "difranco2016"},
+            "run": {"replications": replications, "seed": SEED},
+        },
+        source=f"<paper:{pmap.name}>",
+    )
+
+
+# ----------------------------------------------------------------------------- sweeps
+@dataclass
+class PaperResult:
+    """What :func:`reproduce` wrote.
+
+    Attributes
+    ----------
+    out_dir : Path
+        The output folder.
+    report : Path
+        ``REPORT.md``.
+    figures, tables : list of Path
+        Every figure and table file.
+    summaries : dict
+        ``(model, map) -> DataFrame``: the sweep summaries behind Figures 5 and 6.
+    wall_s : float
+        Wall time (s).
+    """
+
+    out_dir: Path
+    report: Path
+    figures: list[Path] = field(default_factory=list)
+    tables: list[Path] = field(default_factory=list)
+    summaries: dict[tuple[str, str], pd.DataFrame] = field(default_factory=dict)
+    wall_s: float = 0.0
+
+
+def _sweep_over_m(
+    make: Callable[[float], Scenario],
+    folder: Path,
+    replications: int,
+    m_values: Sequence[int],
+    p_values: Sequence[float],
+    workers: int | None,
+) -> pd.DataFrame:
+    """One sweep over m per p = q (the grid is a product, p = q is not), concatenated."""
+    import pandas as pd
+
+    from mavsim import batch
+
+    frames = []
+    for p in p_values:
+        scn = make(p)
+        out = folder / f"p{p:g}"
+        result = batch.run_sweep(
+            scn,
+            {"swarm.size": tuple(int(m) for m in m_values)},
+            replications=replications,
+            out_dir=out,
+            workers=workers,
+            resume=(out / batch.MANIFEST_FILE).is_file(),
+        )
+        if not result.ok:
+            lines = "; ".join(batch.iter_failures(result))
+            raise InputError(f"paper: sweep {out} failed: {lines}")
+        df = result.summary.copy()
+        df["errors.recognition"] = p
+        df["errors.advice"] = p
+        frames.append(df)
+    return pd.concat(frames, ignore_index=True)
+
+
+def _figure_pair(
+    java: pd.DataFrame | None, paper: pd.DataFrame, pmap: PaperMap, what: str, path: Path
+) -> Path:
+    """Figure 5 (error) or 6 (energy) of one map: mavsim-java | paper model."""
+    from mavsim import plot
+
+    with plot.plot_style():
+        fig = plot.new_figure(7.0, 2.9)
+        axes = fig.subplots(1, 2)
+        if java is not None:
+            if what == "error":
+                plot.draw_error_vs_m(axes[0], java, "round-error")
+            else:
+                _scale, unit = plot.draw_energy_vs_m(axes[0], java, "energy_j_per_mav")
+                prefix = {"J": "", "kJ": "k", "MJ": "M"}[unit]
+                axes[0].set_ylabel(f"energy per MAV, d·P(s) ({prefix}W·m)")
+            axes[0].set_title(f"mavsim-java model (original), {pmap.name}")
+        if what == "error":
+            plot.draw_error_vs_m(axes[1], paper, "segment")
+        else:
+            plot.draw_energy_vs_m(axes[1], paper, "energy_j_per_mav", legend=java is None)
+        k = int(paper["segments"].iloc[0]) if "segments" in paper.columns else PAPER_SEGMENTS
+        axes[1].set_title(f"paper model (majority), {pmap.name}, k = {k}")
+        number = 5 if what == "error" else 6
+        fig.suptitle(
+            f"Figure {number}: {'decision error' if what == 'error' else 'energy'} "
+            f"against swarm size, p = q"
+        )
+    return plot.save_figure(fig, path)
+
+
+# ---------------------------------------------------------------------------- report
+def _md_table(rows: Sequence[dict[str, Any]], columns: Sequence[str], fmt: str = ".4f") -> str:
+    def cell(v: Any) -> str:
+        if v is None:
+            return "-"
+        if isinstance(v, float | np.floating):
+            return "-" if not math.isfinite(float(v)) else format(float(v), fmt)
+        return str(v)
+
+    head = "| " + " | ".join(columns) + " |"
+    rule = "|" + "|".join("---:" for _ in columns) + "|"
+    body = ["| " + " | ".join(cell(r.get(c)) for c in columns) + " |" for r in rows]
+    return "\n".join([head, rule, *body])
+
+
+def _write_csv(rows: Sequence[dict[str, Any]], path: Path) -> Path:
+    import csv
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with path.open("w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    return path
+
+
+def _ci(v: float, lo: float, hi: float, fmt: str = ".4f") -> str:
+    if not math.isfinite(v):
+        return "-"
+    return f"{v:{fmt}} [{lo:{fmt}}, {hi:{fmt}}]"
+
+
+def _map_tables(java: pd.DataFrame | None, paper: pd.DataFrame) -> tuple[list[str], int, int]:
+    """Markdown tables of Figures 5 and 6 for one map; theory agreement counts."""
+    ps = sorted(paper["recognition_error"].unique())
+    err_p, err_j, en_rows = [], [], []
+    inside = total = 0
+    for m in sorted(paper["swarm_size"].unique()):
+        ep: dict[str, Any] = {"m": int(m)}
+        ej: dict[str, Any] = {"m": int(m)}
+        en: dict[str, Any] = {"m": int(m)}
+        for p in ps:
+            pr = paper[(paper["swarm_size"] == m) & (paper["recognition_error"] == p)].iloc[0]
+            th = float(pr["segment_error_theory"])
+            lo, hi = float(pr["segment_error_lo"]), float(pr["segment_error_hi"])
+            text = _ci(float(pr["segment_error"]), lo, hi)
+            if math.isfinite(th):
+                total += 1
+                inside += int(lo - 1e-12 <= th <= hi + 1e-12)
+                text += f" ({th:.4f})"
+            ep[f"p = q = {p:g}"] = text
+            en[f"paper p={p:g} (kJ)"] = f"{pr['energy_j_per_mav'] / 1e3:.1f}"
+            if java is not None:
+                jr = java[(java["swarm_size"] == m) & (java["recognition_error"] == p)].iloc[0]
+                ej[f"p = q = {p:g}"] = _ci(
+                    1.0 - float(jr["round_accuracy"]),
+                    max(0.0, 1.0 - float(jr["round_accuracy_hi"])),
+                    min(1.0, 1.0 - float(jr["round_accuracy_lo"])),
+                )
+                en[f"java p={p:g} (MW·m)"] = f"{jr['energy_j_per_mav'] / 1e6:.3f}"
+        err_p.append(ep)
+        err_j.append(ej)
+        en_rows.append(en)
+    parts = [
+        "Figure 5, paper model: segment error, simulated [95% interval] (closed form):",
+        "",
+        _md_table(err_p, list(err_p[0])),
+        "",
+    ]
+    if java is not None:
+        parts += [
+            "Figure 5, mavsim-java model: round error 1 - round accuracy [95% interval]:",
+            "",
+            _md_table(err_j, list(err_j[0])),
+            "",
+        ]
+    parts += [
+        "Figure 6: energy per MAV (java: d·P(s) in MW·m; paper: E = P(s) d / s in kJ):",
+        "",
+        _md_table(en_rows, list(en_rows[0])),
+        "",
+    ]
+    return parts, inside, total
+
+
+_DIFFERENCES = """\
+## Why the numbers differ from the paper's, and from the original program's
+
+- **The m = 5 optimum (erratum).** The paper prints a maximum fractional gain of 1.1917
+  for m = 5. Its own formula, (1 - p_m)/(1 - p) with
+  p_m = 1 - sum_{i=ceil(m/2)}^{m} C(m,i) (1-p)^i p^(m-i), has its maximum 1.1978 at
+  p = 0.27598 (found by root finding on the exact derivative); the printed value is an
+  arithmetic slip, not a different model. Table 2 shows both.
+- **Ties count as correct for even m.** With m even, m/2 votes against m/2 is a tie; the
+  formula's sum starts at i = ceil(m/2) = m/2, so a tie counts as a correct decision. This
+  is why even swarms look better than the odd swarm one larger in Figure 3 and Table 2
+  (m = 4: gain 1.3796 at p = 0.46248, against 1.125 for m = 3). With a fair coin breaking
+  ties (`decision.tie_break: random`) p_{2d} = p_{2d-1} exactly, and the even-m advantage
+  disappears (column `gain_opt_fair`). The `paper` model sweeps here use optimistic ties,
+  so they match the printed formula.
+- **The original program's rule is plurality, not majority.** At a landmark of degree
+  d >= 3 the Java MAVSIM swarm moves to the most voted neighbour, with ties broken at
+  random; a value needs no ceil(m/2) quorum. A single MAV votes correctly with probability
+  (1-p)(1-q) + pq/(d-1), so the swarm's accuracy is the plurality formula
+  (`mavsim.theory.plurality_accuracy`), not 1 - p_m.
+- **Per-MAV advice.** In the original each MAV draws its own advice (correct next hop with
+  probability 1 - q, else a random other neighbour) and then follows it with probability
+  1 - p: recognition and advice errors are two stages of one vote per landmark, not two
+  separate votes, so the paper's segment error 1 - (1-p_m)(1-q_m) does not apply to it.
+- **The round metric is diluted.** The original reports the fraction of all rounds (one
+  street edge per round) whose move is the shortest-path next hop; rounds between
+  landmarks cannot go wrong and count as correct. On street maps most rounds are between
+  landmarks, so its round error is far below the per-decision error of the paper model,
+  for the same p (left panels of Figure 5 against right panels).
+- **Energy without division by s, of one MAV.** The original's energy is
+  d (0.95 s^2 - 20.4 s + 130) summed over the edges flown at s = 5 m/s: a power P(s) in
+  watts times a distance in metres, without the division by s that turns it into joules
+  (E = P(s) d / s), reported for one MAV rather than the swarm. The left panels of
+  Figure 6 plot that quantity (W·m) as the original did; the right panels plot the
+  `paper` model's physical energy per MAV in joules (DiFranco 2016 power model), which
+  also includes hovering during vote windows. Multiply by m for the swarm.
+"""
+
+
+def _report(
+    out: Path,
+    *,
+    quick: bool,
+    replications: int,
+    maps: Sequence[PaperMap],
+    shared: Path | None,
+    gain_rows: Sequence[dict[str, Any]],
+    opt_rows: Sequence[dict[str, Any]],
+    summaries: dict[tuple[str, str], pd.DataFrame],
+    segments: dict[str, int],
+    figures: Sequence[Path],
+    wall_s: float,
+) -> str:
+    from mavsim import __version__
+
+    lines = [
+        "# mavsim: the paper reproduced",
+        "",
+        "Barbeau, Garcia-Alfaro, Kranakis and Santos, *GPS-Free, Error Tolerant Path "
+        "Planning for Swarms of Micro Aerial Vehicles with Quality Amplification*, "
+        "Sensors 21(14):4731, 2021.",
+        "",
+        f"- mavsim {__version__}; {'quick run (`--quick`)' if quick else 'full run'}; "
+        f"{replications} replications per cell; root seed {SEED}; wall time {wall_s:.0f} s.",
+        "- Maps: "
+        + ", ".join(f"{m.name} ({m.source})" for m in maps)
+        + (
+            "; original Java MAVSIM files from the shared reference data."
+            if shared
+            else "; the shared reference data was not found, so only the bundled grids ran."
+        ),
+        f"- Swarm sizes m in {{{', '.join(map(str, M_VALUES))}}}, p = q in "
+        f"{{{', '.join(f'{p:g}' for p in P_VALUES)}}}.",
+        "",
+        "## Table 1: fractional gain (1 - p_m)/(1 - p), m = 2..7 (closed form)",
+        "",
+        "Ties count as correct (the paper's formula). The paper's printed entries of this "
+        "table are not quoted here (only values known for certain are). The same numbers come "
+        "from `mavsim theory --m 2-7 --p ...`; `tables/gain.csv` holds them unrounded.",
+        "",
+        _md_table(gain_rows, list(gain_rows[0])),
+        "",
+        "## Table 2: the optimum of the gain, m = 2..21",
+        "",
+        "`p_opt` maximises (1 - p_m)/(1 - p) on (0, 1/2] (root of the exact derivative); "
+        "`gain_opt_fair` is the optimum with fair-coin ties. `paper` is the printed value "
+        "where this report knows it for certain, `difference` = mavsim - paper.",
+        "",
+    ]
+    opt_show = []
+    for r in opt_rows:
+        row = dict(r)
+        pv = row.pop("paper_gain")
+        row["paper"] = pv
+        row["difference"] = (row["gain_opt"] - pv) if pv is not None else None
+        opt_show.append(row)
+    lines += [
+        _md_table(opt_show, list(opt_show[0])),
+        "",
+        "m = 2 with optimistic ties has gain 1 + p, maximal at the boundary p = 1/2; "
+        "with fair ties m = 2 gains nothing (its optimum is undefined, shown as -).",
+        "",
+        "## Figures",
+        "",
+    ]
+    for f in figures:
+        lines.append(f"- [{f.name}](figures/{f.name})")
+    lines += [
+        "",
+        "Figure 3 is `figures/figure3.png` (the gain; odd and even m in two panels, optimum "
+        "marked). In Figures 5 and 6 the left panels are the `mavsim-java` model (the "
+        "original program's semantics: synchronous rounds, plurality of per-MAV votes, a "
+        "tour of all landmarks; round error = 1 - round accuracy) and the right panels the "
+        "`paper` model (majority votes, Algorithms 1-2; binary alternatives, ideal radio, "
+        "abort on error; segment error = advice or recognition decision wrong, the closed "
+        "form 1 - (1 - p_m)(1 - q_m) dashed). Bands are 95% intervals (Wilson for rates, "
+        "normal for means).",
+        "",
+    ]
+    agree = agree_total = 0
+    for pmap in maps:
+        java = summaries.get(("mavsim-java", pmap.name))
+        paper = summaries[("paper", pmap.name)]
+        parts, inside, total = _map_tables(java, paper)
+        agree += inside
+        agree_total += total
+        lines += [
+            f"### {pmap.name} ({pmap.source}; paper model plans of k = {segments[pmap.name]} "
+            "segments)",
+            "",
+            *parts,
+        ]
+    if agree_total:
+        lines += [
+            "## Agreement of the paper model with its closed form",
+            "",
+            f"In {agree} of {agree_total} cells ({100 * agree / agree_total:.0f}%) the "
+            "closed-form segment error lies inside the simulated 95% interval (about 95% "
+            "is expected by chance alone).",
+            "",
+        ]
+    lines += [
+        "## Printed values of the original program's figures",
+        "",
+        "The published Figures 5 and 6 are plots; this report does not quote numbers read "
+        "off them. Compare `figures/figure5-*.png` and `figure6-*.png` with the paper's "
+        "figures by eye, or the tables above with values you read from them.",
+        "",
+        _DIFFERENCES,
+    ]
+    return "\n".join(lines)
+
+
+def reproduce(
+    out_dir: str | os.PathLike[str],
+    *,
+    quick: bool = False,
+    replications: int | None = None,
+    maps: Sequence[str] | None = None,
+    workers: int | None = None,
+    log: Callable[[str], None] | None = None,
+) -> PaperResult:
+    """Regenerate the paper's tables and figures and write ``REPORT.md`` into `out_dir`.
+
+    Parameters
+    ----------
+    out_dir : path-like
+        Output folder (created); sweeps already in it are resumed.
+    quick : bool
+        Fewer replications (:data:`QUICK_REPLICATIONS`) and maps (:data:`QUICK_MAPS`).
+    replications : int, optional
+        Replications per cell (overrides the default of the mode).
+    maps : sequence of str, optional
+        Maps to sweep (default: all of :data:`MAPS` that are available).
+    workers : int, optional
+        Worker processes of each sweep (default: all cores).
+    log : callable, optional
+        Called with one line per step (the CLI prints them on stderr).
+
+    Returns
+    -------
+    PaperResult
+    """
+    from mavsim import plot
+
+    t0 = time.perf_counter()
+    say = log or (lambda _msg: None)
+    out = Path(out_dir)
+    reps = int(replications or (QUICK_REPLICATIONS if quick else REPLICATIONS))
+    if reps < 1:
+        raise InputError(f"paper: --replications {reps}: give at least 1")
+    shared = shared_data_dir()
+    chosen = paper_maps(shared, maps or (QUICK_MAPS if quick else MAPS))
+    if not chosen:
+        raise InputError(
+            "paper: none of the maps asked for is available; the street maps need the "
+            "shared reference data (set MAVSIM_SHARED_DATA)"
+        )
+    result = PaperResult(out_dir=out, report=out / "REPORT.md")
+    tables, figures = out / "tables", out / "figures"
+
+    say("theory tables and Figure 3")
+    gain_rows = gain_table()
+    opt_rows = optimum_table()
+    result.tables += [
+        _write_csv(gain_rows, tables / "gain.csv"),
+        _write_csv(opt_rows, tables / "optimum.csv"),
+    ]
+    result.figures.append(plot.save_figure(plot.gain_figure(), figures / "figure3.png"))
+
+    sweeps = out / ("sweeps-quick" if quick else "sweeps") / f"r{reps}"
+    segments: dict[str, int] = {}
+    for pmap in chosen:
+        k = _paper_segments(pmap)
+        segments[pmap.name] = k
+        say(f"{pmap.name}: mavsim-java model, {len(M_VALUES) * len(P_VALUES)} cells x {reps}")
+        java = _sweep_over_m(
+            functools.partial(_java_scenario, pmap, replications=reps),
+            sweeps / f"java-{pmap.name}",
+            reps,
+            M_VALUES,
+            P_VALUES,
+            workers,
+        )
+        say(f"{pmap.name}: paper model (k = {k}), {len(M_VALUES) * len(P_VALUES)} cells x {reps}")
+        paper = _sweep_over_m(
+            functools.partial(_paper_scenario, pmap, replications=reps, segments=k),
+            sweeps / f"paper-{pmap.name}",
+            reps,
+            M_VALUES,
+            P_VALUES,
+            workers,
+        )
+        paper["segments"] = k
+        result.summaries[("mavsim-java", pmap.name)] = java
+        result.summaries[("paper", pmap.name)] = paper
+        result.figures.append(
+            _figure_pair(java, paper, pmap, "error", figures / f"figure5-{pmap.name}.png")
+        )
+        result.figures.append(
+            _figure_pair(java, paper, pmap, "energy", figures / f"figure6-{pmap.name}.png")
+        )
+        for model, df in (("java", java), ("paper", paper)):
+            path = tables / f"sweep-{model}-{pmap.name}.csv"
+            df.to_csv(path, index=False)
+            result.tables.append(path)
+
+    result.wall_s = time.perf_counter() - t0
+    text = _report(
+        out,
+        quick=quick,
+        replications=reps,
+        maps=chosen,
+        shared=shared,
+        gain_rows=gain_rows,
+        opt_rows=opt_rows,
+        summaries=result.summaries,
+        segments=segments,
+        figures=result.figures,
+        wall_s=result.wall_s,
+    )
+    tmp = result.report.with_suffix(".md.tmp")
+    tmp.write_text(text, encoding="utf-8")
+    os.replace(tmp, result.report)
+    say(f"wrote {result.report}")
+    return result
