@@ -17,6 +17,7 @@ import json
 import math
 import operator
 import os
+import stat
 import sys
 import types
 import typing
@@ -60,8 +61,9 @@ class TerrainSpec:
     """Where the terrain comes from (DESIGN.md 3.1)."""
 
     kind: str = _f("grid", "Terrain source.", choices=("grid", "osm", "graphml", "legacy"))
-    rows: int = _f(10, "grid: number of rows of nodes.", lo=1)
-    cols: int = _f(10, "grid: number of columns of nodes.", lo=1)
+    # the upper bounds keep a typo from building a graph that does not fit in memory
+    rows: int = _f(10, "grid: number of rows of nodes.", lo=1, hi=1000)
+    cols: int = _f(10, "grid: number of columns of nodes.", lo=1, hi=1000)
     spacing_m: float = _f(
         100.0, "grid: distance between neighbouring nodes (m).", lo=0, lo_open=True
     )
@@ -281,7 +283,7 @@ class FaultsSpec:
 class RunSpec:
     """How many replications, from which seed, on which engine."""
 
-    replications: int = _f(100, "Number of replications.", lo=1)
+    replications: int = _f(100, "Number of replications.", lo=1, hi=1_000_000_000)
     seed: int = _f(12345, "Root seed; with the replication index it determines everything.", lo=0)
     engine: str = _f(
         "auto",
@@ -461,6 +463,8 @@ def _show(value: Any) -> str:
 
 
 def _fmt_num(x: float) -> str:
+    if float(x).is_integer() and abs(x) < 1e16:
+        return str(int(x))
     return f"{x:g}"
 
 
@@ -936,6 +940,19 @@ def _apply_overrides(
 # ------------------------------------------------------------------ terrain paths
 
 
+def _stat_kind(p: Path) -> str:
+    """``"dir"``, ``"file"``, ``"other"``, ``"missing"`` or why the path cannot be read."""
+    try:
+        mode = os.stat(p).st_mode
+    except FileNotFoundError:
+        return "missing"
+    except (OSError, ValueError) as exc:
+        return getattr(exc, "strerror", None) or str(exc)
+    if stat.S_ISDIR(mode):
+        return "dir"
+    return "file" if stat.S_ISREG(mode) else "other"
+
+
 def infer_terrain_spec(path: str | os.PathLike[str]) -> dict[str, Any]:
     """The terrain section for ``--terrain PATH``, inferring the kind from the path.
 
@@ -955,12 +972,18 @@ def infer_terrain_spec(path: str | os.PathLike[str]) -> dict[str, Any]:
     InputError
         If the path does not exist or its kind cannot be inferred.
     """
-    p = Path(path).expanduser()
-    if not p.exists():
+    try:
+        p = Path(path).expanduser()
+        what = _stat_kind(p)
+        absolute = str(p.resolve()) if what in ("dir", "file") else ""
+    except (OSError, ValueError, RuntimeError) as exc:
+        what = str(exc)
+    if what == "missing":
         raise InputError(f"--terrain {path}: no such file or folder")
-    absolute = str(p.resolve())
-    if p.is_dir():
-        missing = [n for n in ("vertices.txt", "edges.txt") if not (p / n).is_file()]
+    if what not in ("dir", "file"):
+        raise InputError(f"--terrain {path}: cannot read it ({what})")
+    if what == "dir":
+        missing = [n for n in ("vertices.txt", "edges.txt") if _stat_kind(p / n) != "file"]
         if missing:
             raise InputError(
                 f"--terrain {path}: a folder must hold the legacy files "
@@ -979,13 +1002,41 @@ def infer_terrain_spec(path: str | os.PathLike[str]) -> dict[str, Any]:
     )
 
 
-def _resolve_terrain_file(explicit: dict[str, Any], base_dir: Path) -> None:
+def _resolve_terrain_file(
+    explicit: dict[str, Any],
+    base_dir: Path,
+    where: dict[str, tuple[str, int | None, int | None]],
+    problems: list[Problem],
+) -> None:
+    """Make ``terrain.file`` absolute (relative to ``base_dir``), or report why not."""
     file = explicit.get("terrain.file")
-    if isinstance(file, str) and file:
-        p = Path(file).expanduser()
-        if not p.is_absolute():
-            p = base_dir / p
-        explicit["terrain.file"] = str(p.resolve())
+    if not isinstance(file, str):
+        return
+    reason = None
+    if not file.strip():
+        reason = "an empty path"
+    elif "\0" in file:
+        reason = "a path with a NUL character"
+    else:
+        try:
+            p = Path(file).expanduser()
+            if not p.is_absolute():
+                p = base_dir / p
+            explicit["terrain.file"] = str(p.resolve())
+        except (OSError, ValueError, RuntimeError) as exc:
+            reason = f"a path that cannot be resolved ({exc})"
+    if reason is not None:
+        del explicit["terrain.file"]
+        f, line, col = where.get("terrain.file", (str(base_dir), None, None))
+        problems.append(
+            Problem(
+                f,
+                line,
+                col,
+                "terrain.file",
+                f"{_show(file)} is {reason}; allowed: the path of a terrain file or folder",
+            )
+        )
 
 
 # ------------------------------------------------------------------ building
@@ -1112,20 +1163,23 @@ def _cross_checks(
     file = values["terrain.file"]
     if file is not None and kind != "grid":
         p = Path(file)
-        if kind == "legacy":
-            if not p.is_dir():
+        what = _stat_kind(p)
+        if what not in ("dir", "file", "missing", "other"):
+            at("terrain.file", f"cannot read {_show(file)}: {what}")
+        elif kind == "legacy":
+            if what != "dir":
                 at(
                     "terrain.file",
                     f"no such folder: {file}; a legacy terrain is a folder "
                     "with vertices.txt and edges.txt",
                 )
             else:
-                missing = [n for n in ("vertices.txt", "edges.txt") if not (p / n).is_file()]
+                missing = [n for n in ("vertices.txt", "edges.txt") if _stat_kind(p / n) != "file"]
                 if missing:
                     at("terrain.file", f"the folder {file} has no {', '.join(missing)}")
-        elif p.is_dir():
+        elif what == "dir":
             at("terrain.file", f"{file} is a folder; a {kind} terrain needs a file")
-        elif not p.is_file():
+        elif what != "file":
             at("terrain.file", f"no such file: {file}")
         elif not os.access(p, os.R_OK):
             at("terrain.file", f"cannot read {file} (permission denied)")
@@ -1186,15 +1240,17 @@ def _from_tree(
     where: dict[str, tuple[str, int | None, int | None]] = {}
     _collect(data, ctx, explicit, where)
     problems = ctx.problems
-    _resolve_terrain_file(explicit, base_dir)
+    _resolve_terrain_file(explicit, base_dir, where, problems)
     _apply_overrides(overrides, explicit, where, problems)
-    if any(k == "terrain.file" and where[k][0] == "--set" for k in where):
-        _resolve_terrain_file(explicit, Path.cwd())
+    if where.get("terrain.file", ("",))[0] == "--set":
+        _resolve_terrain_file(explicit, Path.cwd(), where, problems)
     if terrain is not None:
         try:
             spec = infer_terrain_spec(terrain)
         except InputError as exc:
-            problems.append(Problem("--terrain", None, None, "terrain", str(exc)))
+            # the message already starts with "--terrain PATH: "
+            where_, _, message = str(exc).partition(": ")
+            problems.append(Problem(where_, None, None, "", message))
         else:
             for k in _TERRAIN_SOURCE_KEYS:
                 explicit.pop(f"terrain.{k}", None)
@@ -1214,8 +1270,11 @@ def _from_tree(
 
 def _sorted(problems: list[Problem]) -> list[Problem]:
     """File problems in document order, then ``--set``, then ``--terrain``."""
-    rank = {"--set": 1, "--terrain": 2}
-    return sorted(problems, key=lambda p: (rank.get(p.file, 0), p.line or 0, p.col or 0))
+
+    def rank(p: Problem) -> int:
+        return 1 if p.file == "--set" else 2 if p.file.startswith("--terrain") else 0
+
+    return sorted(problems, key=lambda p: (rank(p), p.line or 0, p.col or 0))
 
 
 # ------------------------------------------------------------------ public API

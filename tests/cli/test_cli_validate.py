@@ -92,7 +92,7 @@ def test_terrain_option(capsys, tmp_path):
     assert code == 0, lines
     code, lines, _ = run(capsys, scen, "--terrain", str(tmp_path / "x.csv"))
     assert code == 2
-    assert lines == [f"--terrain: terrain: --terrain {tmp_path / 'x.csv'}: no such file or folder"]
+    assert lines == [f"--terrain {tmp_path / 'x.csv'}: no such file or folder"]
 
 
 def test_unsafe_tag_is_not_executed(capsys, tmp_path):

@@ -228,7 +228,8 @@ def test_wrong_item_in_a_list_points_at_the_item(tmp_path):
         ("swarm:\n  speed_mps: 0\n", "swarm.speed_mps", 14, "> 0"),
         ("swarm:\n  battery_j: -1\n", "swarm.battery_j", 14, "> 0"),
         ("landmarks:\n  fraction: 0\n", "landmarks.fraction", 13, "in (0, 1]"),
-        ("run:\n  replications: 0\n", "run.replications", 17, ">= 1"),
+        ("run:\n  replications: 0\n", "run.replications", 17, "in [1, 1000000000]"),
+        ("terrain:\n  rows: 100000\n", "terrain.rows", 9, "in [1, 1000]"),
         ("radio:\n  loss: 2\n", "radio.loss", 9, "in [0, 1]"),
         ("terrain:\n  spacing_m: -100\n", "terrain.spacing_m", 14, "> 0"),
     ],
@@ -671,6 +672,22 @@ def test_legacy_folder_without_files(tmp_path):
     assert "has no vertices.txt, edges.txt" in p.message
 
 
+@pytest.mark.parametrize(
+    ("value", "message"),
+    [
+        ('""', "'' is an empty path"),
+        ('"a\\0b"', "is a path with a NUL character"),
+        ("x" * 5000, "File name too long"),
+    ],
+    ids=["empty", "nul", "too-long"],
+)
+def test_unusable_terrain_path(tmp_path, value, message):
+    path = write(tmp_path, f"terrain:\n  kind: graphml\n  file: {value}\n")
+    p = one(problems_of(path), "terrain.file")
+    at(p, path, 3, 9)
+    assert message in p.message
+
+
 def test_infer_terrain_spec(tmp_path):
     folder = legacy_folder(tmp_path)
     for name, kind in [
@@ -689,6 +706,8 @@ def test_infer_terrain_spec(tmp_path):
     ("make", "message"),
     [
         (lambda d: d / "missing.osm", "no such file or folder"),
+        (lambda d: d / ("x" * 5000), "cannot read it"),
+        (lambda d: str(d / "a\0b"), "cannot read it"),
         (lambda d: d, "missing: vertices.txt, edges.txt"),
         (lambda d: (d / "map.csv").touch() or d / "map.csv", "cannot tell the terrain kind"),
     ],
@@ -714,9 +733,8 @@ def test_terrain_override_replaces_the_source_and_keeps_options(tmp_path):
 def test_bad_terrain_override_is_a_problem(tmp_path):
     path = write(tmp_path, "swarm: {size: 0}\n")
     probs = problems_of(path, terrain=str(tmp_path / "none.osm"))
-    assert [p.key for p in probs] == ["swarm.size", "terrain"]
-    assert probs[1].file == "--terrain"
-    assert "no such file or folder" in probs[1].message
+    assert [p.key for p in probs] == ["swarm.size", ""]
+    assert str(probs[1]) == f"--terrain {tmp_path / 'none.osm'}: no such file or folder"
 
 
 # ----------------------------------------------------------------------- overrides
