@@ -70,11 +70,6 @@ FAST_TIE_POLICIES: tuple[str, ...] = ("optimistic", "random", "lowest_id", "own"
 #: Landmark rounds of uniforms drawn per replication at a time (mavsim-java model).
 _JAVA_BLOCK = 64
 
-#: A mavsim-java walk that needs more rounds than this many times the tour's length in
-#: edges (plus a margin) is stopped and counted as a failed tour; a fair walk needs about
-#: one round per edge, so only a swarm that votes mostly wrong gets near it.
-_JAVA_ROUND_FACTOR = 50
-
 
 # ------------------------------------------------------------------ applicability
 def fast_applicable(scenario: Scenario, trace: bool = False) -> tuple[bool, str]:
@@ -106,8 +101,6 @@ def fast_applicable(scenario: Scenario, trace: bool = False) -> tuple[bool, str]
         reasons.append(
             f"faults.failure_rate_per_s is {faults.failure_rate_per_s:g} (fast needs 0)"
         )
-    if scenario.swarm.battery_j is not None:
-        reasons.append("swarm.battery_j is set (fast needs no battery limit)")
     dec = scenario.decision
     if dec.tie_break not in FAST_TIE_POLICIES:
         reasons.append(
@@ -116,6 +109,12 @@ def fast_applicable(scenario: Scenario, trace: bool = False) -> tuple[bool, str]
             + ")"
         )
     if scenario.model == "paper":
+        if scenario.swarm.battery_j is not None:
+            reasons.append(
+                "swarm.battery_j is set (fast needs no battery limit in the paper model)"
+            )
+        if radio.latency_s > radio.vote_window_s:
+            reasons.append("radio.latency_s exceeds radio.vote_window_s (votes arrive too late)")
         if dec.on_error != "abort":
             reasons.append(f"decision.on_error is {dec.on_error!r} (fast needs 'abort')")
         if scenario.mission.kind not in ("path", "explicit"):
@@ -124,6 +123,12 @@ def fast_applicable(scenario: Scenario, trace: bool = False) -> tuple[bool, str]
                 "plans in the paper model)"
             )
     elif scenario.model == "mavsim-java":
+        from mavsim.sim.java import check_java_scenario  # the DES's own limits
+
+        try:
+            check_java_scenario(scenario)
+        except EngineError as exc:
+            reasons.append(str(exc))
         if dec.rule != "plurality":
             reasons.append(
                 f"decision.rule is {dec.rule!r} (the mavsim-java model votes by plurality)"
@@ -420,6 +425,8 @@ class _JavaOutcome:
     advice_wrong: IntArray
     recognition_wrong: IntArray
     readings: IntArray
+    votes_off_hop: IntArray
+    battery_out: BoolArray
     distance_m: FloatArray
     legs_done: IntArray
     legs_correct: IntArray
@@ -465,6 +472,8 @@ def _java_walk(
     tie: str,
     streams: list[Streams],
     streets: Any = None,
+    energy_per_m: float = 1.0,
+    battery_j: float | None = None,
 ) -> _JavaOutcome:
     """Lockstep walks of ``R`` swarms along their tours (DESIGN.md 3.4).
 
@@ -479,6 +488,10 @@ def _java_walk(
         Swarm size, recognition and advice error, tie policy.
     streams : list of Streams
         One per replication.
+    streets : StreetIndex, optional
+        The Prepared's street index, whose cached next-hop tables are reused.
+    energy_per_m, battery_j : float
+        Flight energy per metre of every MAV, and its battery (None: unlimited).
     """
     n_rep, n_stop = tours.shape
     targets = np.unique(tours[:, 1:])
@@ -497,13 +510,17 @@ def _java_walk(
     rounds, rounds_ok = zeros_i.copy(), zeros_i.copy()
     lm_rounds, lm_wrong = zeros_i.copy(), zeros_i.copy()
     adv_wrong, rec_wrong, readings = zeros_i.copy(), zeros_i.copy(), zeros_i.copy()
+    off_hop = zeros_i.copy()
     legs_ok = zeros_i.copy()
-    leg_clean = np.ones(n_rep, dtype=bool)
+    clean = np.ones(n_rep, dtype=bool)  # no wrong move since the start of the tour
     dist = np.zeros(n_rep, dtype=np.float64)
     finished = np.zeros(n_rep, dtype=bool)
-    # cap: generous multiple of the tour's length in edges (hop count of the legs)
+    battery_out = np.zeros(n_rep, dtype=bool)
+    # the distance after which the (equal) battery of every MAV is spent
+    range_m = math.inf if battery_j is None else battery_j / energy_per_m
     active = np.arange(n_rep, dtype=np.int64)
-    cap = _JAVA_ROUND_FACTOR * (n_stop + 10) * max(1, int(np.sqrt(len(st.nodes))))
+    # the DES's bound: a tour that needs more rounds than this is abandoned
+    cap = 1000 * len(st.nodes) + 100 * n_stop
     deg_rounds = np.zeros(d_max + 1, dtype=np.int64)
     deg_wrong = np.zeros(d_max + 1, dtype=np.int64)
     steps = 0
@@ -540,23 +557,31 @@ def _java_walk(
             lm_wrong[reps] += ~ok
             adv_wrong[reps] += a_wrong.sum(axis=1)
             rec_wrong[reps] += r_wrong.sum(axis=1)
+            off_hop[reps] += m - counts[np.arange(reps.size), nhl]
             readings[reps] += m
-            leg_clean[reps] &= ok
+            clean[reps] &= ok
             deg_rounds += np.bincount(dm1[:, 0] + 1, minlength=d_max + 1)
             deg_wrong += np.bincount(dm1[:, 0] + 1, weights=~ok, minlength=d_max + 1).astype(
                 np.int64
             )
         edge = st.indptr[c] + move
         nxt = st.indices[edge]
-        dist[active] += st.length_m[edge]
         rounds[active] += 1
         rounds_ok[active] += move == nh
+        new_dist = dist[active] + st.length_m[edge]
+        dry = new_dist > range_m
+        if dry.any():  # every MAV runs dry on this edge at the same moment
+            out_r = active[dry]
+            battery_out[out_r] = True
+            dist[out_r] = range_m
+            keep = ~dry
+            active, nxt, t, new_dist = active[keep], nxt[keep], t[keep], new_dist[keep]
+        dist[active] = new_dist
         cur[active] = nxt
         arrived = nxt == t
         if arrived.any():
             ar = active[arrived]
-            legs_ok[ar] += leg_clean[ar]
-            leg_clean[ar] = True
+            legs_ok[ar] += clean[ar]
             stop[ar] += 1
             done = stop[ar] >= n_stop
             finished[ar[done]] = True
@@ -571,6 +596,8 @@ def _java_walk(
         advice_wrong=adv_wrong,
         recognition_wrong=rec_wrong,
         readings=readings,
+        votes_off_hop=off_hop,
+        battery_out=battery_out,
         distance_m=dist,
         legs_done=stop - 1,
         legs_correct=legs_ok,
@@ -630,9 +657,10 @@ def _java_tours(
     return np.stack(tours), masks
 
 
-def _run_java(ctx: _RunContext, scenario: Scenario, reps: Sequence[int]) -> list[Any]:
-    from mavsim.records import ReplicationRecord
-
+def _java_outcome(
+    ctx: _RunContext, scenario: Scenario, reps: Sequence[int]
+) -> tuple[_JavaOutcome, IntArray]:
+    """Walk the replications `reps`; return the outcome and the tours."""
     st = _street_tables(ctx.terrain)
     streams = [Streams(scenario.run.seed, int(r)) for r in reps]
     tours, masks = _java_tours(ctx, scenario, st, streams)
@@ -648,13 +676,20 @@ def _run_java(ctx: _RunContext, scenario: Scenario, reps: Sequence[int]) -> list
         scenario.decision.tie_break,
         streams,
         ctx.streets,
+        float(ctx.power.flight_energy_j(1.0, float(scenario.swarm.speed_mps))),
+        scenario.swarm.battery_j,
     )
+    return out, tours
+
+
+def _run_java(ctx: _RunContext, scenario: Scenario, reps: Sequence[int]) -> list[Any]:
+    from mavsim.records import ReplicationRecord
+
+    out, tours = _java_outcome(ctx, scenario, reps)
+    m = int(scenario.swarm.size)
     speed = float(scenario.swarm.speed_mps)
-    window = float(scenario.radio.vote_window_s)
-    energy_flight = np.asarray(ctx.power.flight_energy_j(out.distance_m, speed))
-    hover = float(ctx.power.hover_power_w) * window * out.landmark_rounds
-    per_mav = energy_flight + hover
-    flight_time = out.distance_m / speed + window * out.landmark_rounds
+    # no vote windows and no hover energy in the original: only the edges flown cost
+    per_mav = np.asarray(ctx.power.flight_energy_j(out.distance_m, speed))
     records = []
     for i, r in enumerate(reps):
         ok = bool(out.finished[i])
@@ -667,25 +702,27 @@ def _run_java(ctx: _RunContext, scenario: Scenario, reps: Sequence[int]) -> list
             success_all=ok,
             success_any=ok,
             success_majority=ok,
-            recognition_decisions=n_lm,
-            recognition_wrong=int(out.landmark_wrong[i]),
+            # the DES counts the landmark votes as advice decisions (mavsim.sim.java)
+            recognition_decisions=0,
+            recognition_wrong=0,
             advice_decisions=n_lm,
             advice_wrong=int(out.landmark_wrong[i]),
-            recognition_readings=int(out.readings[i]),
-            recognition_readings_wrong=int(out.recognition_wrong[i]),
+            recognition_readings=0,
+            recognition_readings_wrong=0,
             advice_readings=int(out.readings[i]),
-            advice_readings_wrong=int(out.advice_wrong[i]),
+            advice_readings_wrong=int(out.votes_off_hop[i]),
             rounds=rounds,
             rounds_correct=int(out.rounds_correct[i]),
             round_accuracy=float(out.rounds_correct[i] / rounds) if rounds else math.nan,
             energy_j_per_mav=float(per_mav[i]),
             energy_j_swarm=float(per_mav[i] * m),
             distance_m=float(out.distance_m[i]),
-            flight_time_s=float(flight_time[i]),
-            messages_sent=n_lm * m,
+            flight_time_s=float(out.distance_m[i] / speed),
+            messages_sent=n_lm * m * (m - 1),
             messages_delivered=n_lm * m * (m - 1),
             splits=0,
             mavs_lost=0 if ok else m,
+            mavs_battery_out=m if out.battery_out[i] else 0,
             events=rounds,
         )
         records.append(ReplicationRecord(**rec))
