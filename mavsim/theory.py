@@ -11,7 +11,7 @@ when an exact tie (possible for even m) counts as correct, as in the paper.
 
 Every probability here is computed as the *small* tail it is, from the regularised
 incomplete beta function (``scipy.stats.binom.sf``/``cdf``, Boost), never as ``1 - x``:
-``majority_error(1001, 0.1)`` is about ``8.03e-225`` and comes out to 13 significant
+``majority_error(1001, 0.1)`` is about ``8.03e-225`` and comes out to 12 significant
 digits. Both the error and the success probability of a vote are such direct tails, so
 neither suffers from cancellation, for ``m`` in the tens of thousands.
 
