@@ -71,22 +71,29 @@ class Mission:
 
 
 def _plan_between(lgraph: LandmarkGraph, s: str, t: str, hops: np.ndarray) -> list[str]:
-    """The least-length path from s to t among those with ``hops[t]`` hops."""
+    """The least-length path from s to t among those with ``hops[t]`` hops.
+
+    Only landmarks on some hop-shortest s-t path can be on it: those with
+    ``hops_s(v) + hops_t(v) == k``; a dynamic programme over their layers picks the one
+    of least length (ties: the smallest sequence of ids).
+    """
     order = lgraph.landmarks
     index = {n: i for i, n in enumerate(order)}
     k = int(hops[index[t]])
+    back = lgraph.hop_distances([t])[0]
     layers: list[list[str]] = [[] for _ in range(k + 1)]
-    for n, h in zip(order, hops, strict=True):
-        if h <= k:
-            layers[int(h)].append(n)
+    for i in np.flatnonzero(hops + back == k):
+        layers[int(hops[i])].append(order[int(i)])
     best: dict[str, tuple[float, tuple[str, ...]]] = {s: (0.0, (s,))}
     g = lgraph.graph
     for level in range(1, k + 1):
+        previous = {u: best[u] for u in layers[level - 1] if u in best}
         for v in layers[level]:
+            adj = g.adj[v]
             options = [
-                (best[u][0] + float(g.edges[u, v]["length_m"]), best[u][1] + (v,))
-                for u in g.adj[v]
-                if u in best and hops[index[u]] == level - 1
+                (cost + float(adj[u]["length_m"]), (*path, v))
+                for u, (cost, path) in previous.items()
+                if u in adj
             ]
             if options:
                 best[v] = min(options)
@@ -97,8 +104,10 @@ def _path_mission(lgraph: LandmarkGraph, k: int, rng: np.random.Generator) -> Mi
     order = lgraph.landmarks
     sources = [order[int(i)] for i in rng.permutation(len(order))]
     diameter = 0
-    for lo in range(0, len(sources), _BATCH):
-        batch = sources[lo : lo + _BATCH]
+    # a small first batch: on most graphs the first source already has k-hop targets
+    bounds = [0, min(8, len(sources)), *range(8 + _BATCH, len(sources) + _BATCH, _BATCH)]
+    for lo, hi in itertools.pairwise(bounds):
+        batch = sources[lo:hi]
         hops = lgraph.hop_distances(batch)
         for s, row in zip(batch, hops, strict=True):
             finite = row[np.isfinite(row)]

@@ -189,6 +189,7 @@ class LandmarkGraph:
     notes: tuple[str, ...] = ()
     _paths: dict[tuple[str, str], list[str]] = field(default_factory=dict, repr=False)
     _street: tuple[dict[str, int], np.ndarray] | None = field(default=None, repr=False)
+    _hops: tuple[dict[str, int], Any] | None = field(default=None, repr=False)
 
     def candidates(self, v: str) -> tuple[str, ...]:
         """The neighbours of landmark ``v`` in the landmark graph, sorted."""
@@ -232,10 +233,14 @@ class LandmarkGraph:
         :attr:`landmarks` order; ``inf`` where unreachable)."""
         from scipy.sparse.csgraph import shortest_path
 
-        index = {n: i for i, n in enumerate(self.landmarks)}
-        matrix = nx.to_scipy_sparse_array(
-            self.graph, nodelist=list(self.landmarks), weight=None, format="csr"
-        )
+        if self._hops is None:  # built once: missions are drawn per replication
+            self._hops = (
+                {n: i for i, n in enumerate(self.landmarks)},
+                nx.to_scipy_sparse_array(
+                    self.graph, nodelist=list(self.landmarks), weight=None, format="csr"
+                ),
+            )
+        index, matrix = self._hops
         return np.asarray(
             shortest_path(
                 matrix,
