@@ -219,10 +219,12 @@ def plan_replication(
 ) -> tuple[tuple[str, ...], LandmarkGraph, Mission]:
     """Landmarks, landmark graph and mission of one replication of ``scenario``.
 
-    The random draws come from the ``landmarks`` and ``mission`` streams of
-    ``Streams(scenario.run.seed, replication)`` when the section's ``per_replication`` is
-    true, else from the replication-independent ``plan_stream(seed, name)``, so every
-    replication shares one draw.
+    The same draws as the simulator (:func:`mavsim.sim.prepare.prepare`): a random
+    landmark set comes from the replication's ``landmarks`` stream when
+    ``landmarks.per_replication`` is true, else from the replication-independent
+    ``plan_stream(seed, "landmarks")``; the mission is shared (``plan_stream(seed,
+    "mission")``) when ``mission.per_replication`` is false and the landmark set is fixed,
+    else it comes from the replication's ``mission`` stream.
 
     Parameters
     ----------
@@ -243,17 +245,19 @@ def plan_replication(
     from mavsim.sim.streams import Streams, plan_stream
     from mavsim.terrain.landmarks import build_landmark_graph, select_landmarks
 
-    streams = Streams(scenario.run.seed, replication)
-
-    def stream(name: str, per_replication: bool) -> np.random.Generator:
-        return streams.get(name) if per_replication else plan_stream(scenario.run.seed, name)
-
-    landmarks = select_landmarks(
-        terrain, scenario.landmarks, stream("landmarks", scenario.landmarks.per_replication)
-    )
+    seed = scenario.run.seed
+    streams = Streams(seed, replication)
+    spec = scenario.landmarks
+    fixed_set = not (spec.select == "random" and spec.per_replication)
+    rng = plan_stream(seed, "landmarks") if fixed_set else streams.get("landmarks")
+    landmarks = select_landmarks(terrain, spec, rng)
     if lgraph is None or set(lgraph.landmarks) | set(lgraph.dropped) != set(landmarks):
         lgraph = build_landmark_graph(terrain, landmarks, scenario.mission.flight)
+    shared = fixed_set and not scenario.mission.per_replication
     mission = make_mission(
-        terrain, lgraph, scenario.mission, stream("mission", scenario.mission.per_replication)
+        terrain,
+        lgraph,
+        scenario.mission,
+        plan_stream(seed, "mission") if shared else streams.get("mission"),
     )
     return landmarks, lgraph, mission

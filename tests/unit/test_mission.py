@@ -155,7 +155,8 @@ def test_legacy_carleton_path_and_limit(shared_data: Path) -> None:
 
 
 def test_plan_replication_uses_the_named_streams(tmp_path: Path) -> None:
-    from mavsim.scenario import load_scenario
+    from mavsim.scenario import load_scenario, replace_dotted
+    from mavsim.sim.prepare import prepare
     from mavsim.sim.streams import Streams, plan_stream
     from mavsim.terrain import load_terrain
 
@@ -169,10 +170,23 @@ def test_plan_replication_uses_the_named_streams(tmp_path: Path) -> None:
     sc = load_scenario(path)
     t = load_terrain(sc.terrain)
     marks0, lg0, m0 = plan_replication(sc, t, 0)
-    marks1, _, m1 = plan_replication(sc, t, 1)
+    marks1, lg1, m1 = plan_replication(sc, t, 1)
     assert marks0 == select_landmarks(t, sc.landmarks, Streams(99, 0).get("landmarks"))
     assert marks1 == select_landmarks(t, sc.landmarks, Streams(99, 1).get("landmarks"))
     assert marks0 != marks1
-    assert m0 == make_mission(t, lg0, sc.mission, plan_stream(99, "mission"))
-    assert plan_replication(sc, t, 0)[2] == m0
-    assert set(m1.waypoints) <= set(marks1)
+    # a landmark set per replication: each plan comes from its replication's stream
+    assert m0 == make_mission(t, lg0, sc.mission, Streams(99, 0).get("mission"))
+    assert m1 == make_mission(t, lg1, sc.mission, Streams(99, 1).get("mission"))
+    # a fixed set and a shared plan: both from the replication-independent streams
+    fixed = replace_dotted(sc, {"landmarks.per_replication": False})
+    f0, flg, fm0 = plan_replication(fixed, t, 0)
+    assert f0 == select_landmarks(t, fixed.landmarks, plan_stream(99, "landmarks"))
+    assert fm0 == make_mission(t, flg, fixed.mission, plan_stream(99, "mission"))
+    assert plan_replication(fixed, t, 5)[2] == fm0
+    # and the simulator's preparation draws the same
+    for scen in (sc, fixed):
+        prep = prepare(scen)
+        for rep in (0, 1):
+            streams = Streams(99, rep)
+            lg = prep.landmark_graph(streams)
+            assert prep.mission_for(streams, lg) == plan_replication(scen, t, rep)[2]
