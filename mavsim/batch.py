@@ -165,10 +165,14 @@ _NUM_RANGE = re.compile(rf"{_NUM}-{_NUM}(?::{_NUM})?")
 
 
 def _yaml_scalar(text: str) -> Any:
+    """A YAML scalar, as ``--set`` reads it; ``5e4`` (a string to YAML 1.1) is a number."""
     try:
-        return yaml.safe_load(text)
+        value = yaml.safe_load(text)
     except yaml.YAMLError:
         return text
+    if isinstance(value, str) and re.fullmatch(_NUM, value.strip()):
+        return float(value)
+    return value
 
 
 def parse_grid_item(text: str) -> tuple[str, tuple[Any, ...]]:
@@ -611,6 +615,18 @@ class _Executor:
         return {"kind": self.kind, "workers": self.capacity}
 
 
+#: Modules the fork server imports once, so that new workers start in milliseconds.
+_PRELOAD = (
+    "mavsim.batch",
+    "mavsim.records",
+    "mavsim.analysis",
+    "mavsim.sim",
+    "mavsim.sim.prepare",
+    "mavsim.sim.engine",
+    "mavsim.sim.fast",
+)
+
+
 class _ProcessExecutor(_Executor):
     kind = "process"
 
@@ -621,7 +637,8 @@ class _ProcessExecutor(_Executor):
         # forkserver: never fork a parent that may run threads (e.g. a Dask client).
         self._ctx = multiprocessing.get_context("forkserver" if "forkserver" in methods else None)
         if "forkserver" in methods:
-            self._ctx.set_forkserver_preload(["mavsim.batch"])
+            # Workers fork from a server that has imported the engines once.
+            self._ctx.set_forkserver_preload(list(_PRELOAD))
         self._pool = self._new()
 
     def _new(self) -> cf.ProcessPoolExecutor:
@@ -935,6 +952,11 @@ def _drive(
     while sched.queue or inflight:
         broken = False
         while sched.queue and len(inflight) < limit and not broken:
+            # A chunk retried after a worker died runs alone, so that a chunk that kills
+            # its worker every time uses up its own attempts and nobody else's.
+            suspect = sched.queue[0].attempt > 0
+            if suspect and inflight:
+                break
             task = sched.queue.popleft()
             if not executor.workers_write:
                 task = _replace_task(task, shard_path=None)
@@ -943,6 +965,8 @@ def _drive(
             except BrokenProcessPool:
                 broken = True
                 _worker_died(sched, task)
+            if suspect:
+                break
         if not broken and inflight:
             finished, _ = cf.wait(list(inflight), return_when=cf.FIRST_COMPLETED)
             for fut in finished:
@@ -1184,102 +1208,102 @@ def run_sweep(
         _check_fast(cells)
     grid_types = {k: _grid_type([c.values[k] for c in cells]) for k in grid}
 
-    folder = Path(out_dir)
-    request = {
-        "kind": "mavsim-sweep",
-        "format": 1,
-        "scenario_name": scenario.name,
-        "scenario_hash": scenario_hash(scenario),
-        "root_seed": int(scenario.run.seed),
-        "grid": _jsonable_grid(grid),
-        "replications": reps,
-        "target_ci": target_ci,
-        "target_metric": TARGET_METRIC if target_ci is not None else None,
-        "max_replications": cap if target_ci is not None else None,
-        "engine": engine,
-    }
-    existing: set[str] = set()
-    if resume:
-        old = read_manifest(folder)
-        diffs = [k for k in _IDENTITY_KEYS if old.get(k) != request[k]]
-        if diffs:
-            detail = "; ".join(
-                f"{k}: folder has {old.get(k)!r}, asked {request[k]!r}" for k in diffs
-            )
-            raise InputError(
-                f"{folder}: --resume of a different sweep ({detail}); "
-                "repeat the original command or choose another --out"
-            )
-        if chunk_size is not None and chunk_size != old["chunk_size"]:
-            raise InputError(
-                f"--chunk-size {chunk_size}: the sweep in {folder} uses "
-                f"{old['chunk_size']}; resume with it (or omit --chunk-size)"
-            )
-        chunk_size = int(old["chunk_size"])
-        manifest = old
-        existing = {
-            p.name for p in (folder / SHARDS_DIR).glob("chunk-*.parquet") if SHARD_RE.match(p.name)
-        }
-        for tmp in (folder / SHARDS_DIR).glob(".chunk-*.tmp"):
-            tmp.unlink(missing_ok=True)  # left by a killed writer
-    else:
-        if (folder / MANIFEST_FILE).exists() or any((folder / SHARDS_DIR).glob("*")):
-            raise InputError(
-                f"{folder} already holds a sweep; pass --resume to continue "
-                "it, or choose another --out"
-            )
-        workers_for_size = workers or (1 if dask and dask != "local" else os.cpu_count())
-        if chunk_size is None:
-            per_rep = _pilot_seconds_per_replication(cells, engine, reps)
-            chunk_size = choose_chunk_size(per_rep, reps, len(cells), workers_for_size or 1)
-        manifest = {
-            **request,
-            "chunk_size": int(chunk_size),
-            "grid_types": grid_types,
-            "cells": [
-                {
-                    "cell": c.index,
-                    "values": c.values,
-                    "key": c.key,
-                    "seed": c.seed,
-                    "scenario_hash": scenario_hash(c.scenario),
-                }
-                for c in cells
-            ],
-            "seeds": "cell seed = streams.cell_seed(root_seed, canonical JSON of the "
-            "cell's values) (root_seed itself without a grid); replication i of a cell "
-            "uses (cell seed, i)",
-            "terrain_hash": _terrain_hash(cells[0].scenario),
-            "created_utc": utc_timestamp(),
-            "versions": package_versions(),
-            "scenario": scenario_to_dict(scenario),
-        }
-        (folder / SHARDS_DIR).mkdir(parents=True, exist_ok=True)
-        write_json_atomic(manifest, folder / MANIFEST_FILE)
-
-    progress = Progress(0, "replications", enabled=None if not quiet else False)
-    sched = _Scheduler(
-        cells,
-        out_dir=folder,
-        replications=reps,
-        chunk_size=int(chunk_size),
-        target_ci=target_ci,
-        cap=cap,
-        engine=engine,
-        grid_types=grid_types,
-        existing=existing,
-        progress=progress,
-    )
-    sched.start()
-    executor = _make_executor(workers, dask) if sched.queue else _Executor()
+    # Created before anything is written: a missing or unreachable Dask is bad input.
+    executor = _make_executor(workers, dask)
     try:
-        _drive(sched, executor, _chunk_fn or run_chunk)
+        folder = Path(out_dir)
+        request = {
+            "kind": "mavsim-sweep",
+            "format": 1,
+            "scenario_name": scenario.name,
+            "scenario_hash": scenario_hash(scenario),
+            "root_seed": int(scenario.run.seed),
+            "grid": _jsonable_grid(grid),
+            "replications": reps,
+            "target_ci": target_ci,
+            "target_metric": TARGET_METRIC if target_ci is not None else None,
+            "max_replications": cap if target_ci is not None else None,
+            "engine": engine,
+        }
+        existing: set[str] = set()
+        if resume:
+            old = read_manifest(folder)
+            diffs = [k for k in _IDENTITY_KEYS if old.get(k) != request[k]]
+            if diffs:
+                detail = "; ".join(
+                    f"{k}: folder has {old.get(k)!r}, asked {request[k]!r}" for k in diffs
+                )
+                raise InputError(
+                    f"{folder}: --resume of a different sweep ({detail}); "
+                    "repeat the original command or choose another --out"
+                )
+            if chunk_size is not None and chunk_size != old["chunk_size"]:
+                raise InputError(
+                    f"--chunk-size {chunk_size}: the sweep in {folder} uses "
+                    f"{old['chunk_size']}; resume with it (or omit --chunk-size)"
+                )
+            chunk_size = int(old["chunk_size"])
+            manifest = old
+            shard_files = (folder / SHARDS_DIR).glob("chunk-*.parquet")
+            existing = {p.name for p in shard_files if SHARD_RE.match(p.name)}
+            for tmp in (folder / SHARDS_DIR).glob(".chunk-*.tmp"):
+                tmp.unlink(missing_ok=True)  # left by a killed writer
+        else:
+            if (folder / MANIFEST_FILE).exists() or any((folder / SHARDS_DIR).glob("*")):
+                raise InputError(
+                    f"{folder} already holds a sweep; pass --resume to continue "
+                    "it, or choose another --out"
+                )
+            if chunk_size is None:
+                per_rep = _pilot_seconds_per_replication(cells, engine, reps)
+                chunk_size = choose_chunk_size(per_rep, reps, len(cells), executor.capacity)
+            manifest = {
+                **request,
+                "chunk_size": int(chunk_size),
+                "grid_types": grid_types,
+                "cells": [
+                    {
+                        "cell": c.index,
+                        "values": c.values,
+                        "key": c.key,
+                        "seed": c.seed,
+                        "scenario_hash": scenario_hash(c.scenario),
+                    }
+                    for c in cells
+                ],
+                "seeds": "cell seed = streams.cell_seed(root_seed, canonical JSON of the "
+                "cell's values) (root_seed itself without a grid); replication i of a cell "
+                "uses (cell seed, i)",
+                "terrain_hash": _terrain_hash(cells[0].scenario),
+                "created_utc": utc_timestamp(),
+                "versions": package_versions(),
+                "scenario": scenario_to_dict(scenario),
+            }
+            (folder / SHARDS_DIR).mkdir(parents=True, exist_ok=True)
+            write_json_atomic(manifest, folder / MANIFEST_FILE)
+
+        progress = Progress(0, "replications", enabled=None if not quiet else False)
+        sched = _Scheduler(
+            cells,
+            out_dir=folder,
+            replications=reps,
+            chunk_size=int(chunk_size),
+            target_ci=target_ci,
+            cap=cap,
+            engine=engine,
+            grid_types=grid_types,
+            existing=existing,
+            progress=progress,
+        )
+        sched.start()
+        try:
+            _drive(sched, executor, _chunk_fn or run_chunk)
+        finally:
+            progress.close()
     except BaseException:
-        progress.close()
         executor.shutdown(cancel=True)
         raise
     executor.shutdown(cancel=False)
-    progress.close()
     summary = summarize_folder(folder)
     write_summary(summary, folder)
     return SweepResult(
