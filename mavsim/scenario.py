@@ -1081,9 +1081,21 @@ def _cross_checks(
     explicit: dict[str, Any],
     where: dict[str, tuple[str, int | None, int | None]],
     default_file: str,
+    bad_keys: frozenset[str] = frozenset(),
 ) -> list[Problem]:
-    """Checks that involve more than one key."""
+    """Checks that involve more than one key.
+
+    A check is skipped when one of its keys already has a problem (``bad_keys``): its
+    value fell back to the default, which would give misleading follow-up problems.
+    """
     problems: list[Problem] = []
+
+    def sound(*keys: str) -> bool:
+        return not any(
+            b == k or k.startswith(b + ".") or b.startswith((k + "[", k + "."))
+            for b in bad_keys
+            for k in keys
+        )
 
     def at(key: str, message: str, *fallbacks: str) -> None:
         for k in (key, *fallbacks):
@@ -1095,7 +1107,9 @@ def _cross_checks(
 
     kind = values["terrain.kind"]
     sources = [k for k in ("place", "bbox", "point", "file") if values[f"terrain.{k}"] is not None]
-    if kind == "osm":
+    if not sound("terrain.kind", "terrain.place", "terrain.bbox", "terrain.point"):
+        pass
+    elif kind == "osm":
         if not sources:
             at(
                 "terrain",
@@ -1110,7 +1124,7 @@ def _cross_checks(
                 "terrain.kind",
             )
     elif kind in ("graphml", "legacy"):
-        if values["terrain.file"] is None:
+        if values["terrain.file"] is None and sound("terrain.file"):
             what = (
                 "a .graphml file"
                 if kind == "graphml"
@@ -1161,7 +1175,7 @@ def _cross_checks(
                 "lat in [-90, 90] and lon in [-180, 180]",
             )
     file = values["terrain.file"]
-    if file is not None and kind != "grid":
+    if file is not None and kind != "grid" and sound("terrain.kind"):
         p = Path(file)
         what = _stat_kind(p)
         if what not in ("dir", "file", "missing", "other"):
@@ -1185,14 +1199,14 @@ def _cross_checks(
             at("terrain.file", f"cannot read {file} (permission denied)")
 
     select = values["landmarks.select"]
-    if select == "ids" and not values["landmarks.ids"]:
+    if select == "ids" and not values["landmarks.ids"] and sound("landmarks.ids"):
         at(
             "landmarks.ids",
             "landmarks.select is ids but no ids are listed; allowed: a non-empty list of node ids",
             "landmarks.select",
             "landmarks",
         )
-    if select == "file" and kind in ("grid", "osm"):
+    if select == "file" and kind in ("grid", "osm") and sound("terrain.kind"):
         at(
             "landmarks.select",
             f"select: file needs a terrain whose file marks landmarks "
@@ -1200,7 +1214,7 @@ def _cross_checks(
             "ids, tags",
             "landmarks",
         )
-    if select == "tags" and kind == "grid":
+    if select == "tags" and kind == "grid" and sound("terrain.kind"):
         at(
             "landmarks.select",
             "a grid terrain has no OSM tags; allowed here: all, intersections, random, ids",
@@ -1208,7 +1222,7 @@ def _cross_checks(
         )
 
     mkind = values["mission.kind"]
-    if mkind == "explicit" and len(values["mission.landmarks"]) < 2:
+    if mkind == "explicit" and len(values["mission.landmarks"]) < 2 and sound("mission.landmarks"):
         at(
             "mission.landmarks",
             f"an explicit mission needs at least 2 landmarks, got "
@@ -1216,7 +1230,7 @@ def _cross_checks(
             "mission.kind",
             "mission",
         )
-    if mkind == "path" and values["mission.segments"] is None:
+    if mkind == "path" and values["mission.segments"] is None and sound("mission.kind"):
         at(
             "mission.segments",
             "a path mission needs a number of segments; allowed: an integer >= 1",
@@ -1261,8 +1275,8 @@ def _from_tree(
     if default_name is not None and "name" not in explicit:
         explicit["name"] = default_name
     values = _resolve(explicit)
-    if not problems:
-        problems.extend(_cross_checks(values, explicit, where, ctx.file))
+    bad_keys = frozenset(p.key for p in problems)
+    problems.extend(_cross_checks(values, explicit, where, ctx.file, bad_keys))
     if problems:
         raise ScenarioError(_sorted(problems))
     return _build(values, source, where)

@@ -976,3 +976,23 @@ def test_file_that_cannot_be_opened(tmp_path):
     (p,) = problems_of(loop)
     at(p, loop, None, None)
     assert p.message.startswith("cannot read the file: ")
+
+
+def test_cross_field_problems_come_with_the_others(tmp_path):
+    path = write(
+        tmp_path,
+        "swarm: {size: 0}\nmission: {kind: explicit, landmarks: [a]}\n"
+        "faults: {blackouts: [{start_s: 3, end_s: 1}]}\n",
+    )
+    keys = [p.key for p in problems_of(path)]
+    assert keys == ["swarm.size", "mission.landmarks", "faults.blackouts[0].end_s"]
+
+
+def test_no_follow_up_problems_from_a_bad_key(tmp_path):
+    # kind is wrong: do not also complain that a grid has no use for place
+    path = write(tmp_path, "terrain:\n  kind: osmm\n  place: Ottawa\n")
+    probs = problems_of(path)
+    assert [p.key for p in probs] == ["terrain.kind"]
+    assert "did you mean osm?" in probs[0].message
+    path = write(tmp_path, "mission:\n  kind: tours\n  segments: null\n")
+    assert [p.key for p in problems_of(path)] == ["mission.kind"]
