@@ -1,0 +1,79 @@
+"""Identity across executors: in-process, a process pool and a real Dask cluster on loopback.
+
+The same sweep must give the same per-replication rows whatever runs it (DESIGN.md 4).
+Dask runs twice: through ``dask="local"`` (a LocalCluster that ``run_sweep`` starts, whose
+workers write the shards) and through the scheduler address of a cluster started here
+(the path of a remote cluster: workers return their tables and the parent writes them).
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+
+import pandas as pd
+import pytest
+
+from mavsim import batch
+from mavsim.scenario import scenario_from_dict
+
+distributed = pytest.importorskip("distributed")
+
+SCENARIO = {
+    "name": "dask-identity",
+    "terrain": {"kind": "grid", "rows": 6, "cols": 6, "spacing_m": 100.0},
+    "mission": {"kind": "path", "segments": 3},
+    "swarm": {"size": 3},
+    "errors": {"recognition": 0.2, "advice": 0.1},
+    "run": {"replications": 10, "seed": 2021},
+}
+GRID = {"swarm.size": (1, 3), "errors.advice": (0.1, 0.3)}
+KW = {"replications": 9, "engine": "des"}
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    """The rows of the sweep run in-process, one chunk per cell."""
+    scn = scenario_from_dict(SCENARIO)
+    out = tmp_path_factory.mktemp("w1")
+    result = batch.run_sweep(scn, GRID, out_dir=out, workers=1, chunk_size=9, **KW)
+    assert result.ok
+    return batch.read_rows(out)
+
+
+def test_process_pool_gives_identical_rows(reference, tmp_path):
+    scn = scenario_from_dict(SCENARIO)
+    result = batch.run_sweep(scn, GRID, out_dir=tmp_path, workers=2, chunk_size=4, **KW)
+    assert result.ok
+    assert len(reference) == 4 * 9
+    pd.testing.assert_frame_equal(batch.read_rows(tmp_path), reference)
+
+
+def test_dask_local_cluster_gives_identical_rows(reference, tmp_path):
+    scn = scenario_from_dict(SCENARIO)
+    result = batch.run_sweep(
+        scn, GRID, out_dir=tmp_path, dask="local", workers=2, chunk_size=2, **KW
+    )
+    assert result.ok
+    manifest = json.loads((tmp_path / "manifest.json").read_text())
+    assert manifest["chunk_size"] == 2
+    pd.testing.assert_frame_equal(batch.read_rows(tmp_path), reference)
+
+
+def test_dask_scheduler_address_gives_identical_rows(reference, tmp_path):
+    scn = scenario_from_dict(SCENARIO)
+    with distributed.LocalCluster(
+        n_workers=2,
+        threads_per_worker=1,
+        processes=True,
+        host="127.0.0.1",
+        dashboard_address=None,
+        silence_logs=logging.ERROR,
+    ) as cluster:
+        address = cluster.scheduler_address
+        assert address.startswith("tcp://127.0.0.1:")
+        result = batch.run_sweep(scn, GRID, out_dir=tmp_path, dask=address, chunk_size=3, **KW)
+    assert result.ok
+    assert result.chunks_run == 4 * 3
+    pd.testing.assert_frame_equal(batch.read_rows(tmp_path), reference)
+    pd.testing.assert_frame_equal(result.summary, batch.summarize_folder(tmp_path))
