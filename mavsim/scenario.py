@@ -806,6 +806,9 @@ def _collect(
                 _put(keys[f"{name}.{sub}"], item, ctx, (name, sub), explicit, where)
         elif name == "sweep":
             _collect_sweep(value, ctx, explicit, where)
+        elif name in keys:
+            # a dotted key at the top level (`swarm.size: 7`), as on the command line
+            _put(keys[name], value, ctx, path, explicit, where)
         else:
             _unknown_key(ctx, path, "", name, top_allowed)
 
@@ -1664,7 +1667,8 @@ def schema_markdown() -> str:
         "- Override any key on the command line with its dotted name: `--set swarm.size=7 "
         "--set errors.recognition=0.2` (the value is read as YAML, e.g. `--set "
         "terrain.bbox=[2.07,48.70,2.23,48.74]`); overrides win over the file and are "
-        "validated the same way.",
+        "validated the same way. A file may also use dotted keys at its top level "
+        "(`swarm.size: 7`).",
         "- `--terrain PATH` replaces where the terrain comes from (`kind`, `rows`, `cols`, "
         "`spacing_m`, `place`, `bbox`, `point`, `dist_m`, `file`): `.osm`, `.osm.bz2` or "
         "`.xml` is an OpenStreetMap XML file, `.graphml` a GraphML file, a folder with "

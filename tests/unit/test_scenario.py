@@ -142,6 +142,14 @@ def test_ints_are_accepted_for_floats_and_lists_for_tuples(tmp_path):
     assert s.landmarks.ids == ("12", "n3n")  # YAML integers as node names
 
 
+def test_dotted_keys_at_the_top_level(tmp_path):
+    path = write(tmp_path, "swarm.size: 7\nerrors.advice: 0.3\nswarm.speed_mps: 0\n")
+    p = one(problems_of(path), "swarm.speed_mps")
+    at(p, path, 3, 18)
+    s = load_scenario(write(tmp_path, "swarm.size: 7\nerrors.advice: 0.3\n"))
+    assert (s.swarm.size, s.errors.advice) == (7, 0.3)
+
+
 def test_null_where_optional(tmp_path):
     s = load_scenario(write(tmp_path, "swarm: {battery_j: 5000}\n"), ("swarm.battery_j=null",))
     assert s.swarm.battery_j is None
