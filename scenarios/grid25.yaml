@@ -3,8 +3,9 @@ name: grid25
 description: >-
   How far majority voting carries a long flight plan: 20-segment paths on the 25 x 25
   grid of landmarks 100 m apart (the original tool's larger grid), p = q = 0.2, swarms
-  of 1 to 9 MAVs. Single-MAV success (0.8^40) is negligible while a swarm of 9 keeps
-  most missions; the sweep gives the curve to compare with ((1 - p_m)(1 - q_m))^k.
+  of 1 to 9 MAVs. A single MAV almost never arrives (0.8^40, about 1e-4) while a swarm
+  of 9 does in about 45% of the missions; the sweep gives the curve to compare with
+  ((1 - p_m)(1 - q_m))^k.
 model: paper
 terrain:
   kind: grid
