@@ -140,6 +140,8 @@ MIN_CHUNK_S = 0.5
 CHUNKS_PER_WORKER = 4
 #: Attempts of a chunk whose worker process died before it is reported as failed.
 MAX_ATTEMPTS = 3
+#: How long to wait for a Dask scheduler before giving up (s).
+DASK_CONNECT_TIMEOUT_S = 10.0
 #: Keys the command line controls; sweeping them would be ambiguous.
 _RESERVED_KEYS = ("run.replications", "run.engine")
 #: Manifest fields that must match for ``resume``.
@@ -689,7 +691,7 @@ class _DaskExecutor(_Executor):
                 )
                 self._client = distributed.Client(self._cluster)
             else:
-                self._client = distributed.Client(address, timeout="10s")
+                self._client = distributed.Client(address, timeout=DASK_CONNECT_TIMEOUT_S)
         except (OSError, TimeoutError) as exc:
             self._close()
             raise InputError(f"--dask {address}: cannot reach the scheduler ({exc})") from None

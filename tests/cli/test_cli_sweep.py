@@ -1,0 +1,253 @@
+"""``mavsim sweep`` and ``mavsim report`` from the command line: grids, output, errors."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pandas as pd
+import pytest
+from conftest import REPO
+
+from mavsim import batch
+from mavsim.cli import COMMANDS, main
+
+SCENARIO = """\
+name: cli-sweep
+model: paper
+terrain: {kind: grid, rows: 6, cols: 6, spacing_m: 100}
+mission: {kind: path, segments: 3}
+swarm: {size: 3}
+errors: {recognition: 0.2, advice: 0.1}
+run: {replications: 6, seed: 99}
+sweep:
+  swarm.size: [1, 3]
+  errors.advice: [0.1]
+"""
+
+
+@pytest.fixture
+def scenario_file(tmp_path: Path) -> Path:
+    path = tmp_path / "scn.yaml"
+    path.write_text(SCENARIO, encoding="utf-8")
+    return path
+
+
+def sweep(capsys, *argv: str) -> tuple[int, str, str]:
+    code = main(["sweep", *argv])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_sweep_and_report_are_registered():
+    assert "sweep" in COMMANDS
+    assert "report" in COMMANDS
+
+
+def test_yaml_sweep_section_and_grid_merge_with_the_command_line_winning(
+    capsys, scenario_file, tmp_path
+):
+    out_dir = tmp_path / "out"
+    code, out, err = sweep(
+        capsys,
+        str(scenario_file),
+        "--grid",
+        "errors.advice=0.0,0.2",
+        "--grid",
+        "swarm.speed_mps=4-5",
+        "-r",
+        "4",
+        "-j",
+        "1",
+        "--out",
+        str(out_dir),
+    )
+    assert code == 0, err
+    assert err == ""  # not a terminal: nothing but the summary, on stdout
+    manifest = json.loads((out_dir / "manifest.json").read_text())
+    assert manifest["grid"] == {
+        "swarm.size": [1, 3],
+        "errors.advice": [0.0, 0.2],
+        "swarm.speed_mps": [4, 5],
+    }
+    summary = pd.read_csv(out_dir / "summary.csv")
+    assert len(summary) == 8
+    assert summary["replications"].tolist() == [4] * 8
+    assert summary["advice_error"].tolist() == [0.0, 0.0, 0.2, 0.2] * 2
+    lines = out.splitlines()
+    assert lines[0].split()[:7] == [
+        "cell",
+        "swarm.size",
+        "errors.advice",
+        "swarm.speed_mps",
+        "replications",
+        "stopped",
+        "success",
+    ]
+    assert len(lines) == 9
+    assert all(line.split()[5] == "fixed" for line in lines[1:])
+
+
+def test_report_prints_text_csv_and_json(capsys, scenario_file, tmp_path):
+    out_dir = tmp_path / "out"
+    code, _, _ = sweep(capsys, str(scenario_file), "-r", "3", "-j", "1", "--out", str(out_dir))
+    assert code == 0
+    assert main(["report", str(out_dir), "--format", "csv"]) == 0
+    csv_text, err = capsys.readouterr()
+    assert err == ""
+    header = csv_text.splitlines()[0].split(",")
+    assert header[:5] == ["cell", "swarm.size", "errors.advice", "replications", "stopped"]
+    for metric in batch.SUMMARY_METRICS:
+        assert {metric, f"{metric}_lo", f"{metric}_hi", f"{metric}_theory"} <= set(header)
+    assert main(["report", str(out_dir), "--format", "json"]) == 0
+    rows = json.loads(capsys.readouterr()[0])
+    assert [r["swarm.size"] for r in rows] == [1, 3]
+    assert rows[0]["round_accuracy"] is None  # NaN for the paper model becomes null
+    assert rows[1]["recognition_decision_error_theory"] == pytest.approx(0.104)
+    assert main(["report", str(out_dir)]) == 0
+    text = capsys.readouterr()[0]
+    assert "rec_err_theory" in text
+    assert main(["report", str(out_dir), "--all"]) == 0
+    assert "flight_time_s_hi" in capsys.readouterr()[0]
+
+
+def test_report_on_a_folder_being_written_marks_missing_cells(capsys, scenario_file, tmp_path):
+    out_dir = tmp_path / "out"
+    sweep(
+        capsys,
+        str(scenario_file),
+        "-r",
+        "4",
+        "-j",
+        "1",
+        "--out",
+        str(out_dir),
+        "--chunk-size",
+        "2",
+    )
+    for shard in (out_dir / "shards").glob("chunk-1-*.parquet"):
+        shard.unlink()
+    (out_dir / "shards" / ".chunk-1-0-1.parquet.tmp123.tmp").write_bytes(b"partial")
+    assert main(["report", str(out_dir), "--format", "json"]) == 0
+    out, err = capsys.readouterr()
+    assert [r["replications"] for r in json.loads(out)] == [4, 0]
+    assert "1 of 2 cells incomplete" in err
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--grid", "swarm.sise=1,3"], "swarm.sise: unknown key; did you mean swarm.size?"),
+        (["--grid", "swarm.size=0,1"], "swarm.size=0: swarm.size: 0 is out of range"),
+        (["--grid", "swarm.size"], "expected KEY=V1,V2"),
+        (["--grid", "swarm.size=1", "--grid", "swarm.size=3"], "given twice"),
+        (["--max-replications", "50"], "only with --target-ci"),
+        (["--target-ci", "0.7"], "half-width in (0, 0.5)"),
+        (["--dask-workers", "2"], "only with --dask local"),
+        (["--set", "swarm.size=-1"], "swarm.size"),
+    ],
+)
+def test_bad_input_is_one_message_exit_2_and_nothing_written(
+    capsys, scenario_file, tmp_path, argv, message
+):
+    out_dir = tmp_path / "out"
+    code, out, err = sweep(capsys, str(scenario_file), "-r", "2", "--out", str(out_dir), *argv)
+    assert code == 2
+    assert out == ""
+    assert message in err
+    assert err.startswith("mavsim sweep: error: ")
+    assert "Traceback" not in err
+    assert not out_dir.exists()
+
+
+def test_a_folder_is_never_overwritten_and_resume_checks_the_sweep(
+    capsys, scenario_file, tmp_path
+):
+    out_dir = tmp_path / "out"
+    base = [str(scenario_file), "-j", "1", "--out", str(out_dir)]
+    assert sweep(capsys, *base, "-r", "2")[0] == 0
+    code, _, err = sweep(capsys, *base, "-r", "2")
+    assert code == 2
+    assert "already holds a sweep; pass --resume" in err
+    code, _, err = sweep(capsys, *base, "-r", "3", "--resume")
+    assert code == 2
+    assert "different sweep (replications: folder has 2, asked 3)" in err
+    code, out, err = sweep(capsys, *base, "-r", "2", "--resume")
+    assert code == 0, err
+    assert len(out.splitlines()) == 3
+
+
+def test_a_failing_cell_is_reported_exit_1_and_the_rest_is_summarised(
+    capsys, scenario_file, tmp_path
+):
+    # A 3-segment path exists on the 6 x 6 grid, a 30-segment one does not: the cells of
+    # mission.segments=30 fail inside the workers, the others finish.
+    out_dir = tmp_path / "out"
+    code, out, err = sweep(
+        capsys,
+        str(scenario_file),
+        "--grid",
+        "mission.segments=3,30",
+        "-r",
+        "2",
+        "-j",
+        "2",
+        "--out",
+        str(out_dir),
+    )
+    assert code == 1
+    failed = [line for line in err.splitlines() if "chunk failed" in line]
+    assert len(failed) == 2
+    assert all("mission.segments=30" in line and "seed " in line for line in failed)
+    assert "2 chunks failed" in err
+    summary = pd.read_csv(out_dir / "summary.csv")
+    assert summary["replications"].tolist() == [2, 0, 2, 0]
+    assert summary["stopped"].tolist() == ["fixed", "incomplete", "fixed", "incomplete"]
+    assert len(out.splitlines()) == 5
+
+
+def _run_cli(args: list[str], cwd: Path, pre: str = "") -> subprocess.CompletedProcess[str]:
+    code = f"{pre}\nimport sys\nfrom mavsim.cli import main\nsys.exit(main({args!r}))\n"
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    return subprocess.run(
+        [sys.executable, "-c", code],
+        cwd=cwd,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+
+
+def test_dask_missing_says_how_to_install_it(scenario_file, tmp_path):
+    # Make "import distributed" fail as it does where the extra is not installed.
+    proc = _run_cli(
+        ["sweep", str(scenario_file), "--dask", "local", "-r", "2", "--out", "o"],
+        tmp_path,
+        pre="import sys\nsys.modules['distributed'] = None",
+    )
+    assert proc.returncode == 2
+    assert proc.stdout == ""
+    assert "pip install 'mavsim[dask]'" in proc.stderr
+    assert "Traceback" not in proc.stderr
+    assert not (tmp_path / "o").exists()
+
+
+def test_unreachable_dask_scheduler_is_bad_input(scenario_file, tmp_path):
+    proc = _run_cli(
+        ["sweep", str(scenario_file), "--dask", "tcp://127.0.0.1:9", "-r", "2", "--out", "o"],
+        tmp_path,
+        pre="import mavsim.batch\nmavsim.batch.DASK_CONNECT_TIMEOUT_S = 1.0",
+    )
+    assert proc.returncode == 2
+    assert "cannot reach the scheduler" in proc.stderr
+    assert "Traceback" not in proc.stderr
+    assert not (tmp_path / "o").exists()
+
+
+def test_report_of_a_folder_that_is_not_a_sweep(capsys, tmp_path):
+    assert main(["report", str(tmp_path)]) == 2
+    assert "not a sweep folder" in capsys.readouterr()[1]
