@@ -25,10 +25,11 @@ from __future__ import annotations
 import contextlib
 import ipaddress
 import os
+import re
 import socket
 import threading
 import time
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 from urllib.parse import urlsplit
@@ -80,13 +81,17 @@ def _refuse_busy(response: Any, *args: Any, **kwargs: Any) -> None:
 
 
 @contextlib.contextmanager
-def _osmnx_settings() -> Iterator[Any]:
-    """osmnx configured to fail fast and cache in :func:`cache_dir`; restored afterwards."""
+def _osmnx_settings(way_tags: Sequence[str] = ()) -> Iterator[Any]:
+    """osmnx configured to fail fast and cache in :func:`cache_dir`; restored afterwards.
+
+    ``way_tags`` are added to osmnx's ``useful_tags_way`` so that edges carry them.
+    """
     import osmnx as ox
 
     s = ox.settings
     timeout = _timeout_s()
     wanted: dict[str, Any] = {
+        "useful_tags_way": list(dict.fromkeys([*s.useful_tags_way, *way_tags])),
         "cache_folder": str(cache_dir()),
         "use_cache": True,
         "requests_timeout": timeout,
@@ -147,7 +152,7 @@ def _describe(spec: TerrainSpec) -> str:
     return "nothing"
 
 
-def _download(spec: TerrainSpec) -> tuple[Any, str]:
+def _download(spec: TerrainSpec, way_tags: Sequence[str] = ()) -> tuple[Any, str]:
     """The raw (unsimplified, all components) MultiDiGraph for a place/bbox/point."""
     import requests
 
@@ -158,7 +163,7 @@ def _download(spec: TerrainSpec) -> tuple[Any, str]:
         )
     what = _describe(spec)
     started = time.monotonic()
-    with _osmnx_settings() as ox:
+    with _osmnx_settings(way_tags) as ox:
         kw: dict[str, Any] = {
             "network_type": spec.network_type,
             "simplify": False,
@@ -188,13 +193,51 @@ def _download(spec: TerrainSpec) -> tuple[Any, str]:
     return g, what
 
 
-def _read_xml(path: str) -> Any:
+_CLAUSE = re.compile(r'\["([^"]+)"(?:(!?~)"([^"]*)")?\]')
+
+
+def network_clauses(network_type: str) -> list[tuple[str, str, str]]:
+    """osmnx's Overpass filter for ``network_type`` as ``(key, op, regex)`` clauses.
+
+    ``op`` is ``""`` (the key must be present), ``"~"`` (its value matches) or ``"!~"``
+    (it is absent or its value does not match), as in Overpass QL. Applying these to a
+    local XML file keeps the same ways that a download of that network type would.
+    """
+    from osmnx import _overpass
+
+    try:
+        text = _overpass._get_network_filter(network_type)
+    except (AttributeError, ValueError):  # another osmnx: keep every highway way
+        return [("highway", "", "")]
+    return [(k, op, rx) for k, op, rx in _CLAUSE.findall(text)]
+
+
+def _passes(data: dict[str, Any], clauses: Sequence[tuple[str, str, str]]) -> bool:
+    for key, op, rx in clauses:
+        value = data.get(key)
+        values = (
+            [str(v) for v in value]
+            if isinstance(value, list)
+            else ([] if value is None else [str(value)])
+        )
+        if op == "":
+            if not values:
+                return False
+        elif op == "~":
+            if not any(re.search(rx, v) for v in values):
+                return False
+        elif any(re.search(rx, v) for v in values):  # "!~"
+            return False
+    return True
+
+
+def _read_xml(path: str, way_tags: Sequence[str] = ()) -> Any:
     from xml.etree.ElementTree import ParseError
 
     p = Path(path)
     if not p.is_file():
         raise TerrainError(f"terrain.file: OSM file {p} not found")
-    with _osmnx_settings() as ox:
+    with _osmnx_settings(way_tags) as ox:
         try:
             return ox.graph_from_xml(p, simplify=False, retain_all=True)
         except (ParseError, OSError, EOFError, ValueError, KeyError) as exc:
@@ -203,16 +246,17 @@ def _read_xml(path: str) -> Any:
             ) from None
 
 
-def _highway_only(g: Any, notes: list[str]) -> Any:
-    """Drop non-highway edges, then nodes left without edges, then minor components."""
-    drop = [(u, v, k) for u, v, k, d in g.edges(keys=True, data=True) if not d.get("highway")]
+def _highway_only(g: Any, notes: list[str], network_type: str) -> Any:
+    """Drop edges outside the network type's highways, nodes left alone, minor components."""
+    clauses = network_clauses(network_type)
+    drop = [(u, v, k) for u, v, k, d in g.edges(keys=True, data=True) if not _passes(d, clauses)]
     g.remove_edges_from(drop)
     lonely = [n for n in g.nodes if g.degree(n) == 0]
     g.remove_nodes_from(lonely)
     if drop or lonely:
         notes.append(
-            f"kept highway ways only: dropped {len(drop)} other edges and "
-            f"{len(lonely)} nodes on no highway"
+            f"kept highway ways of network type {network_type} only: dropped {len(drop)} "
+            f"other edges and {len(lonely)} nodes on none"
         )
     if g.number_of_nodes() == 0:
         raise TerrainError("no highway ways in the OpenStreetMap data")
@@ -284,12 +328,18 @@ def _present(value: Any) -> bool:
 
 
 def process_osm_graph(
-    g: Any, *, consolidate_m: float, name: str, source: str, notes: list[str]
+    g: Any,
+    *,
+    consolidate_m: float,
+    name: str,
+    source: str,
+    notes: list[str],
+    network_type: str = "all",
 ) -> Terrain:
     """Highway filter, largest component, simplification, projection and consolidation."""
     import osmnx as ox
 
-    g = _highway_only(g, notes)
+    g = _highway_only(g, notes, network_type)
     before = g.number_of_nodes()
     g = ox.simplify_graph(g, node_attrs_include=["highway"])
     if g.number_of_nodes() < before:
@@ -321,17 +371,23 @@ def osm_terrain(spec: TerrainSpec) -> Terrain:
         there is no network; the message names the area and ``--terrain``).
     """
     notes: list[str] = []
+    way_tags = [key for key, _, _ in network_clauses(spec.network_type)]
     if spec.file:
-        raw = _read_xml(spec.file)
+        raw = _read_xml(spec.file, way_tags)
         name = Path(spec.file).name.split(".")[0]
         source = str(spec.file)
         notes.append(f"read OSM XML {Path(spec.file).name}")
     else:
-        raw, what = _download(spec)
+        raw, what = _download(spec, way_tags)
         name = (spec.place or "osm").split(",")[0].strip() or "osm"
         source = what
         notes.append(f"downloaded {what} (network type {spec.network_type})")
     with _osmnx_settings():
         return process_osm_graph(
-            raw, consolidate_m=spec.consolidate_m, name=name, source=source, notes=notes
+            raw,
+            consolidate_m=spec.consolidate_m,
+            name=name,
+            source=source,
+            notes=notes,
+            network_type=spec.network_type,
         )

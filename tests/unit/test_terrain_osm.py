@@ -77,7 +77,7 @@ def test_fixture_tags_and_notes(blocks: object) -> None:
     }
     notes = " | ".join(t.notes)
     assert "dropped 3 nodes outside the largest component" in notes  # the footway
-    assert "4 nodes on no highway" in notes  # the building
+    assert "network type all only: dropped 8 other edges and 4 nodes on none" in notes
     assert "consolidated intersections within 10 m: 17 -> 16 nodes" in notes
     assert t.name == "blocks"
 
@@ -93,6 +93,30 @@ def test_tag_landmarks_on_the_fixture(blocks: object) -> None:
         select_landmarks(blocks, LandmarkSpec(select="tags", tags=("traffic_signals",)), None)
     with pytest.raises(InputError, match="no node of terrain 'blocks' has a highway tag"):
         select_landmarks(blocks, LandmarkSpec(select="tags", tags=("stop",)), None)
+
+
+def test_network_type_filters_local_files_like_downloads() -> None:
+    # drive excludes highway=service: both spurs go, so 1003 and 1033 become corners
+    # with two neighbours and are folded like 1000 and 1030; the turning circle goes too
+    t = load_terrain(TerrainSpec(kind="osm", file=str(FIXTURE), network_type="drive"))
+    assert set(t.graph.nodes) == EXPECTED_NODES - {"1003", "1033", "2002"}
+    # 24 block edges + 1 (crossing) - 4 (folded corners)
+    assert t.graph.number_of_edges() == 21
+    walk = load_terrain(TerrainSpec(kind="osm", file=str(FIXTURE), network_type="walk"))
+    assert set(walk.graph.nodes) == EXPECTED_NODES
+
+
+def test_network_clauses_follow_overpass_semantics() -> None:
+    from mavsim.terrain.osm import _passes, network_clauses
+
+    drive = network_clauses("drive")
+    assert ("highway", "", "") in drive
+    assert _passes({"highway": "residential"}, drive)
+    assert not _passes({"highway": "footway"}, drive)
+    assert not _passes({"highway": "residential", "access": "private"}, drive)
+    assert not _passes({"highway": "residential", "motor_vehicle": "no"}, drive)
+    assert not _passes({"name": "no highway tag"}, drive)
+    assert _passes({"highway": ["residential", "tertiary"]}, drive)
 
 
 def test_consolidation_off_keeps_the_close_node() -> None:
@@ -138,7 +162,7 @@ def test_shared_unicamp_osm(shared_data: Path) -> None:
     assert 4000 < w_m < 8000
     assert 3000 < h_m < 6000
     notes = " | ".join(t.notes)
-    assert "kept highway ways only" in notes
+    assert "kept highway ways of network type all only" in notes
     assert "outside the largest component" in notes
     counts = collections.Counter(
         v for _, d in g.nodes(data=True) for v in [d["tags"].get("highway")] if v
