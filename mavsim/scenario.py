@@ -1045,12 +1045,28 @@ def _resolve_terrain_file(
 # ------------------------------------------------------------------ building
 
 
+def _legacy_marks_landmarks(folder: Any) -> bool:
+    """Whether a legacy ``vertices.txt`` flags any landmark (a name with the ``l`` prefix).
+
+    Unknown when the file cannot be read: then True, and the file checks say why.
+    """
+    if not isinstance(folder, str):
+        return True
+    try:
+        with open(Path(folder) / "vertices.txt", "rb") as fh:
+            return any(line.lstrip().startswith(b"l") for line in fh)
+    except (OSError, ValueError):
+        return True
+
+
 def _resolve(explicit: dict[str, Any]) -> dict[str, Any]:
     """Defaults, then the preset, then the explicit values."""
     values = {k: info.default for k, info in schema().items()}
     model = explicit.get("model", values["model"])
     if model == "mavsim-java":
         kind = explicit.get("terrain.kind", values["terrain.kind"])
+        if kind == "legacy" and not _legacy_marks_landmarks(explicit.get("terrain.file")):
+            kind = "grid"  # the original's grid files mark none: it drew them like grids
         preset = {**JAVA_PRESET, **JAVA_PRESET_BY_TERRAIN.get(kind, {})}
         values.update(preset)
     values.update({k: v for k, v in explicit.items() if k != "sweep"})
@@ -1685,7 +1701,8 @@ def schema_markdown() -> str:
         "usual ones, so that a minimal file reproduces the original Java MAVSIM (DESIGN.md "
         "3.4). Keys written in the file or given with `--set` always win over the preset. "
         "The landmark defaults depend on the terrain kind: grids draw 25% of the nodes at "
-        "random for every replication, legacy maps use the landmarks their files mark.",
+        "random for every replication, legacy maps use the landmarks their files mark "
+        "(legacy files that mark none, like the original's grids, are treated as grids).",
         "",
     ]
     header = [

@@ -853,6 +853,19 @@ def test_paper_model_ignores_the_preset(tmp_path):
     assert s == dataclasses.replace(Scenario(), name="s")
 
 
+def test_preset_on_a_legacy_file_without_landmarks_draws_them(tmp_path):
+    folder = tmp_path / "grid"
+    folder.mkdir()
+    (folder / "vertices.txt").write_text("n0n 0 0\nn1n 1 0\n")
+    (folder / "edges.txt").write_text("n0n n1n 100\n")
+    s = load_scenario(write(tmp_path, "model: mavsim-java\n"), terrain=str(folder))
+    assert (s.landmarks.select, s.landmarks.fraction, s.landmarks.per_replication) == (
+        "random",
+        0.25,
+        True,
+    )
+
+
 def test_preset_on_legacy_terrain_uses_the_file_landmarks(tmp_path):
     folder = legacy_folder(tmp_path)
     path = write(tmp_path, f"model: mavsim-java\nterrain: {{kind: legacy, file: {folder}}}\n")
@@ -1004,3 +1017,18 @@ def test_no_follow_up_problems_from_a_bad_key(tmp_path):
     assert "did you mean osm?" in probs[0].message
     path = write(tmp_path, "mission:\n  kind: tours\n  segments: null\n")
     assert [p.key for p in problems_of(path)] == ["mission.kind"]
+
+
+@pytest.mark.parametrize(
+    ("scenario", "terrain"),
+    [
+        ("carleton", "mavsim-java/carleton"),
+        ("ipp", "mavsim-java/paris"),
+        ("unicamp", "osm/unicamp.osm"),
+        ("java-grid10", "mavsim-java/grid10"),
+    ],
+)
+def test_bundled_missions_fit_the_real_maps(shared_data, scenario, terrain):
+    s = load_scenario(SCENARIOS / f"{scenario}.yaml", terrain=str(shared_data / terrain))
+    assert s.terrain.file == str((shared_data / terrain).resolve())
+    assert check_mission_feasible(s) == []
