@@ -763,21 +763,40 @@ def map_figure(
     -------
     Figure
     """
-    from mavsim import replay
+    from mavsim.replay import draw_routes, draw_static_map, reconstruct
 
     rep = 0 if replication is None else int(replication)
-    flight = replay.reconstruct(scenario, rep, simulate=routes)
+    flight = reconstruct(scenario, rep, simulate=routes)
     with plot_style():
         w_m, h_m = flight.extent_m
         aspect = h_m / w_m if w_m > 0 else 1.0
-        width = 5.0
-        fig = new_figure(width, min(max(width * aspect, 2.5), 7.5) + 0.4)
-        ax = fig.add_subplot()
-        replay.draw_static_map(ax, flight)
         if routes:
-            replay.draw_routes(ax, flight)
-        ax.set_title(title or f"{scenario.name}: replication {rep}, seed {scenario.run.seed}")
-        ax.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), borderaxespad=0.0)
+            # the whole terrain beside a close-up of the flight, which is often a small
+            # part of a street map
+            fig = new_figure(7.4, min(max(3.6 * aspect, 2.8), 6.5) + 0.5)
+            full, near = fig.subplots(1, 2)
+            for ax, zoom in ((full, False), (near, True)):
+                draw_static_map(ax, flight, zoom=zoom)
+                draw_routes(ax, flight)
+            x0, x1 = near.get_xlim()
+            y0, y1 = near.get_ylim()
+            full.add_patch(
+                mpl.patches.Rectangle(
+                    (x0, y0), x1 - x0, y1 - y0, fill=False, ec="0.2", lw=0.8, ls="--", zorder=9
+                )
+            )
+            full.set_title("terrain", fontsize=8.5)
+            near.set_title("the flight (dashed box)", fontsize=8.5)
+            fig.suptitle(title or f"{scenario.name}: replication {rep}, seed {scenario.run.seed}")
+            handles, labels = near.get_legend_handles_labels()
+            fig.legend(handles, labels, loc="outside lower center", ncols=4)
+        else:
+            width = 5.0
+            fig = new_figure(width, min(max(width * aspect, 2.5), 7.5) + 0.4)
+            ax = fig.add_subplot()
+            draw_static_map(ax, flight)
+            ax.set_title(title or f"{scenario.name}: replication {rep}, seed {scenario.run.seed}")
+            ax.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), borderaxespad=0.0)
     return fig
 
 

@@ -1,0 +1,98 @@
+"""``mavsim replay``: an animation of one replication on the map (mavsim.replay)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+EPILOG = """\
+The replication is simulated on the discrete-event engine and drawn as a time-lapse:
+MAVs coloured by group (a split starts new colours, with the group sizes beside them),
+every swarm decision ringed where it is taken (green correct, orange wrong; wrong ones
+stay marked with a cross), a clock, the swarm's energy so far and the latest votes.
+
+formats (by extension): .gif (Pillow, default), .html (self-contained player),
+.mp4 (needs ffmpeg on the PATH)
+
+examples:
+  mavsim replay scenarios/grid10.yaml --seed 7 -o flight.gif
+  mavsim replay scenarios/carleton.yaml --seed 1 --set errors.recognition=0.3 -o c.gif
+  mavsim replay scenarios/carleton.yaml --terrain ../shared/data/mavsim-java/carleton
+"""
+
+
+def register(subparsers: Any) -> None:
+    """Add the ``replay`` command."""
+    parser = subparsers.add_parser(
+        "replay",
+        help="animate one replication on the map (GIF, HTML or MP4)",
+        description="Simulate one replication of a paper-model scenario and write an "
+        "animation of it: MAVs moving along their legs, votes as they happen, splits, "
+        "errors, a clock and an energy counter.",
+        epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument("scenario", metavar="SCENARIO", help="scenario YAML file")
+    parser.add_argument("--seed", type=int, help="root seed (default: the scenario's run.seed)")
+    parser.add_argument(
+        "--replication", type=int, default=0, help="replication index (default: 0)"
+    )
+    parser.add_argument(
+        "-o",
+        "--out",
+        metavar="FILE",
+        help="output .gif, .html or .mp4 (default: <scenario name>.gif)",
+    )
+    parser.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a scenario key (repeatable)",
+    )
+    parser.add_argument("--terrain", metavar="FILE", help="replace the scenario's terrain")
+    parser.add_argument("--fps", type=float, default=10.0, help="frames per second (default: 10)")
+    parser.add_argument(
+        "--max-frames",
+        type=int,
+        default=150,
+        help="number of frames of the time-lapse (default: 150)",
+    )
+    parser.add_argument(
+        "--dpi",
+        type=int,
+        default=100,
+        help="resolution; the frame is 7.2 x 4.8 inches (default: 100)",
+    )
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Write the animation and print a one-line summary."""
+    from mavsim.errors import InputError
+    from mavsim.replay import replay
+    from mavsim.scenario import load_scenario
+
+    if not Path(args.scenario).is_file():
+        raise InputError(f"{args.scenario}: no such scenario file")
+    overrides = list(args.overrides) + ([f"run.seed={args.seed}"] if args.seed is not None else [])
+    scenario = load_scenario(args.scenario, overrides, terrain=args.terrain)
+    out = Path(args.out) if args.out else Path(f"{scenario.name}.gif")
+    path, flight = replay(
+        scenario,
+        out,
+        replication=args.replication,
+        fps=args.fps,
+        max_frames=args.max_frames,
+        dpi=args.dpi,
+    )
+    rec = flight.record
+    assert rec is not None
+    print(
+        f"{path}: replication {args.replication}, seed {scenario.run.seed}, "
+        f"{rec.flight_time_s:.1f} s simulated, {len(flight.decisions)} decisions, "
+        f"{rec.splits} splits, success {'yes' if rec.success_all else 'no'}"
+    )
+    return 0
