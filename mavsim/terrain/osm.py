@@ -155,12 +155,20 @@ def _describe(spec: TerrainSpec) -> str:
 def _download(spec: TerrainSpec, way_tags: Sequence[str] = ()) -> tuple[Any, str]:
     """The raw (unsimplified, all components) MultiDiGraph for a place/bbox/point."""
     import requests
+    from osmnx._errors import InsufficientResponseError
 
     if not (spec.place or spec.bbox or spec.point):
         raise TerrainError(
             "terrain.kind is osm but none of terrain.place, terrain.bbox, terrain.point or "
             "terrain.file is set"
         )
+    if spec.bbox:
+        west, south, east, north = (float(v) for v in spec.bbox)
+        if not (west < east and -90 <= south < north <= 90):
+            raise TerrainError(
+                f"terrain.bbox {list(spec.bbox)} must be [west, south, east, north] in "
+                "degrees with west < east and south < north"
+            )
     what = _describe(spec)
     started = time.monotonic()
     with _osmnx_settings(way_tags) as ox:
@@ -181,7 +189,14 @@ def _download(spec: TerrainSpec, way_tags: Sequence[str] = ()) -> tuple[Any, str
                 assert spec.point is not None  # checked above
                 lat, lon = (float(v) for v in spec.point)
                 g = ox.graph_from_point((lat, lon), float(spec.dist_m), **kw)
-        except (OSError, requests.RequestException, ValueError, TypeError, KeyError) as exc:
+        except (InsufficientResponseError, TypeError, KeyError) as exc:
+            # the servers answered, but with no streets or no polygon for the place
+            raise TerrainError(
+                f"OpenStreetMap has no usable street network for {what}: "
+                f"{type(exc).__name__}: {exc}. Check the place name or the area, or pass a "
+                "local OSM XML file with --terrain FILE.osm (or set terrain.file)"
+            ) from None
+        except (OSError, requests.RequestException, ValueError) as exc:
             waited = time.monotonic() - started
             raise TerrainError(
                 f"cannot download the OpenStreetMap network for {what} "

@@ -87,10 +87,10 @@ def nominatim_json() -> list[dict]:
 class FakeOSM:
     """A loopback server that answers like Overpass and Nominatim, counting requests."""
 
-    def __init__(self) -> None:
+    def __init__(self, overpass: dict | None = None, nominatim: list | None = None) -> None:
         self.hits: Counter[str] = Counter()
-        body_overpass = json.dumps(overpass_json(FIXTURE)).encode()
-        body_nominatim = json.dumps(nominatim_json()).encode()
+        body_overpass = json.dumps(overpass_json(FIXTURE) if overpass is None else overpass)
+        body_nominatim = json.dumps(nominatim_json() if nominatim is None else nominatim)
         outer = self
 
         class Handler(BaseHTTPRequestHandler):
@@ -104,7 +104,7 @@ class FakeOSM:
             def do_GET(self) -> None:
                 if self.path.startswith("/nominatim/search"):
                     outer.hits["nominatim"] += 1
-                    self._send(body_nominatim)
+                    self._send(body_nominatim.encode())
                 else:
                     outer.hits["other"] += 1
                     self.send_error(404)
@@ -114,7 +114,7 @@ class FakeOSM:
                 self.rfile.read(length)
                 if self.path == "/api/interpreter":
                     outer.hits["overpass"] += 1
-                    self._send(body_overpass)
+                    self._send(body_overpass.encode())
                 else:
                     outer.hits["other"] += 1
                     self.send_error(404)
@@ -132,14 +132,18 @@ class FakeOSM:
         self.server.server_close()
 
 
-@pytest.fixture
-def fake_osm(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> Iterator[FakeOSM]:
-    srv = FakeOSM()
+def _point_at(srv: FakeOSM, monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
     monkeypatch.setenv("MAVSIM_OVERPASS_URL", f"http://127.0.0.1:{srv.port}/api")
     monkeypatch.setenv("MAVSIM_NOMINATIM_URL", f"http://127.0.0.1:{srv.port}/nominatim/")
     monkeypatch.setenv("MAVSIM_CACHE_DIR", str(tmp_path / "cache"))
     monkeypatch.setenv("NO_PROXY", "127.0.0.1,localhost")
     monkeypatch.delenv("MAVSIM_OSM_TIMEOUT_S", raising=False)
+
+
+@pytest.fixture
+def fake_osm(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> Iterator[FakeOSM]:
+    srv = FakeOSM()
+    _point_at(srv, monkeypatch, tmp_path)
     try:
         yield srv
     finally:
@@ -181,6 +185,26 @@ def test_point_download(fake_osm: FakeOSM, from_file: object) -> None:
     t = load_terrain(TerrainSpec(kind="osm", point=(45.0025, 7.0025), dist_m=900.0))
     assert fake_osm.hits["overpass"] == 1
     assert set(t.graph.nodes) == set(from_file.graph.nodes)
+
+
+def test_empty_answers_are_clear(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    srv = FakeOSM(overpass={"version": 0.6, "elements": []}, nominatim=[])
+    _point_at(srv, monkeypatch, tmp_path)
+    try:
+        with pytest.raises(TerrainError, match="no usable street network for bbox"):
+            load_terrain(TerrainSpec(kind="osm", bbox=(WEST, SOUTH, EAST, NORTH)))
+        with pytest.raises(TerrainError) as err:
+            load_terrain(TerrainSpec(kind="osm", place=PLACE))
+        assert f"no usable street network for place {PLACE!r}" in str(err.value)
+        assert "--terrain FILE.osm" in str(err.value)
+    finally:
+        srv.close()
+
+
+@pytest.mark.parametrize("bbox", [(7.0, 45.0, 6.9, 45.1), (7.0, 45.1, 7.1, 45.0), (0, 89, 1, 91)])
+def test_bad_bbox_is_refused_before_any_request(bbox: tuple) -> None:
+    with pytest.raises(TerrainError, match=r"west < east and south < north"):
+        load_terrain(TerrainSpec(kind="osm", bbox=bbox))
 
 
 def _closed_port() -> int:
