@@ -156,3 +156,20 @@ def test_subprocess_entry_point(tmp_path):
     assert res.returncode == 2
     assert res.stdout == f"{bad}:1:15: swarm.size: -1 is out of range; allowed: an integer >= 1\n"
     assert "Traceback" not in res.stderr
+
+
+def test_local_osm_file_is_loaded_to_check_the_mission(capsys, tmp_path):
+    osm = REPO / "tests" / "fixtures" / "blocks.osm"
+    if not osm.is_file():
+        pytest.skip("the OSM XML fixture tests/fixtures/blocks.osm is not there")
+    path = write(
+        tmp_path,
+        f"terrain: {{kind: osm, file: {osm}}}\nlandmarks: {{select: intersections}}\n"
+        "mission:\n  segments: 50\n",
+    )
+    code, lines, _ = run(capsys, str(path))
+    assert code == 2
+    (line,) = lines
+    assert line.startswith(f"{path}:4:13: mission.segments: 50 segments asked")
+    code, lines, _ = run(capsys, str(path), "--set", "mission.segments=2")
+    assert (code, lines) == (0, [f"{path}: OK"])
