@@ -159,9 +159,7 @@ def test_subprocess_entry_point(tmp_path):
 
 
 def test_local_osm_file_is_loaded_to_check_the_mission(capsys, tmp_path):
-    osm = REPO / "tests" / "fixtures" / "blocks.osm"
-    if not osm.is_file():
-        pytest.skip("the OSM XML fixture tests/fixtures/blocks.osm is not there")
+    osm = REPO / "tests" / "fixtures" / "blocks.osm"  # the terrain tests' XML fixture
     path = write(
         tmp_path,
         f"terrain: {{kind: osm, file: {osm}}}\nlandmarks: {{select: intersections}}\n"
