@@ -670,9 +670,7 @@ def _check_tuple(
     tp: Any, inner: Any, meta: dict[str, Any], value: Any, ctx: _Ctx, path: TreePath, key: str
 ) -> Any:
     if not isinstance(value, list):
-        ctx.add(
-            path, key, f"expected {_type_text(tp)}, got {_show(value)}; {_allowed_text(tp, meta)}"
-        )
+        ctx.add(path, key, f"wrong type: got {_show(value)}; {_allowed_text(tp, meta)}")
         return _MISSING
     args = typing.get_args(inner)
     if len(args) == 2 and args[1] is Ellipsis:
