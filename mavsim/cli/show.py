@@ -6,9 +6,11 @@ import argparse
 import itertools
 import math
 from collections import Counter
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from mavsim.cli._common import dumps_json
+from mavsim.errors import InputError
 
 if TYPE_CHECKING:
     from mavsim.mission import Mission
@@ -204,7 +206,10 @@ def plot_plan(
         ax.set_ylabel("y (m)")
         ax.set_title(f"{scenario.name}: {terrain.name}")
         ax.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), borderaxespad=0.0)
-    save_figure(fig, path)
+    try:
+        save_figure(fig, path)
+    except OSError as exc:
+        raise InputError(f"--plot {path}: cannot write: {exc.strerror or exc}") from None
 
 
 def run(args: argparse.Namespace) -> int:
@@ -213,6 +218,14 @@ def run(args: argparse.Namespace) -> int:
     from mavsim.scenario import load_scenario
     from mavsim.terrain import load_terrain
 
+    if args.plot:
+        from mavsim.plot import FORMATS
+
+        if Path(args.plot).suffix.lower() not in FORMATS:
+            raise InputError(
+                f"--plot {args.plot}: cannot tell the image format from its extension; "
+                f"use one of {', '.join(FORMATS)}"
+            )
     scenario = load_scenario(args.scenario, args.overrides, args.terrain)
     terrain = load_terrain(scenario.terrain)
     landmarks, lgraph, mission = plan_replication(scenario, terrain, 0)

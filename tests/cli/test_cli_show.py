@@ -146,6 +146,15 @@ def test_bad_plot_extension(
     assert "plan.bmpx" in capsys.readouterr().err
 
 
+def test_unwritable_plot_is_bad_input(scenario: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    blocker = scenario.parent / "file"
+    blocker.write_text("not a folder")
+    assert main(["show", str(scenario), "--plot", str(blocker / "plan.png")]) == 2
+    err = capsys.readouterr().err
+    assert "cannot write" in err
+    assert "Traceback" not in err
+
+
 def test_missing_scenario_is_bad_input(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["show", str(tmp_path / "absent.yaml")]) == 2
     assert "absent.yaml" in capsys.readouterr().err
