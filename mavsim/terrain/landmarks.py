@@ -188,12 +188,16 @@ class LandmarkGraph:
     dropped: tuple[str, ...] = ()
     notes: tuple[str, ...] = ()
     _paths: dict[tuple[str, str], list[str]] = field(default_factory=dict, repr=False)
+    _candidates: dict[str, tuple[str, ...]] = field(default_factory=dict, repr=False)
     _street: tuple[dict[str, int], np.ndarray] | None = field(default=None, repr=False)
     _hops: tuple[dict[str, int], Any] | None = field(default=None, repr=False)
 
     def candidates(self, v: str) -> tuple[str, ...]:
-        """The neighbours of landmark ``v`` in the landmark graph, sorted."""
-        return tuple(sorted(self.graph.adj[v]))
+        """The neighbours of landmark ``v`` in the landmark graph, sorted (cached)."""
+        got = self._candidates.get(v)
+        if got is None:
+            got = self._candidates[v] = tuple(sorted(self.graph.adj[v]))
+        return got
 
     def length_m(self, u: str, v: str) -> float:
         """Length of the landmark-graph edge ``u``-``v`` (m)."""
