@@ -128,14 +128,15 @@ class JavaReplication:
                     "decision.tie_break legacy_hash needs a legacy map (vertices.txt line "
                     "numbers); use tie_break: random on other terrains"
                 ) from None
-        self.u_advice = Uniforms(streams.get("advice"))
-        self.u_recog = Uniforms(streams.get("recognition"))
+        self.rng_advice = streams.get("advice")
+        self.rng_follow = streams.get("recognition")
         self.u_ties = Uniforms(streams.get("ties"))
         rate = float(s.faults.failure_rate_per_s)
         if rate > 0:
             self.fail_at = streams.get("faults").exponential(1.0 / rate, size=self.m).tolist()
         else:
             self.fail_at = [math.inf] * self.m
+        self.faults = rate > 0
         self.failed = [False] * self.m
         self.trace: list[DecisionRecord] | None = [] if trace else None
         self.env = simpy.Environment()
@@ -144,6 +145,9 @@ class JavaReplication:
         self.done: Any = None
         self.nbrs: list[int] = []
         self.hop = -1
+        self.hop_pos = 0
+        self.draw_advice: list[float] = []
+        self.draw_follow: list[float] = []
         self.counts: dict[int, int] = {}
         self.pending = 0
         # results
@@ -163,36 +167,43 @@ class JavaReplication:
 
     # -- processes ----------------------------------------------------------------------
     def mav(self, i: int) -> Generator[Any, Any, None]:
-        """MAV `i`: at every landmark round, read the advice, follow it or not, vote."""
+        """MAV `i`: at every landmark round, read the advice, follow it or not, vote.
+
+        Its two uniforms of the round (advice, following) are drawn by the coordinator in
+        one block per stream; when a uniform ``u`` falls below the error probability,
+        ``u / prob`` is again uniform and independent of the event, and picks which
+        other neighbour (a standard way to spend one draw on both choices).
+        """
         env = self.env
-        u_advice, u_recog = self.u_advice, self.u_recog
         p, q = self.p, self.q
         fail_at = self.fail_at[i]
+        faults = self.faults
         while True:
             yield self.go
-            if fail_at <= env.now:
+            if faults and fail_at <= env.now:
                 self.failed[i] = True
                 return
             nbrs = self.nbrs
-            hop = self.hop
-            d = len(nbrs)
-            vote = hop
-            if d > 1:
-                if u_advice() < q:  # a wrong advice: any other neighbour
-                    k = int(u_advice() * (d - 1))
-                    if k >= nbrs.index(hop):
-                        k += 1
-                    vote = nbrs[k]
-                if u_recog() < p:  # does not follow it: any neighbour but the advised one
-                    k = int(u_recog() * (d - 1))
-                    if k >= nbrs.index(vote):
-                        k += 1
-                    vote = nbrs[k]
+            vote = self.hop
+            pos = self.hop_pos
+            last = len(nbrs) - 2  # largest index among the d - 1 "other" neighbours
+            u = self.draw_advice[i]
+            if u < q:  # a wrong advice: any other neighbour
+                k = min(int(u / q * (last + 1)), last)
+                pos = k + 1 if k >= pos else k
+                vote = nbrs[pos]
+            u = self.draw_follow[i]
+            if u < p:  # does not follow it: any neighbour but the advised one
+                k = min(int(u / p * (last + 1)), last)
+                vote = nbrs[k + 1 if k >= pos else k]
             counts = self.counts
             counts[vote] = counts.get(vote, 0) + 1
             self.pending -= 1
             if self.pending == 0:
                 self.done.succeed()
+
+    def _alive(self, now: float) -> int:
+        return sum(1 for t in self.fail_at if t > now)
 
     def _plurality(self, counts: dict[int, int], hop: int) -> int:
         top = max(counts.values())
@@ -219,6 +230,7 @@ class JavaReplication:
         speed = self.speed_mps
         e_per_m = self.energy_per_m
         trace = self.trace
+        m = self.m
         v = wps[0]
         rounds = correct = 0
         clean = True
@@ -236,7 +248,7 @@ class JavaReplication:
                     return
                 nbrs = neighbours[v]
                 if is_lm[v]:
-                    alive = sum(1 for t in self.fail_at if t > env.now)
+                    alive = self._alive(env.now) if self.faults else m
                     if alive == 0:
                         self._finish(rounds, correct, completed=False)
                         return
@@ -244,7 +256,11 @@ class JavaReplication:
                         counts = {hop: alive}
                         move = hop
                     else:
-                        self.nbrs, self.hop = nbrs, hop
+                        self.nbrs, self.hop, self.hop_pos = nbrs, hop, nbrs.index(hop)
+                        # every MAV's uniforms of this round, one block per stream (the
+                        # voters are the first `alive` MAVs still flying, in id order)
+                        self.draw_advice = self.rng_advice.random(m).tolist()
+                        self.draw_follow = self.rng_follow.random(m).tolist()
                         self.counts = counts = {}
                         self.pending = alive
                         self.done = env.event()
