@@ -700,6 +700,7 @@ def radio_figure(
         ax = fig.add_subplot()
         _draw_metric(ax, curves, x, column, flip, theory=False)
         reference = False
+        singles: set[float] = set()
         if metric in ("recognition", "advice", "segment") and tie in theory.TIE_POLICIES:
             for i, curve in enumerate(curves):
                 r = curve.rows.iloc[0]
@@ -716,8 +717,15 @@ def radio_figure(
                     single = 1.0 - (1.0 - p) * (1.0 - q)
                 colour = PALETTE[i % len(PALETTE)]
                 ax.axhline(float(ideal), color=colour, ls="--", lw=1.0, alpha=0.9)
-                ax.axhline(float(single), color=colour, ls=":", lw=1.0, alpha=0.9)
+                singles.add(round(float(single), 12))
                 reference = True
+        for single in sorted(singles):  # the same for every m: one grey line per (p, q)
+            ax.axhline(single, color="0.35", ls=":", lw=1.0)
+        if singles:  # room above the single-MAV line for the legend
+            ax.set_ylim(top=1.45 * max(max(singles), ax.get_ylim()[1] / 1.45))
+        xs_all = df[x].to_numpy(dtype=float)
+        if x == "radio.range_m" and xs_all.min() > 0 and xs_all.max() / xs_all.min() >= 20:
+            ax.set_xscale("log")
         ax.set_xlabel(_AXIS_LABELS.get(x, x))
         ax.set_ylabel(label)
         ax.set_ylim(bottom=0.0)
