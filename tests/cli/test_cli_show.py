@@ -8,6 +8,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 from conftest import REPO, SCENARIOS
 
@@ -88,6 +89,37 @@ def test_terrain_replacement_and_notes(scenario: Path, capsys: pytest.CaptureFix
     assert facts["edges"] == 24
     assert facts["terrain"] == "blocks"
     assert any("outside the largest component" in n for n in facts["notes"])
+
+
+def test_terrain_from_graphml_and_legacy_folder(
+    scenario: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from mavsim.scenario import TerrainSpec
+    from mavsim.terrain import load_terrain, save_graphml
+
+    saved = tmp_path / "blocks.graphml"
+    save_graphml(load_terrain(TerrainSpec(kind="osm", file=str(FIXTURE))), saved)
+    facts = show_json(
+        capsys, str(scenario), "--terrain", str(saved), "--set", "mission.segments=2"
+    )
+    assert (facts["nodes"], facts["edges"]) == (16, 24)
+    legacy = tmp_path / "tiny"
+    legacy.mkdir()
+    (legacy / "vertices.txt").write_text("ln1n 0 0\nn2n 2.5 0\nln3n 2.5 2.5\n")
+    (legacy / "edges.txt").write_text("n1n n2n 100\nn2n n3n 40\n")
+    facts = show_json(
+        capsys,
+        str(scenario),
+        "--terrain",
+        str(legacy),
+        "--set",
+        "landmarks.select=file",
+        "--set",
+        "mission.segments=1",
+    )
+    assert facts["landmarks"] == 2
+    assert facts["extent_m"] == pytest.approx([100.0, 40.0])
+    assert facts["mission_length_m"] == pytest.approx(float(np.hypot(100.0, 40.0)))
 
 
 def test_text_output(scenario: Path, capsys: pytest.CaptureFixture[str]) -> None:
