@@ -80,7 +80,8 @@ def test_cli_kinds_match_module() -> None:
 def test_gain_figure_marks_the_optimum(tmp_path: Path) -> None:
     fig = plot.gain_figure((2, 3, 4, 5, 6, 7))
     odd, even = fig.axes[:2]
-    assert "odd" in odd.get_title() and "even" in even.get_title()
+    assert "odd" in odd.get_title()
+    assert "even" in even.get_title()
     markers = [ln for ln in odd.lines if ln.get_marker() == "o"]
     opt5 = theory.optimal_error(5)
     xs = [float(ln.get_xdata()[0]) for ln in markers]
@@ -109,7 +110,8 @@ def test_error_vs_m_curves_are_the_summary(m_sweep: Path, tmp_path: Path) -> Non
     df = plot.load_summary(m_sweep)
     fig = plot.error_vs_m_figure(df, "recognition")
     ax = fig.axes[0]
-    assert "swarm size" in ax.get_xlabel() and "recognition" in ax.get_ylabel()
+    assert "swarm size" in ax.get_xlabel()
+    assert "recognition" in ax.get_ylabel()
     for p in (0.1, 0.3):
         line = next(ln for ln in ax.lines if ln.get_label() == f"p = {p:g}")
         rows = df[df["errors.recognition"] == p].sort_values("swarm_size")
@@ -183,9 +185,9 @@ def test_bad_input(tmp_path: Path, m_sweep: Path) -> None:
         plot.plot_results(tmp_path / "nope", "error-vs-m", tmp_path / "a.png")
     empty = tmp_path / "empty"
     empty.mkdir()
-    with pytest.raises(InputError, match="summary.parquet"):
+    with pytest.raises(InputError, match=r"summary\.parquet"):
         plot.plot_results(empty, "energy-vs-m", tmp_path / "a.png")
-    with pytest.raises(InputError, match="mission.segments"):
+    with pytest.raises(InputError, match=r"mission\.segments"):
         plot.plot_results(m_sweep, "success-vs-k", tmp_path / "a.png")
     with pytest.raises(InputError, match="radio"):
         plot.plot_results(m_sweep, "radio", tmp_path / "a.png")
@@ -204,7 +206,8 @@ def test_cli_plot(tmp_path: Path, m_sweep: Path, capsys: pytest.CaptureFixture[s
         main(["plot", str(m_sweep), "--kind", "error-vs-m", "--metric", "advice", "-o", str(out)])
         == 0
     )
-    assert out.is_file() and str(out) in capsys.readouterr().out
+    assert out.is_file()
+    assert str(out) in capsys.readouterr().out
     assert main(["plot", "--kind", "gain", "--m", "3-6", "-o", str(tmp_path / "g.png")]) == 0
     assert (
         main(
