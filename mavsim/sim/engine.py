@@ -36,7 +36,7 @@ Consequences (``decision.on_error``), for a group that believes it is at waypoin
     ``r == e``: the segment is (believed) done; the landmark is remembered as the last
     confirmed one. Otherwise the mistake is revealed: the group flies back to the last
     confirmed landmark and retries the segment, at most ``decision.max_retries`` times
-    per segment; then it gives up (lost).
+    per segment; the next revealed mistake makes it give up where it is (lost).
 ``reroute``
     ``r == e``: carry on; else replan a shortest landmark path from ``r`` to the target.
 
@@ -415,6 +415,7 @@ class Replication:
         self.battery_j = math.inf if s.swarm.battery_j is None else float(s.swarm.battery_j)
         self.window_s = float(s.radio.vote_window_s)
         self.hover_w = float(self.power.hover_power_w)
+        self.energy_per_m = float(self.power.flight_energy_j(1.0, self.speed_mps))
         self.hover_window_j = self.hover_w * self.window_s
         self.planned_size = int(s.swarm.size)
         self.quorum_planned = s.decision.quorum == "planned"
@@ -579,7 +580,7 @@ class Replication:
             return
         d = self.leg_m(sub.x, dest)
         duration = d / self.speed_mps
-        energy = self.power.flight_energy_j(d, self.speed_mps)
+        energy = d * self.energy_per_m  # E = P(s) d / s is linear in d
         t1 = now + duration
         sub.leg_end = env.timeout(duration)
         cx, cy = self.pos[dest]
