@@ -190,3 +190,24 @@ def test_plan_replication_uses_the_named_streams(tmp_path: Path) -> None:
             streams = Streams(99, rep)
             lg = prep.landmark_graph(streams)
             assert prep.mission_for(streams, lg) == plan_replication(scen, t, rep)[2]
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_path_on_random_graphs_is_the_least_length_k_hop_path(seed: int) -> None:
+    from test_landmarks import random_terrain
+
+    t = random_terrain(seed, n=16, m=28)
+    comp = max(nx.connected_components(t.graph), key=len)
+    lg = build_landmark_graph(t, sorted(comp))
+    diameter = nx.diameter(lg.graph)
+    rng = np.random.default_rng(seed)
+    for k in range(1, diameter + 1):
+        m = make_mission(t, lg, MissionSpec(segments=k), rng)
+        assert nx.shortest_path_length(lg.graph, m.start, m.target) == k
+        lengths = [
+            sum(lg.length_m(a, b) for a, b in itertools.pairwise(p))
+            for p in nx.all_shortest_paths(lg.graph, m.start, m.target)
+        ]
+        assert m.length_m == pytest.approx(min(lengths))
+    with pytest.raises(InputError, match=f"at most {diameter} "):
+        make_mission(t, lg, MissionSpec(segments=diameter + 1), rng)

@@ -269,3 +269,15 @@ def test_bad_timeout_variable(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setenv("MAVSIM_OSM_TIMEOUT_S", "soon")
     with pytest.raises(TerrainError, match="MAVSIM_OSM_TIMEOUT_S"):
         load_terrain(TerrainSpec(kind="osm", bbox=(WEST, SOUTH, EAST, NORTH)))
+
+
+def test_cache_dir_from_environment(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    from mavsim.terrain.osm import cache_dir
+
+    monkeypatch.setenv("MAVSIM_CACHE_DIR", str(tmp_path / "c"))
+    assert cache_dir() == tmp_path / "c"
+    monkeypatch.delenv("MAVSIM_CACHE_DIR")
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    assert cache_dir() == tmp_path / "xdg" / "mavsim" / "osmnx"
+    monkeypatch.delenv("XDG_CACHE_HOME")
+    assert cache_dir() == Path.home() / ".cache" / "mavsim" / "osmnx"
