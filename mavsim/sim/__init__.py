@@ -109,8 +109,9 @@ def simulate(
     trace : bool
         Also return one :class:`DecisionRecord` per swarm decision.
     prepared : Prepared, optional
-        The output of :func:`mavsim.sim.prepare.prepare` for this scenario's terrain,
-        landmarks and mission, to reuse (sweeps); built here when omitted.
+        The output of :func:`mavsim.sim.prepare.prepare`, to reuse across scenarios that
+        share terrain, landmarks and plan (sweeps over swarm size or error rates); built
+        here when omitted or when :meth:`Prepared.compatible` says it does not fit.
     progress : callable, optional
         Called as ``progress(done, total)`` after each replication (des) or once at the
         end (fast).
@@ -130,7 +131,8 @@ def simulate(
         raise EngineError(f"unknown engine {name!r}; allowed: {', '.join(ENGINES)}")
     reps = _replications(scenario, replications)
     t0 = time.perf_counter()
-    if prepared is None:
+    if prepared is None or not prepared.compatible(scenario):
+        # a Prepared made for another terrain, landmark set or plan would be silently wrong
         from mavsim.sim.prepare import prepare
 
         prepared = prepare(scenario)

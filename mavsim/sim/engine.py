@@ -405,7 +405,7 @@ class Replication:
         self.prepared = prepared
         self.streams = streams = Streams(s.run.seed, replication)
         self.lgraph: LandmarkGraph = prepared.landmark_graph(streams)
-        self.mission: Mission = prepared.mission_for(streams, self.lgraph)
+        self.mission: Mission = prepared.mission_for(streams, self.lgraph, s)
         self.target = self.mission.waypoints[-1]
         self.env = simpy.Environment()
         self.pos = prepared.positions

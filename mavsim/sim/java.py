@@ -100,7 +100,7 @@ class JavaReplication:
         self.replication = replication
         streams = Streams(s.run.seed, replication)
         lgraph = prepared.landmark_graph(streams)
-        self.mission = prepared.mission_for(streams, lgraph)
+        self.mission = prepared.mission_for(streams, lgraph, s)
         st = prepared.streets
         self.streets = st
         self.neighbours = st.neighbours

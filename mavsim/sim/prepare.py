@@ -235,13 +235,40 @@ class Prepared:
         marks = select_landmarks(self.terrain, s.landmarks, streams.get("landmarks"))
         return build_landmark_graph(self.terrain, marks, s.mission.flight)
 
-    def mission_for(self, streams: Streams, lgraph: LandmarkGraph) -> Mission:
-        """The flight plan of one replication (from its ``mission`` stream)."""
+    def mission_for(
+        self, streams: Streams, lgraph: LandmarkGraph, scenario: Scenario | None = None
+    ) -> Mission:
+        """The flight plan of one replication (from its ``mission`` stream).
+
+        `scenario` (default: the prepared one) gives the mission section, so that one
+        :class:`Prepared` serves scenarios that differ in ``mission.segments``.
+        """
         if self.mission is not None:
             return self.mission
         from mavsim.mission import make_mission
 
-        return make_mission(self.terrain, lgraph, self.scenario.mission, streams.get("mission"))
+        spec = (scenario or self.scenario).mission
+        return make_mission(self.terrain, lgraph, spec, streams.get("mission"))
+
+    def compatible(self, scenario: Scenario) -> bool:
+        """Whether this :class:`Prepared` can serve `scenario` (same terrain, landmarks,
+        flight mode and power model; and same plan when the plan is fixed)."""
+        mine = self.scenario
+        if (
+            scenario.terrain != mine.terrain
+            or scenario.landmarks != mine.landmarks
+            or scenario.mission.flight != mine.mission.flight
+            or scenario.energy != mine.energy
+        ):
+            return False
+        fixed_random = self.lgraph is not None and mine.landmarks.select == "random"
+        if (fixed_random or self.mission is not None) and scenario.run.seed != mine.run.seed:
+            return False
+        if self.mission is not None and scenario.mission != mine.mission:
+            return False
+        return (
+            self.mission is not None or scenario.mission.per_replication or (self.lgraph is None)
+        )
 
 
 def _next_hop_tree(lgraph: LandmarkGraph, target: str) -> dict[str, str]:

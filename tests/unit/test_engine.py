@@ -401,3 +401,22 @@ def test_simulate_reports_progress() -> None:
     seen: list[tuple[int, int]] = []
     simulate(paper(), range(3), engine="des", progress=lambda d, t: seen.append((d, t)))
     assert seen == [(1, 3), (2, 3), (3, 3)]
+
+
+def test_prepared_serves_only_compatible_scenarios() -> None:
+    s = paper()
+    p = prepare(s)
+    # other mission length and swarm size: the same Prepared serves it
+    s3 = replace_dotted(s, {"mission.segments": 3, "swarm.size": 5})
+    assert p.compatible(s3)
+    assert all(r.segments == 3 for r in des(s3, range(3), prepared=p).records)
+    # another terrain: simulate rebuilds rather than fly on the wrong map
+    big = replace_dotted(s, {"terrain.rows": 9, "terrain.cols": 9, "mission.segments": 12})
+    assert not p.compatible(big)
+    assert all(r.segments == 12 for r in des(big, range(2), prepared=p).records)
+    # a fixed plan belongs to its seed
+    fixed = replace_dotted(s, {"mission.per_replication": False})
+    pf = prepare(fixed)
+    assert pf.mission is not None
+    assert not pf.compatible(replace_dotted(fixed, {"run.seed": 1}))
+    assert not p.compatible(fixed)
