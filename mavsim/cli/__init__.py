@@ -16,7 +16,9 @@ from mavsim.errors import MavsimError
 
 #: Command modules, in the order ``mavsim --help`` lists them. Only commands that work
 #: are listed here.
-COMMANDS: tuple[str, ...] = ("run", "theory", "validate", "show", "sweep", "plot", "report", "plan")
+COMMANDS: tuple[str, ...] = (
+    "run", "theory", "validate", "show", "sweep", "plot", "replay", "report", "plan"
+)
 
 
 class _Parser(argparse.ArgumentParser):
