@@ -8,6 +8,7 @@ standard errors of the theoretical rate.
 
 from __future__ import annotations
 
+import json
 import math
 from collections import defaultdict
 from pathlib import Path
@@ -152,3 +153,26 @@ def _replications_bytes(tmp: Path, name: str, s: Scenario) -> bytes:
 def test_same_seed_gives_byte_identical_replications(tmp_path: Path) -> None:
     s = java_grid(**{"errors.recognition": 0.3, "errors.advice": 0.3})
     assert _replications_bytes(tmp_path, "a", s) == _replications_bytes(tmp_path, "b", s)
+
+
+@pytest.mark.shared
+def test_legacy_hash_ties_go_to_smallest_line_mod_16(shared_data: Path) -> None:
+    # The original's HashMap order: among the top-voted vertices the move is one with the
+    # smallest (line in vertices.txt) mod 16 (the first voter settles equal keys).
+    s = legacy(shared_data, "paris", **{"swarm.size": 4, "decision.tie_break": "legacy_hash"})
+    prepared = prepare(s)
+    res = simulate(s, range(4), engine="des", trace=True, prepared=prepared)
+    graph = prepared.terrain.graph
+    ties = 0
+    for d in res.decisions:
+        votes = json.loads(d.votes)
+        top = max(votes.values())
+        tied = [v for v, c in votes.items() if c == top]
+        if len(tied) > 1:
+            ties += 1
+            key = min(graph.nodes[v]["line"] % 16 for v in tied)
+            assert graph.nodes[d.chosen]["line"] % 16 == key
+            assert d.chosen in tied
+        else:
+            assert d.chosen == tied[0]
+    assert ties > 20
