@@ -420,3 +420,47 @@ def test_prepared_serves_only_compatible_scenarios() -> None:
     assert pf.mission is not None
     assert not pf.compatible(replace_dotted(fixed, {"run.seed": 1}))
     assert not p.compatible(fixed)
+
+
+def test_votes_arriving_after_the_window_do_not_count() -> None:
+    noisy = {"errors.recognition": 0.3, "errors.advice": 0.3, "swarm.size": 5}
+    late = des(paper(**noisy, **{"radio.latency_s": 2.0}), range(10)).records
+    timely = des(paper(**noisy, **{"radio.latency_s": 0.5}), range(10)).records
+    # binary alternatives with every vote heard: the swarm always agrees, never splits
+    assert all(r.splits == 0 for r in timely)
+    # votes too late: everyone follows its own reading, and readings differ
+    assert sum(r.splits for r in late) > 0
+    assert all(r.messages_delivered == r.messages_sent for r in late)
+
+
+@pytest.mark.parametrize("tie", ["optimistic", "random", "lowest_id", "own"])
+@pytest.mark.parametrize("rule", ["majority", "plurality"])
+def test_every_rule_and_tie_policy_runs_and_counts(rule: str, tie: str) -> None:
+    s = paper(
+        **{
+            "swarm.size": 4,
+            "errors.recognition": 0.4,
+            "errors.advice": 0.4,
+            "errors.alternatives": "neighbours",
+            "decision.rule": rule,
+            "decision.tie_break": tie,
+            "decision.on_error": "reroute",
+            "decision.quorum": "alive",
+        }
+    )
+    res = des(s, range(6), trace=True)
+    for r in res.records:
+        mine = [d for d in res.decisions if d.replication == r.replication]
+        assert len(mine) == r.advice_decisions + r.recognition_decisions
+        if r.success_all:
+            assert r.mavs_lost == 0
+    for d in res.decisions:
+        votes = json.loads(d.votes)
+        top = max(votes.values())
+        leaders = [v for v, c in votes.items() if c == top]
+        if rule == "plurality" and tie != "own":
+            # ideal radio: everyone adopts the most voted value (ties: the shared coin)
+            assert d.chosen in leaders
+        if rule == "majority" and top * 2 > d.group_size:
+            # a strict majority (quorum alive, ideal radio) carries the whole group
+            assert d.chosen == leaders[0]
