@@ -51,7 +51,9 @@ import math
 import multiprocessing
 import os
 import re
+import signal
 import tempfile
+import threading
 import time
 from collections import deque
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
@@ -617,6 +619,24 @@ class _Executor:
         return {"kind": self.kind, "workers": self.capacity}
 
 
+def _worker_init(lifeline: Any) -> None:
+    """Set up a pool worker: leave Ctrl-C to the parent, and die with it.
+
+    A worker blocked on the task queue never notices that the parent was killed
+    (SIGKILL), so a daemon thread waits on the read end of a pipe whose only writer is
+    the parent; it reads EOF when the parent is gone and ends the worker. A chunk then
+    stops mid-way and leaves at most a temporary file, which resume removes.
+    """
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+    def watch() -> None:
+        with contextlib.suppress(EOFError, OSError):
+            lifeline.recv()  # nothing is ever sent: this returns only at EOF
+        os._exit(1)
+
+    threading.Thread(target=watch, name="mavsim-lifeline", daemon=True).start()
+
+
 #: Modules the fork server imports once, so that new workers start in milliseconds.
 _PRELOAD = (
     "mavsim.batch",
@@ -636,33 +656,48 @@ class _ProcessExecutor(_Executor):
         super().__init__()
         self.capacity = workers
         methods = multiprocessing.get_all_start_methods()
-        # forkserver: never fork a parent that may run threads (e.g. a Dask client).
-        self._ctx = multiprocessing.get_context("forkserver" if "forkserver" in methods else None)
-        if "forkserver" in methods:
+        # Never plain fork: the parent may run threads (e.g. a Dask client), and a forked
+        # worker would inherit the write end of the lifeline pipe below.
+        method = "forkserver" if "forkserver" in methods else "spawn"
+        self._ctx = multiprocessing.get_context(method)
+        if method == "forkserver":
             # Workers fork from a server that has imported the engines once.
             self._ctx.set_forkserver_preload(list(_PRELOAD))
-        self._pool = self._new()
+        self._pool, self._lifeline = self._new()
 
-    def _new(self) -> cf.ProcessPoolExecutor:
-        return cf.ProcessPoolExecutor(max_workers=self.capacity, mp_context=self._ctx)
+    def _new(self) -> tuple[cf.ProcessPoolExecutor, Any]:
+        # Only this process holds the write end: when it dies, even by SIGKILL, the
+        # workers read EOF and exit instead of lingering.
+        read_end, write_end = self._ctx.Pipe(duplex=False)
+        pool = cf.ProcessPoolExecutor(
+            max_workers=self.capacity,
+            mp_context=self._ctx,
+            initializer=_worker_init,
+            initargs=(read_end,),
+        )
+        return pool, write_end
 
     def submit(self, fn: Callable[[ChunkTask], Any], task: ChunkTask) -> cf.Future[Any]:
         return self._pool.submit(fn, task)
 
     def restart(self) -> None:
-        self._pool.shutdown(wait=False, cancel_futures=True)
-        self._pool = self._new()
+        self._stop(cancel=True)
+        self._pool, self._lifeline = self._new()
 
-    def shutdown(self, *, cancel: bool) -> None:
+    def _stop(self, *, cancel: bool) -> None:
         if cancel:
             # Stop at once: a killed chunk leaves only a temporary file, which is ignored.
-            procs = list(getattr(self._pool, "_processes", {}).values())
+            procs = list((getattr(self._pool, "_processes", None) or {}).values())
             self._pool.shutdown(wait=False, cancel_futures=True)
             for p in procs:
                 with contextlib.suppress(Exception):
                     p.terminate()
         else:
             self._pool.shutdown(wait=True)
+        self._lifeline.close()
+
+    def shutdown(self, *, cancel: bool) -> None:
+        self._stop(cancel=cancel)
 
 
 class _DaskExecutor(_Executor):
