@@ -171,6 +171,13 @@ def vote_counts(values: IntArray, n_values: int, mask: BoolArray | None = None) 
     return counts.reshape(g, n_values)
 
 
+def _small_counts(values: NDArray[Any], n_values: int, mask: BoolArray) -> IntArray:
+    """:func:`vote_counts` by one comparison per value: faster for a few values."""
+    if n_values > 4:
+        return vote_counts(values.astype(np.int64), n_values, mask)
+    return np.stack([((values == v) & mask).sum(axis=1) for v in range(n_values)], axis=1)
+
+
 def _kth_true(mask: BoolArray, k: IntArray) -> IntArray:
     """Column of the ``k[g]``-th (0-based) True of each row of `mask`."""
     csum = np.cumsum(mask, axis=1)
@@ -272,6 +279,112 @@ def _wrong_value(u: FloatArray, prob: float, n_alt: IntArray) -> IntArray:
     return 1 + np.minimum((frac * n_alt).astype(np.int64), np.maximum(n_alt - 1, 0))
 
 
+# ------------------------------------------------------------ seeding in bulk
+_M32 = 0xFFFFFFFF
+_M128 = (1 << 128) - 1
+# SeedSequence's hash constants (numpy.random.bit_generator) and PCG64's multiplier
+_INIT_A, _MULT_A, _INIT_B, _MULT_B = 0x43B0D7E5, 0x931E8875, 0x8B51F9DD, 0x58F38DED
+_MIX_L, _MIX_R = 0xCA01F9DD, 0x4973F715
+_PCG_MULT = (2549297995355413924 << 64) + 4865540595714422341
+
+
+def _uint32_words(x: int) -> list[int]:
+    words = []
+    while x:
+        words.append(x & _M32)
+        x >>= 32
+    return words or [0]
+
+
+def _pcg64_states(seed: int, reps: Sequence[int], stream_id: int) -> list[tuple[int, int]]:
+    """PCG64 ``(state, inc)`` of ``SeedSequence(seed, spawn_key=(rep, stream_id))``.
+
+    A vectorised transcription of numpy's SeedSequence pool mixing and
+    ``generate_state(4, uint64)`` over all replications at once, then PCG64's seeding
+    (``pcg_setseq_128_srandom_r``). Building one generator per replication and stream
+    costs about 15 us in numpy; this costs about 2 us, and the draws are bit-identical
+    (tests/unit/test_fast.py checks them against :class:`Streams`).
+    """
+    r = np.asarray(reps, dtype=np.uint64)
+    n = r.size
+    run = _uint32_words(int(seed))
+    run += [0] * (4 - len(run))  # a spawn key pads the entropy to the pool size
+    entropy = [np.full(n, w, dtype=np.uint64) for w in run]
+    entropy += [r & np.uint64(_M32), np.full(n, stream_id, dtype=np.uint64)]
+    mask = np.uint64(_M32)
+    shift = np.uint64(16)
+    hash_const = _INIT_A
+
+    def hashmix(v: NDArray[np.uint64]) -> NDArray[np.uint64]:
+        nonlocal hash_const
+        v = (v ^ np.uint64(hash_const)) & mask
+        hash_const = (hash_const * _MULT_A) & _M32
+        v = (v * np.uint64(hash_const)) & mask
+        return v ^ (v >> shift)
+
+    def mix(x: NDArray[np.uint64], y: NDArray[np.uint64]) -> NDArray[np.uint64]:
+        v = (np.uint64(_MIX_L) * x - np.uint64(_MIX_R) * y) & mask
+        return v ^ (v >> shift)
+
+    pool = [hashmix(entropy[i]) for i in range(4)]
+    for src in range(4):
+        for dst in range(4):
+            if src != dst:
+                pool[dst] = mix(pool[dst], hashmix(pool[src]))
+    for src in range(4, len(entropy)):
+        for dst in range(4):
+            pool[dst] = mix(pool[dst], hashmix(entropy[src]))
+    hash_b = _INIT_B
+    words = []
+    for i in range(8):
+        v = pool[i % 4] ^ np.uint64(hash_b)
+        hash_b = (hash_b * _MULT_B) & _M32
+        v = (v * np.uint64(hash_b)) & mask
+        words.append(v ^ (v >> shift))
+    w64 = [(words[2 * j] | (words[2 * j + 1] << np.uint64(32))).tolist() for j in range(4)]
+    out = []
+    for a, b, c, d in zip(*w64, strict=True):
+        inc = ((((c << 64) | d) << 1) | 1) & _M128
+        state = (((inc + ((a << 64) | b)) & _M128) * _PCG_MULT + inc) & _M128
+        out.append((state, inc))
+    return out
+
+
+class _BulkStreams:
+    """The named streams of many replications, through one reusable generator.
+
+    :meth:`each` yields, for every replication in turn, a generator whose draws are
+    exactly those of ``Streams(seed, rep).get(name)`` from its start; it is the same
+    object re-seeded, so use it before asking for the next.
+    """
+
+    def __init__(self, seed: int, reps: Sequence[int]) -> None:
+        self.seed = int(seed)
+        self.reps = [int(r) for r in reps]
+        self._bits = np.random.PCG64(0)
+        self._gen = np.random.Generator(self._bits)
+
+    def each(self, name: str) -> Any:
+        from mavsim.sim.streams import STREAM_ID
+
+        bits, gen = self._bits, self._gen
+        for state, inc in _pcg64_states(self.seed, self.reps, STREAM_ID[name]):
+            bits.state = {
+                "bit_generator": "PCG64",
+                "state": {"state": state, "inc": inc},
+                "has_uint32": 0,
+                "uinteger": 0,
+            }
+            yield gen
+
+    def uniforms(self, name: str, shape: tuple[int, ...]) -> FloatArray:
+        """``Streams(seed, rep).get(name).random(shape)`` for every replication, stacked."""
+        out = np.empty((len(self.reps), *shape), dtype=np.float64)
+        for i, gen in enumerate(self.each(name)):
+            out[i] = gen.random(shape)
+        return out
+
+
 # --------------------------------------------------------------- shared structures
 @dataclass
 class _RunContext:
@@ -320,6 +433,40 @@ def _fixed_lgraph(ctx: _RunContext, scenario: Scenario) -> LandmarkGraph:
 def _landmarks_per_replication(scenario: Scenario) -> bool:
     spec = scenario.landmarks
     return spec.select == "random" and spec.per_replication
+
+
+def _records(columns: dict[str, Any], n: int) -> list[Any]:
+    """ReplicationRecords from columns (arrays or lists of length n, or scalars)."""
+    from mavsim.records import REPLICATION_FIELDS, ReplicationRecord
+
+    cols = []
+    for name in REPLICATION_FIELDS:
+        v = columns[name]
+        if isinstance(v, np.ndarray):
+            cols.append(v.tolist())
+        elif isinstance(v, list):
+            cols.append(v)
+        else:
+            cols.append([v] * n)
+    return [ReplicationRecord(*row) for row in zip(*cols, strict=True)]
+
+
+class _LazyTies:
+    """The ``ties`` stream of each replication, created on its first tie only."""
+
+    def __init__(self, seed: int, reps: Sequence[int]) -> None:
+        self.seed = int(seed)
+        self.reps = [int(r) for r in reps]
+        self._gens: dict[int, np.random.Generator] = {}
+
+    def draw(self, rows: IntArray) -> FloatArray:
+        out = np.empty(len(rows), dtype=np.float64)
+        for j, i in enumerate(rows.tolist()):
+            gen = self._gens.get(i)
+            if gen is None:
+                gen = self._gens[i] = Streams(self.seed, self.reps[i]).get("ties")
+            out[j] = gen.random()
+        return out
 
 
 def _base_record(rep: int, scenario: Scenario) -> dict[str, Any]:
@@ -831,7 +978,9 @@ _SAMPLERS: weakref.WeakKeyDictionary[Any, dict[int, _PathSampler]] = weakref.Wea
 _SAMPLER_MAX_LANDMARKS = 2500
 
 
-def _paper_plans(ctx: _RunContext, scenario: Scenario, streams: list[Streams]) -> list[_Plan]:
+def _paper_plans(
+    ctx: _RunContext, scenario: Scenario, reps: list[int], bulk: _BulkStreams
+) -> list[_Plan]:
     """The flight plan of each replication."""
     from mavsim.mission import make_mission
 
@@ -840,7 +989,8 @@ def _paper_plans(ctx: _RunContext, scenario: Scenario, streams: list[Streams]) -
         from mavsim.terrain.landmarks import build_landmark_graph, select_landmarks
 
         plans = []
-        for s in streams:
+        for r in reps:
+            s = Streams(scenario.run.seed, r)
             marks = select_landmarks(ctx.terrain, scenario.landmarks, s.get("landmarks"))
             lg = build_landmark_graph(ctx.terrain, marks, spec.flight)
             mission = make_mission(ctx.terrain, lg, spec, s.get("mission"))
@@ -851,11 +1001,11 @@ def _paper_plans(ctx: _RunContext, scenario: Scenario, streams: list[Streams]) -
         rng = plan_stream(scenario.run.seed, "mission")
         mission = make_mission(ctx.terrain, lgraph, spec, rng)
         plan = _make_plan(lgraph, mission.waypoints)
-        return [plan] * len(streams)
+        return [plan] * len(reps)
     if len(lgraph.landmarks) > _SAMPLER_MAX_LANDMARKS:
         return [
-            _make_plan(lgraph, make_mission(ctx.terrain, lgraph, spec, s.get("mission")).waypoints)
-            for s in streams
+            _make_plan(lgraph, make_mission(ctx.terrain, lgraph, spec, gen).waypoints)
+            for gen in bulk.each("mission")
         ]
     per_graph = _SAMPLERS.setdefault(lgraph, {})
     k = int(spec.segments or 0)
@@ -863,7 +1013,7 @@ def _paper_plans(ctx: _RunContext, scenario: Scenario, streams: list[Streams]) -
     if sampler is None:
         sampler = _PathSampler.build(lgraph, k)
         per_graph[k] = sampler
-    return [sampler.draw(s.get("mission")) for s in streams]
+    return [sampler.draw(gen) for gen in bulk.each("mission")]
 
 
 # ------------------------------------------------------------------- paper: kernel
@@ -885,19 +1035,19 @@ class _PaperOutcome:
 
 
 def _value_ranks(
-    values: Sequence[tuple[str, ...]], width: int, binary_rng: np.random.Generator | None
+    values: Sequence[tuple[str, ...]], width: int, binary_u: FloatArray | None
 ) -> IntArray:
     """Rank of each value's id among the values of its decision point (``lowest_id``).
 
-    Column 0 is the correct value. With `binary_rng`, the single wrong option (column 1)
-    is drawn uniformly among the other candidates, once per decision point, as the DES
-    draws it; its id decides whether the correct value is the lower one.
+    Column 0 is the correct value. With `binary_u` (one uniform per decision point), the
+    single wrong option (column 1) is drawn uniformly among the other candidates, as the
+    DES draws it; its id decides whether the correct value is the lower one.
     """
     out = np.full((len(values), width), width, dtype=np.int64)
     for i, vals in enumerate(values):
-        if binary_rng is not None:
+        if binary_u is not None:
             if len(vals) > 1:
-                pick = vals[1 + min(int(binary_rng.random() * (len(vals) - 1)), len(vals) - 2)]
+                pick = vals[1 + min(int(binary_u[i] * (len(vals) - 1)), len(vals) - 2)]
                 vals = (vals[0], pick)
             else:
                 vals = vals[:1]
@@ -907,7 +1057,7 @@ def _value_ranks(
 
 
 def _paper_kernel(
-    plans: list[_Plan], scenario: Scenario, streams: list[Streams], power: PowerModel
+    plans: list[_Plan], scenario: Scenario, reps: list[int], power: PowerModel
 ) -> _PaperOutcome:
     """All replications of the paper model with abort, one decision at a time."""
     n_rep = len(plans)
@@ -930,25 +1080,32 @@ def _paper_kernel(
         n_adv, n_rec = np.minimum(n_adv, 1), np.minimum(n_rec, 1)
     width = int(max(n_adv.max(), n_rec.max())) + 1
     ranks: dict[str, IntArray] = {}
+    # every uniform of a replication, drawn in one block from its own streams; with
+    # lowest_id ties on binary alternatives one more column picks each wrong option
+    extra = 1 if dec.tie_break == "lowest_id" and binary else 0
+    bulk = _BulkStreams(scenario.run.seed, reps)
+    adv_cols = 1 if shared else m
+    u_adv_all = bulk.uniforms("advice", (k, adv_cols + extra))
+    u_rec_all = bulk.uniforms("recognition", (k, m + extra))
+    u_adv, u_rec = u_adv_all[:, :, :adv_cols], u_rec_all[:, :, :m]
     if dec.tie_break == "lowest_id":
         ranks["advice"] = np.stack(
             [
-                _value_ranks(pl.adv_values, width, s.get("advice") if binary else None)
-                for pl, s in zip(plans, streams, strict=True)
+                _value_ranks(pl.adv_values, width, u_adv_all[j, :, -1] if extra else None)
+                for j, pl in enumerate(plans)
             ]
         )
         ranks["recognition"] = np.stack(
             [
-                _value_ranks(pl.rec_values, width, s.get("recognition") if binary else None)
-                for pl, s in zip(plans, streams, strict=True)
+                _value_ranks(pl.rec_values, width, u_rec_all[j, :, -1] if extra else None)
+                for j, pl in enumerate(plans)
             ]
         )
-    # every uniform of a replication, drawn in one block from its own streams
-    u_adv = np.stack([s.get("advice").random((k, 1 if shared else m)) for s in streams])
-    u_rec = np.stack([s.get("recognition").random((k, m)) for s in streams])
+
+    ties = _LazyTies(scenario.run.seed, reps)
 
     def tie_draw(rows: IntArray, live: IntArray) -> FloatArray:
-        return np.array([streams[int(r)].get("ties").random() for r in live[rows]])
+        return ties.draw(live[rows])
 
     half_m = (m + 1) // 2
     on = np.ones((n_rep, m), dtype=bool)
@@ -964,56 +1121,60 @@ def _paper_kernel(
     e_lost = np.zeros(n_rep)  # summed over the MAVs already lost
     d_lost = np.zeros(n_rep)
 
+    all_rows = np.arange(n_rep)
+    zero_correct = np.zeros(n_rep, np.int64)
+    planned_thr = np.full(n_rep, half_m)
+
     def decide(kind: str, i: int, u: FloatArray, prob: float, n_alt: IntArray) -> None:
-        n = on.sum(axis=1)
-        live = np.flatnonzero(n > 0)
-        if live.size == 0:
+        # rows whose group is gone take part with no voter: every update below is zero
+        o = on
+        n = o.sum(axis=1)
+        alive = n > 0
+        if not alive.any():
             return
-        o = on[live]
-        nl = n[live]
-        na = n_alt[live]
-        uu = u[live]
-        wrong_read = (uu < prob) & (na > 0)[:, None]
-        alt = _wrong_value(uu, prob, np.broadcast_to(na[:, None], uu.shape))
-        value = np.where(wrong_read, alt, 0)
+        wrong_read = u < prob
+        if binary:
+            wrong_read &= (n_alt > 0)[:, None]
+            value = wrong_read.view(np.int8)  # the single wrong option is value 1
+        else:
+            wrong_read = wrong_read & (n_alt > 0)[:, None]
+            alt = _wrong_value(u, prob, np.broadcast_to(n_alt[:, None], u.shape))
+            value = np.where(wrong_read, alt, 0)
         if value.shape[1] == 1:  # shared advice: one reading for everyone
             wrong_read = np.broadcast_to(wrong_read, o.shape)
             value = np.broadcast_to(value, o.shape)
-        counts = vote_counts(value, width, o)
+        counts = _small_counts(value, width, o)
         if dec.rule == "majority":
-            thr = np.full(live.size, half_m) if dec.quorum == "planned" else (nl + 1) // 2
+            thr = planned_thr if dec.quorum == "planned" else (n + 1) // 2
         else:
             thr = None
-        order = ranks[kind][live, i] if kind in ranks else None
+        order = ranks[kind][:, i] if kind in ranks else None
         chosen, keep = choose_values(
-            counts,
-            thr,
-            dec.tie_break,
-            lambda rows: tie_draw(rows, live),
-            np.zeros(live.size, np.int64),
-            order,
+            counts, thr, dec.tie_break, lambda rows: tie_draw(rows, all_rows), zero_correct, order
         )
-        kept = np.take_along_axis(keep, value, axis=1)
+        kept = np.take_along_axis(keep, value.astype(np.intp), axis=1)
         final = np.where(kept, value, chosen[:, None])
         stay = o & (final == 0)
         n_new = stay.sum(axis=1)
-        lost = nl - n_new
+        lost = n - n_new
         # the group parts into one group per value its MAVs end on
-        splits[live] += (vote_counts(np.maximum(final, 0), width, o) > 0).sum(axis=1) - 1
-        is_wrong = n_new < (nl + 1) // 2
-        decisions[kind][live] += 1
-        wrong[kind][live] += is_wrong
-        readings[kind][live] += nl
-        readings_wrong[kind][live] += (wrong_read & o).sum(axis=1)
-        sent[live] += nl * (nl - 1)  # ideal radio: every reading reaches every other member
-        delivered[live] += nl * (nl - 1)
-        steps[live] += 1
+        parts = (_small_counts(np.maximum(final, 0), width, o) > 0).sum(axis=1)
+        splits[:] += np.maximum(parts - 1, 0)
+        is_wrong = alive & (n_new < (n + 1) // 2)
+        decisions[kind] += alive
+        wrong[kind] += is_wrong
+        readings[kind] += n
+        readings_wrong[kind] += (wrong_read & o).sum(axis=1)
+        pairs = n * (n - 1)  # ideal radio: every reading reaches every other member
+        sent[:] += pairs
+        delivered[:] += pairs
+        steps[:] += alive
         # the vote window is hovered by every MAV of the group; the lost ones stop here
-        e_on[live] += hover_j
-        t_on[live] += window
-        e_lost[live] += lost * e_on[live]
-        d_lost[live] += lost * d_on[live]
-        on[live] = stay
+        e_on[alive] += hover_j
+        t_on[alive] += window
+        e_lost[:] += lost * e_on
+        d_lost[:] += lost * d_on
+        on[:] = stay
 
     for i in range(k):
         decide("advice", i, u_adv[:, i, :], q, n_adv[:, i])
@@ -1044,10 +1205,9 @@ def _paper_kernel(
 
 
 def _run_paper(ctx: _RunContext, scenario: Scenario, reps: Sequence[int]) -> list[Any]:
-    from mavsim.records import ReplicationRecord
-
-    streams = [Streams(scenario.run.seed, int(r)) for r in reps]
-    plans = _paper_plans(ctx, scenario, streams)
+    reps = [int(r) for r in reps]
+    seed = int(scenario.run.seed)
+    plans = _paper_plans(ctx, scenario, reps, _BulkStreams(seed, reps))
     # plans of one batch may differ in length only with per-replication landmark sets
     by_len: dict[int, list[int]] = {}
     for i, pl in enumerate(plans):
@@ -1056,40 +1216,46 @@ def _run_paper(ctx: _RunContext, scenario: Scenario, reps: Sequence[int]) -> lis
     half_m = (m + 1) // 2
     records: list[Any] = [None] * len(reps)
     for idx in by_len.values():
-        out = _paper_kernel(
-            [plans[i] for i in idx], scenario, [streams[i] for i in idx], ctx.power
-        )
-        for j, i in enumerate(idx):
-            n_fin = int(out.on_plan[j])
-            rec = _base_record(reps[i], scenario)
-            rec.update(
-                segments=len(plans[i].leg_m),
-                segments_correct=int(out.segments_correct[j]),
-                success_all=n_fin == m,
-                success_any=n_fin > 0,
-                success_majority=n_fin >= half_m,
-                recognition_decisions=int(out.decisions["recognition"][j]),
-                recognition_wrong=int(out.wrong["recognition"][j]),
-                advice_decisions=int(out.decisions["advice"][j]),
-                advice_wrong=int(out.wrong["advice"][j]),
-                recognition_readings=int(out.readings["recognition"][j]),
-                recognition_readings_wrong=int(out.readings_wrong["recognition"][j]),
-                advice_readings=int(out.readings["advice"][j]),
-                advice_readings_wrong=int(out.readings_wrong["advice"][j]),
-                rounds=0,
-                rounds_correct=0,
-                round_accuracy=math.nan,
-                energy_j_per_mav=float(out.energy_j_swarm[j] / m),
-                energy_j_swarm=float(out.energy_j_swarm[j]),
-                distance_m=float(out.distance_m_total[j] / m),
-                flight_time_s=float(out.flight_time_s[j]),
-                messages_sent=int(out.messages_sent[j]),
-                messages_delivered=int(out.messages_delivered[j]),
-                splits=int(out.splits[j]),
-                mavs_lost=m - n_fin,
-                events=int(out.steps[j]),
-            )
-            records[i] = ReplicationRecord(**rec)
+        sub = [reps[i] for i in idx]
+        out = _paper_kernel([plans[i] for i in idx], scenario, sub, ctx.power)
+        n = len(idx)
+        n_fin = out.on_plan
+        cols: dict[str, Any] = {
+            "replication": sub,
+            "seed": seed,
+            "swarm_size": m,
+            "segments": len(plans[idx[0]].leg_m),
+            "segments_correct": out.segments_correct,
+            "success_all": n_fin == m,
+            "success_any": n_fin > 0,
+            "success_majority": n_fin >= half_m,
+            "recognition_decisions": out.decisions["recognition"],
+            "recognition_wrong": out.wrong["recognition"],
+            "advice_decisions": out.decisions["advice"],
+            "advice_wrong": out.wrong["advice"],
+            "recognition_readings": out.readings["recognition"],
+            "recognition_readings_wrong": out.readings_wrong["recognition"],
+            "advice_readings": out.readings["advice"],
+            "advice_readings_wrong": out.readings_wrong["advice"],
+            "rounds": 0,
+            "rounds_correct": 0,
+            "round_accuracy": math.nan,
+            "energy_j_per_mav": out.energy_j_swarm / m,
+            "energy_j_swarm": out.energy_j_swarm,
+            "distance_m": out.distance_m_total / m,
+            "flight_time_s": out.flight_time_s,
+            "messages_sent": out.messages_sent,
+            "messages_delivered": out.messages_delivered,
+            "messages_lost": 0,
+            "splits": out.splits,
+            "mavs_lost": m - n_fin,
+            "mavs_failed": 0,
+            "mavs_battery_out": 0,
+            "events": out.steps,
+            "engine": "fast",
+        }
+        for i, rec in zip(idx, _records(cols, n), strict=True):
+            records[i] = rec
     return records
 
 

@@ -271,3 +271,18 @@ def test_auto_picks_fast_when_it_applies() -> None:
     assert simulate(paper(3), range(3), engine="auto").engine == "fast"
     sc = dataclasses.replace(paper(3), radio=RadioSpec(model="ideal", loss=0.1))
     assert simulate(sc, range(2), engine="auto").engine == "des"
+
+
+# ------------------------------------------------------------------ bulk seeding
+@pytest.mark.parametrize("seed", [0, 1, 20210714, 2**40 + 3, 2**63 - 5, 2**70 + 11])
+def test_bulk_streams_are_bit_identical_to_streams(seed: int) -> None:
+    from mavsim.sim.streams import MAX_REPLICATION, STREAM_ID, Streams
+
+    reps = [0, 1, 7, 123_456, MAX_REPLICATION]
+    bulk = fast._BulkStreams(seed, reps)
+    for name in STREAM_ID:
+        block = bulk.uniforms(name, (3, 4))
+        for i, r in enumerate(reps):
+            assert np.array_equal(block[i], Streams(seed, r).get(name).random((3, 4)))
+    ints = [int(g.integers(1000)) for g in bulk.each("mission")]
+    assert ints == [int(Streams(seed, r).get("mission").integers(1000)) for r in reps]
