@@ -30,8 +30,8 @@ Consequences (``decision.on_error``), for a group that believes it is at waypoin
 ``plan[i]`` and flew toward ``e = plan[i+1]``, deciding it is at ``r``:
 
 ``abort``
-    a group that adopts a wrong value (advice or recognition) is lost; the MAVs on the
-    correct value carry on.
+    a group that adopts a wrong value (advice or recognition) is lost at once (it flies
+    no further and spends nothing more); the MAVs on the correct value carry on.
 ``backtrack``
     ``r == e``: the segment is (believed) done; the landmark is remembered as the last
     confirmed one. Otherwise the mistake is revealed: the group flies back to the last
