@@ -381,7 +381,7 @@ class _BulkStreams:
         """``Streams(seed, rep).get(name).random(shape)`` for every replication, stacked."""
         out = np.empty((len(self.reps), *shape), dtype=np.float64)
         for i, gen in enumerate(self.each(name)):
-            out[i] = gen.random(shape)
+            gen.random(out=out[i])
         return out
 
 
@@ -1143,7 +1143,11 @@ def _paper_kernel(
         if value.shape[1] == 1:  # shared advice: one reading for everyone
             wrong_read = np.broadcast_to(wrong_read, o.shape)
             value = np.broadcast_to(value, o.shape)
-        counts = _small_counts(value, width, o)
+        n_wrong = (wrong_read & o).sum(axis=1)
+        if width == 2:  # two values: the counts are n - w and w
+            counts = np.stack([n - n_wrong, n_wrong], axis=1)
+        else:
+            counts = _small_counts(value, width, o)
         if dec.rule == "majority":
             thr = planned_thr if dec.quorum == "planned" else (n + 1) // 2
         else:
@@ -1152,19 +1156,27 @@ def _paper_kernel(
         chosen, keep = choose_values(
             counts, thr, dec.tie_break, lambda rows: tie_draw(rows, all_rows), zero_correct, order
         )
-        kept = np.take_along_axis(keep, value.astype(np.intp), axis=1)
-        final = np.where(kept, value, chosen[:, None])
-        stay = o & (final == 0)
-        n_new = stay.sum(axis=1)
+        if width == 2:
+            # where the MAVs holding value 0 and value 1 end up
+            end0 = np.where(keep[:, 0], 0, chosen)
+            end1 = np.where(keep[:, 1], 1, chosen)
+            stay = o & np.where(value == 1, (end1 == 0)[:, None], (end0 == 0)[:, None])
+            n_new = np.where(end0 == 0, counts[:, 0], 0) + np.where(end1 == 0, n_wrong, 0)
+            parts = 1 + ((counts[:, 0] > 0) & (n_wrong > 0) & (end0 != end1))
+        else:
+            kept = np.take_along_axis(keep, value.astype(np.intp), axis=1)
+            final = np.where(kept, value, chosen[:, None])
+            stay = o & (final == 0)
+            n_new = stay.sum(axis=1)
+            # the group parts into one group per value its MAVs end on
+            parts = (_small_counts(np.maximum(final, 0), width, o) > 0).sum(axis=1)
         lost = n - n_new
-        # the group parts into one group per value its MAVs end on
-        parts = (_small_counts(np.maximum(final, 0), width, o) > 0).sum(axis=1)
-        splits[:] += np.maximum(parts - 1, 0)
+        splits[:] += np.where(alive, parts - 1, 0)
         is_wrong = alive & (n_new < (n + 1) // 2)
         decisions[kind] += alive
         wrong[kind] += is_wrong
         readings[kind] += n
-        readings_wrong[kind] += (wrong_read & o).sum(axis=1)
+        readings_wrong[kind] += n_wrong
         pairs = n * (n - 1)  # ideal radio: every reading reaches every other member
         sent[:] += pairs
         delivered[:] += pairs
