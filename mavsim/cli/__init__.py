@@ -17,7 +17,7 @@ from mavsim.errors import MavsimError
 #: Command modules, in the order ``mavsim --help`` lists them. Only commands that work
 #: are listed here.
 COMMANDS: tuple[str, ...] = (
-    "run", "theory", "validate", "show", "sweep", "plot", "replay", "report", "plan"
+    "run", "theory", "validate", "show", "sweep", "plot", "replay", "report", "plan", "paper"
 )
 
 
