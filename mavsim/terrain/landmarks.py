@@ -1,12 +1,12 @@
 """Landmark selection and the landmark graph (DESIGN.md 3.1).
 
 Landmarks are a subset of the terrain's nodes. Two landmarks are *adjacent* in the landmark
-graph iff a street path joins them that passes through no other landmark: a MAV that
-leaves a landmark along the streets meets one of its neighbours first. The candidate next
-landmarks at a landmark are its neighbours in that graph.
+graph iff one of the shortest street paths between them passes through no other landmark:
+a MAV that heads from a landmark toward a neighbour meets no other landmark on the way.
+The candidate next landmarks at a landmark are its neighbours in that graph.
 
 Edge lengths: the straight-line distance for ``flight="straight"`` (MAVs fly), the length
-of the shortest such street path for ``flight="streets"``.
+of that street path for ``flight="streets"``.
 
 A landmark graph that is not connected (only possible on a disconnected terrain) keeps its
 largest component; the landmarks dropped are listed in :attr:`LandmarkGraph.dropped` and
@@ -274,7 +274,8 @@ def _landmark_street_matrix(
 def _landmark_adjacency(
     terrain: Terrain, marks: Sequence[str], batch: int = 256
 ) -> Iterator[tuple[str, str, float]]:
-    """Pairs ``(s, t, street_m)``, ``s < t``, of landmarks joined through no other landmark.
+    """Pairs ``(s, t, street_m)``, ``s < t``, of landmarks that a shortest street path
+    joins through no other landmark.
 
     One directed graph serves every search: landmark nodes only receive edges (a search
     stops at the first landmark it meets), and each landmark has a source copy with its
@@ -302,12 +303,20 @@ def _landmark_adjacency(
     matrix = csr_array((vals, (rows, cols)), shape=(size, size))
     matrix.sum_duplicates()  # parallel edges cannot occur in nx.Graph; kept for safety
     mark_cols = np.array([index[m] for m in marks])
+    free = csr_array(nx.to_scipy_sparse_array(g, nodelist=nodes, weight="length_m", format="csr"))
     for lo in range(0, len(marks), batch):
         part = marks[lo : lo + batch]
         dist = dijkstra(matrix, directed=True, indices=[copy[m] for m in part], min_only=False)
         reach = np.asarray(dist)[:, mark_cols]
+        # Unrestricted street distances: a pair is adjacent only when a *shortest* street
+        # path avoids every other landmark; with sparse landmarks almost any two could be
+        # joined by some detour, which would make the landmark graph nearly complete.
+        best = np.asarray(dijkstra(free, directed=False, indices=[index[m] for m in part]))[
+            :, mark_cols
+        ]
+        direct = np.isfinite(reach) & (reach <= best * (1 + 1e-9) + 1e-9)
         for i, s in enumerate(part):
-            for j in np.flatnonzero(np.isfinite(reach[i])):
+            for j in np.flatnonzero(direct[i]):
                 t = marks[int(j)]
                 if t > s:
                     yield s, t, float(reach[i, j])
@@ -316,7 +325,12 @@ def _landmark_adjacency(
 def build_landmark_graph(
     terrain: Terrain, landmarks: Iterable[str], flight: str = "straight"
 ) -> LandmarkGraph:
-    """Link landmarks that a street path joins through no other landmark.
+    """Link landmarks that a shortest street path joins through no other landmark.
+
+    Two landmarks are adjacent when one of the shortest street paths between them passes
+    through no other landmark: a MAV at one can see the other as the next landmark on the
+    way. (Requiring only *some* landmark-free path would join almost every pair of sparse
+    landmarks through detours.)
 
     Parameters
     ----------

@@ -31,13 +31,17 @@ def random_terrain(seed: int, n: int = 18, m: int = 30) -> Terrain:
 
 
 def reference_adjacency(t: Terrain, marks: set[str]) -> dict[tuple[str, str], float]:
-    """By definition: u-v iff a path joins them inside (non-landmarks + {u, v})."""
+    """By definition: u-v iff a shortest street path joins them through no other landmark,
+    i.e. the shortest path inside (non-landmarks + {u, v}) is as short as any path."""
     out = {}
     free = set(t.graph.nodes) - marks
     for u, v in itertools.combinations(sorted(marks), 2):
         sub = t.graph.subgraph(free | {u, v})
         if nx.has_path(sub, u, v):
-            out[(u, v)] = nx.shortest_path_length(sub, u, v, weight="length_m")
+            inside = nx.shortest_path_length(sub, u, v, weight="length_m")
+            best = nx.shortest_path_length(t.graph, u, v, weight="length_m")
+            if inside <= best * (1 + 1e-9) + 1e-9:
+                out[(u, v)] = inside
     return out
 
 
