@@ -1097,19 +1097,22 @@ def _pilot_seconds_per_replication(
     for cell in picks:
         try:
             prepared = _prepared_for(cell.scenario)
-            n, spent, elapsed = 1, 0.0, 0.0
+            n, spent, per_rep = 1, 0.0, 0.0
+            share_s = budget_s / len(picks)
             while True:
                 t0 = time.perf_counter()
                 simulate(cell.scenario, replications=range(n), engine=engine, prepared=prepared)
                 elapsed = time.perf_counter() - t0
                 spent += elapsed
-                if spent >= budget_s / len(picks) or n >= replications:
+                per_rep = elapsed / n
+                # Stop before a step that would overrun this cell's share of the budget.
+                if n >= replications or spent + 4 * n * per_rep > share_s:
                     break
                 n = min(n * 4, replications)
         except Exception as exc:  # the cell's chunks will report it with cell and seed
             _log.debug("pilot of cell %d failed: %s", cell.index, exc)
             continue
-        costs.append(elapsed / n)
+        costs.append(per_rep)
     if not costs:
         return DEFAULT_CHUNK_S / 100.0
     return float(np.mean(costs))
