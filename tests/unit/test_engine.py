@@ -106,11 +106,11 @@ def test_same_seed_same_records_other_replication_differs() -> None:
 
 def test_swarm_size_does_not_change_the_mission() -> None:
     # With no errors the landmarks where decisions are taken are the plan: they must not
-    # depend on m (the mission stream is independent of the number of MAVs).
+    # depend on m (the mission stream is independent of the number of MAVs and of the radio).
     base = paper(**{"errors.recognition": 0.0, "errors.advice": 0.0})
 
-    def plans(m: int) -> list[list[str]]:
-        res = des(replace_dotted(base, {"swarm.size": m}), range(6), trace=True)
+    def plans(m: int, **over: Any) -> list[list[str]]:
+        res = des(replace_dotted(base, {"swarm.size": m, **over}), range(6), trace=True)
         return [
             [d.landmark for d in res.decisions if d.replication == i and d.kind == "advice"]
             for i in range(6)
@@ -118,6 +118,7 @@ def test_swarm_size_does_not_change_the_mission() -> None:
 
     p1 = plans(1)
     assert p1 == plans(7)
+    assert p1 == plans(3, **{"radio.model": "disk", "radio.range_m": 50.0, "radio.loss": 0.5})
     assert len({tuple(p) for p in p1}) > 1  # and the missions differ between replications
 
 
