@@ -1398,17 +1398,30 @@ def _read_cell(shards: Sequence[tuple[Chunk, Path]], columns: Sequence[str] | No
 def read_rows(path: str | os.PathLike[str], columns: Sequence[str] | None = None) -> pd.DataFrame:
     """All per-replication rows of a sweep folder, sorted by (cell, replication).
 
+    Parameters
+    ----------
+    path : path-like
+        A sweep folder.
+    columns : sequence of str, optional
+        Only these columns (the default is all: records, grid keys, ``cell``).
+
+    Notes
+    -----
     Loads every shard: meant for small sweeps, tests and figures; prefer
     :func:`summarize_folder` for large ones.
     """
     import pandas as pd
 
+    order = ["cell", "replication"]
+    wanted = list(columns) if columns is not None else None
+    read = None if wanted is None else [*wanted, *(c for c in order if c not in wanted)]
     shards = list_shards(path)
-    frames = [_read_cell(shards[c], columns).to_pandas() for c in sorted(shards)]
+    frames = [_read_cell(shards[c], read).to_pandas() for c in sorted(shards)]
     if not frames:
-        return pd.DataFrame(columns=list(columns) if columns else None)
+        return pd.DataFrame(columns=wanted)
     df = pd.concat(frames, ignore_index=True)
-    return df.sort_values(["cell", "replication"], kind="stable").reset_index(drop=True)
+    df = df.sort_values(order, kind="stable").reset_index(drop=True)
+    return df if wanted is None else df[wanted]
 
 
 def _stopped(manifest: Mapping[str, Any], n: int, row: Mapping[str, float]) -> str:

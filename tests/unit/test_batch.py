@@ -459,6 +459,38 @@ def test_target_ci_adds_chunks_until_the_half_width_is_reached(tmp_path):
         assert len(rows[rows["cell"] == cell]) == n
 
 
+def test_target_ci_resumes_to_the_same_stop(tmp_path):
+    kw = {
+        "replications": 40,
+        "target_ci": 0.025,
+        "max_replications": 4000,
+        "chunk_size": 40,
+        "engine": "fast",
+        "workers": 1,
+        "out_dir": tmp_path,
+    }
+    grid = {"swarm.size": (1, 3)}
+    full = batch.run_sweep(make_scenario(), grid, **kw)
+    shards = sorted(
+        (tmp_path / "shards").glob("chunk-0-*.parquet"), key=lambda p: int(p.name.split("-")[2])
+    )
+    assert len(shards) > 2
+    for p in shards[-2:]:
+        p.unlink()
+    again = batch.run_sweep(make_scenario(), grid, resume=True, **kw)
+    assert again.chunks_run == 2
+    pd.testing.assert_frame_equal(again.summary, full.summary)
+
+
+def test_read_rows_with_columns(scenario, tmp_path):
+    batch.run_sweep(scenario, GRID, replications=3, out_dir=tmp_path, workers=1)
+    rows = batch.read_rows(tmp_path, columns=["engine", "success_all"])
+    assert list(rows.columns) == ["engine", "success_all"]
+    assert len(rows) == 12
+    full = batch.read_rows(tmp_path)
+    assert rows["success_all"].tolist() == full["success_all"].tolist()
+
+
 def test_target_ci_stops_at_the_cap(tmp_path):
     result = batch.run_sweep(
         make_scenario(),
