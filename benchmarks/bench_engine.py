@@ -35,7 +35,7 @@ def run(quick: bool) -> list[Section]:
 
     sc = paper_scenario()
     pr = prepare(sc)
-    n_des = 100 if quick else 400
+    n_des = 200 if quick else 600
     n_fast = 5_000 if quick else 40_000
 
     # item 1 ----------------------------------------------------------------------------

@@ -67,7 +67,7 @@ def run(quick: bool) -> list[Section]:
                     raise RuntimeError(
                         f"sweep {name} p={p} failed: " + "; ".join(batch.iter_failures(res))
                     )
-                rows = batch.read_rows(out, columns=["engine", "rounds"])
+                rows = batch.read_rows(out, columns=["cell", "replication", "engine"])
                 engines.update(rows["engine"].unique().tolist())
                 map_wall += wall
                 total_runs += len(rows)

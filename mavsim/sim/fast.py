@@ -944,13 +944,20 @@ class _PathSampler:
         index = {n: i for i, n in enumerate(marks)}
         return cls(lgraph, k, sources, targets, hops, index, {})
 
-    def _paths_from(self, s: int) -> None:
+    def _path(self, s: int, t: int) -> tuple[str, ...]:
+        """The least-length k-hop path from s to t, ties to the smallest prefix.
+
+        The layered dynamic programme of :func:`mavsim.mission.make_mission`, restricted to
+        the landmarks on some k-hop path from s to t (``hops[s, v] + hops[v, t] == k``):
+        every predecessor chain of t lies among them, so ``best[t]`` is the same.
+        """
         marks = self.lgraph.landmarks
         g = self.lgraph.graph
         row = self.hops[s]
+        on_path = (row + self.hops[t]) == self.k
         best: dict[str, tuple[float, tuple[str, ...]]] = {marks[s]: (0.0, (marks[s],))}
         for level in range(1, self.k + 1):
-            for j in np.flatnonzero(row == level):
+            for j in np.flatnonzero(on_path & (row == level)):
                 v = marks[int(j)]
                 options = [
                     (best[u][0] + float(g.edges[u, v]["length_m"]), (*best[u][1], v))
@@ -959,16 +966,16 @@ class _PathSampler:
                 ]
                 if options:
                     best[v] = min(options)
-        for t in self.targets[s]:
-            self._plans[(s, int(t))] = _make_plan(self.lgraph, best[marks[int(t)]][1])
+        return best[marks[t]][1]
 
     def draw(self, rng: np.random.Generator) -> _Plan:
         s = self.sources[int(rng.integers(len(self.sources)))]
         cand = self.targets[s]
         t = int(cand[int(rng.integers(cand.size))])
-        if (s, t) not in self._plans:
-            self._paths_from(s)
-        return self._plans[(s, t)]
+        plan = self._plans.get((s, t))
+        if plan is None:
+            plan = self._plans[(s, t)] = _make_plan(self.lgraph, self._path(s, t))
+        return plan
 
 
 _SAMPLERS: weakref.WeakKeyDictionary[Any, dict[int, _PathSampler]] = weakref.WeakKeyDictionary()

@@ -286,3 +286,31 @@ def test_bulk_streams_are_bit_identical_to_streams(seed: int) -> None:
             assert np.array_equal(block[i], Streams(seed, r).get(name).random((3, 4)))
     ints = [int(g.integers(1000)) for g in bulk.each("mission")]
     assert ints == [int(Streams(seed, r).get("mission").integers(1000)) for r in reps]
+
+
+# ------------------------------------------------------------------- plan sampler
+@pytest.mark.parametrize(("select", "k"), [("all", 6), ("random", 4)])
+def test_path_sampler_plans_equal_make_mission(select: str, k: int) -> None:
+    """For the endpoints make_mission draws, the sampler builds the very same plan."""
+    from mavsim.mission import make_mission
+    from mavsim.sim.streams import Streams
+
+    sc = dataclasses.replace(
+        paper(5, k=k),
+        terrain=TerrainSpec(kind="grid", rows=8, cols=8, spacing_m=100.0),
+        landmarks=LandmarkSpec(select=select, fraction=0.6),
+    )
+    pr = prepare(sc)
+    lg = pr.lgraph
+    sampler = fast._PathSampler.build(lg, k)
+    index = {n: i for i, n in enumerate(lg.landmarks)}
+    for r in range(60):
+        mission = make_mission(pr.terrain, lg, sc.mission, Streams(sc.run.seed, r).get("mission"))
+        s, t = index[mission.waypoints[0]], index[mission.waypoints[-1]]
+        assert s in sampler.sources and t in sampler.targets[s].tolist()
+        assert sampler._path(s, t) == mission.waypoints
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        plan = sampler.draw(rng)
+        assert len(plan.waypoints) == k + 1
+        assert sampler.hops[index[plan.waypoints[0]], index[plan.waypoints[-1]]] == k
