@@ -529,11 +529,16 @@ def test_bad_options_raise_input_error_before_writing(scenario, tmp_path, kw, me
 # -- agreement with theory -------------------------------------------------------------------
 
 
-def test_paper_sweep_summary_agrees_with_theory(tmp_path):
+@pytest.mark.parametrize(
+    ("engine", "reps"),
+    [("fast", 4000), pytest.param("des", 3000, marks=pytest.mark.slow)],
+)
+def test_paper_sweep_summary_agrees_with_theory(tmp_path, engine, reps):
     """p_m, q_m and ((1-p_m)(1-q_m))^k within 4 standard errors, m in {1, 3, 5}.
 
     Binary alternatives, per-MAV advice, ideal radio, optimistic ties and abort: the
-    conditions under which the closed forms are exact (DESIGN.md 3.3).
+    conditions under which the closed forms are exact (DESIGN.md 3.3). Fixed seeds; four
+    standard errors of the exact value make a false alarm a 6e-5 event per check.
     """
     p, q, k = 0.25, 0.15, 4
     scn = make_scenario(
@@ -542,10 +547,10 @@ def test_paper_sweep_summary_agrees_with_theory(tmp_path):
     result = batch.run_sweep(
         scn,
         {"swarm.size": (1, 3, 5)},
-        replications=4000,
+        replications=reps,
         out_dir=tmp_path,
-        workers=1,
-        engine="fast",
+        workers=2 if engine == "des" else 1,
+        engine=engine,
     )
     rows = batch.read_rows(tmp_path)
     for _, row in result.summary.iterrows():
@@ -563,7 +568,8 @@ def test_paper_sweep_summary_agrees_with_theory(tmp_path):
             se = math.sqrt(exact * (1 - exact) / n)
             assert abs(row[metric] - exact) <= 4 * se, (m, metric, row[metric], exact)
             assert row[f"{metric}_lo"] <= row[metric] <= row[f"{metric}_hi"]
-        assert row["replications"] == 4000
+        assert row["replications"] == reps
+        assert set(cell_rows["engine"]) == {engine}
 
 
 # -- progress ------------------------------------------------------------------------------
