@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -109,7 +110,14 @@ def test_paper_quick_cli(tmp_path: Path) -> None:
     maps = ["grid10", "unicamp"] if HAVE_SHARED else ["grid10"]
     report = _check_report(out, maps)
     assert "quick run" in report
-    assert "cells the closed-form segment error lies inside" in report
+    # the paper model agrees with its closed form in most cells (95% expected)
+    found = re.search(
+        r"In (\d+) of (\d+) cells .* the closed-form segment error lies inside", report
+    )
+    assert found is not None
+    inside, total = int(found[1]), int(found[2])
+    assert total == len(maps) * len(paper.M_VALUES) * len(paper.P_VALUES)
+    assert inside >= 0.75 * total
 
 
 def test_paper_cli_bad_map(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
