@@ -1,4 +1,4 @@
-"""Replays: one replication of the ``paper`` model, reconstructed and animated.
+"""Replays: one replication of the ``paper`` (or ``mavsim-java``) model, reconstructed and animated.
 
 :func:`reconstruct` runs one replication on the discrete-event engine
 (:class:`mavsim.sim.engine.Replication`) with a thin observer subclass that logs every leg
@@ -230,7 +230,8 @@ def reconstruct(scenario: Scenario, replication: int = 0, *, simulate: bool = Tr
     Parameters
     ----------
     scenario : Scenario
-        A ``paper``-model scenario (for ``mavsim-java`` only ``simulate=False``: the plan).
+        A ``paper`` or ``mavsim-java`` scenario (the latter's tour is rebuilt from its
+        trace: the swarm moves as one, street edge by street edge).
     replication : int
         The replication index (with ``run.seed`` it determines every draw).
     simulate : bool
@@ -251,12 +252,10 @@ def reconstruct(scenario: Scenario, replication: int = 0, *, simulate: bool = Tr
         lgraph = prepared.landmark_graph(streams)
         mission = prepared.mission_for(streams, lgraph)
         return Flight(scenario, replication, prepared.terrain, lgraph, mission)
+    if scenario.model == "mavsim-java":
+        return _reconstruct_java(prepared, scenario, replication)
     if scenario.model != "paper":
-        raise InputError(
-            f"replay: model {scenario.model!r} is not supported; replays follow the "
-            "paper model's MAVs (use --set model=paper, or draw its plan with "
-            "'mavsim plot --kind map --no-routes')"
-        )
+        raise InputError(f"replay: model {scenario.model!r} is not supported")
     rep = _observed_replication(prepared, scenario, replication)
     record = rep.run()
     keys = []
@@ -285,6 +284,77 @@ def reconstruct(scenario: Scenario, replication: int = 0, *, simulate: bool = Tr
         keys=keys,
         ends=dict(rep.obs_ends),
         energy_pieces=energy,
+        simulated=True,
+    )
+
+
+def _reconstruct_java(prepared: Any, scenario: Scenario, replication: int) -> Flight:
+    """The ``mavsim-java`` tour, rebuilt round by round from its trace.
+
+    The swarm moves as one along street edges. A landmark round is traced with the vertex
+    it moved to; any other round takes the designated shortest-path next hop, which the
+    prepared next-hop tables give, exactly as the engine does. The rebuilt walk is checked
+    against the record (rounds, distance); the swarm never splits (one group).
+    """
+    from mavsim.sim.java import JavaReplication
+    from mavsim.sim.streams import Streams
+
+    rep = JavaReplication(prepared, scenario, replication, trace=True)
+    record = rep.run()
+    trace = list(rep.trace or [])
+    st = prepared.streets
+    speed = float(scenario.swarm.speed_mps)
+    e_per_m = float(prepared.power.flight_energy_j(1.0, speed))
+    m = int(scenario.swarm.size)
+    pos = prepared.positions
+    v = st.index[rep.mission.waypoints[0]]
+    t = 0.0
+    rounds = 0
+    path = [(0.0, v)]
+    energy: list[tuple[float, float, float]] = []
+    it = iter(trace)
+    for w in rep.mission.waypoints[1:]:
+        if rounds >= record.rounds:
+            break
+        target = st.index[w]
+        table = prepared.hop_array(target)
+        while v != target and rounds < record.rounds:
+            if rep.is_landmark[v]:
+                d_rec = next(it)
+                move = st.index[d_rec.chosen]
+            else:
+                move = table[v]
+            d = st.lengths_m[v][st.neighbours[v].index(move)]
+            t0, t = t, t + d / speed
+            energy.append((t0, t, d * e_per_m * m))
+            v = move
+            rounds += 1
+            path.append((t, v))
+    if rounds != record.rounds or next(it, None) is not None:
+        raise InputError(
+            f"replay: rebuilt {rounds} rounds of replication {replication}, the record has "
+            f"{record.rounds}; faults and battery limits are not replayed for mavsim-java"
+        )
+    keys = []
+    for i in range(m):
+        dx = (i - 0.5 * (m - 1)) * float(scenario.swarm.formation_spacing_m)
+        keys.append(
+            np.array([(ti, pos[st.ids[vi]][0] + dx, pos[st.ids[vi]][1], 0.0) for ti, vi in path])
+        )
+    end_t = path[-1][0]
+    kind = "success" if record.success_all else "lost"
+    ends = {i: (end_t, kind, float(keys[i][-1, 1]), float(keys[i][-1, 2])) for i in range(m)}
+    return Flight(
+        scenario=scenario,
+        replication=replication,
+        terrain=prepared.terrain,
+        lgraph=prepared.landmark_graph(Streams(scenario.run.seed, replication)),
+        mission=rep.mission,
+        record=record,
+        decisions=trace,
+        keys=keys,
+        ends=ends,
+        energy_pieces=np.array(energy, dtype=float).reshape(-1, 3),
         simulated=True,
     )
 
@@ -556,6 +626,10 @@ def animate(
         split_times = np.sort([t_s for t_s, c in born.items() for _ in range(c - 1)])
         record = flight.record
         assert record is not None
+        if scn.energy.model == "legacy_quadratic":  # the original's d P(s), without / s
+            energy_label, energy_unit = "swarm d·P(s)", "kW·m"
+        else:
+            energy_label, energy_unit = "energy (swarm)", "kJ"
 
         def update(i: int) -> list[Any]:
             t = float(times[i])
@@ -588,7 +662,7 @@ def animate(
             past = flight.decisions[: int(np.searchsorted(dec_t, t, side="right"))]
             header.set_text(
                 f"t = {t:{tfmt}} s / {total:.0f} s\n"
-                f"energy (swarm) = {energy[i] / 1e3:8.2f} kJ\n"
+                f"{energy_label} = {energy[i] / 1e3:8.2f} {energy_unit}\n"
                 f"MAVs: {counts['active']} flying, {counts['success']} arrived,\n"
                 f"      {counts['lost'] + counts['failed']} lost, "
                 f"{counts['wrong']} at a wrong landmark\n"

@@ -27,7 +27,7 @@ def register(subparsers: Any) -> None:
     parser = subparsers.add_parser(
         "replay",
         help="animate one replication on the map (GIF, HTML or MP4)",
-        description="Simulate one replication of a paper-model scenario and write an "
+        description="Simulate one replication (paper or mavsim-java model) and write an "
         "animation of it: MAVs moving along their legs, votes as they happen, splits, "
         "errors, a clock and an energy counter.",
         epilog=EPILOG,

@@ -105,9 +105,29 @@ def test_html_and_bad_formats(tmp_path: Path) -> None:
         replay.animate(flight, tmp_path / "r.avi")
     with pytest.raises(InputError, match="max-frames"):
         replay.animate(flight, tmp_path / "r.gif", max_frames=1)
-    with pytest.raises(InputError, match="not supported"):
-        replay.reconstruct(load_scenario(SCENARIOS / "java-grid10.yaml"), 0)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["r.html"]  # no temporary left
+
+
+def test_java_tour_is_rebuilt_from_its_trace(tmp_path: Path) -> None:
+    scn = load_scenario(SCENARIOS / "java-grid10.yaml", ["errors.recognition=0.3"])
+    flight = replay.reconstruct(scn, 1)
+    rec = flight.record
+    assert rec is not None
+    assert rec == simulate(scn, [1], engine="des").records[0]
+    # the rebuilt walk has the record's rounds, length, duration and energy
+    walk = flight.keys[0]
+    assert len(walk) == rec.rounds + 1
+    steps = np.hypot(np.diff(walk[:, 1]), np.diff(walk[:, 2]))
+    assert math.isclose(steps.sum(), rec.distance_m, rel_tol=1e-9)
+    assert math.isclose(walk[-1, 0], rec.flight_time_s, rel_tol=1e-9)
+    assert math.isclose(flight.energy_j(rec.flight_time_s), rec.energy_j_swarm, rel_tol=1e-9)
+    # it ends on the tour's last landmark, and the swarm never splits
+    end = flight.terrain.positions()[flight.mission.waypoints[-1]]
+    assert np.allclose(flight.positions(rec.flight_time_s).mean(axis=0), end)
+    assert {int(g) for g in walk[:, 3]} == {0}
+    out = replay.animate(flight, tmp_path / "j.gif", max_frames=12, dpi=50)
+    with Image.open(out) as im:
+        assert im.n_frames == 12
 
 
 def test_mp4_needs_ffmpeg(tmp_path: Path) -> None:
