@@ -1,4 +1,4 @@
-"""Replays: one replication of the ``paper`` (or ``mavsim-java``) model, reconstructed and animated.
+"""Replays: one replication (``paper`` or ``mavsim-java`` model), reconstructed and animated.
 
 :func:`reconstruct` runs one replication on the discrete-event engine
 (:class:`mavsim.sim.engine.Replication`) with a thin observer subclass that logs every leg
