@@ -32,6 +32,7 @@ when ``trace`` is requested, so ``engine: auto`` then runs the DES.
 from __future__ import annotations
 
 import functools
+import hashlib
 import itertools
 import math
 import time
@@ -494,6 +495,7 @@ class _StreetTables:
     degree: IntArray
     keys: IntArray  # row * V + column of every CSR entry, sorted
     _nhl: dict[int, NDArray[np.int16]]
+    _jumps: dict[str, dict[int, tuple[IntArray, IntArray, FloatArray]]]
 
     @classmethod
     def build(cls, terrain: Terrain) -> _StreetTables:
@@ -517,6 +519,7 @@ class _StreetTables:
             degree=np.diff(indptr),
             keys=rows * v + indices,
             _nhl={},
+            _jumps={},
         )
 
     def next_hop_local(self, targets: IntArray, streets: Any = None) -> NDArray[np.int16]:
@@ -547,6 +550,61 @@ class _StreetTables:
                 local[ok] = (pos - self.indptr[cols[ok]]).astype(np.int16)
                 self._nhl[t] = local
         return np.stack([self._nhl[int(t)] for t in targets])
+
+    def jumps(
+        self, targets: IntArray, nhl: NDArray[np.int16], stops: BoolArray
+    ) -> tuple[IntArray, IntArray, FloatArray]:
+        """Where the deterministic next-hop walk from each node toward each target stops.
+
+        From a node that is not a stop (a landmark, or the target itself) the swarm
+        moves along exact next hops without a vote, so those rounds can be taken in one
+        step. Returns ``(node, hops, length_m)`` arrays of shape (T, V): the first stop
+        reached from each node, after how many edges and metres (0 at a stop). Built by
+        pointer jumping (O(log depth) passes) and cached per landmark set and target.
+
+        Parameters
+        ----------
+        targets : ndarray of int, shape (T,)
+            Target nodes; `nhl` holds their rows of :meth:`next_hop_local`.
+        nhl : ndarray of int16, shape (T, V)
+        stops : ndarray of bool, shape (V,)
+            The landmarks.
+        """
+        key = hashlib.sha1(np.packbits(stops).tobytes()).hexdigest()
+        cache = self._jumps.setdefault(key, {})
+        missing = [i for i, t in enumerate(targets.tolist()) if t not in cache]
+        if missing:
+            v = len(self.nodes)
+            rows = np.asarray(missing)
+            tg = targets[rows]
+            local = nhl[rows].astype(np.int64)
+            nodes = np.arange(v, dtype=np.int64)
+            at_stop = stops[None, :] | (nodes[None, :] == tg[:, None])
+            edge = self.indptr[None, :-1] + np.maximum(local, 0)
+            base = (np.arange(rows.size, dtype=np.int64) * v)[:, None]
+            jump = np.where(at_stop, nodes[None, :], self.indices[edge]) + base
+            hops = np.where(at_stop, 0, 1).astype(np.int64)
+            length = np.where(at_stop, 0.0, self.length_m[edge])
+            jump, hops, length = jump.ravel(), hops.ravel(), length.ravel()
+            stop_flat = at_stop.ravel()
+            while True:
+                going = ~stop_flat[jump]
+                if not going.any():
+                    break
+                hops = np.where(going, hops + hops[jump], hops)
+                length = np.where(going, length + length[jump], length)
+                jump = np.where(going, jump[jump], jump)
+            jump = jump.reshape(rows.size, v) - base
+            hops = hops.reshape(rows.size, v)
+            length = length.reshape(rows.size, v)
+            for j, t in enumerate(tg.tolist()):
+                cache[t] = (jump[j], hops[j], length[j])
+        got = [cache[t] for t in targets.tolist()]
+        return (
+            np.stack([g[0] for g in got]),
+            np.stack([g[1] for g in got]),
+            np.stack([g[2] for g in got]),
+        )
 
 
 _STREET_CACHE: weakref.WeakKeyDictionary[Any, _StreetTables] = weakref.WeakKeyDictionary()
@@ -621,6 +679,7 @@ def _java_walk(
     streets: Any = None,
     energy_per_m: float = 1.0,
     battery_j: float | None = None,
+    fixed_landmarks: bool = False,
 ) -> _JavaOutcome:
     """Lockstep walks of ``R`` swarms along their tours (DESIGN.md 3.4).
 
@@ -639,6 +698,9 @@ def _java_walk(
         The Prepared's street index, whose cached next-hop tables are reused.
     energy_per_m, battery_j : float
         Flight energy per metre of every MAV, and its battery (None: unlimited).
+    fixed_landmarks : bool
+        Every replication has the same landmarks (``is_landmark`` rows equal): the
+        vote-free stretches are then flown in one step each (:meth:`_StreetTables.jumps`).
     """
     n_rep, n_stop = tours.shape
     targets = np.unique(tours[:, 1:])
@@ -670,8 +732,45 @@ def _java_walk(
     cap = 1000 * len(st.nodes) + 100 * n_stop
     deg_rounds = np.zeros(d_max + 1, dtype=np.int64)
     deg_wrong = np.zeros(d_max + 1, dtype=np.int64)
+    # one landmark set for all: the vote-free stretches between stops are taken at once
+    fixed_marks = fixed_landmarks and n_rep > 0
+    if fixed_marks:
+        j_node, j_hops, j_len = st.jumps(targets, nhl_table, is_landmark[0])
+
+    def arrive(ar: IntArray) -> None:
+        nonlocal active
+        legs_ok[ar] += clean[ar]
+        stop[ar] += 1
+        done = stop[ar] >= n_stop
+        finished[ar[done]] = True
+        going = ar[~done]
+        tgt[going] = tours[going, stop[going]]
+        active = active[~finished[active]]
+
     steps = 0
-    while active.size and steps < cap:
+    while active.size:
+        active = active[rounds[active] < cap]
+        if not active.size:
+            break
+        if fixed_marks:
+            # off a landmark (after a vote): fly the exact next hops to the next stop,
+            # unless the round cap or the battery would end the flight on the way
+            off = active[~is_landmark[active, cur[active]]]
+            if off.size:
+                tr = row_of[tgt[off]]
+                h = j_hops[tr, cur[off]]
+                ln = j_len[tr, cur[off]]
+                ok_j = (rounds[off] + h <= cap) & (dist[off] + ln <= range_m)
+                off, tr, h, ln = off[ok_j], tr[ok_j], h[ok_j], ln[ok_j]
+                rounds[off] += h
+                rounds_ok[off] += h
+                dist[off] += ln
+                cur[off] = j_node[tr, cur[off]]
+                reached = off[cur[off] == tgt[off]]
+                if reached.size:
+                    arrive(reached)
+                if not active.size:
+                    break
         steps += 1
         c = cur[active]
         t = tgt[active]
@@ -727,14 +826,7 @@ def _java_walk(
         cur[active] = nxt
         arrived = nxt == t
         if arrived.any():
-            ar = active[arrived]
-            legs_ok[ar] += clean[ar]
-            stop[ar] += 1
-            done = stop[ar] >= n_stop
-            finished[ar[done]] = True
-            going = ar[~done]
-            tgt[going] = tours[going, stop[going]]
-            active = active[~finished[active]]
+            arrive(active[arrived])
     return _JavaOutcome(
         rounds=rounds,
         rounds_correct=rounds_ok,
@@ -825,6 +917,7 @@ def _java_outcome(
         ctx.streets,
         float(ctx.power.flight_energy_j(1.0, float(scenario.swarm.speed_mps))),
         scenario.swarm.battery_j,
+        not _landmarks_per_replication(scenario),
     )
     return out, tours
 

@@ -314,3 +314,39 @@ def test_path_sampler_plans_equal_make_mission(select: str, k: int) -> None:
         plan = sampler.draw(rng)
         assert len(plan.waypoints) == k + 1
         assert sampler.hops[index[plan.waypoints[0]], index[plan.waypoints[-1]]] == k
+
+
+def test_java_jumps_between_stops_change_nothing() -> None:
+    """Flying the vote-free stretches in one step gives the round-by-round outcome."""
+    from mavsim.sim.streams import Streams
+
+    sc = dataclasses.replace(
+        java(4, p=0.3, q=0.3, rows=12),
+        landmarks=LandmarkSpec(select="random", fraction=0.2, per_replication=False),
+    )
+    pr = prepare(sc)
+    ctx = fast._context(pr, sc)
+    st = fast._street_tables(ctx.terrain)
+    reps = range(30)
+    outs = []
+    for jumps in (False, True):
+        streams = [Streams(sc.run.seed, r) for r in reps]
+        tours, masks = fast._java_tours(ctx, sc, st, streams)
+        outs.append(
+            fast._java_walk(
+                st, tours, masks, 4, 0.3, 0.3, "random", streams, pr.streets, 1.0, None, jumps
+            )
+        )
+    by_round, jumped = outs
+    for name in (
+        "rounds",
+        "rounds_correct",
+        "landmark_rounds",
+        "landmark_wrong",
+        "votes_off_hop",
+        "legs_correct",
+        "finished",
+    ):
+        assert np.array_equal(getattr(by_round, name), getattr(jumped, name)), name
+    assert np.allclose(by_round.distance_m, jumped.distance_m, rtol=1e-12)
+    assert jumped.steps < by_round.steps / 2
