@@ -36,8 +36,10 @@ decision is taken after a whole batch of chunks of that cell is in, so the repli
 cell ends with are themselves reproducible. The sequential stop makes the reported interval
 slightly optimistic, as for any sequential design.
 
-The parent never holds all rows: workers write shards, the parent keeps a few counters per
-chunk, and :func:`summarize_folder` reads the shards one cell at a time.
+The parent never holds all rows: workers write shards (or, for a remote cluster, hand each
+table to the parent, which writes it at once), the parent keeps a few counters per cell
+and a bounded window of tasks in flight, and :func:`summarize_folder` reads the shards one
+cell at a time.
 """
 
 from __future__ import annotations

@@ -42,9 +42,9 @@ def register(subparsers: Any) -> None:
     parser = subparsers.add_parser(
         "report",
         help="print the summary table of a sweep folder",
-        description="Read the shards of a sweep folder written by 'mavsim sweep' and print "
-        "one row per cell with rates, 95%% intervals and the theory beside them. Works on "
-        "a folder that is still being written or was interrupted (cells not finished are "
+        description="Read the shards of a sweep folder written by 'mavsim sweep' and print\n"
+        "one row per cell with rates, 95% intervals and the theory beside them. Works on\n"
+        "a folder that is still being written or was interrupted (cells not finished are\n"
         "marked incomplete).",
         epilog=EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter,

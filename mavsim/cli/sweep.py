@@ -46,9 +46,9 @@ def register(subparsers: Any) -> None:
     parser = subparsers.add_parser(
         "sweep",
         help="sweep a scenario over a grid of keys x replications, on all cores or Dask",
-        description="Run a scenario for every combination of the grid values, many "
-        "replications each, on a local process pool or a Dask cluster. Writes one Parquet "
-        "shard per chunk and a summary with 95%% intervals and the theory per cell, and "
+        description="Run a scenario for every combination of the grid values, many\n"
+        "replications each, on a local process pool or a Dask cluster. Writes one Parquet\n"
+        "shard per chunk and a summary with 95% intervals and the theory per cell, and\n"
         "prints the summary. Resumable.",
         epilog=EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter,
