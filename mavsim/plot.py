@@ -663,9 +663,10 @@ def radio_figure(
     x_key: str | None = None,
     *,
     tie: str = "optimistic",
+    segments: int | None = None,
     title: str | None = None,
 ) -> Figure:
-    """A decision error against radio range or loss, one curve per other grid cell.
+    """A decision error (or mission success) against radio range or loss, per grid cell.
 
     The closed form of an ideal radio (majority of all m MAVs) is drawn dashed as the
     reference that a lossy or short-range radio loses amplification against, and a single
@@ -681,6 +682,9 @@ def radio_figure(
         The radio key for the x axis; default the first of range, loss that varies.
     tie : str
         Tie policy of the ideal-radio reference (from the sweep's manifest if known).
+    segments : int, optional
+        Plan length k; with it the ``success`` metric gets its references too
+        (``((1-p_m)(1-q_m))^k`` and one MAV's ``((1-p)(1-q))^k``).
     title : str, optional
         Axes title.
 
@@ -701,7 +705,8 @@ def radio_figure(
         _draw_metric(ax, curves, x, column, flip, theory=False)
         reference = False
         singles: set[float] = set()
-        if metric in ("recognition", "advice", "segment") and tie in theory.TIE_POLICIES:
+        wanted = ("recognition", "advice", "segment") + (("success",) if segments else ())
+        if metric in wanted and tie in theory.TIE_POLICIES:
             for i, curve in enumerate(curves):
                 r = curve.rows.iloc[0]
                 m = int(r["swarm_size"])
@@ -710,6 +715,9 @@ def radio_figure(
                     ideal, single = theory.majority_error(m, p, tie=tie), p
                 elif metric == "advice":
                     ideal, single = theory.majority_error(m, q, tie=tie), q
+                elif metric == "success":
+                    ideal = theory.plan_success(int(segments or 0), m, p, q, tie=tie)
+                    single = float(theory.plan_success(int(segments or 0), 1, p, q))
                 else:
                     ideal = 1.0 - theory.majority_success(m, p, tie) * theory.majority_success(
                         m, q, tie
@@ -721,7 +729,9 @@ def radio_figure(
                 reference = True
         for single in sorted(singles):  # the same for every m: one grey line per (p, q)
             ax.axhline(single, color="0.35", ls=":", lw=1.0)
-        if singles:  # room above the single-MAV line for the legend
+        if metric == "success":
+            ax.set_ylim(0.0, 1.02)
+        elif singles:  # room above the single-MAV line for the legend
             ax.set_ylim(top=1.45 * max(max(singles), ax.get_ylim()[1] / 1.45))
         xs_all = df[x].to_numpy(dtype=float)
         if x == "radio.range_m" and xs_all.min() > 0 and xs_all.max() / xs_all.min() >= 20:
@@ -874,5 +884,13 @@ def plot_results(
             folder = Path(results) if Path(results).is_dir() else None
             resolved = _manifest_scenario(folder) or {}
             tie_used = tie or resolved.get("decision", {}).get("tie_break", "optimistic")
-            fig = radio_figure(df, metric or "segment", x_key, tie=tie_used, title=title)
+            k = resolved.get("mission", {}).get("segments")
+            fig = radio_figure(
+                df,
+                metric or "segment",
+                x_key,
+                tie=tie_used,
+                segments=int(k) if isinstance(k, int) else None,
+                title=title,
+            )
     return save_figure(fig, out)

@@ -223,3 +223,15 @@ def test_cli_plot(tmp_path: Path, m_sweep: Path, capsys: pytest.CaptureFixture[s
         == 2
     )
     assert "no such results" in capsys.readouterr().err
+
+
+def test_radio_references_are_the_ideal_closed_form(radio_sweep: Path, tmp_path: Path) -> None:
+    df = plot.load_summary(radio_sweep)
+    ax = plot.radio_figure(df, "success", segments=5).axes[0]
+    dashed = {round(float(ln.get_ydata()[0]), 12) for ln in ax.lines if ln.get_linestyle() == "--"}
+    dotted = {round(float(ln.get_ydata()[0]), 12) for ln in ax.lines if ln.get_linestyle() == ":"}
+    # grid10: m = 5, p = q = 0.1, optimistic ties; one MAV: ((1-p)(1-q))^k
+    assert dashed == {round(float(theory.plan_success(5, 5, 0.1, 0.1)), 12)}
+    assert dotted == {round(0.81**5, 12)}
+    # the CLI path reads k and the tie policy from the sweep's manifest
+    _check_png(plot.plot_results(radio_sweep, "radio", tmp_path / "s.png", metric="success"))
