@@ -395,6 +395,7 @@ class _RunContext:
     lgraph: LandmarkGraph | None
     power: PowerModel
     streets: Any = None  # mavsim.sim.prepare.StreetIndex, for its cached next hops
+    terrain_hash: str | None = None
 
 
 def _context(prepared: Any, scenario: Scenario) -> _RunContext:
@@ -415,7 +416,13 @@ def _context(prepared: Any, scenario: Scenario) -> _RunContext:
     if power is None:
         power = get_power_model(scenario.energy.model)
     return _RunContext(
-        terrain=terrain, lgraph=lgraph, power=power, streets=getattr(prepared, "streets", None)
+        terrain=terrain,
+        lgraph=lgraph,
+        power=power,
+        streets=getattr(prepared, "streets", None),
+        terrain_hash=getattr(prepared, "terrain_hash", None)
+        if scenario.model != "paper"
+        else None,
     )
 
 
@@ -608,15 +615,25 @@ class _StreetTables:
 
 
 _STREET_CACHE: weakref.WeakKeyDictionary[Any, _StreetTables] = weakref.WeakKeyDictionary()
+#: Tables by terrain content hash: a sweep prepares each cell anew (a new terrain object
+#: with the same streets), and the next-hop and jump tables take about a second to build
+#: on a map like carleton, so a worker keeps the tables of its last few terrains.
+_STREET_BY_HASH: dict[str, _StreetTables] = {}
+_STREET_BY_HASH_MAX = 4
 
 
-def _street_tables(terrain: Terrain) -> _StreetTables:
-    """CSR tables of the terrain's street graph, cached per graph object."""
-    key = terrain.graph
-    tables = _STREET_CACHE.get(key)
+def _street_tables(terrain: Terrain, terrain_hash: str | None = None) -> _StreetTables:
+    """CSR tables of the terrain's street graph, cached per graph object and content."""
+    tables = _STREET_CACHE.get(terrain.graph)
+    if tables is None and terrain_hash is not None:
+        tables = _STREET_BY_HASH.get(terrain_hash)
     if tables is None:
         tables = _StreetTables.build(terrain)
-        _STREET_CACHE[key] = tables
+    _STREET_CACHE[terrain.graph] = tables
+    if terrain_hash is not None and terrain_hash not in _STREET_BY_HASH:
+        while len(_STREET_BY_HASH) >= _STREET_BY_HASH_MAX:
+            _STREET_BY_HASH.pop(next(iter(_STREET_BY_HASH)))
+        _STREET_BY_HASH[terrain_hash] = tables
     return tables
 
 
@@ -900,7 +917,7 @@ def _java_outcome(
     ctx: _RunContext, scenario: Scenario, reps: Sequence[int]
 ) -> tuple[_JavaOutcome, IntArray]:
     """Walk the replications `reps`; return the outcome and the tours."""
-    st = _street_tables(ctx.terrain)
+    st = _street_tables(ctx.terrain, ctx.terrain_hash)
     streams = [Streams(scenario.run.seed, int(r)) for r in reps]
     tours, masks = _java_tours(ctx, scenario, st, streams)
     m = int(scenario.swarm.size)
