@@ -644,8 +644,6 @@ class _JavaOutcome:
     rounds_correct: IntArray
     landmark_rounds: IntArray
     landmark_wrong: IntArray
-    advice_wrong: IntArray
-    recognition_wrong: IntArray
     readings: IntArray
     votes_off_hop: IntArray
     battery_out: BoolArray
@@ -726,8 +724,10 @@ def _java_walk(
     nhl_table = st.next_hop_local(targets, streets)  # (T, V) int16
     d_max = int(st.degree.max())
     adv = _BlockDraws([s.get("advice") for s in streams], (m,), _JAVA_BLOCK)
-    rec = _BlockDraws([s.get("recognition") for s in streams], (m,), _JAVA_BLOCK)
     ties = _BlockDraws([s.get("ties") for s in streams], (), _JAVA_BLOCK)
+    # single-vote accuracy by degree - 1 (mavsim.theory.single_vote_accuracy); 1 at d = 1
+    dm1_all = np.arange(d_max, dtype=np.float64)
+    acc_by_dm1 = np.where(dm1_all > 0, (1 - p) * (1 - q) + p * q / np.maximum(dm1_all, 1), 1.0)
 
     cur = tours[:, 0].copy()
     stop = np.ones(n_rep, dtype=np.int64)
@@ -735,7 +735,7 @@ def _java_walk(
     zeros_i = np.zeros(n_rep, dtype=np.int64)
     rounds, rounds_ok = zeros_i.copy(), zeros_i.copy()
     lm_rounds, lm_wrong = zeros_i.copy(), zeros_i.copy()
-    adv_wrong, rec_wrong, readings = zeros_i.copy(), zeros_i.copy(), zeros_i.copy()
+    readings = zeros_i.copy()
     off_hop = zeros_i.copy()
     legs_ok = zeros_i.copy()
     clean = np.ones(n_rep, dtype=bool)  # no wrong move since the start of the tour
@@ -800,16 +800,16 @@ def _java_walk(
             cv = c[li]
             nhl = nh[li]
             dm1 = (st.degree[cv] - 1)[:, None]
-            u_adv = adv.take(reps)
-            u_rec = rec.take(reps)
-            # advice: wrong w.p. q (if there is another neighbour), then uniform other
-            a_wrong = (u_adv < q) & (dm1 > 0)
-            j = _wrong_value(u_adv, q, np.broadcast_to(dm1, u_adv.shape)) - 1
-            advised = np.where(a_wrong, j + (j >= nhl[:, None]), nhl[:, None])
-            # recognition: deviates w.p. p to a uniform neighbour other than the advised
-            r_wrong = (u_rec < p) & (dm1 > 0)
-            j2 = _wrong_value(u_rec, p, np.broadcast_to(dm1, u_rec.shape)) - 1
-            vote = np.where(r_wrong, j2 + (j2 >= advised), advised)
+            # A vote is the designated hop with probability a = (1-p)(1-q) + pq/(d-1)
+            # and each other neighbour with (1-a)/(d-1) (DES: advice read with error q,
+            # then followed or not with error p); the DES records only the votes, so
+            # one uniform per MAV draws the vote itself from that distribution.
+            u = adv.take(reps)
+            acc = acc_by_dm1[dm1]  # (n, 1)
+            right = u < acc
+            frac = (u - acc) / np.maximum(1.0 - acc, 1e-300)  # uniform on [0, 1) if wrong
+            j = np.minimum((frac * dm1).astype(np.int64), dm1 - 1)
+            vote = np.where(right, nhl[:, None], j + (j >= nhl[:, None]))
             counts = vote_counts(vote, d_max)
             chosen, _ = choose_values(
                 counts, None, tie, functools.partial(_take_rows, ties, reps), nhl
@@ -818,8 +818,6 @@ def _java_walk(
             ok = chosen == nhl
             lm_rounds[reps] += 1  # reps are distinct
             lm_wrong[reps] += ~ok
-            adv_wrong[reps] += a_wrong.sum(axis=1)
-            rec_wrong[reps] += r_wrong.sum(axis=1)
             off_hop[reps] += m - counts[np.arange(reps.size), nhl]
             readings[reps] += m
             clean[reps] &= ok
@@ -849,8 +847,6 @@ def _java_walk(
         rounds_correct=rounds_ok,
         landmark_rounds=lm_rounds,
         landmark_wrong=lm_wrong,
-        advice_wrong=adv_wrong,
-        recognition_wrong=rec_wrong,
         readings=readings,
         votes_off_hop=off_hop,
         battery_out=battery_out,
