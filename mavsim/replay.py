@@ -683,13 +683,10 @@ def animate(
         tmp = Path(tmp_name)
         try:
             if ext == ".gif":
-                _write_gif(fig, update, n, fps, dpi, tmp)
+                _write_gif(_render_frames(fig, update, n, dpi), fps, tmp)
             elif ext == ".html":
-                fig.set_dpi(dpi)
-                anim = animation.FuncAnimation(fig, update, frames=n, blit=False)
-                tmp.write_text(
-                    anim.to_jshtml(fps=max(1, round(fps)), default_mode="once"), encoding="utf-8"
-                )
+                title = f"mavsim replay: {scn.name}, replication {flight.replication}"
+                _write_html(_render_frames(fig, update, n, dpi), fps, tmp, title)
             else:
                 writer = animation.FFMpegWriter(fps=max(1, round(fps)))
                 with writer.saving(fig, str(tmp), dpi):
@@ -703,8 +700,8 @@ def animate(
     return path
 
 
-def _write_gif(fig: Any, update: Any, n: int, fps: float, dpi: int, path: Path) -> None:
-    """Render `n` frames with blitting and write them as one palette GIF through Pillow.
+def _render_frames(fig: Any, update: Any, n: int, dpi: int) -> list[Any]:
+    """Render `n` frames with blitting, as palette images sharing one palette.
 
     The static map is rasterised once; each frame restores it and redraws only the
     artists that `update` returns.
@@ -732,19 +729,80 @@ def _write_gif(fig: Any, update: Any, n: int, fps: float, dpi: int, path: Path) 
             # from the first frame plus swatches of every colour a later frame may use.
             palette = _palette(img, Image)
         frames.append(img.quantize(palette=palette, dither=Image.Dither.NONE))
+    return frames
+
+
+def _durations_ms(n: int, fps: float) -> list[int]:
+    """Frame durations: 1/fps each, the last frame held for at least a second."""
     frame_ms = max(20, round(1000.0 / fps))
     durations = [frame_ms] * n
     durations[-1] = max(frame_ms, 1000)
+    return durations
+
+
+def _write_gif(frames: list[Any], fps: float, path: Path) -> None:
+    """Write palette frames as one looping GIF through Pillow."""
     frames[0].save(
         path,
         format="GIF",
         save_all=True,
         append_images=frames[1:],
-        duration=durations,
+        duration=_durations_ms(len(frames), fps),
         loop=0,
         disposal=1,
         optimize=False,
     )
+
+
+_PLAYER = """<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8"><title>{title}</title>
+<style>body{{font-family:sans-serif;margin:1em}} #c{{margin-top:.4em}}
+button{{min-width:4.5em}} input{{width:{width}px}}</style></head>
+<body><h3>{title}</h3><img id="f" width="{width}" height="{height}" alt="replay frame">
+<div id="c"><button id="p">pause</button> <button id="b">&#9664;</button>
+<button id="n">&#9654;</button> <span id="i"></span><br>
+<input id="s" type="range" min="0" max="{last}" value="0"></div>
+<script>
+const F = {frames};
+const D = {durations};
+let k = 0, playing = true, timer = null;
+const img = document.getElementById("f"), s = document.getElementById("s");
+const info = document.getElementById("i"), p = document.getElementById("p");
+function show(j) {{ k = (j + F.length) % F.length; img.src = "data:image/png;base64," + F[k];
+  s.value = k; info.textContent = "frame " + (k + 1) + " / " + F.length; }}
+function tick() {{ show(k + 1); timer = setTimeout(tick, D[k]); }}
+function play(on) {{ playing = on; p.textContent = on ? "pause" : "play";
+  clearTimeout(timer); if (on) timer = setTimeout(tick, D[k]); }}
+p.onclick = () => play(!playing);
+document.getElementById("b").onclick = () => {{ play(false); show(k - 1); }};
+document.getElementById("n").onclick = () => {{ play(false); show(k + 1); }};
+s.oninput = () => {{ play(false); show(parseInt(s.value)); }};
+show(0); play(true);
+</script></body></html>
+"""
+
+
+def _write_html(frames: list[Any], fps: float, path: Path, title: str) -> None:
+    """A self-contained page: the frames as palette PNGs and a small player."""
+    import base64
+    import html as html_mod
+    import io
+
+    encoded = []
+    for frame in frames:
+        buf = io.BytesIO()
+        frame.save(buf, format="PNG", optimize=True)
+        encoded.append(base64.b64encode(buf.getvalue()).decode("ascii"))
+    w, h = frames[0].size
+    page = _PLAYER.format(
+        title=html_mod.escape(title),
+        width=w,
+        height=h,
+        last=len(frames) - 1,
+        frames=json.dumps(encoded),
+        durations=json.dumps(_durations_ms(len(frames), fps)),
+    )
+    path.write_text(page, encoding="utf-8")
 
 
 def _palette(first: Any, image_mod: Any) -> Any:

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import base64
+import io
+import json
 import math
 import time
 from dataclasses import asdict
@@ -100,7 +103,12 @@ def test_html_and_bad_formats(tmp_path: Path) -> None:
     html = replay.animate(flight, tmp_path / "r.html", max_frames=4, dpi=40)
     text = html.read_text()
     assert "<img" in text
-    assert text.count("data:image/png;base64") + text.count("frames[") >= 4
+    assert "<script>" in text
+    frames = json.loads(text.split("const F = ", 1)[1].split(";\n", 1)[0])
+    assert len(frames) == 4
+    for b64 in frames:
+        with Image.open(io.BytesIO(base64.b64decode(b64))) as im:
+            assert im.format == "PNG"
     with pytest.raises(InputError, match="format"):
         replay.animate(flight, tmp_path / "r.avi")
     with pytest.raises(InputError, match="max-frames"):
