@@ -1,8 +1,9 @@
 """Profile of the DES: where its time goes (cProfile, own time per function).
 
-Two workloads: the paper validation configuration (m = 11, k = 10, 200 replications) and
-the mavsim-java model on the 10 x 10 grid (m = 10, 50 replications), both on prepared
-scenarios. The table lists the functions with the largest own (``tottime``) share.
+Three workloads: the paper validation configuration (m = 11, k = 10), the mavsim-java
+model on the 10 x 10 grid (m = 10) and on the legacy carleton map (m = 30, when the shared
+data is present), all on prepared scenarios. The table lists the functions with the
+largest own (``tottime``) share.
 """
 
 from __future__ import annotations
@@ -10,7 +11,7 @@ from __future__ import annotations
 import cProfile
 import pstats
 
-from bench_util import Section, java_scenario, paper_scenario
+from bench_util import Section, have_legacy, java_scenario, legacy_terrain, paper_scenario
 
 
 def _profile(label: str, sc, reps: int, top: int) -> list[dict]:
@@ -52,6 +53,9 @@ def run(quick: bool) -> list[Section]:
     sec.rows += _profile(
         "java grid10 m=10", java_scenario(grid, lm, m=10, p=0.1), 20 if quick else 60, top
     )
+    if have_legacy("carleton"):
+        carleton = java_scenario(legacy_terrain("carleton"), {"select": "file"}, m=30, p=0.1)
+        sec.rows += _profile("java carleton m=30", carleton, 1 if quick else 2, top)
     sec.notes.append(
         "cProfile inflates the cost of small Python functions; read shares, not absolute times."
     )
