@@ -1,29 +1,36 @@
 """The vectorised ``fast`` engine (DESIGN.md 3.3, 3.4, 6).
 
 Many replications advance at once as numpy arrays, for the configurations that need no
-geometry:
+geometry (:func:`fast_applicable` says which, and why not):
 
 ``paper`` model
-    ideal radio (no loss, no blackouts, no failures), ``on_error: abort``, majority or
-    plurality rule, binary or neighbour alternatives, every tie policy but
-    ``legacy_hash``, per-MAV or shared advice, no battery limit. Under ``abort`` only the
-    MAVs that keep to the plan matter: one group, whose size shrinks as MAVs decide
-    wrongly, so a replication's state is which of its MAVs are still on the plan. Each
-    of the ``2 k`` decisions is one vectorised step over all replications.
+    ideal radio (no loss, no blackouts, no failures, latency within the vote window),
+    ``on_error: abort``, majority or plurality rule, binary or neighbour alternatives,
+    every tie policy but ``legacy_hash``, per-MAV or shared advice, path or explicit
+    plans, no battery limit. Under ``abort`` only the MAVs that keep to the plan matter:
+    one group, whose size shrinks as MAVs decide wrongly, so a replication's state is
+    which of its MAVs are still on the plan. Each of the ``2 k`` decisions is one
+    vectorised step over all replications. k-hop plans are drawn with the distribution
+    of :func:`mavsim.mission.make_mission` (:class:`_PathSampler`), the same plan for the
+    same endpoints.
 ``mavsim-java`` model
-    lockstep walks on the street graph: every round moves every unfinished replication
-    one edge; at landmarks the ``m`` votes of each replication are drawn and counted
-    with one ``bincount``. Next hops toward each target come from one Dijkstra tree per
-    target (never a V x V matrix) and are reused across replications.
+    lockstep walks on the street graph. At a landmark the ``m`` votes of every
+    replication there are drawn and counted with one ``bincount``; the vote-free
+    stretches between landmarks are flown in one step each (pointer-jumping tables per
+    target), exactly as round by round. Next hops toward each target are the Prepared's
+    (one Dijkstra tree per target, never a V x V matrix), reused across replications.
 
 Randomness
 ----------
 Every draw of replication ``r`` comes from ``Streams(seed, r)``: ``advice`` and
-``recognition`` blocks of uniforms (advice misreads and recognition slips), ``ties``
-for tie breaks and ``mission``/``landmarks`` for the plan, each drawn per replication
-in fixed-size blocks, so a replication's record never depends on which other
-replications share its batch. The engine reproduces the DES's distributions, not its
-draw-by-draw numbers (tested statistically in tests/validation/test_validation_fast.py).
+``recognition`` for readings (``advice`` alone for the mavsim-java votes, each drawn
+from its exact distribution with one uniform), ``ties`` for tie breaks, ``mission`` and
+``landmarks`` for the plan. Each stream is drawn per replication, in blocks, so a record
+never depends on which other replications share its batch; :class:`_BulkStreams` seeds
+them in bulk, bit-identical to :class:`~mavsim.sim.streams.Streams`. The engine
+reproduces the DES's distributions, not its draw-by-draw numbers (tested statistically
+in tests/validation/test_validation_fast.py); the mavsim-java tours and landmark sets
+are the DES's own.
 
 The fast engine does not record per-decision traces; :func:`fast_applicable` says so
 when ``trace`` is requested, so ``engine: auto`` then runs the DES.
