@@ -46,6 +46,7 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import contextlib
+import gc
 import itertools
 import json
 import logging
@@ -538,9 +539,13 @@ def _prepared_for(scenario: Scenario) -> Any:
     key = scenario_hash(scenario)
     prepared = _PREPARED.get(key)
     if prepared is None:
+        if len(_PREPARED) >= _PREPARED_MAX:
+            while len(_PREPARED) >= _PREPARED_MAX:
+                _PREPARED.pop(next(iter(_PREPARED)))
+            # Terrain graphs are full of reference cycles: free the evicted one now, not
+            # whenever the cyclic collector gets to it, so memory stays flat over cells.
+            gc.collect()
         prepared = prepare(scenario)
-        while len(_PREPARED) >= _PREPARED_MAX:
-            _PREPARED.pop(next(iter(_PREPARED)))
         _PREPARED[key] = prepared
     return prepared
 

@@ -10,6 +10,7 @@ import io
 import json
 import math
 import os
+import tracemalloc
 from pathlib import Path
 
 import pandas as pd
@@ -524,6 +525,34 @@ def test_bad_options_raise_input_error_before_writing(scenario, tmp_path, kw, me
     with pytest.raises(InputError, match=message):
         batch.run_sweep(scenario, GRID, out_dir=tmp_path / "out", **args)
     assert not (tmp_path / "out" / "manifest.json").exists()
+
+
+def _peak_bytes(run) -> int:
+    tracemalloc.start()
+    try:
+        run()
+        return tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+
+
+def test_parent_memory_does_not_grow_with_the_number_of_cells(tmp_path):
+    """Workers write the rows; the parent keeps counters and reads one cell at a time.
+
+    The parent's Python allocations (tracemalloc; the workers are other processes) are
+    measured for a sweep of 6 cells and one of 24 cells with the same chunks.
+    """
+    scn = make_scenario()
+    kw = {"replications": 300, "chunk_size": 100, "workers": 2, "engine": "fast"}
+    # Both grids have more cells than the worker's cache of prepared terrains holds.
+    few = {"errors.advice": (0.1, 0.2, 0.3), "swarm.size": (1, 3)}
+    many = {"errors.advice": (0.1, 0.2, 0.3, 0.4, 0.5, 0.6), "swarm.size": (1, 3, 5, 7)}
+    batch.run_sweep(scn, few, out_dir=tmp_path / "warm", **kw)  # warm imports
+    peak_few = _peak_bytes(lambda: batch.run_sweep(scn, few, out_dir=tmp_path / "a", **kw))
+    peak_many = _peak_bytes(lambda: batch.run_sweep(scn, many, out_dir=tmp_path / "b", **kw))
+    assert len(batch.read_rows(tmp_path / "b", columns=["cell"])) == 24 * 300
+    # 4 times the cells and rows; the peak may grow by the per-cell bookkeeping only.
+    assert peak_many < 1.5 * peak_few, (peak_few, peak_many)
 
 
 # -- agreement with theory -------------------------------------------------------------------
