@@ -46,7 +46,6 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import contextlib
-import gc
 import itertools
 import json
 import logging
@@ -539,12 +538,8 @@ def _prepared_for(scenario: Scenario) -> Any:
     key = scenario_hash(scenario)
     prepared = _PREPARED.get(key)
     if prepared is None:
-        if len(_PREPARED) >= _PREPARED_MAX:
-            while len(_PREPARED) >= _PREPARED_MAX:
-                _PREPARED.pop(next(iter(_PREPARED)))
-            # Terrain graphs are full of reference cycles: free the evicted one now, not
-            # whenever the cyclic collector gets to it, so memory stays flat over cells.
-            gc.collect()
+        while len(_PREPARED) >= _PREPARED_MAX:
+            _PREPARED.pop(next(iter(_PREPARED)))  # oldest first
         prepared = prepare(scenario)
         _PREPARED[key] = prepared
     return prepared
