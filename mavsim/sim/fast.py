@@ -1005,6 +1005,8 @@ class _Plan:
     leg_m: FloatArray
     adv_values: tuple[tuple[str, ...], ...]
     rec_values: tuple[tuple[str, ...], ...]
+    n_adv: IntArray  # number of other candidates at each decision point
+    n_rec: IntArray
 
 
 def _make_plan(lgraph: LandmarkGraph, waypoints: Sequence[str]) -> _Plan:
@@ -1018,7 +1020,9 @@ def _make_plan(lgraph: LandmarkGraph, waypoints: Sequence[str]) -> _Plan:
         wrong_b = [c for c in lgraph.candidates(b) if c != b]
         adv.append((b, *wrong_a))
         rec.append((b, *wrong_b))
-    return _Plan(tuple(waypoints), legs, tuple(adv), tuple(rec))
+    n_adv = np.array([len(v) - 1 for v in adv], dtype=np.int64)
+    n_rec = np.array([len(v) - 1 for v in rec], dtype=np.int64)
+    return _Plan(tuple(waypoints), legs, tuple(adv), tuple(rec), n_adv, n_rec)
 
 
 @dataclass(eq=False)
@@ -1082,9 +1086,10 @@ class _PathSampler:
         return best[marks[t]][1]
 
     def draw(self, rng: np.random.Generator) -> _Plan:
-        s = self.sources[int(rng.integers(len(self.sources)))]
+        u_s, u_t = rng.random(2).tolist()  # one call: integers() costs more than it draws
+        s = self.sources[min(int(u_s * len(self.sources)), len(self.sources) - 1)]
         cand = self.targets[s]
-        t = int(cand[int(rng.integers(cand.size))])
+        t = int(cand[min(int(u_t * cand.size), cand.size - 1)])
         plan = self._plans.get((s, t))
         if plan is None:
             plan = self._plans[(s, t)] = _make_plan(self.lgraph, self._path(s, t))
@@ -1193,8 +1198,8 @@ def _paper_kernel(
     hover_j = float(power.hover_power_w) * window
     legs = np.stack([pl.leg_m for pl in plans])  # (R, k)
     leg_j = np.asarray(power.flight_energy_j(legs, speed))
-    n_adv = np.array([[len(v) - 1 for v in pl.adv_values] for pl in plans], dtype=np.int64)
-    n_rec = np.array([[len(v) - 1 for v in pl.rec_values] for pl in plans], dtype=np.int64)
+    n_adv = np.stack([pl.n_adv for pl in plans])
+    n_rec = np.stack([pl.n_rec for pl in plans])
     binary = err.alternatives == "binary"
     if binary:  # one wrong option per decision point; none at a dead end
         n_adv, n_rec = np.minimum(n_adv, 1), np.minimum(n_rec, 1)
