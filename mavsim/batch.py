@@ -536,12 +536,12 @@ def _prepared_for(scenario: Scenario) -> Any:
     from mavsim.sim.prepare import prepare
 
     key = scenario_hash(scenario)
-    prepared = _PREPARED.get(key)
+    prepared = _PREPARED.pop(key, None)
     if prepared is None:
         while len(_PREPARED) >= _PREPARED_MAX:
-            _PREPARED.pop(next(iter(_PREPARED)))  # oldest first
+            _PREPARED.pop(next(iter(_PREPARED)))  # least recently used first
         prepared = prepare(scenario)
-        _PREPARED[key] = prepared
+    _PREPARED[key] = prepared  # (re)inserted last: the most recently used
     return prepared
 
 
