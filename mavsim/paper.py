@@ -417,6 +417,8 @@ def _map_tables(java: pd.DataFrame | None, paper: pd.DataFrame) -> tuple[list[st
                     max(0.0, 1.0 - float(jr["round_accuracy_hi"])),
                     min(1.0, 1.0 - float(jr["round_accuracy_lo"])),
                 )
+                # the java engine counts its landmark votes as advice decisions
+                ej[f"at landmarks, p = {p:g}"] = f"{float(jr['advice_decision_error']):.4f}"
                 en[f"java p={p:g} (MW·m)"] = f"{jr['energy_j_per_mav'] / 1e6:.3f}"
         err_p.append(ep)
         err_j.append(ej)
@@ -429,7 +431,9 @@ def _map_tables(java: pd.DataFrame | None, paper: pd.DataFrame) -> tuple[list[st
     ]
     if java is not None:
         parts += [
-            "Figure 5, mavsim-java model: round error 1 - round accuracy [95% interval]:",
+            "Figure 5, mavsim-java model: round error 1 - round accuracy [95% interval], "
+            "and the error of the landmark rounds alone (the votes; every other round "
+            "follows the shortest path and cannot err, which dilutes the round metric):",
             "",
             _md_table(err_j, list(err_j[0])),
             "",
