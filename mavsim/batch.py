@@ -46,6 +46,7 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import contextlib
+import hashlib
 import itertools
 import json
 import logging
@@ -531,11 +532,28 @@ _PREPARED: dict[str, Any] = {}
 _PREPARED_MAX = 4
 
 
+def _prepare_key(scenario: Scenario) -> str:
+    """What :func:`mavsim.sim.prepare.prepare` depends on, as a hash.
+
+    Terrain, landmarks, mission, energy and model; the root seed only when it draws a
+    landmark set or a plan shared by all replications. Cells that differ elsewhere (e.g.
+    ``swarm.size``, the errors) share one prepared terrain, as ``Prepared`` allows.
+    """
+    from mavsim.scenario import scenario_to_dict
+
+    data = scenario_to_dict(scenario)
+    lm, mission = scenario.landmarks, scenario.mission
+    seeded = (lm.select == "random" and not lm.per_replication) or not mission.per_replication
+    key = {k: data[k] for k in ("model", "terrain", "landmarks", "mission", "energy")}
+    key["seed"] = scenario.run.seed if seeded else None
+    text = json.dumps(key, sort_keys=True, separators=(",", ":"), default=str)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
 def _prepared_for(scenario: Scenario) -> Any:
-    from mavsim.scenario import scenario_hash
     from mavsim.sim.prepare import prepare
 
-    key = scenario_hash(scenario)
+    key = _prepare_key(scenario)
     prepared = _PREPARED.pop(key, None)
     if prepared is None:
         while len(_PREPARED) >= _PREPARED_MAX:

@@ -161,6 +161,17 @@ def test_expand_rejects_bad_keys_and_values(scenario, grid, message):
         batch.expand(scenario, grid)
 
 
+def test_cells_share_a_prepared_terrain_unless_the_seed_draws_it(scenario):
+    by_size = batch.expand(scenario, {"swarm.size": (1, 3), "errors.advice": (0.1, 0.2)})
+    assert len({batch._prepare_key(c.scenario) for c in by_size}) == 1
+    # A landmark set drawn once from the root seed differs between cells (their seeds).
+    drawn = make_scenario(landmarks={"select": "random", "fraction": 0.5})
+    cells = batch.expand(drawn, {"swarm.size": (1, 3)})
+    assert len({batch._prepare_key(c.scenario) for c in cells}) == 2
+    by_terrain = batch.expand(scenario, {"terrain.rows": (5, 6)})
+    assert len({batch._prepare_key(c.scenario) for c in by_terrain}) == 2
+
+
 # -- chunks ------------------------------------------------------------------------------
 
 
