@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import zlib
 
 import numpy as np
 import pytest
@@ -104,7 +105,7 @@ def test_choose_values_agrees_with_voting_decide(rule: str, tie: str) -> None:
     Value ids 'a' < 'b' < ... sort in index order, so the fast engine's uniform pick
     (the k-th tied value in index order) is the DES's (the k-th in id order).
     """
-    rng = np.random.default_rng(hash((rule, tie)) % 2**32)
+    rng = np.random.default_rng(zlib.crc32(f"{rule}/{tie}".encode()))
     ids = "abcde"
     n_groups, m, width = 400, 6, 4
     values = rng.integers(0, width, size=(n_groups, m))
@@ -185,7 +186,9 @@ def test_paper_accounting_of_a_clean_flight() -> None:
     recs = simulate(sc, range(20), engine="fast", prepared=pr).records
     w = sc.radio.vote_window_s
     for r in recs:
-        assert r.success_all and r.segments_correct == 6 and r.mavs_lost == 0
+        assert r.success_all
+        assert r.segments_correct == 6
+        assert r.mavs_lost == 0
         assert r.distance_m == pytest.approx(600.0)  # 6 grid edges of 100 m
         assert r.flight_time_s == pytest.approx(600.0 / 5.0 + 12 * w)
         e = pr.power.flight_energy_j(600.0, 5.0) + pr.power.hover_power_w * 12 * w
@@ -193,7 +196,8 @@ def test_paper_accounting_of_a_clean_flight() -> None:
         assert r.energy_j_swarm == pytest.approx(5 * e)
         assert r.messages_sent == r.messages_delivered == 12 * 5 * 4
         assert r.advice_decisions == r.recognition_decisions == 6
-        assert math.isnan(r.round_accuracy) and r.rounds == 0
+        assert math.isnan(r.round_accuracy)
+        assert r.rounds == 0
 
 
 def test_paper_own_ties_split_the_swarm() -> None:
@@ -244,7 +248,8 @@ def test_records_do_not_depend_on_the_batch(make) -> None:
     pr = prepare(sc)
     whole = simulate(sc, range(12), engine="fast", prepared=pr).records
     part = simulate(sc, [9, 3], engine="fast", prepared=pr).records
-    assert same_record(part[0], whole[9]) and same_record(part[1], whole[3])
+    assert same_record(part[0], whole[9])
+    assert same_record(part[1], whole[3])
     again = simulate(sc, [3], engine="fast", prepared=prepare(sc)).records
     assert same_record(again[0], whole[3])
     assert not same_record(whole[3], whole[4])
@@ -254,15 +259,17 @@ def test_records_do_not_depend_on_the_batch(make) -> None:
 def test_fast_refuses_what_it_cannot_simulate() -> None:
     sc = dataclasses.replace(paper(5), radio=RadioSpec(model="disk", range_m=50.0))
     ok, why = fast.fast_applicable(sc)
-    assert not ok and "radio.model" in why
-    with pytest.raises(EngineError, match="radio.model"):
+    assert not ok
+    assert "radio.model" in why
+    with pytest.raises(EngineError, match=r"radio\.model"):
         simulate(sc, range(2), engine="fast")
-    with pytest.raises(EngineError, match="radio.model"):
+    with pytest.raises(EngineError, match=r"radio\.model"):
         fast.run_fast(None, sc, [0])
     reroute = dataclasses.replace(sc, decision=DecisionSpec(on_error="reroute"))
     assert "on_error" in fast.fast_applicable(reroute)[1]
     ok, why = fast.fast_applicable(paper(5), trace=True)
-    assert not ok and "trace" in why
+    assert not ok
+    assert "trace" in why
     assert fast.fast_applicable(paper(5)) == (True, "")
     assert fast.fast_applicable(java(5)) == (True, "")
 
@@ -307,7 +314,8 @@ def test_path_sampler_plans_equal_make_mission(select: str, k: int) -> None:
     for r in range(60):
         mission = make_mission(pr.terrain, lg, sc.mission, Streams(sc.run.seed, r).get("mission"))
         s, t = index[mission.waypoints[0]], index[mission.waypoints[-1]]
-        assert s in sampler.sources and t in sampler.targets[s].tolist()
+        assert s in sampler.sources
+        assert t in sampler.targets[s].tolist()
         assert sampler._path(s, t) == mission.waypoints
     rng = np.random.default_rng(3)
     for _ in range(200):

@@ -79,7 +79,8 @@ def run_both(sc: Scenario, n_des: int, n_fast: int) -> tuple[list, list]:
     pr = prepare(sc)
     des = simulate(sc, range(n_des), engine="des", prepared=pr)
     fast = simulate(sc, range(FAST_OFFSET, FAST_OFFSET + n_fast), engine="fast", prepared=pr)
-    assert des.engine == "des" and fast.engine == "fast"
+    assert des.engine == "des"
+    assert fast.engine == "fast"
     return des.records, fast.records
 
 
@@ -115,9 +116,9 @@ def same_distribution(a: np.ndarray, b: np.ndarray, what: str) -> None:
         return
     ks = stats.ks_2samp(a, b).pvalue
     mw = stats.mannwhitneyu(a, b).pvalue
-    assert ks > ALPHA and mw > ALPHA, (
-        f"{what}: des mean {a.mean():.6g} vs fast {b.mean():.6g}, KS p={ks:.2g}, MW p={mw:.2g}"
-    )
+    msg = f"{what}: des mean {a.mean():.6g} vs fast {b.mean():.6g}, KS p={ks:.2g}, MW p={mw:.2g}"
+    assert ks > ALPHA, msg
+    assert mw > ALPHA, msg
 
 
 def near_theory(hits: int, n: int, expected: float, what: str) -> None:
@@ -146,7 +147,8 @@ def check_common(des: list, fast: list, metrics: Sequence[str]) -> None:
     for name in metrics:
         same_distribution(col(des, name), col(fast, name), name)
     for r in fast:  # the ideal radio delivers every message
-        assert r.messages_lost == 0 and r.messages_sent == r.messages_delivered
+        assert r.messages_lost == 0
+        assert r.messages_sent == r.messages_delivered
 
 
 PAPER_METRICS = (
@@ -200,7 +202,8 @@ def test_paper_random_ties_even_swarm() -> None:
 def test_paper_own_ties_split_alike() -> None:
     des, fast = run_both(paper(4, 0.3, 0.3, 6, tie="own"), 300, 3000)
     check_common(des, fast, (*PAPER_METRICS, "splits"))
-    assert col(des, "splits").sum() > 0 and col(fast, "splits").sum() > 0
+    assert col(des, "splits").sum() > 0
+    assert col(fast, "splits").sum() > 0
 
 
 def test_paper_neighbour_alternatives_plurality() -> None:
