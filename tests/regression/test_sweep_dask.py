@@ -77,3 +77,33 @@ def test_dask_scheduler_address_gives_identical_rows(reference, tmp_path):
     assert result.chunks_run == 4 * 3
     pd.testing.assert_frame_equal(batch.read_rows(tmp_path), reference)
     pd.testing.assert_frame_equal(result.summary, batch.summarize_folder(tmp_path))
+
+
+def kill_worker_once(task: batch.ChunkTask) -> batch.ChunkOutcome:
+    """Kill the Dask worker process the first time chunk (1, 0..) runs."""
+    import os
+    from pathlib import Path
+
+    assert task.shard_path is not None
+    marker = Path(task.shard_path).with_suffix(".killed")
+    if task.chunk.cell == 1 and task.chunk.first == 0 and not marker.exists():
+        marker.write_text("x")
+        os._exit(13)
+    return batch.run_chunk(task)
+
+
+def test_dask_reschedules_a_chunk_whose_worker_died(reference, tmp_path):
+    scn = scenario_from_dict(SCENARIO)
+    result = batch.run_sweep(
+        scn,
+        GRID,
+        out_dir=tmp_path,
+        dask="local",
+        workers=2,
+        chunk_size=3,
+        _chunk_fn=kill_worker_once,
+        **KW,
+    )
+    assert result.ok, result.failures
+    assert (tmp_path / "shards" / "chunk-1-0-2.killed").exists()
+    pd.testing.assert_frame_equal(batch.read_rows(tmp_path), reference)
