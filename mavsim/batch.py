@@ -1335,6 +1335,7 @@ def run_sweep(
                 "cell's values) (root_seed itself without a grid); replication i of a cell "
                 "uses (cell seed, i)",
                 "terrain_hash": _terrain_hash(cells[0].scenario),
+                "executor": executor.describe(),
                 "created_utc": utc_timestamp(),
                 "versions": package_versions(),
                 "scenario": scenario_to_dict(scenario),
