@@ -96,6 +96,7 @@ __all__ = [
     "SweepResult",
     "choose_chunk_size",
     "expand",
+    "grid_columns",
     "list_shards",
     "merge_grid",
     "parse_grid",
@@ -106,6 +107,7 @@ __all__ = [
     "run_chunk",
     "run_sweep",
     "summarize_folder",
+    "tied_keys",
 ]
 
 MANIFEST_FILE = "manifest.json"
@@ -192,11 +194,13 @@ def parse_grid_item(text: str) -> tuple[str, tuple[Any, ...]]:
         ``"errors.recognition=0.1-0.3:0.1"`` or ``"decision.tie_break=random,own"``.
         Numeric ranges go through :func:`mavsim.cli._common.parse_number_list`; other
         items are read as YAML scalars (``7`` is an int, ``0.1`` a float, ``null`` None).
+        Keys joined by ``+`` are tied: ``"errors.recognition+errors.advice=0.1,0.2"``
+        sweeps p = q (each value goes to every key; one grid dimension).
 
     Returns
     -------
     (str, tuple)
-        The dotted key and its values, in order.
+        The dotted key (tied keys joined by ``+``) and its values, in order.
 
     Raises
     ------
@@ -206,8 +210,8 @@ def parse_grid_item(text: str) -> tuple[str, tuple[Any, ...]]:
     from mavsim.cli._common import parse_number_list
 
     key, sep, rest = text.partition("=")
-    key = key.strip()
-    if not sep or not key or not rest.strip():
+    key = "+".join(k.strip() for k in key.split("+"))
+    if not sep or not key or not rest.strip() or "" in key.split("+"):
         raise InputError(
             f"--grid {text!r}: expected KEY=V1,V2,... (e.g. swarm.size=1,3,5 or swarm.size=1-21:2)"
         )
@@ -247,10 +251,22 @@ def parse_grid(items: Iterable[str]) -> dict[str, tuple[Any, ...]]:
     grid: dict[str, tuple[Any, ...]] = {}
     for item in items:
         key, values = parse_grid_item(item)
-        if key in grid:
-            raise InputError(f"--grid {key} is given twice; list all its values once")
+        taken = {k for g in grid for k in tied_keys(g)}
+        for k in tied_keys(key):
+            if k in taken:
+                raise InputError(f"--grid {k} is given twice; list all its values once")
         grid[key] = values
     return grid
+
+
+def tied_keys(grid_key: str) -> tuple[str, ...]:
+    """The scenario keys of one grid entry: ``"a+b"`` -> ``("a", "b")``."""
+    return tuple(grid_key.split("+"))
+
+
+def grid_columns(grid: Iterable[str]) -> list[str]:
+    """The grid-key columns of shards and summaries: every tied key on its own."""
+    return [k for g in grid for k in tied_keys(g)]
 
 
 def merge_grid(
@@ -259,11 +275,23 @@ def merge_grid(
     """The grid of a sweep: the scenario's ``sweep:`` section, then ``--grid`` (which wins).
 
     A key given on the command line replaces the YAML values of that key and keeps its
-    position; new keys are appended in command-line order.
+    position; new keys are appended in command-line order. A tied entry (``a+b``) replaces
+    every YAML entry that sets one of its keys.
     """
     grid = {k: tuple(v) for k, v in (yaml_grid or {}).items()}
     for k, v in cli_grid.items():
-        grid[k] = tuple(v)
+        mine = set(tied_keys(k))
+        clashing = [g for g in grid if g != k and mine & set(tied_keys(g))]
+        if clashing:
+            # Rebuild so that the new entry takes the place of the first one it replaces.
+            first = clashing[0]
+            grid = {
+                (k if g == first else g): (tuple(v) if g == first else vals)
+                for g, vals in grid.items()
+                if g == first or g not in clashing
+            }
+        else:
+            grid[k] = tuple(v)
     return grid
 
 
@@ -350,29 +378,36 @@ def expand(scenario: Scenario, grid: Mapping[str, Sequence[Any]]) -> list[Cell]:
     from mavsim.sim.streams import cell_seed
 
     grid = {k: tuple(v) for k, v in grid.items()}
+    columns = grid_columns(grid)
+    repeated = sorted({k for k in columns if columns.count(k) > 1})
+    if repeated:
+        raise InputError(f"grid: {', '.join(repeated)} set by two grid entries")
     for key, values in grid.items():
-        if key in _RESERVED_KEYS:
-            raise InputError(f"grid {key}: cannot be swept; use --replications / --engine instead")
+        for k in tied_keys(key):
+            if k in _RESERVED_KEYS:
+                raise InputError(
+                    f"grid {k}: cannot be swept; use --replications / --engine instead"
+                )
         if not values:
             raise InputError(f"grid {key}: empty list of values")
         _check_unique(key, values)
         for v in values:
             try:
-                replace_dotted(scenario, {key: v})
+                replace_dotted(scenario, dict.fromkeys(tied_keys(key), v))
             except InputError as exc:
                 raise InputError(f"--grid {key}={v!r}: {_reason(exc)}") from None
     root_seed = int(scenario.run.seed)
     keys = list(grid)
     cells: list[Cell] = []
     for index, combo in enumerate(itertools.product(*(grid[k] for k in keys))):
-        raw = dict(zip(keys, combo, strict=True))
+        raw = {k: v for key, v in zip(keys, combo, strict=True) for k in tied_keys(key)}
         try:
             resolved = replace_dotted(scenario, raw) if raw else scenario
         except InputError as exc:
             desc = ", ".join(f"{k}={v!r}" for k, v in raw.items())
             raise InputError(f"grid cell {index} ({desc}): {_reason(exc)}") from None
         plain = scenario_to_dict(resolved)
-        cell_values = {k: _dotted_get(plain, k) for k in keys}
+        cell_values = {k: _dotted_get(plain, k) for k in columns}
         seed = cell_seed(root_seed, cell_values) if cell_values else root_seed
         cell_scn = replace_dotted(resolved, {"run.seed": seed})
         cells.append(Cell(index, cell_values, _canonical(cell_values), seed, cell_scn))
@@ -1266,7 +1301,7 @@ def run_sweep(
     cells = expand(scenario, grid)  # validates everything before anything is written
     if engine == "fast":
         _check_fast(cells)
-    grid_types = {k: _grid_type([c.values[k] for c in cells]) for k in grid}
+    grid_types = {k: _grid_type([c.values[k] for c in cells]) for k in grid_columns(grid)}
 
     # Created before anything is written: a missing or unreachable Dask is bad input.
     executor = _make_executor(workers, dask)
@@ -1484,7 +1519,7 @@ def summarize_folder(path: str | os.PathLike[str]) -> pd.DataFrame:
     manifest = read_manifest(path)
     base = scenario_from_dict(manifest["scenario"], source=str(Path(path) / MANIFEST_FILE))
     shards = list_shards(path)
-    keys = list(manifest["grid"])
+    keys = grid_columns(manifest["grid"])
     rows = []
     for entry in manifest["cells"]:
         index = int(entry["cell"])

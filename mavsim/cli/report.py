@@ -109,11 +109,12 @@ def render_summary(
 
 def run(args: argparse.Namespace) -> int:
     """Print the summary of a sweep folder."""
-    from mavsim.batch import read_manifest, summarize_folder
+    from mavsim.batch import grid_columns, read_manifest, summarize_folder
 
     manifest = read_manifest(args.folder)
     summary = summarize_folder(args.folder)
-    print(render_summary(summary, list(manifest["grid"]), args.format, all_columns=args.all))
+    keys = grid_columns(manifest["grid"])
+    print(render_summary(summary, keys, args.format, all_columns=args.all))
     incomplete = int((summary["stopped"] == "incomplete").sum()) if len(summary) else 0
     if incomplete:
         print(

@@ -17,6 +17,8 @@ grid:
                         A 'sweep:' section of the scenario does the same; the command
                         line wins per key. Cells are the cartesian product (last key
                         varies fastest).
+  --grid K1+K2=V1,...   tied keys: every value goes to both keys, one grid dimension
+                        (errors.recognition+errors.advice=0.1,0.2,0.3 sweeps p = q).
 
 reproducibility:
   Each cell's seed comes from (run.seed, the cell's values); replication i of a cell
@@ -38,6 +40,7 @@ examples:
   mavsim sweep scenarios/grid10.yaml --grid swarm.size=1,3,5 --workers 2 --out out/m135
   mavsim sweep scenarios/grid10.yaml --grid swarm.size=1,3,5 --dask tcp://10.0.0.5:8786
   mavsim sweep scenarios/grid10.yaml --grid swarm.size=1-7 --target-ci 0.005
+  mavsim sweep scenarios/grid10.yaml --grid errors.recognition+errors.advice=0.1-0.3:0.1
 """
 
 
@@ -157,7 +160,7 @@ def _default_out(name: str) -> str:
 
 def run(args: argparse.Namespace) -> int:
     """Run the sweep; print the summary on stdout. Exit 1 if any chunk failed."""
-    from mavsim.batch import merge_grid, parse_grid, run_sweep
+    from mavsim.batch import grid_columns, merge_grid, parse_grid, run_sweep
     from mavsim.errors import InputError
     from mavsim.scenario import load_scenario
 
@@ -192,7 +195,7 @@ def run(args: argparse.Namespace) -> int:
         raise
     for failure in result.failures:
         print(f"mavsim sweep: {failure}", file=sys.stderr)
-    print(render_summary(result.summary, list(grid), args.format))
+    print(render_summary(result.summary, grid_columns(grid), args.format))
     if interactive:
         print(
             f"mavsim sweep: {len(result.summary)} cells, {result.replications_run} "

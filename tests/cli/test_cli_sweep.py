@@ -91,6 +91,38 @@ def test_yaml_sweep_section_and_grid_merge_with_the_command_line_winning(
     assert all(line.split()[5] == "fixed" for line in lines[1:])
 
 
+def test_tied_keys_sweep_p_equal_q(capsys, scenario_file, tmp_path):
+    out_dir = tmp_path / "out"
+    code, out, err = sweep(
+        capsys,
+        str(scenario_file),
+        "--grid",
+        "errors.recognition+errors.advice=0.1,0.3",
+        "-r",
+        "3",
+        "-j",
+        "1",
+        "--out",
+        str(out_dir),
+    )
+    assert code == 0, err
+    summary = pd.read_csv(out_dir / "summary.csv")
+    assert list(summary.columns[:4]) == [
+        "cell",
+        "swarm.size",
+        "errors.recognition",
+        "errors.advice",
+    ]
+    assert summary["recognition_error"].tolist() == [0.1, 0.3, 0.1, 0.3]
+    assert (summary["recognition_error"] == summary["advice_error"]).all()
+    assert out.splitlines()[0].split()[:4] == [
+        "cell",
+        "swarm.size",
+        "errors.recognition",
+        "errors.advice",
+    ]
+
+
 def test_report_prints_text_csv_and_json(capsys, scenario_file, tmp_path):
     out_dir = tmp_path / "out"
     code, _, _ = sweep(capsys, str(scenario_file), "-r", "3", "-j", "1", "--out", str(out_dir))

@@ -104,6 +104,32 @@ def test_merge_grid_command_line_wins_per_key_and_keeps_order():
     assert merged["swarm.size"] == (1, 3)
 
 
+def test_tied_keys_share_one_list_of_values(scenario):
+    key, values = batch.parse_grid_item("errors.recognition + errors.advice=0.1-0.3:0.1")
+    assert key == "errors.recognition+errors.advice"
+    assert batch.tied_keys(key) == ("errors.recognition", "errors.advice")
+    grid = {key: values, "swarm.size": (1, 3)}
+    assert batch.grid_columns(grid) == ["errors.recognition", "errors.advice", "swarm.size"]
+    cells = batch.expand(scenario, grid)
+    assert len(cells) == 6
+    for c in cells:
+        assert c.scenario.errors.recognition == c.scenario.errors.advice
+        assert c.values["errors.recognition"] == c.values["errors.advice"]
+        assert c.seed == cell_seed(7, c.values)
+    with pytest.raises(InputError, match=r"errors\.advice set by two grid entries"):
+        batch.expand(scenario, {key: values, "errors.advice": (0.1,)})
+    with pytest.raises(InputError, match="given twice"):
+        batch.parse_grid(["errors.recognition+errors.advice=0.1", "errors.advice=0.2"])
+    with pytest.raises(InputError, match="expected KEY=V1,V2"):
+        batch.parse_grid_item("errors.recognition+=0.1")
+
+
+def test_a_tied_command_line_entry_replaces_the_yaml_entries_it_overlaps():
+    yaml_grid = {"swarm.size": [1, 3], "errors.recognition": [0.1], "errors.advice": [0.2]}
+    merged = batch.merge_grid(yaml_grid, {"errors.recognition+errors.advice": (0.3, 0.4)})
+    assert merged == {"swarm.size": (1, 3), "errors.recognition+errors.advice": (0.3, 0.4)}
+
+
 # -- expansion ---------------------------------------------------------------------------
 
 
