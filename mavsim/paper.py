@@ -290,6 +290,8 @@ class PaperResult:
     tables: list[Path] = field(default_factory=list)
     summaries: dict[tuple[str, str], pd.DataFrame] = field(default_factory=dict)
     wall_s: float = 0.0
+    replications_run: int = 0
+    replications_total: int = 0
 
 
 def _sweep_over_m(
@@ -299,8 +301,13 @@ def _sweep_over_m(
     m_values: Sequence[int],
     p_values: Sequence[float],
     workers: int | None,
+    counts: dict[str, int],
 ) -> pd.DataFrame:
-    """One sweep over m per p = q (the grid is a product, p = q is not), concatenated."""
+    """One sweep over m per p = q (the grid is a product, p = q is not), concatenated.
+
+    ``counts["run"]`` and ``counts["total"]`` are increased by the replications simulated
+    now and by all replications of the sweeps (resumed ones included).
+    """
     import pandas as pd
 
     from mavsim import batch
@@ -324,6 +331,8 @@ def _sweep_over_m(
         df["errors.recognition"] = p
         df["errors.advice"] = p
         frames.append(df)
+        counts["run"] = counts.get("run", 0) + int(result.replications_run)
+        counts["total"] = counts.get("total", 0) + int(df["replications"].sum())
     return pd.concat(frames, ignore_index=True)
 
 
@@ -499,6 +508,8 @@ def _report(
     segments: dict[str, int],
     figures: Sequence[Path],
     wall_s: float,
+    reps_run: int,
+    reps_total: int,
 ) -> str:
     from mavsim import __version__
 
@@ -510,7 +521,9 @@ def _report(
         "Sensors 21(14):4731, 2021.",
         "",
         f"- mavsim {__version__}; {'quick run (`--quick`)' if quick else 'full run'}; "
-        f"{replications} replications per cell; root seed {SEED}; wall time {wall_s:.0f} s.",
+        f"{replications} replications per cell; root seed {SEED}.",
+        f"- {reps_total} replications in all; {reps_run} simulated by this run in "
+        f"{wall_s:.0f} s, the others read back from the sweep folders in `sweeps*/`.",
         "- Maps: "
         + ", ".join(f"{m.name} ({m.source})" for m in maps)
         + (
@@ -563,7 +576,10 @@ def _report(
         "`paper` model (majority votes, Algorithms 1-2; binary alternatives, ideal radio, "
         "abort on error; segment error = advice or recognition decision wrong, the closed "
         "form 1 - (1 - p_m)(1 - q_m) dashed). Bands are 95% intervals (Wilson for rates, "
-        "normal for means).",
+        "normal for means). In the right panels of Figure 6 the energy per MAV grows "
+        "with m: fewer MAVs abort after a wrong swarm decision, so more of them fly the "
+        "whole plan; each cell draws its own plans (its own seed), which adds plan-length "
+        "noise from cell to cell.",
         "",
     ]
     agree = agree_total = 0
@@ -659,6 +675,7 @@ def reproduce(
 
     sweeps = out / ("sweeps-quick" if quick else "sweeps") / f"r{reps}"
     segments: dict[str, int] = {}
+    counts: dict[str, int] = {}
     for pmap in chosen:
         k = _paper_segments(pmap)
         segments[pmap.name] = k
@@ -670,6 +687,7 @@ def reproduce(
             M_VALUES,
             P_VALUES,
             workers,
+            counts,
         )
         say(f"{pmap.name}: paper model (k = {k}), {len(M_VALUES) * len(P_VALUES)} cells x {reps}")
         paper = _sweep_over_m(
@@ -679,6 +697,7 @@ def reproduce(
             M_VALUES,
             P_VALUES,
             workers,
+            counts,
         )
         paper["segments"] = k
         result.summaries[("mavsim-java", pmap.name)] = java
@@ -695,6 +714,8 @@ def reproduce(
             result.tables.append(path)
 
     result.wall_s = time.perf_counter() - t0
+    result.replications_run = counts.get("run", 0)
+    result.replications_total = counts.get("total", 0)
     text = _report(
         out,
         quick=quick,
@@ -707,6 +728,8 @@ def reproduce(
         segments=segments,
         figures=result.figures,
         wall_s=result.wall_s,
+        reps_run=result.replications_run,
+        reps_total=result.replications_total,
     )
     tmp = result.report.with_suffix(".md.tmp")
     tmp.write_text(text, encoding="utf-8")

@@ -98,8 +98,11 @@ def test_reproduce_smoke(tmp_path: Path) -> None:
     np.testing.assert_allclose(model["segment_error_theory"], 1 - (1 - pm) ** 2, rtol=1e-9)
     saved = pd.read_csv(tmp_path / "tables" / "sweep-paper-grid10.csv")
     np.testing.assert_allclose(saved["segment_error"], model["segment_error"])
-    # a second run resumes the sweeps and writes the same numbers
+    assert result.replications_run == result.replications_total == 2 * cells * 3
+    # a second run resumes the sweeps: nothing simulated again, the same numbers
     again = paper.reproduce(tmp_path, maps=["grid10"], replications=3, workers=1)
+    assert again.replications_run == 0
+    assert again.replications_total == result.replications_total
     pd.testing.assert_frame_equal(again.summaries[("paper", "grid10")], model, check_like=True)
 
 
