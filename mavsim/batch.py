@@ -1079,7 +1079,15 @@ def _replace_task(task: ChunkTask, **changes: Any) -> ChunkTask:
 def _worker_died(sched: _Scheduler, task: ChunkTask) -> None:
     """Retry a chunk whose worker process died, up to :data:`MAX_ATTEMPTS` attempts."""
     if task.attempt + 1 >= MAX_ATTEMPTS:
-        sched.failed(task, f"its worker process died {MAX_ATTEMPTS} times")
+        hint = ""
+        if sched.chunks_run == 0:
+            # Typical cause: the workers re-import the main script and fail there.
+            hint = (
+                " before any chunk finished (does the calling script guard its entry point "
+                "with `if __name__ == '__main__':`? A script read from stdin cannot start "
+                "worker processes; use workers=1 there)"
+            )
+        sched.failed(task, f"its worker process died {MAX_ATTEMPTS} times{hint}")
     else:
         sched.queue.appendleft(_replace_task(task, attempt=task.attempt + 1))
 
