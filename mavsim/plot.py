@@ -781,14 +781,17 @@ def map_figure(
     -------
     Figure
     """
-    from mavsim.replay import draw_routes, draw_static_map, reconstruct
+    from mavsim.replay import draw_routes, draw_static_map, flight_view_m, reconstruct
 
     rep = 0 if replication is None else int(replication)
     flight = reconstruct(scenario, rep, simulate=routes)
+    w_m, h_m = flight.extent_m
+    aspect = h_m / w_m if w_m > 0 else 1.0
+    # a close-up only helps when the flight covers a small part of the terrain
+    (x0, x1), _ = flight_view_m(flight)
+    close_up = routes and (x1 - x0) < 0.6 * max(w_m, h_m)
     with plot_style():
-        w_m, h_m = flight.extent_m
-        aspect = h_m / w_m if w_m > 0 else 1.0
-        if routes:
+        if close_up:
             # the whole terrain beside a close-up of the flight, which is often a small
             # part of a street map
             fig = new_figure(7.4, min(max(3.6 * aspect, 2.8), 6.5) + 0.5)
@@ -813,6 +816,8 @@ def map_figure(
             fig = new_figure(width, min(max(width * aspect, 2.5), 7.5) + 0.4)
             ax = fig.add_subplot()
             draw_static_map(ax, flight)
+            if routes:
+                draw_routes(ax, flight)
             ax.set_title(title or f"{scenario.name}: replication {rep}, seed {scenario.run.seed}")
             ax.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), borderaxespad=0.0)
     return fig

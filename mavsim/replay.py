@@ -46,6 +46,7 @@ __all__ = [
     "animate",
     "draw_routes",
     "draw_static_map",
+    "flight_view_m",
     "reconstruct",
     "replay",
 ]
@@ -368,6 +369,18 @@ def _group_colour(gid: int) -> str:
     return usable[gid % len(usable)]
 
 
+def flight_view_m(flight: Flight) -> tuple[tuple[float, float], tuple[float, float]]:
+    """A square view (x and y limits, m) around the plan and the routes, with a margin."""
+    pos = flight.terrain.positions()
+    pts = [np.array([pos[n] for n in flight.mission.waypoints])]
+    pts += [k[:, 1:3] for k in flight.keys]
+    allp = np.vstack(pts)
+    lo, hi = allp.min(axis=0), allp.max(axis=0)
+    half = 0.5 * max(float((hi - lo).max()), 200.0) * 1.25
+    cx, cy = (lo + hi) / 2
+    return (float(cx - half), float(cx + half)), (float(cy - half), float(cy + half))
+
+
 def draw_static_map(ax: Axes, flight: Flight, *, zoom: bool = False) -> None:
     """Terrain streets, landmarks and the flight plan (what does not move).
 
@@ -405,7 +418,11 @@ def draw_static_map(ax: Axes, flight: Flight, *, zoom: bool = False) -> None:
         lw=1.4,
         alpha=0.55,
         zorder=3,
-        label=f"flight plan (k = {flight.mission.segments})",
+        label=(
+            f"tour order ({flight.mission.segments} legs)"
+            if flight.mission.kind == "tour"
+            else f"flight plan (k = {flight.mission.segments})"
+        ),
     )
     ax.plot(wp[:, 0], wp[:, 1], "o", color="0.15", ms=3, zorder=3)
     ax.plot(*wp[0], marker="^", color="0.1", ms=8, ls="none", zorder=6, label="start s")
@@ -415,16 +432,9 @@ def draw_static_map(ax: Axes, flight: Flight, *, zoom: bool = False) -> None:
     ax.set_ylabel("y (m)")
     ax.grid(False)
     if zoom:
-        pts = [wp]
-        for k in flight.keys:
-            pts.append(k[:, 1:3])
-        allp = np.vstack(pts)
-        lo, hi = allp.min(axis=0), allp.max(axis=0)
-        span = max(float((hi - lo).max()), 200.0)
-        centre = (lo + hi) / 2
-        half = 0.5 * span * 1.25
-        ax.set_xlim(centre[0] - half, centre[0] + half)
-        ax.set_ylim(centre[1] - half, centre[1] + half)
+        (x0, x1), (y0, y1) = flight_view_m(flight)
+        ax.set_xlim(x0, x1)
+        ax.set_ylim(y0, y1)
     else:
         xy = np.array(list(pos.values()))
         pad = 0.03 * max(float(np.ptp(xy[:, 0])), float(np.ptp(xy[:, 1])), 1.0)
