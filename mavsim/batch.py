@@ -1113,13 +1113,22 @@ def _identity(manifest: Mapping[str, Any]) -> dict[str, Any]:
     return {k: manifest.get(k) for k in _IDENTITY_KEYS}
 
 
-def read_manifest(path: str | os.PathLike[str]) -> dict[str, Any]:
-    """Read the manifest of a sweep folder.
+def read_manifest(
+    path: str | os.PathLike[str], kinds: Sequence[str] = ("mavsim-sweep",)
+) -> dict[str, Any]:
+    """Read the manifest of a sweep folder (or, with `kinds`, of a run folder).
+
+    Parameters
+    ----------
+    path : path-like
+        The folder.
+    kinds : sequence of str
+        Accepted ``kind`` fields: ``"mavsim-sweep"`` and/or ``"mavsim-run"``.
 
     Raises
     ------
     InputError
-        If `path` is not a sweep folder.
+        If `path` is not such a folder.
     """
     folder = Path(path)
     mpath = folder / MANIFEST_FILE
@@ -1129,8 +1138,9 @@ def read_manifest(path: str | os.PathLike[str]) -> dict[str, Any]:
         manifest = json.loads(mpath.read_text(encoding="utf-8"))
     except (OSError, ValueError) as exc:
         raise InputError(f"{mpath}: unreadable manifest ({exc})") from None
-    if not isinstance(manifest, dict) or manifest.get("kind") != "mavsim-sweep":
-        raise InputError(f"{mpath}: not the manifest of a sweep")
+    if not isinstance(manifest, dict) or manifest.get("kind") not in kinds:
+        what = "a sweep" if tuple(kinds) == ("mavsim-sweep",) else "a sweep or a run"
+        raise InputError(f"{mpath}: not the manifest of {what}")
     return manifest
 
 
@@ -1516,7 +1526,8 @@ def summarize_folder(path: str | os.PathLike[str]) -> pd.DataFrame:
     Raises
     ------
     InputError
-        If `path` is not a sweep folder.
+        If `path` is neither a sweep folder nor a ``mavsim run`` folder (which gives one
+        row, cell 0, without grid keys).
     """
     import pandas as pd
 
@@ -1524,8 +1535,10 @@ def summarize_folder(path: str | os.PathLike[str]) -> pd.DataFrame:
     from mavsim.records import REPLICATION_FIELDS
     from mavsim.scenario import replace_dotted, scenario_from_dict
 
-    manifest = read_manifest(path)
+    manifest = read_manifest(path, kinds=("mavsim-sweep", "mavsim-run"))
     base = scenario_from_dict(manifest["scenario"], source=str(Path(path) / MANIFEST_FILE))
+    if manifest["kind"] == "mavsim-run":
+        return _summarize_run_folder(Path(path), base)
     shards = list_shards(path)
     keys = grid_columns(manifest["grid"])
     rows = []
@@ -1550,6 +1563,26 @@ def summarize_folder(path: str | os.PathLike[str]) -> pd.DataFrame:
         row.update(metrics)
         rows.append(row)
     return pd.DataFrame(rows)
+
+
+def _summarize_run_folder(folder: Path, scenario: Scenario) -> pd.DataFrame:
+    """The one-row summary table of a ``mavsim run`` folder (a sweep without a grid)."""
+    import pandas as pd
+
+    from mavsim.analysis import summarize, summary_row
+    from mavsim.records import read_records
+
+    table = read_records(folder)
+    row: dict[str, Any] = {"cell": 0, "replications": table.num_rows, "stopped": "fixed"}
+    row["seed"] = int(scenario.run.seed)
+    row["swarm_size"] = int(scenario.swarm.size)
+    row["recognition_error"] = float(scenario.errors.recognition)
+    row["advice_error"] = float(scenario.errors.advice)
+    if table.num_rows:
+        row.update(summary_row(summarize(table, scenario)))
+    else:
+        row.update(dict.fromkeys(_SUMMARY_COLUMNS, math.nan))
+    return pd.DataFrame([row])
 
 
 def iter_failures(result: SweepResult) -> Iterator[str]:

@@ -45,11 +45,13 @@ def register(subparsers: Any) -> None:
         description="Read the shards of a sweep folder written by 'mavsim sweep' and print\n"
         "one row per cell with rates, 95% intervals and the theory beside them. Works on\n"
         "a folder that is still being written or was interrupted (cells not finished are\n"
-        "marked incomplete).",
+        "marked incomplete). A folder of 'mavsim run --out' gives its one row.",
         epilog=EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    parser.add_argument("folder", metavar="DIR", help="a sweep folder (with manifest.json)")
+    parser.add_argument(
+        "folder", metavar="DIR", help="a sweep folder, or a run folder (with manifest.json)"
+    )
     add_format_argument(parser)
     parser.add_argument("--all", action="store_true", help="text format: show every column")
     parser.set_defaults(func=run)
@@ -111,9 +113,9 @@ def run(args: argparse.Namespace) -> int:
     """Print the summary of a sweep folder."""
     from mavsim.batch import grid_columns, read_manifest, summarize_folder
 
-    manifest = read_manifest(args.folder)
+    manifest = read_manifest(args.folder, kinds=("mavsim-sweep", "mavsim-run"))
     summary = summarize_folder(args.folder)
-    keys = grid_columns(manifest["grid"])
+    keys = grid_columns(manifest.get("grid", {}))
     print(render_summary(summary, keys, args.format, all_columns=args.all))
     incomplete = int((summary["stopped"] == "incomplete").sum()) if len(summary) else 0
     if incomplete:

@@ -280,6 +280,19 @@ def test_unreachable_dask_scheduler_is_bad_input(scenario_file, tmp_path):
     assert not (tmp_path / "o").exists()
 
 
+def test_report_of_a_run_folder_is_its_one_row(capsys, scenario_file, tmp_path):
+    run_dir = tmp_path / "run"
+    assert main(["run", str(scenario_file), "-r", "5", "--out", str(run_dir), "--json"]) == 0
+    summary = json.loads(capsys.readouterr()[0])
+    assert main(["report", str(run_dir), "--format", "json"]) == 0
+    (row,) = json.loads(capsys.readouterr()[0])
+    assert row["replications"] == 5
+    for metric in ("mission_success", "recognition_decision_error", "energy_j_per_mav"):
+        entry = summary[metric]
+        assert row[metric] == entry.get("rate", entry.get("mean"))
+        assert [row[f"{metric}_lo"], row[f"{metric}_hi"]] == entry["ci95"]
+
+
 def test_report_of_a_folder_that_is_not_a_sweep(capsys, tmp_path):
     assert main(["report", str(tmp_path)]) == 2
     assert "not a sweep folder" in capsys.readouterr()[1]
