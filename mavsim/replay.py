@@ -410,20 +410,25 @@ def draw_static_map(ax: Axes, flight: Flight, *, zoom: bool = False) -> None:
         label=f"landmarks ({len(lm)})",
     )
     wp = np.array([pos[n] for n in flight.mission.waypoints])
-    ax.plot(
-        wp[:, 0],
-        wp[:, 1],
-        "-",
-        color="0.15",
-        lw=1.4,
-        alpha=0.55,
-        zorder=3,
-        label=(
-            f"tour order ({flight.mission.segments} legs)"
-            if flight.mission.kind == "tour"
-            else f"flight plan (k = {flight.mission.segments})"
-        ),
-    )
+    long_tour = flight.mission.kind == "tour" and flight.mission.segments > 30
+    if long_tour:
+        # hundreds of straight lines between tour stops in random order only hide the map
+        ax.plot([], [], "o", color="0.15", ms=3, label=f"tour stops ({flight.mission.segments})")
+    else:
+        ax.plot(
+            wp[:, 0],
+            wp[:, 1],
+            "-",
+            color="0.15",
+            lw=1.4,
+            alpha=0.55,
+            zorder=3,
+            label=(
+                f"tour order ({flight.mission.segments} legs)"
+                if flight.mission.kind == "tour"
+                else f"flight plan (k = {flight.mission.segments})"
+            ),
+        )
     ax.plot(wp[:, 0], wp[:, 1], "o", color="0.15", ms=3, zorder=3)
     ax.plot(*wp[0], marker="^", color="0.1", ms=8, ls="none", zorder=6, label="start s")
     ax.plot(*wp[-1], marker="*", color="0.1", ms=11, ls="none", zorder=6, label="target t")
@@ -504,7 +509,8 @@ def draw_routes(ax: Axes, flight: Flight) -> None:
 
 def _vote_text(d: DecisionRecord, time_fmt: str) -> str:
     votes = json.loads(d.votes) if d.votes else {}
-    tally = ", ".join(f"{k}:{v}" for k, v in sorted(votes.items(), key=lambda kv: -kv[1]))
+    ranked = sorted(votes.items(), key=lambda kv: -kv[1])
+    tally = ", ".join(f"{k}:{v}" for k, v in ranked[:3]) + (", ..." if len(ranked) > 3 else "")
     mark = "ok" if d.correct else "WRONG"
     kind = "adv" if d.kind == "advice" else "rec" if d.kind == "recognition" else d.kind
     return (
@@ -594,11 +600,23 @@ def animate(
         )
         ends = ax.scatter([], [], s=34, zorder=8, marker="X", linewidths=0.4, edgecolors="white")
         rings = ax.scatter([], [], s=160, zorder=7, facecolors="none", linewidths=1.8)
-        wrong = ax.scatter([], [], s=70, zorder=7, marker="x", c=_BAD, linewidths=2.0)
+        n_bad = sum(not d.correct for d in flight.decisions)
+        wrong = ax.scatter(
+            [],
+            [],
+            s=70 if n_bad < 40 else 25,
+            zorder=7,
+            marker="x",
+            c=_BAD,
+            linewidths=2.0 if n_bad < 40 else 1.2,
+        )
         labels = [
             ax.text(0, 0, "", fontsize=7, zorder=10, fontweight="bold", visible=False)
             for _ in range(m)
         ]
+        # a short trail behind every group shows where it comes from
+        trail_s = 6.0 * step
+        trails = [ax.plot([], [], "-", lw=1.6, alpha=0.7, zorder=8)[0] for _ in range(m)]
         header = info.text(
             0.0,
             0.99,
@@ -653,6 +671,7 @@ def animate(
             ends.set_offsets(xy[done] if done.any() else np.zeros((0, 2)))
             ends.set_facecolor([end_colour[k] for k in kinds if k != "active"])
             recent = (dec_t <= t) & (dec_t > t - fade_s)
+            recent[: max(0, int(np.searchsorted(dec_t, t, side="right")) - 4)] = False
             rings.set_offsets(dec_xy[recent] if recent.any() else np.zeros((0, 2)))
             rings.set_edgecolor([_OK if ok else _BAD for ok in dec_ok[recent]])
             past_bad = (dec_t <= t) & ~dec_ok
@@ -660,14 +679,23 @@ def animate(
             groups_now: dict[int, list[int]] = {}
             for j in np.flatnonzero(active):
                 groups_now.setdefault(int(gids[j]), []).append(int(j))
-            for lab in labels:
+            for lab, trail in zip(labels, trails, strict=True):
                 lab.set_visible(False)
-            for lab, (gid, members) in zip(labels, sorted(groups_now.items()), strict=False):
+                trail.set_visible(False)
+            for lab, trail, (gid, members) in zip(
+                labels, trails, sorted(groups_now.items()), strict=False
+            ):
                 cx, cy = xy[members].mean(axis=0)
                 lab.set_position((cx, cy))
                 lab.set_text(f"  {len(members)}")
                 lab.set_color(_group_colour(gid))
                 lab.set_visible(True)
+                key = flight.keys[members[0]]
+                sel = (key[:, 0] > t - trail_s) & (key[:, 0] < t)
+                pts = np.vstack([key[sel, 1:3], xy[members[0]]])
+                trail.set_data(pts[:, 0], pts[:, 1])
+                trail.set_color(_group_colour(gid))
+                trail.set_visible(True)
             counts = {k: kinds.count(k) for k in END_KINDS}
             past = flight.decisions[: int(np.searchsorted(dec_t, t, side="right"))]
             header.set_text(
@@ -685,7 +713,7 @@ def animate(
                 + (f", loss {scn.radio.loss:g}" if scn.radio.loss else "")
             )
             log.set_text("latest votes:\n" + "\n".join(_vote_text(d, tfmt) for d in past[-6:]))
-            return [dots, ends, rings, wrong, header, log, *labels]
+            return [dots, ends, rings, wrong, header, log, *labels, *trails]
 
         path.parent.mkdir(parents=True, exist_ok=True)
         fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=ext, dir=path.parent)
