@@ -235,3 +235,20 @@ def test_radio_references_are_the_ideal_closed_form(radio_sweep: Path, tmp_path:
     assert dotted == {round(0.81**5, 12)}
     # the CLI path reads k and the tie policy from the sweep's manifest
     _check_png(plot.plot_results(radio_sweep, "radio", tmp_path / "s.png", metric="success"))
+
+
+def test_round_error_of_a_java_sweep(tmp_path_factory: pytest.TempPathFactory) -> None:
+    out = tmp_path_factory.mktemp("java") / "j"
+    scn = load_scenario(SCENARIOS / "java-grid10.yaml")
+    assert batch.run_sweep(
+        scn, {"swarm.size": (1, 3, 5)}, replications=6, out_dir=out, workers=1
+    ).ok
+    df = plot.load_summary(out)
+    ax = plot.error_vs_m_figure(df, "round-error").axes[0]
+    (line,) = [ln for ln in ax.lines if ln.get_linestyle() == "-"]
+    np.testing.assert_allclose(
+        line.get_ydata(), 1 - df.sort_values("swarm_size")["round_accuracy"]
+    )
+    # no closed form for the original program's rule: no dashed line
+    assert not [ln for ln in ax.lines if ln.get_linestyle() == "--"]
+    _check_png(plot.plot_results(out, "energy-vs-m", tmp_path_factory.mktemp("f") / "e.png"))
