@@ -579,7 +579,10 @@ def _report(
         "normal for means). In the right panels of Figure 6 the energy per MAV grows "
         "with m: fewer MAVs abort after a wrong swarm decision, so more of them fly the "
         "whole plan; each cell draws its own plans (its own seed), which adds plan-length "
-        "noise from cell to cell.",
+        "noise from cell to cell. The paper model's error tables are identical on maps "
+        "with the same plan length: a cell's seed depends only on the root seed and the "
+        "cell's values, and with binary alternatives no draw depends on the map (common "
+        "random numbers); only the plans' geometry, hence the energy, differs.",
         "",
     ]
     agree = agree_total = 0
