@@ -877,11 +877,21 @@ def _check_sweep_entry(key: str, values: Any, ctx: _Ctx, path: TreePath) -> tupl
         )
         ctx.add(path, dotted, f"{key!r} is not a scenario key{hint}", on_key=True)
         return None
+    if isinstance(values, str) and values.strip():
+        # The same list-and-range syntax as --grid: "1-21:2", "0.1,0.2,0.3".
+        from mavsim.batch import parse_grid_item
+
+        try:
+            values = list(parse_grid_item(f"{key}={values}")[1])
+        except InputError as exc:
+            ctx.add(path, dotted, f"{exc}; e.g. [1, 3, 5] or '1-21:2'")
+            return None
     if not isinstance(values, list) or not values:
         ctx.add(
             path,
             dotted,
-            f"expected a non-empty list of values, got {_show(values)}; e.g. [1, 3, 5]",
+            f"expected a non-empty list of values or a range, got {_show(values)}; "
+            "e.g. [1, 3, 5] or '1-21:2'",
         )
         return None
     info = keys[key]
@@ -1721,7 +1731,8 @@ def schema_markdown() -> str:
     out.append(
         "| `sweep` | mapping | `{}` | dotted keys of this page -> non-empty lists of values "
         "allowed for the key |  | Sweep grid for `mavsim sweep`: every combination of the "
-        "listed values is one cell, e.g. `swarm.size: [1, 3, 5]`. Nested mappings "
+        "listed values is one cell, e.g. `swarm.size: [1, 3, 5]`, or a range as for "
+        "`--grid`, e.g. `swarm.size: 1-21:2`. Nested mappings "
         "(`swarm: {size: [...]}`) name the same keys. |"
     )
     hints = typing.get_type_hints(Scenario)

@@ -635,6 +635,22 @@ def test_sweep_value_must_be_a_list(tmp_path):
     assert "non-empty list" in p.message
 
 
+def test_sweep_accepts_the_grid_range_syntax(tmp_path):
+    path = write(tmp_path, "sweep:\n  swarm.size: 1-7:2\n  errors.advice: '0.1,0.2'\n")
+    s = load_scenario(path)
+    assert s.sweep == {"swarm.size": (1, 3, 5, 7), "errors.advice": (0.1, 0.2)}
+
+
+def test_sweep_range_values_are_checked_and_located(tmp_path):
+    path = write(tmp_path, "sweep:\n  swarm.size: 0-2\n  errors.advice: 1-x\n")
+    probs = problems_of(path)
+    size = one(probs, "sweep.swarm.size[0]")
+    assert size.line == 2
+    adv = one(probs, "sweep.errors.advice[0]")
+    assert adv.line == 3
+    assert "allowed: a number in [0, 1]" in adv.message
+
+
 def test_sweep_values_are_checked_like_the_key(tmp_path):
     path = write(tmp_path, "sweep:\n  errors.advice: [0.1, 1.2]\n  radio.model: [ideal, wifi]\n")
     probs = problems_of(path)
