@@ -12,10 +12,11 @@ Metric definitions
     Fraction of replications with ``success_majority`` (at least ceil(m/2) MAVs reached
     the target correctly).
 ``recognition_decision_error``, ``advice_decision_error``
-    ``sum(*_wrong) / sum(*_decisions)`` over all replications: swarm-level decisions,
-    pooled. Decisions of one replication are treated as independent trials for the
-    Wilson interval; that is exact under the theory's conditions (every decision is an
-    independent vote) and approximate otherwise.
+    ``sum(*_wrong) / sum(*_decisions)`` over all replications: the MAVs' decisions after
+    the vote, pooled, so a swarm whose radio reaches nobody has a lone MAV's error rate.
+    The MAVs of a group decide alike, so the Wilson interval is taken on the effective
+    number of trials with replications as clusters (:class:`RateSums`). Under the
+    theory's conditions the rate is p_m (resp. q_m).
 ``segment_error``
     The probability that an attempted segment goes wrong, estimated as
     ``failed / attempted`` with, per replication, ``attempted = min(segments_correct + 1,
@@ -37,6 +38,7 @@ from __future__ import annotations
 import math
 import operator
 from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -295,6 +297,11 @@ def _rate(k: float, n: float, theory: float | None) -> dict[str, Any]:
     }
 
 
+def _clustered_rate(sums: RateSums, theory: float | None) -> dict[str, Any]:
+    lo, hi = sums.interval()
+    return {"rate": _num(sums.rate), "ci95": [_num(lo), _num(hi)], "theory": _num(theory)}
+
+
 def _mean(values: NDArray[Any]) -> dict[str, Any]:
     mean, lo, hi = mean_ci(values)
     return {"mean": _num(mean), "ci95": [_num(lo), _num(hi)]}
@@ -302,15 +309,6 @@ def _mean(values: NDArray[Any]) -> dict[str, Any]:
 
 def _sum(col: NDArray[Any]) -> int:
     return int(col.sum()) if col.size else 0
-
-
-def _decisions(c: Mapping[str, NDArray[Any]]) -> int:
-    """Swarm decisions of the ``mavsim-java`` model: one move vote per landmark round.
-
-    The engines record that vote as a recognition and as an advice decision; it is
-    counted once (the larger of the two per replication).
-    """
-    return _sum(np.maximum(c["recognition_decisions"], c["advice_decisions"]))
 
 
 def summarize(
@@ -333,15 +331,15 @@ def summarize(
         ``{"rate", "ci95": [lo, hi], "theory"}`` with 95% Wilson intervals; means are
         ``{"mean", "ci95"}``. The mission-success theory is the mean over replications
         of the plan success for each replication's own number of segments. ``decisions``
-        is the number of swarm decisions, recognition plus advice for ``paper``; for
-        ``mavsim-java`` the landmark-round votes, counted once.
+        is the number of swarm decisions (``group_decisions``): recognition plus advice
+        for ``paper``, the landmark-round votes for ``mavsim-java``.
     """
     c = _columns(records)
     n_reps = int(c["replication"].size)
     errs = _decision_errors(scenario)
 
-    rec_n, rec_k = _sum(c["recognition_decisions"]), _sum(c["recognition_wrong"])
-    adv_n, adv_k = _sum(c["advice_decisions"]), _sum(c["advice_wrong"])
+    rec = RateSums.of(c["recognition_wrong"], c["recognition_decisions"])
+    adv = RateSums.of(c["advice_wrong"], c["advice_decisions"])
     segments = c["segments"].astype(np.int64)
     correct = c["segments_correct"].astype(np.int64)
     seg_n = _sum(np.minimum(correct + 1, segments))
@@ -372,8 +370,8 @@ def summarize(
         "recognition_error": scenario.errors.recognition,
         "advice_error": scenario.errors.advice,
         "mission_success": _rate(_sum(c["success_majority"]), n_reps, success_theory),
-        "recognition_decision_error": _rate(rec_k, rec_n, theory["recognition_decision_error"]),
-        "advice_decision_error": _rate(adv_k, adv_n, theory["advice_decision_error"]),
+        "recognition_decision_error": _clustered_rate(rec, theory["recognition_decision_error"]),
+        "advice_decision_error": _clustered_rate(adv, theory["advice_decision_error"]),
         "segment_error": _rate(seg_k, seg_n, theory["segment_error"]),
         "round_accuracy": _mean(c["round_accuracy"].astype(float)),
         "energy_j_per_mav": _mean(c["energy_j_per_mav"].astype(float)),
@@ -385,11 +383,79 @@ def summarize(
             "delivered": _sum(c["messages_delivered"]),
             "lost": _sum(c["messages_lost"]),
         },
-        "decisions": _decisions(c) if java else rec_n + adv_n,
+        "decisions": _sum(c["group_decisions"]),
         "rounds": _sum(c["rounds"]) if java else None,
         "splits": _sum(c["splits"]),
         "mavs_lost": _sum(c["mavs_lost"]),
     }
+
+
+@dataclass
+class RateSums:
+    """Running sums for a pooled rate ``sum(k_i) / sum(n_i)`` over replications i.
+
+    The decisions of one replication are not independent (with an ideal radio the MAVs
+    of a group decide alike), so the interval of :meth:`interval` treats each
+    replication as a cluster: Wilson's interval on the effective number of trials
+    ``r (1 - r) / var``, with ``var`` the ratio estimator's between-replication variance
+    (capped at the raw count). Sums merge, so chunks of a sweep can be combined.
+    """
+
+    k: float = 0.0
+    n: float = 0.0
+    kk: float = 0.0
+    kn: float = 0.0
+    nn: float = 0.0
+    reps: int = 0
+
+    @classmethod
+    def of(cls, k: Any, n: Any) -> RateSums:
+        """Sums of per-replication counts ``k`` (events) and ``n`` (trials)."""
+        ka = np.asarray(k, dtype=float)
+        na = np.asarray(n, dtype=float)
+        return cls(
+            float(ka.sum()),
+            float(na.sum()),
+            float((ka * ka).sum()),
+            float((ka * na).sum()),
+            float((na * na).sum()),
+            int(ka.size),
+        )
+
+    def __add__(self, other: RateSums) -> RateSums:
+        return RateSums(
+            self.k + other.k,
+            self.n + other.n,
+            self.kk + other.kk,
+            self.kn + other.kn,
+            self.nn + other.nn,
+            self.reps + other.reps,
+        )
+
+    @property
+    def rate(self) -> float:
+        """The pooled rate (NaN without trials)."""
+        return self.k / self.n if self.n > 0 else math.nan
+
+    def effective_trials(self) -> float:
+        """Trials worth of independent information (at most ``n``)."""
+        if self.n <= 0:
+            return 0.0
+        r = self.k / self.n
+        if self.reps < 2 or r <= 0.0 or r >= 1.0:
+            return self.n
+        resid = self.kk - 2.0 * r * self.kn + r * r * self.nn  # sum (k_i - r n_i)^2
+        var = self.reps / (self.reps - 1) * max(resid, 0.0) / (self.n * self.n)
+        if var <= 0.0:
+            return self.n
+        return min(self.n, r * (1.0 - r) / var)
+
+    def interval(self, z: float = Z95) -> tuple[float, float]:
+        """95% interval of the rate, clustered by replication (see the class)."""
+        n_eff = self.effective_trials()
+        if n_eff <= 0:
+            return (math.nan, math.nan)
+        return wilson_interval(self.rate * n_eff, n_eff, z)
 
 
 def summary_row(summary: Mapping[str, Any]) -> dict[str, float]:

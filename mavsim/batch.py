@@ -28,10 +28,11 @@ with its cell, seed and replications while the others go on.
 manifest describes the same sweep, so a sweep killed by SIGINT or SIGKILL and resumed loses
 nothing and duplicates nothing (shard names are deterministic and writes atomic).
 
-With ``target_ci=W`` a cell keeps receiving chunks until the 95% Wilson half-width of its
-**recognition decision error rate** (swarm-level ``recognition_wrong /
+With ``target_ci=W`` a cell keeps receiving chunks until the 95% half-width of its
+**recognition decision error rate** (the MAVs' ``recognition_wrong /
 recognition_decisions`` pooled over the cell's replications, the summary's
-``recognition_decision_error``) is below ``W``, or ``max_replications`` is reached. Each
+``recognition_decision_error``, with its replication-clustered Wilson interval,
+:class:`mavsim.analysis.RateSums`) is below ``W``, or ``max_replications`` is reached. Each
 decision is taken after a whole batch of chunks of that cell is in, so the replications a
 cell ends with are themselves reproducible. The sequential stop makes the reported interval
 slightly optimistic, as for any sequential design.
@@ -67,10 +68,10 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pyarrow as pa
-import pyarrow.compute as pc
 import pyarrow.parquet as pq
 import yaml
 
+from mavsim.analysis import RateSums
 from mavsim.errors import InputError, MavsimError
 from mavsim.progress import Progress
 
@@ -537,8 +538,7 @@ class ChunkOutcome:
 
     chunk: Chunk
     rows: int
-    recognition_wrong: int
-    recognition_decisions: int
+    recognition: RateSums  # the target-ci metric's sums over the chunk's replications
     wall_s: float
     table: pa.Table | None = None
 
@@ -634,14 +634,15 @@ def run_chunk(task: ChunkTask) -> ChunkOutcome:
     if got != list(range(c.first, c.last + 1)):
         raise MavsimError(f"engine returned replications {got[:3]}... for {c.first}-{c.last}")
     table = shard_table(records, task)
-    rec_wrong = sum(int(r.recognition_wrong) for r in records)
-    rec_dec = sum(int(r.recognition_decisions) for r in records)
+    rec = RateSums.of(
+        [r.recognition_wrong for r in records], [r.recognition_decisions for r in records]
+    )
     if task.shard_path is not None:
         write_parquet_atomic(table, task.shard_path)
         out_table = None
     else:
         out_table = table
-    return ChunkOutcome(c, len(records), rec_wrong, rec_dec, time.perf_counter() - t0, out_table)
+    return ChunkOutcome(c, len(records), rec, time.perf_counter() - t0, out_table)
 
 
 # -- executors -----------------------------------------------------------------------------
@@ -835,8 +836,7 @@ class _CellState:
     planned: int = 0  # replications [0, planned) are scheduled
     outstanding: int = 0  # chunks of the current batch not yet in
     rows: int = 0
-    wrong: int = 0
-    decisions: int = 0
+    recognition: RateSums = field(default_factory=RateSums)
     failed: bool = False
     stopped: str | None = None
 
@@ -934,16 +934,14 @@ class _Scheduler:
                 self.progress.total += chunk.size
                 self.queue.append(self._task(st.cell, chunk))
 
-    def _counts_on_disk(self, chunk: Chunk) -> tuple[int, int, int]:
+    def _counts_on_disk(self, chunk: Chunk) -> tuple[int, RateSums]:
         if self.target_ci is None:
-            return chunk.size, 0, 0
+            return chunk.size, RateSums()
         t = pq.read_table(
             self.shards / chunk.shard_name, columns=["recognition_wrong", "recognition_decisions"]
         )
-        return (
-            t.num_rows,
-            int(pc.sum(t["recognition_wrong"]).as_py() or 0),
-            int(pc.sum(t["recognition_decisions"]).as_py() or 0),
+        return t.num_rows, RateSums.of(
+            t["recognition_wrong"].to_numpy(), t["recognition_decisions"].to_numpy()
         )
 
     def _task(self, cell: Cell, chunk: Chunk) -> ChunkTask:
@@ -957,10 +955,9 @@ class _Scheduler:
             shard_path=str(self.shards / chunk.shard_name),
         )
 
-    def _absorb(self, st: _CellState, chunk: Chunk, rows: int, wrong: int, dec: int) -> None:
+    def _absorb(self, st: _CellState, chunk: Chunk, rows: int, sums: RateSums) -> None:
         st.rows += rows
-        st.wrong += wrong
-        st.decisions += dec
+        st.recognition = st.recognition + sums
         st.outstanding -= 1
         if st.outstanding == 0:
             self._next_batch(st)
@@ -972,11 +969,11 @@ class _Scheduler:
         if self.target_ci is None or st.planned >= st.limit:
             self._finish(st)
             return
-        half = _half_width(st.wrong, st.decisions)
+        half = _half_width(st.recognition)
         if half < self.target_ci:
             st.stopped = "target"
             return
-        if st.decisions == 0 or not math.isfinite(half):
+        if st.recognition.n == 0 or not math.isfinite(half):
             want = 2 * st.planned
         else:
             # The half-width shrinks like 1/sqrt(n): aim a little past the estimate.
@@ -989,7 +986,7 @@ class _Scheduler:
         elif self.target_ci is None:
             st.stopped = "fixed"
         else:
-            half = _half_width(st.wrong, st.decisions)
+            half = _half_width(st.recognition)
             st.stopped = "target" if half < self.target_ci else "cap"
 
     # results -------------------------------------------------------------------------
@@ -1002,9 +999,7 @@ class _Scheduler:
         self.chunks_run += 1
         self.replications_run += outcome.rows
         st = self.states[task.chunk.cell]
-        self._absorb(
-            st, task.chunk, outcome.rows, outcome.recognition_wrong, outcome.recognition_decisions
-        )
+        self._absorb(st, task.chunk, outcome.rows, outcome.recognition)
         self._tick(outcome.rows)
 
     def failed(self, task: ChunkTask, error: str) -> None:
@@ -1023,12 +1018,10 @@ class _Scheduler:
         self.progress.update(n, info=f"{finished}/{len(self.states)} cells")
 
 
-def _half_width(wrong: int, decisions: int) -> float:
-    from mavsim.analysis import wilson_interval
-
-    if decisions <= 0:
+def _half_width(sums: RateSums) -> float:
+    if sums.n <= 0:
         return math.inf
-    lo, hi = wilson_interval(wrong, decisions)
+    lo, hi = sums.interval()
     return (hi - lo) / 2.0
 
 

@@ -45,10 +45,13 @@ if TYPE_CHECKING:
 class ReplicationRecord:
     """The outcome of one replication (docs/architecture.md "Record fields").
 
-    Counts are totals over the replication; ``*_decisions``/``*_wrong`` are swarm-level
-    (one per deciding group per decision point; a group decision is wrong iff fewer than
-    ceil(n/2) of its n deciding MAVs end up on the correct value), ``*_readings`` are the
-    individual MAV readings before the vote. ``rounds``, ``rounds_correct`` and
+    Counts are totals over the replication. ``*_decisions``/``*_wrong`` count the MAVs'
+    decisions (one per deciding MAV per decision point, after the vote; wrong when the MAV
+    ends up on a wrong value), so a swarm whose radio reaches nobody has the error rate of
+    a lone MAV; ``group_decisions`` counts the swarm decisions (one per deciding group per
+    decision point); ``*_readings`` are the individual MAV readings before the vote. The
+    ``mavsim-java`` swarm never splits, so there each decision is the whole swarm's move
+    and is counted once. ``rounds``, ``rounds_correct`` and
     ``round_accuracy`` belong to the ``mavsim-java`` model (0, 0 and NaN for ``paper``).
     Energies are in joules, distance in metres (mean per MAV), times in seconds.
     """
@@ -65,6 +68,7 @@ class ReplicationRecord:
     recognition_wrong: int
     advice_decisions: int
     advice_wrong: int
+    group_decisions: int
     recognition_readings: int
     recognition_readings_wrong: int
     advice_readings: int

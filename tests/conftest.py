@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -23,3 +24,22 @@ def shared_data() -> Path:
     if not HAVE_SHARED:
         pytest.skip(f"shared reference data not found at {SHARED_DATA}")
     return SHARED_DATA
+
+
+def effective_counts(records: Any, wrong: str, total: str) -> tuple[float, float]:
+    """A pooled decision rate as (events, trials) in effective independent trials.
+
+    The MAVs of a group decide alike, so ``sum(wrong) / sum(total)`` pools correlated
+    decisions; tests against binomial theory need the effective number of trials with
+    replications as clusters (:class:`mavsim.analysis.RateSums`).
+    """
+    from mavsim.analysis import RateSums
+
+    if hasattr(records, "columns"):  # a DataFrame of replication rows
+        k, n = records[wrong].to_numpy(), records[total].to_numpy()
+    else:
+        k = [getattr(r, wrong) for r in records]
+        n = [getattr(r, total) for r in records]
+    sums = RateSums.of(k, n)
+    n_eff = sums.effective_trials()
+    return (sums.rate * n_eff if n_eff else 0.0), n_eff

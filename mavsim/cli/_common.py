@@ -12,40 +12,48 @@ from typing import Any
 from mavsim.errors import InputError
 
 
-def parse_number_list(text: str, *, integer: bool, what: str) -> list[float] | list[int]:
+def parse_number_list(text: str, *, integer: bool, what: str) -> list[Any]:
     """Parse ``"1,3,5"``, ``"2-21"`` or ``"1-21:2"`` (and mixes of them).
 
-    Ranges are inclusive; ``a-b:step``. Raises :class:`InputError` naming ``what``.
+    Ranges are inclusive, ``a-b:step`` (step 1 by default). Raises :class:`InputError`
+    naming ``what``.
+
+    Examples
+    --------
+    >>> parse_number_list("1-7:2,10", integer=True, what="--m")
+    [1, 3, 5, 7, 10]
+    >>> parse_number_list("0.1-0.3:0.1", integer=False, what="--p")
+    [0.1, 0.2, 0.3]
     """
+    conv: Any = int if integer else float
     values: list[Any] = []
-    conv = int if integer else float
-    for part in text.split(","):
-        part = part.strip()
+    for part in (p.strip() for p in text.split(",")):
         if not part:
             continue
+        span, _, step_text = part.partition(":")
+        # a minus sign at the start, or after an exponent's "e", is not a range dash
+        dash = next(
+            (i for i in range(1, len(span)) if span[i] == "-" and span[i - 1] not in "eE"), -1
+        )
         try:
-            lohi, _, step_s = part.partition(":")
-            # a leading minus sign is not a range separator
-            idx = lohi.find("-", 1)
-            if idx > 0 and not lohi[idx - 1] in "eE":
-                lo, hi = conv(lohi[:idx]), conv(lohi[idx + 1:])
-                step = conv(step_s) if step_s else conv(1)
-                if step <= 0:
-                    raise ValueError
-                n = int(math.floor((hi - lo) / step + 1e-9)) + 1
-                values.extend(lo + i * step for i in range(max(n, 0)))
-                if integer is False:
-                    values[-max(n, 0):] = [round(v, 12) for v in values[-max(n, 0):]]
-            elif step_s:
-                raise ValueError
-            else:
-                values.append(conv(lohi))
+            if dash < 0:
+                if step_text:
+                    raise ValueError(part)
+                values.append(conv(span))
+                continue
+            lo, hi = conv(span[:dash]), conv(span[dash + 1 :])
+            step = conv(step_text) if step_text else conv(1)
+            if step <= 0:
+                raise ValueError(part)
         except ValueError:
             kind = "integers" if integer else "numbers"
             raise InputError(
                 f"{what}: cannot read {part!r}; give {kind} as a list or range, "
                 f"e.g. 1,3,5 or 2-21 or 1-21:2"
             ) from None
+        count = math.floor((hi - lo) / step + 1e-9) + 1
+        # rounding keeps 0.1-0.3:0.1 at 0.1, 0.2, 0.3 rather than 0.30000000000000004
+        values.extend(lo + i * step if integer else round(lo + i * step, 12) for i in range(count))
     if not values:
         raise InputError(f"{what}: empty list")
     return values
@@ -101,5 +109,6 @@ def dumps_json(obj: Any) -> str:
 
 def add_format_argument(parser: Any, choices: Iterable[str] = ("text", "csv", "json")) -> None:
     """Add the common ``--format`` option."""
-    parser.add_argument("--format", choices=tuple(choices), default="text",
-                        help="output format (default: text)")
+    parser.add_argument(
+        "--format", choices=tuple(choices), default="text", help="output format (default: text)"
+    )

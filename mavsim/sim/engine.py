@@ -298,13 +298,15 @@ class Group:
         correct = self.correct
         values = [c for _, c in self.choices]
         ok = group_correct(values, correct)
+        n_wrong = sum(1 for v in values if v != correct)
         phase = self.phase
+        rep.group_decisions += 1
         if phase == ADVICE:
-            rep.advice_decisions += 1
-            rep.advice_wrong += not ok
+            rep.advice_decisions += len(values)
+            rep.advice_wrong += n_wrong
         else:
-            rep.recognition_decisions += 1
-            rep.recognition_wrong += not ok
+            rep.recognition_decisions += len(values)
+            rep.recognition_wrong += n_wrong
         parts: dict[str, list[Mav]] = {}
         for mav, value in self.choices:
             parts.setdefault(value, []).append(mav)
@@ -446,7 +448,7 @@ class Replication:
         self.max_legs = 20 * (self.mission.segments + len(self.lgraph.landmarks))
         self._gid = 0
         # counters
-        self.advice_decisions = self.advice_wrong = 0
+        self.advice_decisions = self.advice_wrong = self.group_decisions = 0
         self.recognition_decisions = self.recognition_wrong = 0
         self.advice_readings = self.advice_readings_wrong = 0
         self.recognition_readings = self.recognition_readings_wrong = 0
@@ -645,6 +647,7 @@ class Replication:
             recognition_wrong=self.recognition_wrong,
             advice_decisions=self.advice_decisions,
             advice_wrong=self.advice_wrong,
+            group_decisions=self.group_decisions,
             recognition_readings=self.recognition_readings,
             recognition_readings_wrong=self.recognition_readings_wrong,
             advice_readings=self.advice_readings,

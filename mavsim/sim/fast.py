@@ -967,6 +967,7 @@ def _run_java(ctx: _RunContext, scenario: Scenario, reps: Sequence[int]) -> list
             recognition_wrong=0,
             advice_decisions=n_lm,
             advice_wrong=int(out.landmark_wrong[i]),
+            group_decisions=n_lm,
             recognition_readings=0,
             recognition_readings_wrong=0,
             advice_readings=int(out.readings[i]),
@@ -1297,9 +1298,9 @@ def _paper_kernel(
             parts = (_small_counts(np.maximum(final, 0), width, o) > 0).sum(axis=1)
         lost = n - n_new
         splits[:] += np.where(alive, parts - 1, 0)
-        is_wrong = alive & (n_new < (n + 1) // 2)
-        decisions[kind] += alive
-        wrong[kind] += is_wrong
+        # one decision per deciding MAV; the MAVs that leave the plan decided wrong
+        decisions[kind] += n
+        wrong[kind] += np.where(alive, lost, 0)
         readings[kind] += n
         readings_wrong[kind] += n_wrong
         pairs = n * (n - 1)  # ideal radio: every reading reaches every other member
@@ -1370,6 +1371,7 @@ def _run_paper(ctx: _RunContext, scenario: Scenario, reps: Sequence[int]) -> lis
             "recognition_wrong": out.wrong["recognition"],
             "advice_decisions": out.decisions["advice"],
             "advice_wrong": out.wrong["advice"],
+            "group_decisions": out.steps,
             "recognition_readings": out.readings["recognition"],
             "recognition_readings_wrong": out.readings_wrong["recognition"],
             "advice_readings": out.readings["advice"],

@@ -354,6 +354,7 @@ class JavaReplication:
             recognition_wrong=0,
             advice_decisions=self.decisions,
             advice_wrong=self.decisions_wrong,
+            group_decisions=self.decisions,
             recognition_readings=0,
             recognition_readings_wrong=0,
             advice_readings=self.readings,

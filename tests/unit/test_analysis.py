@@ -14,6 +14,7 @@ from scipy import stats
 from mavsim.analysis import (
     METRICS,
     Z95,
+    RateSums,
     mean_ci,
     summarize,
     summary_row,
@@ -140,7 +141,8 @@ def rec(i: int, **over: object) -> ReplicationRecord:
     base = ReplicationRecord(
         replication=i, seed=1, swarm_size=5, segments=5, segments_correct=5,
         success_all=True, success_any=True, success_majority=True, recognition_decisions=5,
-        recognition_wrong=0, advice_decisions=5, advice_wrong=0, recognition_readings=25,
+        recognition_wrong=0, advice_decisions=5, advice_wrong=0, group_decisions=10,
+        recognition_readings=25,
         recognition_readings_wrong=0, advice_readings=25, advice_readings_wrong=0, rounds=0,
         rounds_correct=0, round_accuracy=math.nan, energy_j_per_mav=1000.0,
         energy_j_swarm=5000.0, distance_m=500.0, flight_time_s=100.0, messages_sent=200,
@@ -156,7 +158,8 @@ def hand_made() -> list[ReplicationRecord]:
         rec(0, recognition_wrong=0, energy_j_per_mav=1000.0),
         rec(1, recognition_wrong=1, advice_wrong=1, energy_j_per_mav=1100.0, splits=1),
         rec(2, segments_correct=2, success_majority=False, recognition_decisions=3,
-            advice_decisions=3, recognition_wrong=1, energy_j_per_mav=900.0, mavs_lost=5,
+            advice_decisions=3, group_decisions=6, recognition_wrong=1, energy_j_per_mav=900.0,
+            mavs_lost=5,
             messages_lost=7, messages_delivered=193),
         rec(3, recognition_wrong=2, energy_j_per_mav=1200.0),
     ]  # fmt: skip
@@ -180,7 +183,8 @@ def test_summary_keys_and_counts():
     assert s["mission_success"]["ci95"] == pytest.approx(list(wilson_interval(3, 4)))
     # recognition: 0 + 1 + 1 + 2 wrong of 5 + 5 + 3 + 5 decisions
     assert s["recognition_decision_error"]["rate"] == pytest.approx(4 / 18)
-    assert s["recognition_decision_error"]["ci95"] == pytest.approx(list(wilson_interval(4, 18)))
+    clustered = RateSums.of([0, 1, 1, 2], [5, 5, 3, 5]).interval()
+    assert s["recognition_decision_error"]["ci95"] == pytest.approx(list(clustered))
     assert s["advice_decision_error"]["rate"] == pytest.approx(1 / 18)
     # segments attempted: 5 + 5 + 3 + 5, one of them failed
     assert s["segment_error"]["rate"] == pytest.approx(1 / 18)
@@ -285,12 +289,12 @@ def test_shared_advice_keeps_q():
 
 def test_java_model_summary():
     sc = scenario_from_dict({"name": "j", "model": "mavsim-java"})
-    recs = [rec(i, rounds=100, rounds_correct=90 + i, round_accuracy=(90 + i) / 100)
-            for i in range(3)]  # fmt: skip
+    recs = [rec(i, rounds=100, rounds_correct=90 + i, round_accuracy=(90 + i) / 100,
+                group_decisions=5) for i in range(3)]  # fmt: skip
     s = summarize(recs, sc)
     assert s["model"] == "mavsim-java"
     assert s["rounds"] == 300
-    # One move vote per landmark round, recorded as recognition and advice: counted once.
+    # One move vote per landmark round: the swarm's decisions.
     assert s["decisions"] == 15
     assert s["round_accuracy"]["mean"] == pytest.approx(0.91)
     _mean, lo, hi = mean_ci([0.90, 0.91, 0.92])
@@ -310,3 +314,42 @@ def test_summary_row_flattens_for_sweeps():
     assert row["energy_j_per_mav"] == pytest.approx(1050.0)
     assert math.isnan(row["energy_j_per_mav_theory"])
     assert math.isnan(row["round_accuracy"])
+
+
+def test_rate_sums_of_independent_trials_is_wilson():
+    rng = np.random.default_rng(7)
+    n = np.full(400, 10)
+    k = rng.binomial(n, 0.2)
+    sums = RateSums.of(k, n)
+    assert sums.rate == pytest.approx(k.sum() / n.sum())
+    # independent trials: the effective count is the raw count up to sampling noise
+    assert sums.effective_trials() == pytest.approx(n.sum(), rel=0.15)
+    assert (RateSums.of(k[:150], n[:150]) + RateSums.of(k[150:], n[150:])) == sums
+
+
+def test_rate_sums_of_identical_decisions_counts_replications():
+    """m MAVs deciding alike carry the information of one decision, not m."""
+    rng = np.random.default_rng(8)
+    m, reps = 7, 500
+    wrong = rng.binomial(4, 0.1, size=reps)  # 4 group decisions per replication
+    sums = RateSums.of(m * wrong, np.full(reps, 4 * m))
+    assert sums.effective_trials() == pytest.approx(4 * reps, rel=0.15)
+    lo, hi = sums.interval()
+    lo_g, hi_g = wilson_interval(int(wrong.sum()), 4 * reps)
+    assert hi - lo == pytest.approx(hi_g - lo_g, rel=0.1)
+
+
+def test_rate_sums_interval_covers_at_95_percent():
+    """Coverage over 2000 clustered data sets: 0.95 within 4 standard errors (0.0049)."""
+    rng = np.random.default_rng(9)
+    m, reps, p = 5, 60, 0.15
+    hits = 0
+    trials = 2000
+    for _ in range(trials):
+        groups = rng.binomial(3, p, size=reps)
+        lone = rng.binomial(2 * m, p, size=reps)  # half the decisions taken alone
+        sums = RateSums.of(m * groups + lone, np.full(reps, 5 * m))
+        lo, hi = sums.interval()
+        hits += lo <= p <= hi
+    se = math.sqrt(0.95 * 0.05 / trials)
+    assert abs(hits / trials - 0.95) < 4 * se

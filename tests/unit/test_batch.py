@@ -16,9 +16,10 @@ from pathlib import Path
 import pandas as pd
 import pyarrow.parquet as pq
 import pytest
+from conftest import effective_counts
 
 from mavsim import batch, theory
-from mavsim.analysis import summarize, summary_row, wilson_interval
+from mavsim.analysis import RateSums, summarize, summary_row
 from mavsim.errors import InputError
 from mavsim.progress import Progress, format_duration
 from mavsim.records import REPLICATION_FIELDS, records_table
@@ -490,9 +491,7 @@ def test_target_ci_adds_chunks_until_the_half_width_is_reached(tmp_path):
     rows = batch.read_rows(tmp_path / "w1")
     for cell, n in enumerate(one.summary["replications"]):
         sub = rows[(rows["cell"] == cell) & (rows["replication"] < 40)]
-        lo, hi = wilson_interval(
-            sub["recognition_wrong"].sum(), sub["recognition_decisions"].sum()
-        )
+        lo, hi = RateSums.of(sub["recognition_wrong"], sub["recognition_decisions"]).interval()
         assert (hi - lo) / 2 >= 0.02
         assert len(rows[rows["cell"] == cell]) == n
 
@@ -625,8 +624,16 @@ def test_paper_sweep_summary_agrees_with_theory(tmp_path, engine, reps):
         success = ((1 - p_m) * (1 - q_m)) ** k
         cell_rows = rows[rows["cell"] == row["cell"]]
         checks = [
-            ("recognition_decision_error", p_m, cell_rows["recognition_decisions"].sum()),
-            ("advice_decision_error", q_m, cell_rows["advice_decisions"].sum()),
+            (
+                "recognition_decision_error",
+                p_m,
+                effective_counts(cell_rows, "recognition_wrong", "recognition_decisions")[1],
+            ),
+            (
+                "advice_decision_error",
+                q_m,
+                effective_counts(cell_rows, "advice_wrong", "advice_decisions")[1],
+            ),
             ("mission_success", success, len(cell_rows)),
         ]
         for metric, exact, n in checks:

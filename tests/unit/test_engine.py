@@ -75,7 +75,9 @@ def test_error_free_run_accounts_energy_time_distance_and_messages_exactly() -> 
         length = mission.length_m
         assert rec.success_all
         assert rec.segments_correct == k
-        assert rec.advice_decisions == rec.recognition_decisions == k
+        # one decision per MAV per decision point; 2k swarm decisions
+        assert rec.advice_decisions == rec.recognition_decisions == k * m
+        assert rec.group_decisions == 2 * k
         assert rec.advice_wrong == rec.recognition_wrong == 0
         assert rec.distance_m == pytest.approx(length, rel=1e-12)
         expected_j = power.flight_energy_j(length, 5.0) + 2 * k * power.hover_energy_j(window)
@@ -130,9 +132,10 @@ def test_trace_records_every_decision_with_votes() -> None:
         mine = [d for d in res.decisions if d.replication == rep]
         adv = [d for d in mine if d.kind == "advice"]
         rcg = [d for d in mine if d.kind == "recognition"]
-        assert len(adv) == rec.advice_decisions
-        assert len(rcg) == rec.recognition_decisions
-        assert sum(not d.correct for d in adv) == rec.advice_wrong
+        # a trace row is a group decision; the record counts each member's decision
+        assert len(adv) + len(rcg) == rec.group_decisions
+        assert sum(d.group_size for d in adv) == rec.advice_decisions
+        assert sum(d.group_size for d in rcg) == rec.recognition_decisions
         for d in mine:
             votes = json.loads(d.votes)
             assert sum(votes.values()) == d.group_size
@@ -195,8 +198,8 @@ def test_battery_limit_loses_mavs_at_capacity() -> None:
 def test_abort_loses_the_group_on_a_wrong_decision() -> None:
     s = paper(**{"errors.advice": 1.0, "errors.recognition": 0.0, "swarm.size": 3})
     for rec in des(s, range(3)).records:
-        assert rec.advice_decisions == 1
-        assert rec.advice_wrong == 1
+        assert rec.group_decisions == 1
+        assert rec.advice_decisions == rec.advice_wrong == 3  # all three MAVs misread
         assert rec.recognition_decisions == 0
         assert rec.mavs_lost == 3
         assert rec.segments_correct == 0
@@ -452,7 +455,8 @@ def test_every_rule_and_tie_policy_runs_and_counts(rule: str, tie: str) -> None:
     res = des(s, range(6), trace=True)
     for r in res.records:
         mine = [d for d in res.decisions if d.replication == r.replication]
-        assert len(mine) == r.advice_decisions + r.recognition_decisions
+        assert len(mine) == r.group_decisions
+        assert sum(d.group_size for d in mine) == r.advice_decisions + r.recognition_decisions
         if r.success_all:
             assert r.mavs_lost == 0
     for d in res.decisions:

@@ -13,6 +13,7 @@ import zlib
 
 import numpy as np
 import pytest
+from conftest import effective_counts
 
 from mavsim import theory
 from mavsim.errors import EngineError
@@ -68,7 +69,12 @@ def java(m: int, p: float = 0.2, q: float = 0.2, rows: int = 10) -> Scenario:
     )
 
 
-def rate(records: list, wrong: str, total: str) -> tuple[float, int]:
+def rate(records: list, wrong: str, total: str) -> tuple[float, float]:
+    """A pooled rate and its trials; decisions count in effective independent trials
+    (the MAVs of a group decide alike), readings MAV by MAV."""
+    if total.endswith("_decisions"):
+        k, n_eff = effective_counts(records, wrong, total)
+        return k / n_eff, n_eff
     n = sum(getattr(r, total) for r in records)
     return sum(getattr(r, wrong) for r in records) / n, n
 
@@ -195,7 +201,8 @@ def test_paper_accounting_of_a_clean_flight() -> None:
         assert r.energy_j_per_mav == pytest.approx(e)
         assert r.energy_j_swarm == pytest.approx(5 * e)
         assert r.messages_sent == r.messages_delivered == 12 * 5 * 4
-        assert r.advice_decisions == r.recognition_decisions == 6
+        assert r.advice_decisions == r.recognition_decisions == 6 * 5  # one per MAV
+        assert r.group_decisions == 12
         assert math.isnan(r.round_accuracy)
         assert r.rounds == 0
 

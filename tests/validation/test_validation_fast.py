@@ -16,10 +16,11 @@ from collections.abc import Sequence
 
 import numpy as np
 import pytest
-from conftest import SHARED_DATA, needs_shared
+from conftest import SHARED_DATA, effective_counts, needs_shared
 from scipy import stats
 
 from mavsim import theory
+from mavsim.analysis import RateSums
 from mavsim.scenario import (
     DecisionSpec,
     EnergySpec,
@@ -121,6 +122,25 @@ def same_distribution(a: np.ndarray, b: np.ndarray, what: str) -> None:
     assert mw > ALPHA, msg
 
 
+def same_clustered_rate(des: list, fast: list, wrong: str, total: str) -> None:
+    """Two-sided z test of two pooled decision-error rates.
+
+    The MAVs of a group decide alike, so the variance of each rate is taken with the
+    replications as clusters (:class:`mavsim.analysis.RateSums`), not as if every MAV's
+    decision were an independent trial.
+    """
+    a = RateSums.of(col(des, wrong), col(des, total))
+    b = RateSums.of(col(fast, wrong), col(fast, total))
+    if not (a.n and b.n):
+        return
+    var = sum(s.rate * (1 - s.rate) / s.effective_trials() for s in (a, b) if 0 < s.rate < 1)
+    if var == 0:
+        assert a.rate == b.rate, f"{wrong}: des {a.rate} vs fast {b.rate}"
+        return
+    p = 2 * stats.norm.sf(abs(a.rate - b.rate) / math.sqrt(var))
+    assert p > ALPHA, f"{wrong}: des {a.rate:.5f} vs fast {b.rate:.5f}, clustered z p={p:.2g}"
+
+
 def near_theory(hits: int, n: int, expected: float, what: str) -> None:
     se = math.sqrt(max(expected * (1 - expected), 1e-12) / n)
     assert abs(hits / n - expected) <= Z * se, f"{what}: {hits / n:.5f} vs theory {expected:.5f}"
@@ -138,12 +158,12 @@ def check_common(des: list, fast: list, metrics: Sequence[str]) -> None:
     for wrong, total in (
         ("advice_wrong", "advice_decisions"),
         ("recognition_wrong", "recognition_decisions"),
-        ("advice_readings_wrong", "advice_readings"),
     ):
-        dw, dn = pooled(des, wrong, total)
-        fw, fn = pooled(fast, wrong, total)
-        if dn and fn:
-            same_proportion(dw, dn, fw, fn, wrong)
+        same_clustered_rate(des, fast, wrong, total)
+    dw, dn = pooled(des, "advice_readings_wrong", "advice_readings")
+    fw, fn = pooled(fast, "advice_readings_wrong", "advice_readings")
+    if dn and fn:  # readings are independent draws, MAV by MAV
+        same_proportion(dw, dn, fw, fn, "advice_readings_wrong")
     for name in metrics:
         same_distribution(col(des, name), col(fast, name), name)
     for r in fast:  # the ideal radio delivers every message
@@ -175,12 +195,12 @@ def test_paper_validation_configuration() -> None:
             "mission success",
         )
         near_theory(
-            *pooled(recs, "recognition_wrong", "recognition_decisions"),
+            *effective_counts(recs, "recognition_wrong", "recognition_decisions"),
             float(theory.majority_error(m, p)),
             "recognition decision error",
         )
         near_theory(
-            *pooled(recs, "advice_wrong", "advice_decisions"),
+            *effective_counts(recs, "advice_wrong", "advice_decisions"),
             float(theory.majority_error(m, q)),
             "advice decision error",
         )
@@ -217,7 +237,9 @@ def test_paper_shared_advice() -> None:
     des, fast = run_both(paper(m, p, q, k, scope="shared"), 300, 3000)
     check_common(des, fast, PAPER_METRICS)
     for recs in (des, fast):
-        near_theory(*pooled(recs, "advice_wrong", "advice_decisions"), q, "shared advice")
+        near_theory(
+            *effective_counts(recs, "advice_wrong", "advice_decisions"), q, "shared advice"
+        )
 
 
 def test_paper_lowest_id_ties_neighbours() -> None:

@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 import pytest
-from conftest import SCENARIOS
+from conftest import SCENARIOS, effective_counts
 from scipy import stats
 
 from mavsim import theory
@@ -49,11 +49,10 @@ def assert_rate(k: int, n: int, expected: float, what: str) -> None:
     )
 
 
-def decision_rates(records: list[Any]) -> tuple[int, int, int, int]:
-    rw = sum(r.recognition_wrong for r in records)
-    rn = sum(r.recognition_decisions for r in records)
-    aw = sum(r.advice_wrong for r in records)
-    an = sum(r.advice_decisions for r in records)
+def decision_rates(records: list[Any]) -> tuple[float, float, float, float]:
+    """Recognition and advice (wrong, trials), in effective independent trials."""
+    rw, rn = effective_counts(records, "recognition_wrong", "recognition_decisions")
+    aw, an = effective_counts(records, "advice_wrong", "advice_decisions")
     return rw, rn, aw, an
 
 
@@ -160,6 +159,10 @@ def test_isolated_mavs_decide_alone(radio: dict[str, Any]) -> None:
     single = ((1 - p) * (1 - q)) ** k
     for key, expected in _alone_probabilities(m, single).items():
         assert_rate(sum(getattr(r, key) for r in records), len(records), expected, key)
+    # The decision error rates are a lone MAV's: p and q (DESIGN.md 3.5 validation).
+    rw, rn, aw, an = decision_rates(records)
+    assert_rate(rw, rn, p, "recognition decision error, MAVs alone")
+    assert_rate(aw, an, q, "advice decision error, MAVs alone")
     # far below what voting achieves with the same errors
     assert single**m < theory.plan_success(k, m, p, q) - 0.5
 
