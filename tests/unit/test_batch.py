@@ -10,7 +10,8 @@ import io
 import json
 import math
 import os
-import tracemalloc
+import subprocess
+import sys
 from pathlib import Path
 
 import pandas as pd
@@ -563,29 +564,46 @@ def test_bad_options_raise_input_error_before_writing(scenario, tmp_path, kw, me
     assert not (tmp_path / "out" / "manifest.json").exists()
 
 
-def _peak_bytes(run) -> int:
+_PEAK_SCRIPT = """
+import json, sys, tracemalloc
+from pathlib import Path
+from mavsim import batch
+from mavsim.scenario import scenario_from_dict
+
+scn = scenario_from_dict(json.loads(sys.argv[1]))
+out = Path(sys.argv[2])
+kw = {"replications": 300, "chunk_size": 100, "workers": 2, "engine": "fast"}
+# Both grids have more cells than the worker's cache of prepared terrains holds.
+few = {"errors.advice": (0.1, 0.2, 0.3), "swarm.size": (1, 3)}
+many = {"errors.advice": (0.1, 0.2, 0.3, 0.4, 0.5, 0.6), "swarm.size": (1, 3, 5, 7)}
+batch.run_sweep(scn, few, out_dir=out / "warm", **kw)  # warm imports
+peaks = []
+for name, grid in (("a", few), ("b", many)):
     tracemalloc.start()
-    try:
-        run()
-        return tracemalloc.get_traced_memory()[1]
-    finally:
-        tracemalloc.stop()
+    batch.run_sweep(scn, grid, out_dir=out / name, **kw)
+    peaks.append(tracemalloc.get_traced_memory()[1])
+    tracemalloc.stop()
+print(json.dumps(peaks))
+"""
 
 
 def test_parent_memory_does_not_grow_with_the_number_of_cells(tmp_path):
     """Workers write the rows; the parent keeps counters and reads one cell at a time.
 
     The parent's Python allocations (tracemalloc; the workers are other processes) are
-    measured for a sweep of 6 cells and one of 24 cells with the same chunks.
+    measured for a sweep of 6 cells and one of 24 cells with the same chunks, in a fresh
+    interpreter: tracemalloc traces every thread, and threads left by other tests in the
+    same process (a Dask client, say) would be counted too.
     """
-    scn = make_scenario()
-    kw = {"replications": 300, "chunk_size": 100, "workers": 2, "engine": "fast"}
-    # Both grids have more cells than the worker's cache of prepared terrains holds.
-    few = {"errors.advice": (0.1, 0.2, 0.3), "swarm.size": (1, 3)}
-    many = {"errors.advice": (0.1, 0.2, 0.3, 0.4, 0.5, 0.6), "swarm.size": (1, 3, 5, 7)}
-    batch.run_sweep(scn, few, out_dir=tmp_path / "warm", **kw)  # warm imports
-    peak_few = _peak_bytes(lambda: batch.run_sweep(scn, few, out_dir=tmp_path / "a", **kw))
-    peak_many = _peak_bytes(lambda: batch.run_sweep(scn, many, out_dir=tmp_path / "b", **kw))
+    proc = subprocess.run(
+        [sys.executable, "-c", _PEAK_SCRIPT, json.dumps(BASE), str(tmp_path)],
+        capture_output=True,
+        text=True,
+        check=False,
+        timeout=300,
+    )
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    peak_few, peak_many = json.loads(proc.stdout.strip().splitlines()[-1])
     assert len(batch.read_rows(tmp_path / "b", columns=["cell"])) == 24 * 300
     # 4 times the cells and rows; the peak may grow by the per-cell bookkeeping only.
     assert peak_many < 1.5 * peak_few, (peak_few, peak_many)
