@@ -17,7 +17,16 @@ from mavsim.errors import MavsimError
 #: Command modules, in the order ``mavsim --help`` lists them. Only commands that work
 #: are listed here.
 COMMANDS: tuple[str, ...] = (
-    "run", "theory", "validate", "show", "sweep", "plot", "replay", "report", "plan", "paper"
+    "run",
+    "theory",
+    "validate",
+    "show",
+    "sweep",
+    "plot",
+    "replay",
+    "report",
+    "plan",
+    "paper",
 )
 
 
