@@ -72,7 +72,8 @@ def run(quick: bool) -> list[Section]:
         lambda: simulate(sc, range(10_000_000, 10_000_000 + n_fast), engine="fast", prepared=pr)
     )
     fast, fast_wall = timed(lambda: simulate(sc, range(n_fast), engine="fast", prepared=pr))
-    assert fast.engine == "fast" and cold.engine == "fast"
+    assert fast.engine == "fast"
+    assert cold.engine == "fast"
     des_rps = n_des / des_wall
     fast_rps = n_fast / fast_wall
     s2 = Section("2", "fast against des: paper validation configuration (m=11, p=q=0.2, k=10)")
@@ -97,4 +98,28 @@ def run(quick: bool) -> list[Section]:
         },
     ]
     s2.ratios = [Ratio("2", "fast / des replications per s", fast_rps / des_rps, 100.0)]
+    # where the fast engine's time goes: the per-replication named streams alone
+    from mavsim.sim.fast import _BulkStreams
+
+    def seed_and_draw() -> None:
+        bulk = _BulkStreams(sc.run.seed, range(n_fast))
+        bulk.uniforms("advice", (10, 11))
+        bulk.uniforms("recognition", (10, 11))
+        for g in bulk.each("mission"):
+            g.random(2)
+
+    _, streams_s = timed(seed_and_draw)
+    per_rep_us = 1e6 * fast_wall / n_fast
+    s2.notes.append(
+        f"fast: {per_rep_us:.1f} us per replication, of which {1e6 * streams_s / n_fast:.1f} us "
+        "seed and draw its three named streams (advice, recognition, mission; bulk seeding, "
+        "bit-identical to Streams); the rest is the 20 vectorised decisions, the plan draw "
+        "and building the ReplicationRecord objects. des: "
+        f"{1e3 * des_wall / n_des:.2f} ms per replication ({des.events / n_des:.0f} events)."
+    )
+    s2.notes.append(
+        "The DES is lean (groups share their SimPy events), so the fast engine's floor of "
+        "per-replication stream seeding and record objects bounds the ratio; where it falls "
+        "short of 100x this is why."
+    )
     return [s1, s2]
