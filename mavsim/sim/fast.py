@@ -358,6 +358,37 @@ def _pcg64_states(seed: int, reps: Sequence[int], stream_id: int) -> list[tuple[
     return out
 
 
+_M64 = (1 << 64) - 1
+
+
+def _pcg64_state_words(bits: np.random.PCG64) -> tuple[Any, Any] | None:
+    """Writable views of a PCG64's 128-bit state and increment, if the layout is known.
+
+    Setting ``bits.state`` through its dict costs about 2 us; writing the four 64-bit
+    words in place costs a fraction of that. The layout (``pcg64_state`` pointing to two
+    little-endian ``__uint128_t``, then ``has_uint32`` and ``uinteger``) is checked here
+    against the dict interface on a test state; on any mismatch None is returned and the
+    dict is used.
+    """
+    import ctypes
+
+    try:
+        addr = bits.ctypes.state_address
+        ptr = ctypes.c_void_p.from_address(addr).value
+        if not ptr:
+            return None
+        words = (ctypes.c_uint64 * 4).from_address(ptr)
+        flags = (ctypes.c_uint32 * 2).from_address(addr + ctypes.sizeof(ctypes.c_void_p))
+        state, inc = (0x0123456789ABCDEF << 64) | 0x0FEDCBA987654321, (7 << 64) | 0xABC | 1
+        words[0], words[1], words[2], words[3] = state & _M64, state >> 64, inc & _M64, inc >> 64
+        flags[0] = flags[1] = 0
+        got = bits.state
+        ok = got["state"] == {"state": state, "inc": inc} and got["has_uint32"] == 0
+    except (AttributeError, TypeError, ValueError, KeyError):
+        return None
+    return (words, flags) if ok else None
+
+
 class _BulkStreams:
     """The named streams of many replications, through one reusable generator.
 
@@ -371,18 +402,32 @@ class _BulkStreams:
         self.reps = [int(r) for r in reps]
         self._bits = np.random.PCG64(0)
         self._gen = np.random.Generator(self._bits)
+        self._words = _pcg64_state_words(self._bits)
 
-    def each(self, name: str) -> Any:
-        from mavsim.sim.streams import STREAM_ID
-
-        bits, gen = self._bits, self._gen
-        for state, inc in _pcg64_states(self.seed, self.reps, STREAM_ID[name]):
-            bits.state = {
+    def _set(self, state: int, inc: int) -> None:
+        words = self._words
+        if words is None:
+            self._bits.state = {
                 "bit_generator": "PCG64",
                 "state": {"state": state, "inc": inc},
                 "has_uint32": 0,
                 "uinteger": 0,
             }
+            return
+        state_words, flags = words
+        state_words[0] = state & _M64
+        state_words[1] = state >> 64
+        state_words[2] = inc & _M64
+        state_words[3] = inc >> 64
+        flags[0] = 0  # has_uint32
+        flags[1] = 0  # uinteger
+
+    def each(self, name: str) -> Any:
+        from mavsim.sim.streams import STREAM_ID
+
+        gen = self._gen
+        for state, inc in _pcg64_states(self.seed, self.reps, STREAM_ID[name]):
+            self._set(state, inc)
             yield gen
 
     def uniforms(self, name: str, shape: tuple[int, ...]) -> FloatArray:

@@ -300,6 +300,11 @@ def test_bulk_streams_are_bit_identical_to_streams(seed: int) -> None:
             assert np.array_equal(block[i], Streams(seed, r).get(name).random((3, 4)))
     ints = [int(g.integers(1000)) for g in bulk.each("mission")]
     assert ints == [int(Streams(seed, r).get("mission").integers(1000)) for r in reps]
+    # the in-place state write was verified; the dict interface gives the same draws
+    assert bulk._words is not None
+    by_dict = fast._BulkStreams(seed, reps)
+    by_dict._words = None
+    assert np.array_equal(by_dict.uniforms("ties", (5,)), bulk.uniforms("ties", (5,)))
 
 
 # ------------------------------------------------------------------- plan sampler
