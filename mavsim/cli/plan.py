@@ -4,12 +4,17 @@ from __future__ import annotations
 
 import argparse
 import math
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from mavsim import plan as planner
-from mavsim import theory
 from mavsim.cli._common import add_format_argument, dumps_json, format_value, render_rows
+from mavsim.cli.theory import TIE_POLICIES
 from mavsim.errors import InputError
+
+if TYPE_CHECKING:
+    from mavsim import plan as planner
+
+#: mavsim.plan.OBJECTIVES, spelt out so that building the parser imports no scipy.
+OBJECTIVES = ("min-m", "min-energy")
 
 EPILOG = """\
 For every m = 1..--max-m the theory gives the mission success ((1-p_m)(1-q_m))^k, the
@@ -79,13 +84,13 @@ def register(subparsers: Any) -> None:
     )
     parser.add_argument(
         "--tie",
-        choices=theory.TIE_POLICIES,
+        choices=TIE_POLICIES,
         default=None,
         help="tie policy of the votes (default: the scenario's, else optimistic)",
     )
     parser.add_argument(
         "--objective",
-        choices=planner.OBJECTIVES,
+        choices=OBJECTIVES,
         default="min-m",
         help="min-m: fewest MAVs; min-energy: least energy per successful "
         "mission (default: min-m)",
@@ -179,6 +184,8 @@ def _scenario(args: argparse.Namespace) -> Any:
 
 
 def _inputs(args: argparse.Namespace, scenario: Any) -> planner.PlanInputs:
+    from mavsim import plan as planner
+
     if args.scenario is None and args.length_m is None:
         from mavsim.scenario import TerrainSpec
 
@@ -312,6 +319,8 @@ def _text(result: planner.PlanResult) -> str:
 
 def run(args: argparse.Namespace) -> int:
     """Plan, optionally verify and plot, and print."""
+    from mavsim import plan as planner
+
     _check_probability(args.p, "--p")
     _check_probability(args.q, "--q")
     if args.k is not None and args.k < 1:

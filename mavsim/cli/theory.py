@@ -7,7 +7,6 @@ import itertools
 import math
 from typing import Any
 
-from mavsim import theory
 from mavsim.cli._common import add_format_argument, parse_number_list, render_rows
 from mavsim.errors import InputError
 
@@ -28,6 +27,11 @@ examples:
   mavsim theory --table optimum --m 2-11 --format csv
   mavsim theory --m 1-21:2 --p 0.2 --k 10 --q 0.1 --tie random --format json
 """
+
+
+#: theory.TIE_POLICIES, spelt out so that building the parser does not import scipy (a
+#: test keeps the two equal).
+TIE_POLICIES = ("optimistic", "random", "pessimistic")
 
 
 def register(subparsers: Any) -> None:
@@ -71,7 +75,7 @@ def register(subparsers: Any) -> None:
     )
     parser.add_argument(
         "--tie",
-        choices=theory.TIE_POLICIES,
+        choices=TIE_POLICIES,
         default="optimistic",
         help="exact ties for even m: optimistic (the paper: a tie counts "
         "as correct), random (fair coin), pessimistic (default: optimistic)",
@@ -102,6 +106,8 @@ def _finite(x: float) -> float | None:
 
 def build_rows(args: argparse.Namespace) -> tuple[list[dict[str, Any]], list[str]]:
     """The rows and columns of the requested table (no printing)."""
+    from mavsim import theory  # imports scipy: only when a table is asked for
+
     ms = _sizes(args.m)
     if args.table == "optimum":
         rows = []

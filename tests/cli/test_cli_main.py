@@ -52,3 +52,29 @@ def test_unknown_command_one_line_exit_2() -> None:
     last = proc.stderr.strip().splitlines()[-1]
     assert last.startswith("mavsim: error:")
     assert "invalid choice" in last
+
+
+def test_theory_cli_tie_policies_are_the_theory_modules() -> None:
+    from mavsim import theory
+    from mavsim.cli import theory as theory_cli
+
+    assert theory_cli.TIE_POLICIES == theory.TIE_POLICIES
+
+
+def test_building_the_parser_imports_no_heavy_module() -> None:
+    """`mavsim --help` stays fast: scipy, osmnx and matplotlib load only when needed."""
+    code = (
+        "import sys; from mavsim.cli import build_parser; build_parser(); "
+        "print(sorted(m for m in ('scipy', 'osmnx', 'matplotlib', 'simpy') if m in sys.modules))"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True
+    ).stdout
+    assert out.strip() == "[]"
+
+
+def test_plan_cli_objectives_are_the_planners() -> None:
+    from mavsim import plan
+    from mavsim.cli import plan as plan_cli
+
+    assert plan_cli.OBJECTIVES == plan.OBJECTIVES
