@@ -840,6 +840,30 @@ def _java_walk(
                     arrive(reached)
                 if not active.size:
                     break
+        else:
+            # landmarks differ per replication: step the vote-free rounds in a lean inner
+            # loop (targets are landmarks, so every walk stops at one)
+            off = active[~is_landmark[active, cur[active]]]
+            while off.size:
+                c = cur[off]
+                edge = st.indptr[c] + nhl_table[row_of[tgt[off]], c]
+                nd = dist[off] + st.length_m[edge]
+                ok_s = (nd <= range_m) & (rounds[off] < cap)
+                if not ok_s.all():  # left to the main loop, which ends them exactly
+                    off, edge, nd = off[ok_s], edge[ok_s], nd[ok_s]
+                nxt = st.indices[edge]
+                rounds[off] += 1
+                rounds_ok[off] += 1
+                dist[off] = nd
+                cur[off] = nxt
+                reached = off[nxt == tgt[off]]
+                if reached.size:
+                    arrive(reached)
+                off = off[~is_landmark[off, nxt]]
+        # a stretch may have used up the round cap: the DES stops at exactly the cap
+        active = active[rounds[active] < cap]
+        if not active.size:
+            break
         steps += 1
         c = cur[active]
         t = tgt[active]

@@ -337,7 +337,7 @@ def test_path_sampler_plans_equal_make_mission(select: str, k: int) -> None:
 
 
 def test_java_jumps_between_stops_change_nothing() -> None:
-    """Flying the vote-free stretches in one step gives the round-by-round outcome."""
+    """Vote-free stretches flown in one jump or stepped edge by edge: the same outcome."""
     from mavsim.sim.streams import Streams
 
     sc = dataclasses.replace(
@@ -369,4 +369,4 @@ def test_java_jumps_between_stops_change_nothing() -> None:
     ):
         assert np.array_equal(getattr(by_round, name), getattr(jumped, name)), name
     assert np.allclose(by_round.distance_m, jumped.distance_m, rtol=1e-12)
-    assert jumped.steps < by_round.steps / 2
+    assert jumped.steps == by_round.steps  # one vote round per step either way
