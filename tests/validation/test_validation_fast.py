@@ -268,6 +268,22 @@ def test_java_grid10() -> None:
             assert r.rounds - r.rounds_correct == r.advice_wrong
 
 
+def test_java_grid10_battery_runs_out() -> None:
+    """A battery for about half a tour: both engines stop every MAV at the same distance."""
+    sc = java(3, 0.2, GRID10, RANDOM_QUARTER)
+    sc = dataclasses.replace(sc, swarm=dataclasses.replace(sc.swarm, battery_j=4.0e5))
+    des, fast = run_both(sc, 150, 1500)
+    check_common(des, fast, ("rounds", "round_accuracy", "segments_correct"))
+    per_m = 0.95 * 5.0**2 - 20.4 * 5.0 + 130.0
+    for recs in (des, fast):
+        out = [r for r in recs if r.mavs_battery_out]
+        assert len(out) > len(recs) // 2
+        for r in out:
+            assert not r.success_any
+            assert r.distance_m == pytest.approx(4.0e5 / per_m)
+            assert r.energy_j_per_mav == pytest.approx(4.0e5)
+
+
 @pytest.mark.slow
 def test_java_grid10_single_mav_high_error() -> None:
     des, fast = run_both(java(1, 0.3, GRID10, RANDOM_QUARTER), 400, 4000)
