@@ -529,18 +529,6 @@ class _LazyTies:
         return out
 
 
-def _base_record(rep: int, scenario: Scenario) -> dict[str, Any]:
-    return {
-        "replication": int(rep),
-        "seed": int(scenario.run.seed),
-        "swarm_size": int(scenario.swarm.size),
-        "messages_lost": 0,
-        "mavs_failed": 0,
-        "mavs_battery_out": 0,
-        "engine": "fast",
-    }
-
-
 # ----------------------------------------------------------- street graph (java)
 @dataclass(eq=False)
 class _StreetTables:
@@ -1012,51 +1000,54 @@ def _java_outcome(
 
 
 def _run_java(ctx: _RunContext, scenario: Scenario, reps: Sequence[int]) -> list[Any]:
-    from mavsim.records import ReplicationRecord
-
     out, tours = _java_outcome(ctx, scenario, reps)
     m = int(scenario.swarm.size)
     speed = float(scenario.swarm.speed_mps)
     # no vote windows and no hover energy in the original: only the edges flown cost
-    per_mav = np.asarray(ctx.power.flight_energy_j(out.distance_m, speed))
-    records = []
-    for i, r in enumerate(reps):
-        ok = bool(out.finished[i])
-        n_lm = int(out.landmark_rounds[i])
-        rounds = int(out.rounds[i])
-        rec = _base_record(int(r), scenario)
-        rec.update(
-            segments=int(tours.shape[1] - 1),
-            segments_correct=int(out.legs_correct[i]),
-            success_all=ok,
-            success_any=ok,
-            success_majority=ok,
-            # the DES counts the landmark votes as advice decisions (mavsim.sim.java)
-            recognition_decisions=0,
-            recognition_wrong=0,
-            advice_decisions=n_lm,
-            advice_wrong=int(out.landmark_wrong[i]),
-            group_decisions=n_lm,
-            recognition_readings=0,
-            recognition_readings_wrong=0,
-            advice_readings=int(out.readings[i]),
-            advice_readings_wrong=int(out.votes_off_hop[i]),
-            rounds=rounds,
-            rounds_correct=int(out.rounds_correct[i]),
-            round_accuracy=float(out.rounds_correct[i] / rounds) if rounds else math.nan,
-            energy_j_per_mav=float(per_mav[i]),
-            energy_j_swarm=float(per_mav[i] * m),
-            distance_m=float(out.distance_m[i]),
-            flight_time_s=float(out.distance_m[i] / speed),
-            messages_sent=n_lm * m * (m - 1),
-            messages_delivered=n_lm * m * (m - 1),
-            splits=0,
-            mavs_lost=0 if ok else m,
-            mavs_battery_out=m if out.battery_out[i] else 0,
-            events=rounds,
-        )
-        records.append(ReplicationRecord(**rec))
-    return records
+    per_mav = np.asarray(ctx.power.flight_energy_j(out.distance_m, speed), dtype=np.float64)
+    n_lm = out.landmark_rounds
+    ok = out.finished
+    rounds = out.rounds
+    with np.errstate(invalid="ignore", divide="ignore"):
+        accuracy = np.where(rounds > 0, out.rounds_correct / np.maximum(rounds, 1), math.nan)
+    pairs = n_lm * m * (m - 1)  # every voter broadcasts to the others at each landmark
+    cols: dict[str, Any] = {
+        "replication": [int(r) for r in reps],
+        "seed": int(scenario.run.seed),
+        "swarm_size": m,
+        "segments": int(tours.shape[1] - 1),
+        "segments_correct": out.legs_correct,
+        "success_all": ok,
+        "success_any": ok,
+        "success_majority": ok,
+        # the DES counts each landmark vote once, as an advice decision (mavsim.sim.java)
+        "recognition_decisions": 0,
+        "recognition_wrong": 0,
+        "advice_decisions": n_lm,
+        "advice_wrong": out.landmark_wrong,
+        "group_decisions": n_lm,
+        "recognition_readings": 0,
+        "recognition_readings_wrong": 0,
+        "advice_readings": out.readings,
+        "advice_readings_wrong": out.votes_off_hop,
+        "rounds": rounds,
+        "rounds_correct": out.rounds_correct,
+        "round_accuracy": accuracy,
+        "energy_j_per_mav": per_mav,
+        "energy_j_swarm": per_mav * m,
+        "distance_m": out.distance_m,
+        "flight_time_s": out.distance_m / speed,
+        "messages_sent": pairs,
+        "messages_delivered": pairs,
+        "messages_lost": 0,
+        "splits": 0,
+        "mavs_lost": np.where(ok, 0, m),
+        "mavs_failed": 0,
+        "mavs_battery_out": np.where(out.battery_out, m, 0),
+        "events": rounds,
+        "engine": "fast",
+    }
+    return _records(cols, len(reps))
 
 
 # ------------------------------------------------------------------- paper: plans
