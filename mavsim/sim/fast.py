@@ -1105,6 +1105,13 @@ class _PathSampler:
     hops: FloatArray
     index: dict[str, int]
     _plans: dict[tuple[int, int], _Plan]
+    # vectorised draws: sources, padded target lists, plan ids and per-plan arrays
+    _src: IntArray
+    _tpad: IntArray
+    _tcnt: IntArray
+    _pid: NDArray[np.int32]
+    _list: list[_Plan]
+    _tables: tuple[FloatArray, IntArray, IntArray] | None = None
 
     @classmethod
     def build(cls, lgraph: LandmarkGraph, k: int) -> _PathSampler:
@@ -1120,7 +1127,14 @@ class _PathSampler:
                 f"{len(marks)} landmarks); lower mission.segments or choose more landmarks"
             )
         index = {n: i for i, n in enumerate(marks)}
-        return cls(lgraph, k, sources, targets, hops, index, {})
+        n = len(marks)
+        tcnt = np.array([targets[i].size for i in range(n)], dtype=np.int64)
+        tpad = np.zeros((n, max(1, int(tcnt.max()))), dtype=np.int64)
+        for i in range(n):
+            tpad[i, : tcnt[i]] = targets[i]
+        src = np.array(sources, dtype=np.int64)
+        pid = np.full((n, n), -1, dtype=np.int32)
+        return cls(lgraph, k, sources, targets, hops, index, {}, src, tpad, tcnt, pid, [])
 
     def _path(self, s: int, t: int) -> tuple[str, ...]:
         """The least-length k-hop path from s to t, ties to the smallest prefix.
@@ -1146,6 +1160,40 @@ class _PathSampler:
                     best[v] = min(options)
         return best[marks[t]][1]
 
+    def draw_many(
+        self, u: FloatArray
+    ) -> tuple[list[_Plan], tuple[FloatArray, IntArray, IntArray]]:
+        """Plans for uniforms ``u`` (shape (R, 2)): a source, then a target among its own.
+
+        Returns the plans and their stacked ``(leg_m, n_adv, n_rec)`` arrays, gathered
+        from per-plan tables, so a batch costs no Python work per replication once its
+        endpoints have been seen.
+        """
+        ns = self._src.size
+        s = self._src[np.minimum((u[:, 0] * ns).astype(np.int64), ns - 1)]
+        cnt = self._tcnt[s]
+        t = self._tpad[s, np.minimum((u[:, 1] * cnt).astype(np.int64), cnt - 1)]
+        ids = self._pid[s, t]
+        missing = np.flatnonzero(ids < 0)
+        if missing.size:
+            for a, b in sorted(set(zip(s[missing].tolist(), t[missing].tolist(), strict=True))):
+                plan = self._plans.get((a, b))
+                if plan is None:
+                    plan = self._plans[(a, b)] = _make_plan(self.lgraph, self._path(a, b))
+                self._pid[a, b] = len(self._list)
+                self._list.append(plan)
+            self._tables = None
+            ids = self._pid[s, t]
+        if self._tables is None:
+            self._tables = (
+                np.stack([pl.leg_m for pl in self._list]),
+                np.stack([pl.n_adv for pl in self._list]),
+                np.stack([pl.n_rec for pl in self._list]),
+            )
+        legs, n_adv, n_rec = self._tables
+        plans = [self._list[i] for i in ids.tolist()]
+        return plans, (legs[ids], n_adv[ids], n_rec[ids])
+
     def draw(self, rng: np.random.Generator) -> _Plan:
         u_s, u_t = rng.random(2).tolist()  # one call: integers() costs more than it draws
         s = self.sources[min(int(u_s * len(self.sources)), len(self.sources) - 1)]
@@ -1166,8 +1214,8 @@ _SAMPLER_MAX_LANDMARKS = 2500
 
 def _paper_plans(
     ctx: _RunContext, scenario: Scenario, reps: list[int], bulk: _BulkStreams
-) -> list[_Plan]:
-    """The flight plan of each replication."""
+) -> tuple[list[_Plan], tuple[FloatArray, IntArray, IntArray] | None]:
+    """The flight plan of each replication, and their stacked arrays when at hand."""
     from mavsim.mission import make_mission
 
     spec = scenario.mission
@@ -1181,25 +1229,25 @@ def _paper_plans(
             lg = build_landmark_graph(ctx.terrain, marks, spec.flight)
             mission = make_mission(ctx.terrain, lg, spec, s.get("mission"))
             plans.append(_make_plan(lg, mission.waypoints))
-        return plans
+        return plans, None
     lgraph = _fixed_lgraph(ctx, scenario)
     if spec.kind != "path" or not spec.per_replication:
         rng = plan_stream(scenario.run.seed, "mission")
         mission = make_mission(ctx.terrain, lgraph, spec, rng)
         plan = _make_plan(lgraph, mission.waypoints)
-        return [plan] * len(reps)
+        return [plan] * len(reps), None
     if len(lgraph.landmarks) > _SAMPLER_MAX_LANDMARKS:
         return [
             _make_plan(lgraph, make_mission(ctx.terrain, lgraph, spec, gen).waypoints)
             for gen in bulk.each("mission")
-        ]
+        ], None
     per_graph = _SAMPLERS.setdefault(lgraph, {})
     k = int(spec.segments or 0)
     sampler = per_graph.get(k)
     if sampler is None:
         sampler = _PathSampler.build(lgraph, k)
         per_graph[k] = sampler
-    return [sampler.draw(gen) for gen in bulk.each("mission")]
+    return sampler.draw_many(bulk.uniforms("mission", (2,)))
 
 
 # ------------------------------------------------------------------- paper: kernel
@@ -1243,24 +1291,32 @@ def _value_ranks(
 
 
 def _paper_kernel(
-    plans: list[_Plan], scenario: Scenario, reps: list[int], power: PowerModel
+    plans: list[_Plan],
+    scenario: Scenario,
+    reps: list[int],
+    power: PowerModel,
+    tables: tuple[FloatArray, IntArray, IntArray] | None = None,
 ) -> _PaperOutcome:
     """All replications of the paper model with abort, one decision at a time."""
     n_rep = len(plans)
     m = int(scenario.swarm.size)
     k = len(plans[0].leg_m)
-    if any(len(p.leg_m) != k for p in plans):
-        raise EngineError("the fast engine needs plans of equal length in one batch")
+    if tables is None:
+        if any(len(p.leg_m) != k for p in plans):
+            raise EngineError("the fast engine needs plans of equal length in one batch")
+        tables = (
+            np.stack([pl.leg_m for pl in plans]),
+            np.stack([pl.n_adv for pl in plans]),
+            np.stack([pl.n_rec for pl in plans]),
+        )
     err, dec = scenario.errors, scenario.decision
     p, q = float(err.recognition), float(err.advice)
     shared = err.advice_scope == "shared"
     speed = float(scenario.swarm.speed_mps)
     window = float(scenario.radio.vote_window_s)
     hover_j = float(power.hover_power_w) * window
-    legs = np.stack([pl.leg_m for pl in plans])  # (R, k)
+    legs, n_adv, n_rec = tables  # (R, k) each
     leg_j = np.asarray(power.flight_energy_j(legs, speed))
-    n_adv = np.stack([pl.n_adv for pl in plans])
-    n_rec = np.stack([pl.n_rec for pl in plans])
     binary = err.alternatives == "binary"
     if binary:  # one wrong option per decision point; none at a dead end
         n_adv, n_rec = np.minimum(n_adv, 1), np.minimum(n_rec, 1)
@@ -1405,17 +1461,26 @@ def _paper_kernel(
 def _run_paper(ctx: _RunContext, scenario: Scenario, reps: Sequence[int]) -> list[Any]:
     reps = [int(r) for r in reps]
     seed = int(scenario.run.seed)
-    plans = _paper_plans(ctx, scenario, reps, _BulkStreams(seed, reps))
+    plans, tables = _paper_plans(ctx, scenario, reps, _BulkStreams(seed, reps))
     # plans of one batch may differ in length only with per-replication landmark sets
     by_len: dict[int, list[int]] = {}
-    for i, pl in enumerate(plans):
-        by_len.setdefault(len(pl.leg_m), []).append(i)
+    if tables is not None:  # sampled k-hop plans: one length
+        by_len[len(plans[0].leg_m)] = list(range(len(plans)))
+    else:
+        for i, pl in enumerate(plans):
+            by_len.setdefault(len(pl.leg_m), []).append(i)
     m = int(scenario.swarm.size)
     half_m = (m + 1) // 2
     records: list[Any] = [None] * len(reps)
     for idx in by_len.values():
         sub = [reps[i] for i in idx]
-        out = _paper_kernel([plans[i] for i in idx], scenario, sub, ctx.power)
+        out = _paper_kernel(
+            plans if tables is not None else [plans[i] for i in idx],
+            scenario,
+            sub,
+            ctx.power,
+            tables,
+        )
         n = len(idx)
         n_fin = out.on_plan
         cols: dict[str, Any] = {

@@ -14,6 +14,7 @@ import zlib
 import numpy as np
 import pytest
 from conftest import effective_counts
+from scipy import stats
 
 from mavsim import theory
 from mavsim.errors import EngineError
@@ -334,6 +335,18 @@ def test_path_sampler_plans_equal_make_mission(select: str, k: int) -> None:
         plan = sampler.draw(rng)
         assert len(plan.waypoints) == k + 1
         assert sampler.hops[index[plan.waypoints[0]], index[plan.waypoints[-1]]] == k
+    plans, (legs, n_adv, n_rec) = sampler.draw_many(rng.random((300, 2)))
+    for i, plan in enumerate(plans):
+        assert sampler.hops[index[plan.waypoints[0]], index[plan.waypoints[-1]]] == k
+        assert np.array_equal(legs[i], plan.leg_m)
+        assert np.array_equal(n_adv[i], plan.n_adv)
+        assert np.array_equal(n_rec[i], plan.n_rec)
+    # every source (and, from a source, every target) is drawn with equal chance
+    counts = np.bincount(
+        [index[p.waypoints[0]] for p in sampler.draw_many(rng.random((6000, 2)))[0]],
+        minlength=len(lg.landmarks),
+    )[list(sampler.sources)]
+    assert stats.chisquare(counts).pvalue > 1e-4
 
 
 def test_java_jumps_between_stops_change_nothing() -> None:
