@@ -56,7 +56,6 @@ import multiprocessing
 import os
 import re
 import signal
-import tempfile
 import threading
 import time
 from collections import deque
@@ -71,6 +70,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import yaml
 
+from mavsim._atomic import write_text_atomic
 from mavsim.analysis import RateSums
 from mavsim.errors import InputError, MavsimError
 from mavsim.progress import Progress
@@ -1205,19 +1205,6 @@ def _check_fast(cells: Sequence[Cell]) -> None:
             )
 
 
-def _write_text_atomic(text: str, path: Path) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 def write_summary(summary: pd.DataFrame, out_dir: str | os.PathLike[str]) -> None:
     """Write ``summary.parquet`` and ``summary.csv`` into a sweep folder, atomically."""
     from mavsim.records import write_parquet_atomic
@@ -1226,7 +1213,7 @@ def write_summary(summary: pd.DataFrame, out_dir: str | os.PathLike[str]) -> Non
     write_parquet_atomic(
         pa.Table.from_pandas(summary, preserve_index=False), folder / SUMMARY_PARQUET
     )
-    _write_text_atomic(summary.to_csv(index=False), folder / SUMMARY_CSV)
+    write_text_atomic(summary.to_csv(index=False), folder / SUMMARY_CSV)
 
 
 def run_sweep(

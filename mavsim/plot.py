@@ -31,7 +31,6 @@ import contextlib
 import json
 import math
 import os
-import tempfile
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -44,6 +43,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
+from mavsim._atomic import atomic_path
 from mavsim.errors import InputError
 
 if TYPE_CHECKING:
@@ -197,17 +197,8 @@ def save_figure(fig: Figure, path: str | os.PathLike[str]) -> Path:
             f"{out}: cannot tell the image format from {ext or 'no extension'!r}; "
             f"use one of {', '.join(FORMATS)}"
         )
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=ext, dir=out.parent)
-    os.close(fd)
-    try:
-        with plot_style():
-            fig.savefig(tmp, format=ext[1:])
-        os.replace(tmp, out)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        raise
+    with atomic_path(out, suffix=ext) as tmp, plot_style():
+        fig.savefig(tmp, format=ext[1:])
     return out
 
 

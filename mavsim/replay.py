@@ -21,7 +21,6 @@ import itertools
 import json
 import math
 import os
-import tempfile
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -29,6 +28,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from mavsim._atomic import atomic_path
 from mavsim.errors import InputError
 
 if TYPE_CHECKING:
@@ -715,11 +715,7 @@ def animate(
             log.set_text("latest votes:\n" + "\n".join(_vote_text(d, tfmt) for d in past[-6:]))
             return [dots, ends, rings, wrong, header, log, *labels, *trails]
 
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=ext, dir=path.parent)
-        os.close(fd)
-        tmp = Path(tmp_name)
-        try:
+        with atomic_path(path, suffix=ext) as tmp:
             if ext == ".gif":
                 _write_gif(_render_frames(fig, update, n, dpi), fps, tmp)
             elif ext == ".html":
@@ -731,10 +727,6 @@ def animate(
                     for i in range(n):
                         update(i)
                         writer.grab_frame()
-            os.replace(tmp, path)
-        finally:
-            if tmp.exists():
-                tmp.unlink()
     return path
 
 
