@@ -71,7 +71,7 @@ import pyarrow.parquet as pq
 import yaml
 
 from mavsim._atomic import write_text_atomic
-from mavsim.analysis import RateSums
+from mavsim.analysis import MEAN_METRICS, RATE_METRICS, RateSums
 from mavsim.errors import InputError, MavsimError
 from mavsim.progress import Progress
 
@@ -118,21 +118,7 @@ SUMMARY_CSV = "summary.csv"
 #: Shard file names; temporary files (``.chunk-...tmp``) never match.
 SHARD_RE = re.compile(r"^chunk-(\d+)-(\d+)-(\d+)\.parquet$")
 
-#: Rate metrics of the run summary (``{"rate", "ci95", "theory"}``).
-RATE_METRICS: tuple[str, ...] = (
-    "mission_success",
-    "recognition_decision_error",
-    "advice_decision_error",
-    "segment_error",
-)
-#: Mean metrics of the run summary (``{"mean", "ci95"}``).
-MEAN_METRICS: tuple[str, ...] = (
-    "round_accuracy",
-    "energy_j_per_mav",
-    "energy_j_swarm",
-    "distance_m",
-    "flight_time_s",
-)
+#: The run summary's metrics, each with ``M``, ``M_lo``, ``M_hi``, ``M_theory`` columns.
 SUMMARY_METRICS: tuple[str, ...] = RATE_METRICS + MEAN_METRICS
 _SUMMARY_COLUMNS = tuple(
     f"{m}{suffix}" for m in SUMMARY_METRICS for suffix in ("", "_lo", "_hi", "_theory")
