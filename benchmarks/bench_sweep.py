@@ -60,6 +60,7 @@ def run(quick: bool) -> list[Section]:
     total_runs = 0
     total_wall = 0.0
     total_loop = 0.0
+    total_cells = 0.0
     engines: set[str] = set()
     missing = []
     with tempfile.TemporaryDirectory(prefix="mavsim-bench-sweep-") as tmp:
@@ -85,6 +86,20 @@ def run(quick: bool) -> list[Section]:
             shards = len(list((out / "shards").glob("*.parquet")))
             map_wall += wall
             total_runs += len(rows)
+            # the same sweep with whole cells as chunks (--chunk-size), a diagnostic only
+            out_cell = Path(tmp) / f"{name}-cells"
+            _, cell_wall = timed(
+                lambda sc=sc, out=out_cell, grid=grid: batch.run_sweep(
+                    sc,
+                    grid,
+                    replications=reps,
+                    out_dir=out,
+                    engine="auto",
+                    quiet=True,
+                    chunk_size=reps,
+                )
+            )
+            total_cells += cell_wall
             loop_s = _in_process(sc, reps)
             total_loop += loop_s
             total_wall += map_wall
@@ -94,6 +109,7 @@ def run(quick: bool) -> list[Section]:
                     "runs": reps * len(P_VALUES) * len(M_VALUES),
                     "sweep_wall_s": round(map_wall, 2),
                     "shards": shards,
+                    "sweep_whole_cell_chunks_s": round(cell_wall, 2),
                     "one_process_loop_s": round(loop_s, 2),
                 }
             )
@@ -102,6 +118,7 @@ def run(quick: bool) -> list[Section]:
             "map": "all",
             "runs": total_runs,
             "sweep_wall_s": round(total_wall, 2),
+            "sweep_whole_cell_chunks_s": round(total_cells, 2),
             "one_process_loop_s": round(total_loop, 2),
             "engines": ",".join(sorted(engines)),
         }
@@ -112,7 +129,9 @@ def run(quick: bool) -> list[Section]:
         "batch), writing nothing: the engine's own cost. The sweep cuts each cell into "
         "chunks (shards) sized by a pilot run; the fast engine's cost per replication falls "
         "steeply with the batch size (see item 5c and 3), so small chunks, a new prepare per "
-        "cell in each worker, pool start-up and pilots make up the difference."
+        "cell in each worker, pool start-up and pilots make up the difference. "
+        "sweep_whole_cell_chunks_s: the same sweep with chunk_size = replications per cell "
+        "(`mavsim sweep --chunk-size`), a diagnostic; the headline is the default."
     )
     sec.ratios = [
         Ratio(
