@@ -32,7 +32,7 @@ output folder (--out):
 
 --target-ci W:
   adds chunks to a cell until the 95% half-width of its recognition decision error
-  rate (swarm-level, pooled over replications) is below W, or --max-replications is
+  rate (every MAV's decision, pooled over replications) is below W, or --max-replications is
   reached; the summary column 'stopped' says which (target | cap).
 
 examples:

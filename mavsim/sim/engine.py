@@ -44,10 +44,12 @@ A group that believes it reached the target stops; its MAVs succeed iff it truly
 there. A group is also lost after ``20 (k + L)`` legs (k segments, L landmarks), a
 bound that only a pathological error rate reaches. Groups never merge.
 
-Counting (docs/architecture.md "Record fields"): one swarm decision per deciding group
-per decision point, wrong iff fewer than ``ceil(n/2)`` of its ``n`` deciding MAVs end on
-the correct value; ``segments_correct`` is the number of leading plan segments that some
-group flew with every decision correct; messages are counted per (sender, receiver).
+Counting (docs/architecture.md "Record fields"): ``*_decisions``/``*_wrong`` count every
+deciding MAV's decision (wrong when it ends on a wrong value); ``group_decisions`` one
+swarm decision per deciding group per decision point (its trace row's ``correct`` is true
+iff at least ``ceil(n/2)`` of its ``n`` MAVs end on the correct value);
+``segments_correct`` is the number of leading plan segments that some group flew with
+every decision correct; messages are counted per (sender, receiver).
 
 Faults: each MAV fails at an exponential time (``faults`` stream); a MAV whose energy
 reaches ``swarm.battery_j`` is lost at that moment (battery out). Both drop out of their
