@@ -248,6 +248,21 @@ def test_paper_lowest_id_ties_neighbours() -> None:
     check_common(des, fast, PAPER_METRICS)
 
 
+def test_paper_alive_quorum_after_splits() -> None:
+    """quorum: alive lets a split-off group keep voting by its own size."""
+    sc = paper(6, 0.3, 0.3, 8, alternatives="neighbours", tie="own")
+    sc = dataclasses.replace(sc, decision=dataclasses.replace(sc.decision, quorum="alive"))
+    des, fast = run_both(sc, 300, 3000)
+    check_common(des, fast, (*PAPER_METRICS, "splits"))
+
+
+def test_paper_streets_flight_plurality_binary() -> None:
+    sc = paper(5, 0.2, 0.3, 6, rule="plurality")
+    sc = dataclasses.replace(sc, mission=dataclasses.replace(sc.mission, flight="streets"))
+    des, fast = run_both(sc, 300, 3000)
+    check_common(des, fast, PAPER_METRICS)
+
+
 # --------------------------------------------------------------- mavsim-java model
 JAVA_METRICS = (
     "round_accuracy",
