@@ -159,6 +159,10 @@ def _restricted_dijkstra(
     return {n: dist[n] for n in done}, pred
 
 
+#: Landmark graphs up to this size keep an all-pairs hop table (at most 72 MB of floats).
+_ALL_PAIRS_MAX = 3000
+
+
 @dataclass(eq=False)
 class LandmarkGraph:
     """The graph over landmarks that a MAV flies on.
@@ -191,6 +195,7 @@ class LandmarkGraph:
     _candidates: dict[str, tuple[str, ...]] = field(default_factory=dict, repr=False)
     _street: tuple[dict[str, int], np.ndarray] | None = field(default=None, repr=False)
     _hops: tuple[dict[str, int], Any] | None = field(default=None, repr=False)
+    _all_hops: np.ndarray | None = field(default=None, repr=False)
 
     def candidates(self, v: str) -> tuple[str, ...]:
         """The neighbours of landmark ``v`` in the landmark graph, sorted (cached)."""
@@ -245,14 +250,17 @@ class LandmarkGraph:
                 ),
             )
         index, matrix = self._hops
+        rows = [index[s] for s in sources]
+        if len(self.landmarks) <= _ALL_PAIRS_MAX:
+            # Missions are drawn per replication: one all-pairs table (L x L hops) is
+            # cheaper than a graph search (and scipy's input checks) for every draw.
+            if self._all_hops is None:
+                self._all_hops = np.asarray(
+                    shortest_path(matrix, method="D", directed=False, unweighted=True)
+                )
+            return self._all_hops[rows]
         return np.asarray(
-            shortest_path(
-                matrix,
-                method="D",
-                directed=False,
-                unweighted=True,
-                indices=[index[s] for s in sources],
-            )
+            shortest_path(matrix, method="D", directed=False, unweighted=True, indices=rows)
         )
 
 
