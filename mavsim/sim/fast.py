@@ -304,8 +304,12 @@ def _uint32_words(x: int) -> list[int]:
     return words or [0]
 
 
-def _pcg64_states(seed: int, reps: Sequence[int], stream_id: int) -> list[tuple[int, int]]:
-    """PCG64 ``(state, inc)`` of ``SeedSequence(seed, spawn_key=(rep, stream_id))``.
+def _pcg64_state_words_of(
+    seed: int, reps: Sequence[int], stream_id: int
+) -> tuple[NDArray[np.uint64], NDArray[np.uint64], NDArray[np.uint64], NDArray[np.uint64]]:
+    """PCG64 state of ``SeedSequence(seed, spawn_key=(rep, stream_id))`` for every rep.
+
+    Returns the low and high 64-bit words of the 128-bit state and increment.
 
     A vectorised transcription of numpy's SeedSequence pool mixing and
     ``generate_state(4, uint64)`` over all replications at once, then PCG64's seeding
@@ -349,13 +353,37 @@ def _pcg64_states(seed: int, reps: Sequence[int], stream_id: int) -> list[tuple[
         hash_b = (hash_b * _MULT_B) & _M32
         v = (v * np.uint64(hash_b)) & mask
         words.append(v ^ (v >> shift))
-    w64 = [(words[2 * j] | (words[2 * j + 1] << np.uint64(32))).tolist() for j in range(4)]
-    out = []
-    for a, b, c, d in zip(*w64, strict=True):
-        inc = ((((c << 64) | d) << 1) | 1) & _M128
-        state = (((inc + ((a << 64) | b)) & _M128) * _PCG_MULT + inc) & _M128
-        out.append((state, inc))
-    return out
+    a, b, c, d = (words[2 * j] | (words[2 * j + 1] << np.uint64(32)) for j in range(4))
+    # pcg_setseq_128_srandom_r: inc = (seq << 1) | 1; state = (inc + seed) * MULT + inc
+    one = np.uint64(1)
+    inc_hi = (c << one) | (d >> np.uint64(63))
+    inc_lo = (d << one) | one
+    s_lo = inc_lo + b
+    s_hi = inc_hi + a + (s_lo < inc_lo).astype(np.uint64)
+    m_lo, m_hi = np.uint64(_PCG_MULT & _M64), np.uint64(_PCG_MULT >> 64)
+    p_lo = s_lo * m_lo
+    p_hi = _mulhi64(s_lo, m_lo) + s_hi * m_lo + s_lo * m_hi
+    st_lo = p_lo + inc_lo
+    st_hi = p_hi + inc_hi + (st_lo < p_lo).astype(np.uint64)
+    return st_lo, st_hi, inc_lo, inc_hi
+
+
+def _mulhi64(x: NDArray[np.uint64], y: np.uint64) -> NDArray[np.uint64]:
+    """High 64 bits of the 128-bit products ``x * y`` (uint64, elementwise)."""
+    m32, s32 = np.uint64(_M32), np.uint64(32)
+    x0, x1 = x & m32, x >> s32
+    y0, y1 = y & m32, y >> s32
+    p00, p01, p10, p11 = x0 * y0, x0 * y1, x1 * y0, x1 * y1
+    mid = (p00 >> s32) + (p01 & m32) + (p10 & m32)
+    return p11 + (p01 >> s32) + (p10 >> s32) + (mid >> s32)
+
+
+def _pcg64_states(seed: int, reps: Sequence[int], stream_id: int) -> list[tuple[int, int]]:
+    """``(state, inc)`` as Python ints (see :func:`_pcg64_state_words_of`)."""
+    lo, hi, ilo, ihi = (w.tolist() for w in _pcg64_state_words_of(seed, reps, stream_id))
+    return [
+        ((h << 64) | low, (ih << 64) | il) for low, h, il, ih in zip(lo, hi, ilo, ihi, strict=True)
+    ]
 
 
 _M64 = (1 << 64) - 1
@@ -432,9 +460,23 @@ class _BulkStreams:
 
     def uniforms(self, name: str, shape: tuple[int, ...]) -> FloatArray:
         """``Streams(seed, rep).get(name).random(shape)`` for every replication, stacked."""
+        from mavsim.sim.streams import STREAM_ID
+
         out = np.empty((len(self.reps), *shape), dtype=np.float64)
-        for i, gen in enumerate(self.each(name)):
-            gen.random(out=out[i])
+        draw = self._gen.random
+        if self._words is None:
+            for i, (state, inc) in enumerate(_pcg64_states(self.seed, self.reps, STREAM_ID[name])):
+                self._set(state, inc)
+                draw(out=out[i])
+            return out
+        words, flags = self._words
+        lo, hi, ilo, ihi = (
+            w.tolist() for w in _pcg64_state_words_of(self.seed, self.reps, STREAM_ID[name])
+        )
+        for row, w0, w1, w2, w3 in zip(out, lo, hi, ilo, ihi, strict=True):  # _set, inlined
+            words[0], words[1], words[2], words[3] = w0, w1, w2, w3
+            flags[0] = flags[1] = 0
+            draw(out=row)
         return out
 
 
