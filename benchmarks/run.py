@@ -27,7 +27,7 @@ from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from bench_util import REPO, Ratio, Section  # noqa: E402
+from bench_util import REPO, Ratio, Section
 
 ITEMS: dict[str, str] = {
     "engine": "bench_engine",  # items 1, 2
@@ -196,7 +196,8 @@ def render(
         f"- Packages: {pk}",
         f"- Load average (1, 5, 15 min) before: {info['load_avg']}; after: {_loadavg()}. "
         "A load above 0 means other work shared the cores during the run: the timings "
-        "are then pessimistic and noisy.",
+        "are then pessimistic and noisy (numbers taken while others work on the same "
+        "machine are; rerun `make bench` on an idle machine for reference values).",
         "",
         "## Ratios measured in this run",
         "",
