@@ -57,6 +57,15 @@ def run(quick: bool) -> list[Section]:
         carleton = java_scenario(legacy_terrain("carleton"), {"select": "file"}, m=30, p=0.1)
         sec.rows += _profile("java carleton m=30", carleton, 1 if quick else 2, top)
     sec.notes.append(
+        "Before/after: at commit b1bdefe0 the paper workload spent 21% of its time "
+        "(cumulative) in mavsim/terrain/landmarks.py hop_distances, called by "
+        "make_mission for every replication; commit 3edd349a (an all-pairs hop table kept "
+        "by the landmark graph) removed it from the top (DES 1.4 -> 1.0 ms per replication "
+        "on this workload). Still open: the mavsim-java DES on grids rebuilds the landmark "
+        "graph per replication (_landmark_adjacency and networkx add_edge, about 40% "
+        "cumulative), though that model needs only the landmark set and the tour."
+    )
+    sec.notes.append(
         "cProfile inflates the cost of small Python functions; read shares, not absolute times."
     )
     return [sec]
