@@ -1418,7 +1418,8 @@ def _paper_kernel(
             return
         wrong_read = u < prob
         if binary:
-            wrong_read &= (n_alt > 0)[:, None]
+            if n_alt.min() <= 0:  # a dead end has no wrong option
+                wrong_read &= (n_alt > 0)[:, None]
             value = wrong_read.view(np.int8)  # the single wrong option is value 1
         else:
             wrong_read = wrong_read & (n_alt > 0)[:, None]
@@ -1444,7 +1445,8 @@ def _paper_kernel(
             # where the MAVs holding value 0 and value 1 end up
             end0 = np.where(keep[:, 0], 0, chosen)
             end1 = np.where(keep[:, 1], 1, chosen)
-            stay = o & np.where(value == 1, (end1 == 0)[:, None], (end0 == 0)[:, None])
+            # with two values, value 1 is exactly a wrong reading
+            stay = o & np.where(wrong_read, (end1 == 0)[:, None], (end0 == 0)[:, None])
             n_new = np.where(end0 == 0, counts[:, 0], 0) + np.where(end1 == 0, n_wrong, 0)
             parts = 1 + ((counts[:, 0] > 0) & (n_wrong > 0) & (end0 != end1))
         else:
