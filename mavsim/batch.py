@@ -1141,7 +1141,13 @@ def _terrain_hash(scenario: Scenario) -> str | None:
 def _pilot_seconds_per_replication(
     cells: Sequence[Cell], engine: str, replications: int, budget_s: float = 0.4
 ) -> float:
-    """Time a few replications of the first and last cells (the pilot, in the parent)."""
+    """Time a few replications of the first and last cells (the pilot, in the parent).
+
+    Returns the *marginal* cost of a replication: a call of the vectorised engine has a
+    fixed cost (plans, stream seeding) that a lone replication would otherwise be charged
+    with, which cut fast sweeps into chunks of a handful of replications. At least two
+    batch sizes are timed, and the slope between the last two is the estimate.
+    """
     from mavsim.sim import simulate
 
     costs = []
@@ -1149,21 +1155,28 @@ def _pilot_seconds_per_replication(
     for cell in picks:
         try:
             prepared = _prepared_for(cell.scenario)
-            n, spent, per_rep = 1, 0.0, 0.0
+            n, spent = 1, 0.0
             share_s = budget_s / len(picks)
+            timed: list[tuple[int, float]] = []
             while True:
                 t0 = time.perf_counter()
                 simulate(cell.scenario, replications=range(n), engine=engine, prepared=prepared)
                 elapsed = time.perf_counter() - t0
                 spent += elapsed
-                per_rep = elapsed / n
+                timed.append((n, elapsed))
                 # Stop before a step that would overrun this cell's share of the budget.
-                if n >= replications or spent + 4 * n * per_rep > share_s:
+                if n >= replications or (len(timed) > 1 and spent + 4 * elapsed > share_s):
                     break
                 n = min(n * 4, replications)
         except Exception as exc:  # the cell's chunks will report it with cell and seed
             _log.debug("pilot of cell %d failed: %s", cell.index, exc)
             continue
+        per_rep = timed[-1][1] / timed[-1][0]
+        if len(timed) > 1:
+            (n0, t0_s), (n1, t1_s) = timed[-2], timed[-1]
+            slope = (t1_s - t0_s) / (n1 - n0)
+            # timing noise can make the slope tiny or negative; keep it within reason
+            per_rep = min(per_rep, max(slope, per_rep / 100.0))
         costs.append(per_rep)
     if not costs:
         return DEFAULT_CHUNK_S / 100.0
