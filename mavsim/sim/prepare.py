@@ -233,7 +233,10 @@ class Prepared:
 
         s = self.scenario
         marks = select_landmarks(self.terrain, s.landmarks, streams.get("landmarks"))
-        return build_landmark_graph(self.terrain, marks, s.mission.flight)
+        # Tours (the mavsim-java model) use the landmark set and street distances only.
+        return build_landmark_graph(
+            self.terrain, marks, s.mission.flight, adjacency=s.mission.kind != "tour"
+        )
 
     def mission_for(
         self, streams: Streams, lgraph: LandmarkGraph, scenario: Scenario | None = None

@@ -331,7 +331,11 @@ def _landmark_adjacency(
 
 
 def build_landmark_graph(
-    terrain: Terrain, landmarks: Iterable[str], flight: str = "straight"
+    terrain: Terrain,
+    landmarks: Iterable[str],
+    flight: str = "straight",
+    *,
+    adjacency: bool = True,
 ) -> LandmarkGraph:
     """Link landmarks that a shortest street path joins through no other landmark.
 
@@ -347,6 +351,10 @@ def build_landmark_graph(
         Landmark node ids (e.g. from :func:`select_landmarks`).
     flight : {"straight", "streets"}
         Edge lengths: straight-line distance, or the street-path length.
+    adjacency : bool
+        False builds the landmark set alone (a graph without edges): enough for tours,
+        which need only the landmarks and their street distances (the ``mavsim-java``
+        model draws a new landmark set every replication on grids).
 
     Returns
     -------
@@ -368,9 +376,19 @@ def build_landmark_graph(
             f"landmarks not in terrain {terrain.name!r}: "
             + ", ".join(repr(u) for u in unknown[:5])
         )
-    pos = terrain.positions()
     lg = nx.Graph()
     lg.add_nodes_from(marks)
+    if not adjacency:
+        if len(marks) < 2:
+            raise InputError(f"terrain {terrain.name!r}: fewer than 2 landmarks; choose more")
+        return LandmarkGraph(
+            terrain=terrain,
+            graph=lg,
+            flight=flight,
+            landmarks=tuple(marks),
+            notes=(f"{len(marks)} landmarks (landmark set only, no adjacency)",),
+        )
+    pos = terrain.positions()
     for s, t, street_m in _landmark_adjacency(terrain, marks):
         (xs, ys), (xt, yt) = pos[s], pos[t]
         straight_m = math.hypot(xt - xs, yt - ys)

@@ -198,3 +198,16 @@ def test_select_tags_accepts_merged_lists() -> None:
     g.nodes["r1c1"]["tags"] = {"highway": "street_lamp"}
     tagged = Terrain("tags", g)
     assert select_landmarks(tagged, LandmarkSpec(select="tags")) == ("r0c0", "r2c2")
+
+
+def test_landmark_set_without_adjacency_serves_tours() -> None:
+    t = grid_terrain(6, 6, 100.0)
+    marks = ["r0c0", "r2c3", "r5c5", "r4c1"]
+    full = build_landmark_graph(t, marks, "streets")
+    bare = build_landmark_graph(t, marks, "streets", adjacency=False)
+    assert bare.landmarks == full.landmarks
+    assert bare.graph.number_of_edges() == 0
+    for a, b in itertools.combinations(marks, 2):
+        assert bare.street_distance_m(a, b) == pytest.approx(full.street_distance_m(a, b))
+    with pytest.raises(InputError, match="fewer than 2 landmarks"):
+        build_landmark_graph(t, ["r0c0"], adjacency=False)
