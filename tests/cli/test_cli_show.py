@@ -196,7 +196,7 @@ def test_missing_scenario_is_bad_input(tmp_path: Path, capsys: pytest.CaptureFix
 def test_bundled_grid_scenarios(name: str) -> None:
     path = SCENARIOS / name
     if not path.exists():
-        pytest.skip(f"{path} is not in this checkout")
+        pytest.skip(reason=f"{path} is not in this checkout")
     proc = subprocess.run(
         [sys.executable, "-m", "mavsim", "show", str(path), "--json"],
         capture_output=True,

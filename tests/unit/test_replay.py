@@ -142,7 +142,7 @@ def test_mp4_needs_ffmpeg(tmp_path: Path) -> None:
     from matplotlib import animation
 
     if animation.writers.is_available("ffmpeg"):
-        pytest.skip("ffmpeg is installed: the MP4 path is exercised elsewhere")
+        pytest.skip(reason="ffmpeg is installed: the MP4 path is exercised elsewhere")
     flight = replay.reconstruct(load_scenario(GRID10, ["mission.segments=2"]), 0)
     with pytest.raises(InputError, match="ffmpeg"):
         replay.animate(flight, tmp_path / "r.mp4")

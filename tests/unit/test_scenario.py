@@ -366,7 +366,7 @@ def test_unreadable_file(tmp_path):
     path.chmod(0)
     try:
         if path.open("rb"):  # root can read anything: nothing to test then
-            pytest.skip("running as a user who can read a mode-000 file")
+            pytest.skip(reason="running as a user who can read a mode-000 file")
     except PermissionError:
         (p,) = problems_of(path)
         assert "permission denied" in p.message
