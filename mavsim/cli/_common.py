@@ -107,6 +107,27 @@ def dumps_json(obj: Any) -> str:
     return json.dumps(clean(obj), indent=2)
 
 
+def add_scenario_options(parser: Any, *, dest: str = "overrides", context: str = "") -> None:
+    """Add ``--set KEY=VALUE`` (into ``dest``) and ``--terrain PATH``: every command that
+    takes a scenario has both. ``context`` prefixes the help (e.g. ``"map: "``)."""
+    parser.add_argument(
+        "--set",
+        dest=dest,
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help=f"{context}override a scenario key with a YAML value, e.g. --set swarm.size=7 "
+        "(repeatable)",
+    )
+    parser.add_argument(
+        "--terrain",
+        default=None,
+        metavar="PATH",
+        help=f"{context}replace the scenario's terrain: a .osm, .osm.bz2 or .graphml file, "
+        "or a folder with the original tool's vertices.txt and edges.txt",
+    )
+
+
 def add_format_argument(parser: Any, choices: Iterable[str] = ("text", "csv", "json")) -> None:
     """Add the common ``--format`` option."""
     parser.add_argument(

@@ -6,7 +6,13 @@ import argparse
 import math
 from typing import TYPE_CHECKING, Any
 
-from mavsim.cli._common import add_format_argument, dumps_json, format_value, render_rows
+from mavsim.cli._common import (
+    add_format_argument,
+    add_scenario_options,
+    dumps_json,
+    format_value,
+    render_rows,
+)
 from mavsim.cli.theory import TIE_POLICIES
 from mavsim.errors import InputError
 
@@ -108,20 +114,7 @@ def register(subparsers: Any) -> None:
         default=None,
         help="simulator engine for --verify (default: the scenario's run.engine)",
     )
-    parser.add_argument(
-        "--set",
-        dest="overrides",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="override a scenario key (repeatable)",
-    )
-    parser.add_argument(
-        "--terrain",
-        metavar="PATH",
-        default=None,
-        help="replace the scenario's terrain with a local file",
-    )
+    add_scenario_options(parser)
     parser.add_argument(
         "--plot",
         metavar="FILE",

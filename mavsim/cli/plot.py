@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from mavsim.cli._common import parse_number_list
+from mavsim.cli._common import add_scenario_options, parse_number_list
 
 #: The kinds and metrics of :mod:`mavsim.plot`, repeated here so that building the parser
 #: does not import matplotlib (a test keeps them equal).
@@ -69,15 +69,7 @@ def register(subparsers: Any) -> None:
         choices=("optimistic", "random", "pessimistic"),
         help="gain, radio: tie policy of the closed form",
     )
-    parser.add_argument(
-        "--set",
-        dest="overrides",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="map: override a scenario key (repeatable)",
-    )
-    parser.add_argument("--terrain", metavar="FILE", help="map: replace the scenario's terrain")
+    add_scenario_options(parser, context="map: ")
     parser.add_argument("--seed", type=int, help="map: root seed (default: the scenario's)")
     parser.add_argument(
         "--replication",

@@ -6,6 +6,8 @@ import argparse
 from pathlib import Path
 from typing import Any
 
+from mavsim.cli._common import add_scenario_options
+
 EPILOG = """\
 The replication is simulated on the discrete-event engine and drawn as a time-lapse:
 MAVs coloured by group (a split starts new colours, with the group sizes beside them),
@@ -44,15 +46,7 @@ def register(subparsers: Any) -> None:
         metavar="FILE",
         help="output .gif, .html or .mp4 (default: <scenario name>.gif)",
     )
-    parser.add_argument(
-        "--set",
-        dest="overrides",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="override a scenario key (repeatable)",
-    )
-    parser.add_argument("--terrain", metavar="FILE", help="replace the scenario's terrain")
+    add_scenario_options(parser)
     parser.add_argument("--fps", type=float, default=10.0, help="frames per second (default: 10)")
     parser.add_argument(
         "--max-frames",

@@ -10,7 +10,7 @@ from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
-from mavsim.cli._common import dumps_json
+from mavsim.cli._common import add_scenario_options, dumps_json
 
 EPILOG = """\
 output folder (--out, default runs/<scenario>-<UTC time>/):
@@ -55,20 +55,7 @@ def register(subparsers: Any) -> None:
         metavar="R",
         help="number of replications (default: run.replications)",
     )
-    parser.add_argument(
-        "--set",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="override a scenario key, e.g. --set swarm.size=7 (repeatable)",
-    )
-    parser.add_argument(
-        "--terrain",
-        default=None,
-        metavar="PATH",
-        help="replace the scenario's terrain (.osm, .osm.bz2, .graphml, or a "
-        "legacy folder with vertices.txt and edges.txt)",
-    )
+    add_scenario_options(parser, dest="set")
     parser.add_argument(
         "--engine",
         choices=("auto", "des", "fast"),

@@ -9,7 +9,7 @@ from collections import Counter
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from mavsim.cli._common import dumps_json
+from mavsim.cli._common import add_scenario_options, dumps_json
 from mavsim.errors import InputError
 
 if TYPE_CHECKING:
@@ -46,19 +46,7 @@ def register(subparsers: Any) -> None:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("scenario", metavar="SCENARIO", help="scenario YAML file")
-    parser.add_argument(
-        "--set",
-        dest="overrides",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="override a key with a YAML value, e.g. --set mission.segments=8 (repeatable)",
-    )
-    parser.add_argument(
-        "--terrain",
-        metavar="PATH",
-        help="replace the terrain with a .osm/.osm.bz2 or .graphml file or a legacy folder",
-    )
+    add_scenario_options(parser)
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument(
         "--plot", metavar="FILE.png", help="draw terrain, landmarks and plan (PNG, PDF, SVG)"

@@ -6,7 +6,7 @@ import argparse
 import sys
 from typing import Any
 
-from mavsim.cli._common import add_format_argument
+from mavsim.cli._common import add_format_argument, add_scenario_options
 from mavsim.cli.report import render_summary
 
 EPILOG = """\
@@ -130,16 +130,7 @@ def register(subparsers: Any) -> None:
         metavar="N",
         help="replications per chunk (default: sized by a pilot run to take ~2 s)",
     )
-    parser.add_argument(
-        "--set",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="override a scenario key, e.g. --set errors.advice=0.2 (repeatable)",
-    )
-    parser.add_argument(
-        "--terrain", default=None, metavar="FILE", help="replace the scenario's terrain"
-    )
+    add_scenario_options(parser, dest="set")
     parser.add_argument(
         "--engine",
         choices=("auto", "des", "fast"),

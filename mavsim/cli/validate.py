@@ -6,6 +6,7 @@ import argparse
 import sys
 from typing import Any
 
+from mavsim.cli._common import add_scenario_options
 from mavsim.errors import InputError, Problem, ScenarioError
 
 EPILOG = """\
@@ -35,20 +36,7 @@ def register(subparsers: Any) -> None:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("files", nargs="+", metavar="FILE", help="scenario YAML files")
-    parser.add_argument(
-        "--set",
-        dest="overrides",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="override a key with a YAML value, e.g. --set swarm.size=7 (repeatable)",
-    )
-    parser.add_argument(
-        "--terrain",
-        metavar="PATH",
-        help="replace the terrain with a .osm/.osm.bz2/.xml, .graphml file or a legacy "
-        "folder (vertices.txt, edges.txt)",
-    )
+    add_scenario_options(parser)
     parser.add_argument(
         "--no-mission-check",
         dest="mission_check",
