@@ -43,3 +43,36 @@ def effective_counts(records: Any, wrong: str, total: str) -> tuple[float, float
     sums = RateSums.of(k, n)
     n_eff = sums.effective_trials()
     return (sums.rate * n_eff if n_eff else 0.0), n_eff
+
+
+def grid_paper_scenario(
+    m: int,
+    p: float = 0.2,
+    q: float = 0.2,
+    k: int = 10,
+    *,
+    seed: int = 2021,
+    alternatives: str = "binary",
+    scope: str = "per_mav",
+    rule: str = "majority",
+    tie: str = "optimistic",
+) -> Any:
+    """A ``paper``-model scenario on the 10 x 10 grid (ideal radio, abort), as a dataclass."""
+    from mavsim.scenario import (
+        DecisionSpec,
+        ErrorsSpec,
+        MissionSpec,
+        RunSpec,
+        Scenario,
+        SwarmSpec,
+        TerrainSpec,
+    )
+
+    return Scenario(
+        terrain=TerrainSpec(kind="grid", rows=10, cols=10, spacing_m=100.0),
+        mission=MissionSpec(kind="path", segments=k),
+        swarm=SwarmSpec(size=m, speed_mps=5.0),
+        errors=ErrorsSpec(recognition=p, advice=q, alternatives=alternatives, advice_scope=scope),
+        decision=DecisionSpec(rule=rule, tie_break=tie),
+        run=RunSpec(seed=seed),
+    )

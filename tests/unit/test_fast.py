@@ -10,10 +10,11 @@ from __future__ import annotations
 import dataclasses
 import math
 import zlib
+from typing import Any
 
 import numpy as np
 import pytest
-from conftest import effective_counts
+from conftest import effective_counts, grid_paper_scenario
 from scipy import stats
 
 from mavsim import theory
@@ -36,23 +37,9 @@ from mavsim.sim.prepare import prepare
 Z = 4.0  # standard errors allowed around the exact value
 
 
-def paper(m: int, p: float = 0.2, q: float = 0.2, k: int = 10, **kw: str) -> Scenario:
+def paper(m: int, p: float = 0.2, q: float = 0.2, k: int = 10, **kw: Any) -> Scenario:
     """A paper-model scenario on the 10 x 10 grid (ideal radio, abort)."""
-    return Scenario(
-        terrain=TerrainSpec(kind="grid", rows=10, cols=10, spacing_m=100.0),
-        mission=MissionSpec(kind="path", segments=k),
-        swarm=SwarmSpec(size=m, speed_mps=5.0),
-        errors=ErrorsSpec(
-            recognition=p,
-            advice=q,
-            alternatives=kw.get("alternatives", "binary"),
-            advice_scope=kw.get("scope", "per_mav"),
-        ),
-        decision=DecisionSpec(
-            rule=kw.get("rule", "majority"), tie_break=kw.get("tie", "optimistic")
-        ),
-        run=RunSpec(seed=int(kw.get("seed", 2021))),
-    )
+    return grid_paper_scenario(m, p, q, k, **kw)
 
 
 def java(m: int, p: float = 0.2, q: float = 0.2, rows: int = 10) -> Scenario:

@@ -13,10 +13,11 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 import pytest
-from conftest import SHARED_DATA, effective_counts, needs_shared
+from conftest import SHARED_DATA, effective_counts, grid_paper_scenario, needs_shared
 from scipy import stats
 
 from mavsim import theory
@@ -40,22 +41,8 @@ Z = 4.0
 FAST_OFFSET = 100_000  # fast replications use indices disjoint from the DES's
 
 
-def paper(m: int, p: float, q: float, k: int, **kw: str) -> Scenario:
-    return Scenario(
-        terrain=TerrainSpec(kind="grid", rows=10, cols=10, spacing_m=100.0),
-        mission=MissionSpec(kind="path", segments=k),
-        swarm=SwarmSpec(size=m, speed_mps=5.0),
-        errors=ErrorsSpec(
-            recognition=p,
-            advice=q,
-            alternatives=kw.get("alternatives", "binary"),
-            advice_scope=kw.get("scope", "per_mav"),
-        ),
-        decision=DecisionSpec(
-            rule=kw.get("rule", "majority"), tie_break=kw.get("tie", "optimistic")
-        ),
-        run=RunSpec(seed=20210714),
-    )
+def paper(m: int, p: float, q: float, k: int, **kw: Any) -> Scenario:
+    return grid_paper_scenario(m, p, q, k, seed=20210714, **kw)
 
 
 def java(m: int, p: float, terrain: TerrainSpec, landmarks: LandmarkSpec) -> Scenario:
