@@ -1,6 +1,8 @@
 """One replication of the ``paper`` model on SimPy (DESIGN.md 3.3).
 
-The swarm starts at the plan's first landmark v0 as one group. Every decision point of a
+The swarm starts at the plan's first landmark v0 as one group. The plan is flown one
+landmark-graph hop per segment: a tour's consecutive stops are joined by shortest landmark
+paths, and the record's ``segments`` counts those hops. Every decision point of a
 group runs the same steps, each MAV in its own process (:func:`mavsim.sim.mav.mav_process`):
 
 1. reading: advice at a landmark (which candidate leads on toward the next waypoint), or
@@ -162,7 +164,7 @@ class Group:
         self.id = group_id
         self.members = members
         self.x = x  # the landmark where the group physically is (or flies to)
-        self.plan: tuple[str, ...] = rep.mission.waypoints
+        self.plan: tuple[str, ...] = rep.plan
         self.idx = 0  # the group believes it is at plan[idx]
         self.phase = ADVICE
         self.confirmed_x = x
@@ -411,6 +413,14 @@ class Replication:
         self.lgraph: LandmarkGraph = prepared.landmark_graph(streams)
         self.mission: Mission = prepared.mission_for(streams, self.lgraph, s)
         self.target = self.mission.waypoints[-1]
+        # The plan the swarm flies, one landmark-graph hop per segment. Path and explicit
+        # missions are hops already; a tour's consecutive landmarks need not be adjacent,
+        # so each leg of it becomes a shortest landmark path (lowest ids first).
+        wp = self.mission.waypoints
+        hops = [wp[0]]
+        for w in wp[1:]:
+            hops.extend(self.shortest_plan(hops[-1], w)[1:])
+        self.plan: tuple[str, ...] = tuple(hops)
         self.env = simpy.Environment()
         self.pos = prepared.positions
         self.power = prepared.power
@@ -447,7 +457,7 @@ class Replication:
         self._wrong_advice: dict[tuple[str, str], str] = {}
         self._signs: dict[tuple[str, str], str] = {}
         self._confusion: dict[str, str] = {}
-        self.max_legs = 20 * (self.mission.segments + len(self.lgraph.landmarks))
+        self.max_legs = 20 * (len(self.plan) - 1 + len(self.lgraph.landmarks))
         self._gid = 0
         # counters
         self.advice_decisions = self.advice_wrong = self.group_decisions = 0
@@ -640,7 +650,7 @@ class Replication:
             replication=self.replication,
             seed=int(self.scenario.run.seed),
             swarm_size=m,
-            segments=int(self.mission.segments),
+            segments=len(self.plan) - 1,
             segments_correct=int(self.segments_correct),
             success_all=ok == m,
             success_any=ok > 0,

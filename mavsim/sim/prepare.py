@@ -233,10 +233,10 @@ class Prepared:
 
         s = self.scenario
         marks = select_landmarks(self.terrain, s.landmarks, streams.get("landmarks"))
-        # Tours (the mavsim-java model) use the landmark set and street distances only.
-        return build_landmark_graph(
-            self.terrain, marks, s.mission.flight, adjacency=s.mission.kind != "tour"
-        )
+        # The mavsim-java model walks the street graph: its tours need the landmark set
+        # and street distances only, not the adjacency that paper-model advice follows.
+        bare = s.model == "mavsim-java" and s.mission.kind == "tour"
+        return build_landmark_graph(self.terrain, marks, s.mission.flight, adjacency=not bare)
 
     def mission_for(
         self, streams: Streams, lgraph: LandmarkGraph, scenario: Scenario | None = None

@@ -13,6 +13,7 @@ from typing import Any
 
 import networkx as nx
 import pytest
+from conftest import SCENARIOS
 
 from mavsim.errors import EngineError
 from mavsim.physics.energy import get_power_model
@@ -469,3 +470,23 @@ def test_every_rule_and_tie_policy_runs_and_counts(rule: str, tie: str) -> None:
         if rule == "majority" and top * 2 > d.group_size:
             # a strict majority (quorum alive, ideal radio) carries the whole group
             assert d.chosen == leaders[0]
+
+
+def test_paper_tour_on_landmarks_drawn_per_replication() -> None:
+    """Paper-model advice follows the landmark graph, even when tours redraw landmarks."""
+    from mavsim.scenario import load_scenario
+
+    s = load_scenario(
+        SCENARIOS / "grid10.yaml",
+        [
+            "mission.kind=tour",
+            "mission.segments=4",
+            "landmarks.select=random",
+            "landmarks.per_replication=true",
+            "errors.recognition=0",
+            "errors.advice=0",
+        ],
+    )
+    for rec in des(s, range(10)).records:
+        assert rec.success_all  # no errors: every tour is flown to its end
+        assert rec.group_decisions >= 2 * rec.segments
