@@ -1,4 +1,4 @@
-"""The mavsim performance harness (issue 7, DESIGN.md 6): ``make bench`` / ``--quick``.
+"""The mavsim performance harness (issue 7, docs/model.md 6): ``make bench`` / ``--quick``.
 
 Runs every benchmark item in one process (children where peak memory must be isolated),
 prints a table of the ratios measured in this run beside their targets, and writes

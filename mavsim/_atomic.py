@@ -1,4 +1,4 @@
-"""Atomic file writes (DESIGN.md 9): a temporary file beside the target, renamed over it.
+"""Atomic file writes (docs/model.md 9): a temporary file beside the target, renamed over it.
 
 Readers see the old file or the complete new one, never a partial file, and a killed
 process leaves at most a hidden ``.NAME.*`` temporary file, which readers ignore.

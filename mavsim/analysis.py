@@ -1,4 +1,4 @@
-"""Aggregation of replication records: Wilson intervals, means, theory (DESIGN.md 3.7, 5).
+"""Aggregation of replication records: Wilson intervals, means, theory (docs/model.md 3.7, 5).
 
 :func:`summarize` turns the :class:`~mavsim.records.ReplicationRecord` rows of a run into
 the summary object of ``mavsim run --json`` (docs/architecture.md "Run summary"), beside

@@ -1,6 +1,6 @@
 """Sweeps at scale: grid expansion, seeded chunks, executors, Parquet shards, resume, CIs.
 
-A sweep is a pure expansion of a scenario over a grid of dotted keys (DESIGN.md 4, 8):
+A sweep is a pure expansion of a scenario over a grid of dotted keys (docs/model.md 4, 8):
 
 - **cells** are the cartesian product of the grid values, in a fixed order (keys in the
   order given, values in the order listed; the last key varies fastest);

@@ -1,4 +1,4 @@
-"""Flight plans from a landmark graph and a seed (DESIGN.md 3.2).
+"""Flight plans from a landmark graph and a seed (docs/model.md 3.2).
 
 Three kinds, from ``MissionSpec.kind``:
 

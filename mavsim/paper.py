@@ -64,7 +64,7 @@ P_VALUES: tuple[float, ...] = (0.1, 0.2, 0.3)
 REPLICATIONS = 100
 QUICK_REPLICATIONS = 10
 
-#: The original maps (DESIGN.md 3.4, shared/data/README.md).
+#: The original maps (docs/model.md 3.4).
 MAPS: tuple[str, ...] = ("grid10", "grid25", "carleton", "paris", "unicamp")
 
 #: Maps of ``--quick``: the smallest grid and the smallest street map.

@@ -1,6 +1,6 @@
 """How many MAVs? The smallest swarm that meets a success target, and its energy.
 
-A thin layer over :mod:`mavsim.theory` and :mod:`mavsim.physics.energy` (DESIGN.md 3.3,
+A thin layer over :mod:`mavsim.theory` and :mod:`mavsim.physics.energy` (docs/model.md 3.3,
 3.6, 5). For every swarm size m = 1..M it combines
 
 - the mission success ``((1 - p_m)(1 - q_m))^k`` (:func:`mavsim.theory.plan_success`;

@@ -1,4 +1,4 @@
-"""Figures of mavsim: theory, sweep results and maps (DESIGN.md 1, 5, 7).
+"""Figures of mavsim: theory, sweep results and maps (docs/model.md 1, 5, 7).
 
 Every figure function returns a :class:`matplotlib.figure.Figure` built without pyplot
 (no global figure registry, no GUI backend) inside :func:`plot_style`, the one style of

@@ -1,4 +1,4 @@
-"""Record types and their writers (DESIGN.md 3.7, docs/architecture.md "Record fields").
+"""Record types and their writers (docs/model.md 3.7, docs/architecture.md "Record fields").
 
 One record type per granularity: :class:`ReplicationRecord` (one row per replication,
 filled by every engine) and :class:`DecisionRecord` (one row per swarm decision, with

@@ -1,6 +1,6 @@
 """The scenario specification: typed, documented, validated configuration.
 
-A scenario file is YAML whose sections mirror the dataclasses below (DESIGN.md 3, 7).
+A scenario file is YAML whose sections mirror the dataclasses below (docs/model.md 3, 7).
 Every field carries its documentation and allowed values in ``metadata`` so that the
 validator and the ``docs/scenarios.md`` reference come from one place.
 
@@ -58,7 +58,7 @@ def _f(
 
 @dataclass(frozen=True)
 class TerrainSpec:
-    """Where the terrain comes from (DESIGN.md 3.1)."""
+    """Where the terrain comes from (docs/model.md 3.1)."""
 
     kind: str = _f("grid", "Terrain source.", choices=("grid", "osm", "graphml", "legacy"))
     # the upper bounds keep a typo from building a graph that does not fit in memory
@@ -95,7 +95,7 @@ class TerrainSpec:
 
 @dataclass(frozen=True)
 class LandmarkSpec:
-    """Which terrain nodes are landmarks (DESIGN.md 3.1)."""
+    """Which terrain nodes are landmarks (docs/model.md 3.1)."""
 
     select: str = _f(
         "all",
@@ -128,7 +128,7 @@ class LandmarkSpec:
 
 @dataclass(frozen=True)
 class MissionSpec:
-    """The flight plan (DESIGN.md 3.2)."""
+    """The flight plan (docs/model.md 3.2)."""
 
     kind: str = _f(
         "path",
@@ -173,7 +173,7 @@ class SwarmSpec:
 
 @dataclass(frozen=True)
 class ErrorsSpec:
-    """Recognition and advice errors (DESIGN.md 3.3)."""
+    """Recognition and advice errors (docs/model.md 3.3)."""
 
     recognition: float = _f(
         0.1, "p: probability that one MAV misrecognises a landmark.", lo=0, hi=1
@@ -228,7 +228,7 @@ class DecisionSpec:
 
 @dataclass(frozen=True)
 class RadioSpec:
-    """The radio between MAVs (DESIGN.md 3.5)."""
+    """The radio between MAVs (docs/model.md 3.5)."""
 
     model: str = _f(
         "ideal",
@@ -252,7 +252,7 @@ class RadioSpec:
 
 @dataclass(frozen=True)
 class EnergySpec:
-    """Flight and hover power (DESIGN.md 3.6)."""
+    """Flight and hover power (docs/model.md 3.6)."""
 
     model: str = _f(
         "difranco2016",
@@ -300,7 +300,7 @@ class Scenario:
     description: str = _f("", "What the scenario studies.")
     model: str = _f(
         "paper",
-        "paper: the published model (DESIGN.md 3.3); mavsim-java: "
+        "paper: the published model (docs/model.md 3.3); mavsim-java: "
         "the original program's semantics (3.4), which also changes the "
         "defaults of other sections.",
         choices=("paper", "mavsim-java"),
@@ -1706,7 +1706,7 @@ def schema_markdown() -> str:
         "## The `mavsim-java` preset",
         "",
         "With `model: mavsim-java` the defaults in the column *mavsim-java* replace the "
-        "usual ones, so that a minimal file reproduces the original Java MAVSIM (DESIGN.md "
+        "usual ones, so that a minimal file reproduces the original Java MAVSIM (docs/model.md "
         "3.4). Keys written in the file or given with `--set` always win over the preset. "
         "The landmark defaults depend on the terrain kind: grids draw 25% of the nodes at "
         "random for every replication, legacy maps use the landmarks their files mark "

@@ -1,4 +1,4 @@
-"""Closed forms of majority voting in a swarm of MAVs (DESIGN.md 5).
+"""Closed forms of majority voting in a swarm of MAVs (docs/model.md 5).
 
 Pure functions of the model of Barbeau et al., Sensors 21(14):4731, 2021. One MAV makes a
 decision error (recognition or advice) with probability ``p``; a swarm of ``m`` MAVs votes
@@ -390,7 +390,7 @@ def plan_success(k: Any, m: Any, p: Any, q: Any, tie: str = "optimistic") -> flo
     """Probability that a swarm flies a k-segment plan without a wrong decision.
 
     ``((1 - p_m)(1 - q_m))^k``: each segment needs a correct advice vote and a correct
-    recognition vote (DESIGN.md 3.3, ``abort`` mode). ``m = 1`` gives the single MAV's
+    recognition vote (docs/model.md 3.3, ``abort`` mode). ``m = 1`` gives the single MAV's
     ``(1 - p)^k (1 - q)^k``.
 
     Parameters
@@ -432,7 +432,7 @@ def single_vote_accuracy(d: Any, p: Any, q: Any) -> float | np.ndarray:
     At a landmark with ``d`` neighbours the MAV reads the advice, correct with probability
     ``1 - q``, else a uniformly random other neighbour; it follows the advice with
     probability ``1 - p``, else a uniformly random neighbour other than the advised one
-    (DESIGN.md 3.4). The correct hop is voted if the advice was right and followed, or
+    (docs/model.md 3.4). The correct hop is voted if the advice was right and followed, or
     wrong and the random deviation hit the correct hop:
 
         a = (1 - p)(1 - q) + p q / (d - 1),   d >= 2;   a = 1 for d = 1.
@@ -508,7 +508,7 @@ def _plurality_win_given_correct(m: int, d: int, tie: str) -> np.ndarray:
 def plurality_accuracy(m: Any, d: Any, p: Any, q: Any, tie: str = "random") -> float | np.ndarray:
     """Probability that a plurality vote of ``m`` MAVs picks the correct next hop.
 
-    The ``mavsim-java`` rule (DESIGN.md 3.4): every MAV votes independently, for the
+    The ``mavsim-java`` rule (docs/model.md 3.4): every MAV votes independently, for the
     correct hop with probability ``a`` (:func:`single_vote_accuracy`) and for each of the
     ``d - 1`` wrong neighbours with ``(1 - a)/(d - 1)``; the swarm moves to the most voted
     neighbour. Exact: ``sum_c Binomial(c; m, a) W[c]`` with ``W`` from a dynamic

@@ -1,4 +1,4 @@
-"""Flight and hover power models P(s) and the energy they imply (DESIGN.md 3.6).
+"""Flight and hover power models P(s) and the energy they imply (docs/model.md 3.6).
 
 A power model gives the electrical power P(s) in watts that a MAV draws when flying at
 speed s (m/s). Flying a straight leg of length d at speed s takes d / s seconds and costs

@@ -1,4 +1,4 @@
-"""Radio models between MAVs: propagation, loss, latency and blackouts (DESIGN.md 3.5).
+"""Radio models between MAVs: propagation, loss, latency and blackouts (docs/model.md 3.5).
 
 Delivery is decided per (sender, receiver, message) from the positions at send time:
 

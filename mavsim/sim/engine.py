@@ -1,4 +1,4 @@
-"""One replication of the ``paper`` model on SimPy (DESIGN.md 3.3).
+"""One replication of the ``paper`` model on SimPy (docs/model.md 3.3).
 
 The swarm starts at the plan's first landmark v0 as one group. The plan is flown one
 landmark-graph hop per segment: a tour's consecutive stops are joined by shortest landmark

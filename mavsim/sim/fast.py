@@ -1,4 +1,4 @@
-"""The vectorised ``fast`` engine (DESIGN.md 3.3, 3.4, 6).
+"""The vectorised ``fast`` engine (docs/model.md 3.3, 3.4, 6).
 
 Many replications advance at once as numpy arrays, for the configurations that need no
 geometry (:func:`fast_applicable` says which, and why not):
@@ -778,7 +778,7 @@ def _java_walk(
     battery_j: float | None = None,
     fixed_landmarks: bool = False,
 ) -> _JavaOutcome:
-    """Lockstep walks of ``R`` swarms along their tours (DESIGN.md 3.4).
+    """Lockstep walks of ``R`` swarms along their tours (docs/model.md 3.4).
 
     Parameters
     ----------

@@ -1,4 +1,4 @@
-"""The ``mavsim-java`` model on SimPy: the original program's synchronous rounds (DESIGN.md 3.4).
+"""The ``mavsim-java`` model on SimPy: the original program's synchronous rounds (model.md 3.4).
 
 The whole swarm sits on one street-graph vertex and moves one edge per round; it never
 splits. A round coordinator process drives the rounds; each MAV is a process that votes

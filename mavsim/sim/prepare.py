@@ -17,7 +17,7 @@ longer than a replication, so they are done once per scenario and reused. A
 
 Shortest paths that tie (common on grids) are resolved by scipy's Dijkstra from the
 target: the designated next hop of ``v`` is its predecessor in the shortest-path tree
-rooted at the target. Any shortest path is equally valid (DESIGN.md 3.4); with fair vote
+rooted at the target. Any shortest path is equally valid (docs/model.md 3.4); with fair vote
 ties the round accuracy does not depend on the choice.
 
 A :class:`Prepared` is picklable (the caches are dropped and rebuilt lazily in the worker),

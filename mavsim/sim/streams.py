@@ -1,4 +1,4 @@
-"""Named, independent random streams derived from (seed, replication) (DESIGN.md 4).
+"""Named, independent random streams derived from (seed, replication) (docs/model.md 4).
 
 Every random draw of a replication comes from one of a few named streams. Each stream is
 a PCG64 generator seeded by ``SeedSequence(entropy=seed, spawn_key=(replication,

@@ -1,6 +1,6 @@
 """Terrains: undirected street graphs with node positions and edge lengths in metres.
 
-A :class:`Terrain` comes from one of four sources (DESIGN.md 3.1), chosen by
+A :class:`Terrain` comes from one of four sources (docs/model.md 3.1), chosen by
 ``TerrainSpec.kind``:
 
 ``grid``

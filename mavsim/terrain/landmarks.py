@@ -1,4 +1,4 @@
-"""Landmark selection and the landmark graph (DESIGN.md 3.1).
+"""Landmark selection and the landmark graph (docs/model.md 3.1).
 
 Landmarks are a subset of the terrain's nodes. Two landmarks are *adjacent* in the landmark
 graph iff one of the shortest street paths between them passes through no other landmark:

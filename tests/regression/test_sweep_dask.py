@@ -1,6 +1,6 @@
 """Identity across executors: in-process, a process pool and a real Dask cluster on loopback.
 
-The same sweep must give the same per-replication rows whatever runs it (DESIGN.md 4).
+The same sweep must give the same per-replication rows whatever runs it (docs/model.md 4).
 Dask runs twice: through ``dask="local"`` (a LocalCluster that ``run_sweep`` starts, whose
 workers write the shards) and through the scheduler address of a cluster started here
 (the path of a remote cluster: workers return their tables and the parent writes them).

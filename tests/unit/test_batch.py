@@ -620,7 +620,7 @@ def test_paper_sweep_summary_agrees_with_theory(tmp_path, engine, reps):
     """p_m, q_m and ((1-p_m)(1-q_m))^k within 4 standard errors, m in {1, 3, 5}.
 
     Binary alternatives, per-MAV advice, ideal radio, optimistic ties and abort: the
-    conditions under which the closed forms are exact (DESIGN.md 3.3). Fixed seeds; four
+    conditions under which the closed forms are exact (docs/model.md 3.3). Fixed seeds; four
     standard errors of the exact value make a false alarm a 6e-5 event per check.
     """
     p, q, k = 0.25, 0.15, 4

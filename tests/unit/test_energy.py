@@ -19,7 +19,7 @@ from mavsim.physics.energy import (
 
 
 def difranco(s: float) -> float:
-    """DESIGN.md 3.6, written out term by term."""
+    """docs/model.md 3.6, written out term by term."""
     return (
         3.68380646e-3 * s**4
         + 2.25408188e-2 * s**3
@@ -69,7 +69,7 @@ def test_difranco_points(speed):
 
 
 def test_difranco_values_by_hand():
-    # 625 a + 125 b + 25 c + 5 d + e with the DESIGN.md coefficients.
+    # 625 a + 125 b + 25 c + 5 d + e with the docs/model.md coefficients.
     assert get_power_model("difranco2016").power_w(5.0) == pytest.approx(210.6416535, abs=1e-6)
 
 

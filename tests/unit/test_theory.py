@@ -315,7 +315,7 @@ def test_single_vote_accuracy_formula() -> None:
 
 
 def test_per_mav_model_by_monte_carlo() -> None:
-    """Simulate the literal DESIGN 3.4 rule (advice, then follow or deviate) and vote."""
+    """Simulate the literal docs/model.md 3.4 rule (advice, then follow or deviate) and vote."""
     rng = np.random.default_rng(20260114)
     m, d, p, q, n = 5, 4, 0.3, 0.25, 200_000
     correct = 0

@@ -1,4 +1,4 @@
-"""Statistical equivalence of the fast engine with the DES (DESIGN.md 6), and both with theory.
+"""Statistical equivalence of the fast engine with the DES (docs/model.md 6), and both with theory.
 
 For each configuration the DES runs a few hundred replications and the fast engine a few
 thousand, on disjoint replication indices (independent samples), at fixed seeds. Per

@@ -159,7 +159,7 @@ def test_isolated_mavs_decide_alone(radio: dict[str, Any]) -> None:
     single = ((1 - p) * (1 - q)) ** k
     for key, expected in _alone_probabilities(m, single).items():
         assert_rate(sum(getattr(r, key) for r in records), len(records), expected, key)
-    # The decision error rates are a lone MAV's: p and q (DESIGN.md 3.5 validation).
+    # The decision error rates are a lone MAV's: p and q (docs/model.md 3.5 validation).
     rw, rn, aw, an = decision_rates(records)
     assert_rate(rw, rn, p, "recognition decision error, MAVs alone")
     assert_rate(aw, an, q, "advice decision error, MAVs alone")
