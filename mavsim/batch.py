@@ -70,9 +70,9 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import yaml
 
-from mavsim._atomic import write_text_atomic
+from mavsim._atomic import is_disk_full
 from mavsim.analysis import MEAN_METRICS, RATE_METRICS, RateSums
-from mavsim.errors import InputError, MavsimError
+from mavsim.errors import InputError, MavsimError, OutputError
 from mavsim.progress import Progress
 
 if TYPE_CHECKING:
@@ -94,8 +94,12 @@ __all__ = [
     "ChunkFailure",
     "ChunkOutcome",
     "ChunkTask",
+    "ClusterLostError",
+    "FolderShards",
     "SweepResult",
     "choose_chunk_size",
+    "default_chunk_size",
+    "estimate_seconds_per_replication",
     "expand",
     "grid_columns",
     "list_shards",
@@ -107,6 +111,8 @@ __all__ = [
     "read_rows",
     "run_chunk",
     "run_sweep",
+    "scan_shards",
+    "shard_identity",
     "summarize_folder",
     "tied_keys",
 ]
@@ -117,6 +123,11 @@ SUMMARY_PARQUET = "summary.parquet"
 SUMMARY_CSV = "summary.csv"
 #: Shard file names; temporary files (``.chunk-...tmp``) never match.
 SHARD_RE = re.compile(r"^chunk-(\d+)-(\d+)-(\d+)\.parquet$")
+#: The Parquet schema-metadata key of a shard's identity (:func:`shard_identity`).
+SHARD_META_KEY = b"mavsim.shard"
+#: Format of sweep folders whose shards describe themselves (format 1 did not).
+SWEEP_FORMAT = 2
+SHARD_FORMAT = 1
 
 #: The run summary's metrics, each with ``M``, ``M_lo``, ``M_hi``, ``M_theory`` columns.
 SUMMARY_METRICS: tuple[str, ...] = RATE_METRICS + MEAN_METRICS
@@ -136,6 +147,12 @@ CHUNKS_PER_WORKER = 4
 MAX_ATTEMPTS = 3
 #: How long to wait for a Dask scheduler before giving up (s).
 DASK_CONNECT_TIMEOUT_S = 10.0
+#: How long closing a Dask client may take (s), e.g. after its scheduler was lost.
+DASK_CLOSE_TIMEOUT_S = 5.0
+#: How often the parent checks that its executor can still run chunks (s).
+CLUSTER_POLL_S = 1.0
+#: A Dask cluster without any worker for this long is lost (s).
+NO_WORKERS_GRACE_S = 10.0
 #: Keys the command line controls; sweeping them would be ambiguous.
 _RESERVED_KEYS = ("run.replications", "run.engine")
 #: Manifest fields that must match for ``resume``.
@@ -301,6 +318,11 @@ class Cell:
         The cell's root seed (``run.seed`` of :attr:`scenario`).
     scenario : Scenario
         The validated scenario of the cell, with ``run.seed = seed``.
+    scenario_hash : str
+        :func:`mavsim.scenario.scenario_hash` of :attr:`scenario`.
+    terrain_hash : str or None
+        The hash of the cell's loaded terrain (set by :func:`run_sweep` once the terrain
+        is built; None before).
     """
 
     index: int
@@ -308,6 +330,8 @@ class Cell:
     key: str
     seed: int
     scenario: Scenario
+    scenario_hash: str = ""
+    terrain_hash: str | None = None
 
     def describe(self) -> str:
         """``"swarm.size=5, errors.recognition=0.1"`` (or ``"(no grid)"``)."""
@@ -361,7 +385,7 @@ def expand(scenario: Scenario, grid: Mapping[str, Sequence[Any]]) -> list[Cell]:
     InputError
         For a reserved, unknown or invalid key or value.
     """
-    from mavsim.scenario import replace_dotted, scenario_to_dict
+    from mavsim.scenario import replace_dotted, scenario_hash, scenario_to_dict
     from mavsim.sim.streams import cell_seed
 
     grid = {k: tuple(v) for k, v in grid.items()}
@@ -397,7 +421,16 @@ def expand(scenario: Scenario, grid: Mapping[str, Sequence[Any]]) -> list[Cell]:
         cell_values = {k: _dotted_get(plain, k) for k in columns}
         seed = cell_seed(root_seed, cell_values) if cell_values else root_seed
         cell_scn = replace_dotted(resolved, {"run.seed": seed})
-        cells.append(Cell(index, cell_values, _canonical(cell_values), seed, cell_scn))
+        cells.append(
+            Cell(
+                index,
+                cell_values,
+                _canonical(cell_values),
+                seed,
+                cell_scn,
+                scenario_hash(cell_scn),
+            )
+        )
     keys_seen = {c.key for c in cells}
     if len(keys_seen) != len(cells):
         raise InputError("grid: two cells resolve to the same values (e.g. 1 and 1.0)")
@@ -509,6 +542,9 @@ class ChunkTask:
     scenario: Scenario
     engine: str
     shard_path: str | None
+    cell_key: str = ""
+    scenario_hash: str = ""
+    terrain_hash: str | None = None
     attempt: int = 0
 
     def describe(self) -> str:
@@ -537,6 +573,7 @@ class ChunkFailure:
     seed: int
     values: dict[str, Any]
     error: str
+    disk_full: bool = False
 
     def __str__(self) -> str:
         vals = ", ".join(f"{k}={v}" for k, v in self.values.items()) or "no grid"
@@ -584,8 +621,31 @@ def _prepared_for(scenario: Scenario) -> Any:
     return prepared
 
 
+def shard_identity(task: ChunkTask) -> dict[str, Any]:
+    """What a shard says about itself (its Parquet metadata under :data:`SHARD_META_KEY`).
+
+    The cell's values (canonical JSON, the key that matches it to a manifest cell), the
+    cell seed, the cell scenario's hash, the terrain hash and the replications.
+    """
+    c = task.chunk
+    return {
+        "kind": "mavsim-shard",
+        "format": SHARD_FORMAT,
+        "cell": c.cell,
+        "first": c.first,
+        "last": c.last,
+        "cell_key": task.cell_key,
+        "seed": int(task.seed),
+        "scenario_hash": task.scenario_hash,
+        "terrain_hash": task.terrain_hash,
+    }
+
+
 def shard_table(records: Sequence[Any], task: ChunkTask) -> pa.Table:
-    """The shard of a chunk: record columns, one column per grid key, then ``cell``."""
+    """The shard of a chunk: record columns, one column per grid key, then ``cell``.
+
+    The schema metadata carries :func:`shard_identity`, so the file describes itself.
+    """
     from mavsim.records import records_table
 
     table = records_table(records)
@@ -593,7 +653,10 @@ def shard_table(records: Sequence[Any], task: ChunkTask) -> pa.Table:
     types = dict(task.grid_types)
     for key, value in task.values:
         table = table.append_column(key, _grid_column(value, types[key], n))
-    return table.append_column("cell", pa.array([task.chunk.cell] * n, type=pa.int64()))
+    table = table.append_column("cell", pa.array([task.chunk.cell] * n, type=pa.int64()))
+    meta = dict(table.schema.metadata or {})
+    meta[SHARD_META_KEY] = json.dumps(shard_identity(task), sort_keys=True).encode()
+    return table.replace_schema_metadata(meta)
 
 
 def run_chunk(task: ChunkTask) -> ChunkOutcome:
@@ -609,11 +672,18 @@ def run_chunk(task: ChunkTask) -> ChunkOutcome:
 
     t0 = time.perf_counter()
     c = task.chunk
+    prepared = _prepared_for(task.scenario)
+    if task.terrain_hash is not None and prepared.terrain_hash != task.terrain_hash:
+        # e.g. the map file was edited while the sweep ran: never mix two maps in a cell
+        raise MavsimError(
+            f"the terrain changed during the sweep (hash {prepared.terrain_hash[:12]}, "
+            f"the sweep's {task.terrain_hash[:12]})"
+        )
     result = simulate(
         task.scenario,
         replications=range(c.first, c.last + 1),
         engine=task.engine,
-        prepared=_prepared_for(task.scenario),
+        prepared=prepared,
     )
     records = sorted(result.records, key=lambda r: r.replication)
     got = [r.replication for r in records]
@@ -653,6 +723,10 @@ class _Executor:
 
     def restart(self) -> None:
         """Replace broken workers (nothing to do in-process)."""
+
+    def lost(self) -> str | None:
+        """What was lost if the executor can no longer run anything (else None)."""
+        return None
 
     def shutdown(self, *, cancel: bool) -> None:
         """Release the workers; with `cancel`, stop outstanding work now."""
@@ -777,6 +851,32 @@ class _DaskExecutor(_Executor):
         self.capacity = max(sum(self._client.nthreads().values()), 1)
         # Tasks of a worker that dies are rescheduled by the scheduler itself.
         self._executor = self._client.get_executor(pure=False)
+        self._no_workers_since: float | None = None
+        self._polled = 0.0
+
+    def lost(self) -> str | None:
+        # The client stops "running" as soon as its connection to the scheduler drops,
+        # and cancels every future; nothing finishes after that (the command would hang).
+        if self._client.status != "running":
+            return f"lost the Dask scheduler at {self.address}"
+        now = time.monotonic()
+        if now - self._polled < CLUSTER_POLL_S:
+            return None
+        self._polled = now
+        try:
+            workers = self._client.scheduler_info(n_workers=-1).get("workers", {})
+        except Exception:  # the scheduler went away between the two checks
+            return f"lost the Dask scheduler at {self.address}"
+        if workers:
+            self._no_workers_since = None
+            return None
+        # A new worker may join soon (e.g. a restarted one); a cluster without workers
+        # for a while, though, will never finish the sweep.
+        if self._no_workers_since is None:
+            self._no_workers_since = now
+        if now - self._no_workers_since >= NO_WORKERS_GRACE_S:
+            return f"lost every worker of the Dask cluster at {self.address}"
+        return None
 
     def submit(self, fn: Callable[[ChunkTask], Any], task: ChunkTask) -> cf.Future[Any]:
         return self._executor.submit(fn, task)
@@ -784,7 +884,8 @@ class _DaskExecutor(_Executor):
     def _close(self) -> None:
         with contextlib.suppress(Exception):
             if getattr(self, "_client", None) is not None:
-                self._client.close()
+                # bounded: closing a client whose scheduler is gone must not hang
+                self._client.close(timeout=DASK_CLOSE_TIMEOUT_S)
         with contextlib.suppress(Exception):
             if self._cluster is not None:
                 self._cluster.close()
@@ -847,6 +948,11 @@ class SweepResult:
         Replications simulated now.
     wall_s : float
         Wall time of the run.
+    notes : list of str
+        Things done that the user should hear of (e.g. a damaged shard set aside).
+    write_error : MavsimError or None
+        Why shards or the summary could not be written (a full disk); finished shards
+        are kept and ``--resume`` continues.
     """
 
     out_dir: Path
@@ -857,11 +963,13 @@ class SweepResult:
     chunks_skipped: int = 0
     replications_run: int = 0
     wall_s: float = 0.0
+    notes: list[str] = field(default_factory=list)
+    write_error: MavsimError | None = None
 
     @property
     def ok(self) -> bool:
-        """True when no chunk failed."""
-        return not self.failures
+        """True when no chunk failed and everything was written."""
+        return not self.failures and self.write_error is None
 
 
 class _Scheduler:
@@ -878,7 +986,7 @@ class _Scheduler:
         cap: int,
         engine: str,
         grid_types: Mapping[str, str],
-        existing: set[str],
+        existing: set[Chunk],
         progress: Progress,
     ) -> None:
         self.cells = cells
@@ -913,7 +1021,7 @@ class _Scheduler:
         st.planned = chunks[-1].last + 1
         st.outstanding = len(chunks)
         for chunk in chunks:
-            if chunk.shard_name in self.existing:
+            if chunk in self.existing:
                 self.chunks_skipped += 1
                 self._absorb(st, chunk, *self._counts_on_disk(chunk))
             else:
@@ -939,6 +1047,9 @@ class _Scheduler:
             scenario=cell.scenario,
             engine=self.engine,
             shard_path=str(self.shards / chunk.shard_name),
+            cell_key=cell.key,
+            scenario_hash=cell.scenario_hash,
+            terrain_hash=cell.terrain_hash,
         )
 
     def _absorb(self, st: _CellState, chunk: Chunk, rows: int, sums: RateSums) -> None:
@@ -988,9 +1099,9 @@ class _Scheduler:
         self._absorb(st, task.chunk, outcome.rows, outcome.recognition)
         self._tick(outcome.rows)
 
-    def failed(self, task: ChunkTask, error: str) -> None:
+    def failed(self, task: ChunkTask, error: str, *, disk_full: bool = False) -> None:
         cell = self.cells[task.chunk.cell]
-        failure = ChunkFailure(task.chunk, cell.seed, dict(cell.values), error)
+        failure = ChunkFailure(task.chunk, cell.seed, dict(cell.values), error, disk_full)
         self.failures.append(failure)
         st = self.states[task.chunk.cell]
         st.failed = True
@@ -1011,16 +1122,48 @@ def _half_width(sums: RateSums) -> float:
     return (hi - lo) / 2.0
 
 
+class ClusterLostError(OutputError):
+    """The executor can no longer run chunks (Dask scheduler or every worker lost).
+
+    Attributes
+    ----------
+    what : str
+        What was lost.
+    kept : int
+        Finished shards in the sweep folder (``--resume`` keeps them).
+    """
+
+    def __init__(self, what: str, kept: int, folder: Path) -> None:
+        self.what, self.kept, self.folder = what, kept, folder
+        super().__init__(
+            f"{what}; {kept} finished chunks are kept in {folder}; repeat the command "
+            "with --resume to finish (on another cluster or with --workers N)"
+        )
+
+
+class _LostError(Exception):
+    """Raised inside :func:`_drive` when the executor is lost (see ClusterLostError)."""
+
+
 def _drive(
     sched: _Scheduler,
     executor: _Executor,
     fn: Callable[[ChunkTask], ChunkOutcome],
 ) -> None:
-    """Run the scheduler's queue on the executor until every cell has stopped."""
+    """Run the scheduler's queue on the executor until every cell has stopped.
+
+    Raises
+    ------
+    _LostError
+        If the executor reports that it can no longer run anything.
+    """
     inflight: dict[cf.Future[Any], ChunkTask] = {}
     # A bounded window keeps the workers fed without queueing the whole sweep at once.
     limit = 1 if executor.kind == "inline" else 2 * executor.capacity
     while sched.queue or inflight:
+        lost = executor.lost()
+        if lost:
+            raise _LostError(lost)
         broken = False
         while sched.queue and len(inflight) < limit and not broken:
             # A chunk retried after a worker died runs alone, so that a chunk that kills
@@ -1036,10 +1179,19 @@ def _drive(
             except BrokenProcessPool:
                 broken = True
                 _worker_died(sched, task)
+            except Exception:
+                sched.queue.appendleft(task)
+                lost = executor.lost()
+                if lost:
+                    raise _LostError(lost) from None
+                raise
             if suspect:
                 break
         if not broken and inflight:
-            finished, _ = cf.wait(list(inflight), return_when=cf.FIRST_COMPLETED)
+            # A timeout, so that a lost cluster (futures that never finish) is noticed.
+            finished, _ = cf.wait(
+                list(inflight), timeout=CLUSTER_POLL_S, return_when=cf.FIRST_COMPLETED
+            )
             for fut in finished:
                 broken |= _collect(sched, fut, inflight.pop(fut))
         if broken:
@@ -1073,23 +1225,38 @@ def _worker_died(sched: _Scheduler, task: ChunkTask) -> None:
 
 def _collect(sched: _Scheduler, fut: cf.Future[Any], task: ChunkTask) -> bool:
     """Hand a finished future to the scheduler; True if its worker process died."""
+    if fut.cancelled():
+        # Only a lost Dask scheduler cancels our futures: run the chunk again later (the
+        # drive loop notices the loss and stops first).
+        sched.queue.appendleft(task)
+        return False
     try:
         outcome = fut.result()
     except BrokenProcessPool:
         _worker_died(sched, task)
         return True
-    except Exception as exc:
-        sched.failed(task, f"{type(exc).__name__}: {exc}")
+    except cf.CancelledError:
+        sched.queue.appendleft(task)
         return False
-    sched.done(task, outcome)
+    except Exception as exc:
+        sched.failed(task, _describe_error(exc), disk_full=is_disk_full(exc))
+        return False
+    try:
+        sched.done(task, outcome)
+    except OSError as exc:  # the parent writes the shard of a remote worker
+        sched.failed(task, _describe_error(exc), disk_full=is_disk_full(exc))
     return False
 
 
+def _describe_error(exc: BaseException) -> str:
+    """One line for a chunk's error (an OSError as its reason and file)."""
+    if isinstance(exc, OSError) and exc.strerror:
+        where = f": {exc.filename}" if exc.filename else ""
+        return f"{exc.strerror}{where}"
+    return f"{type(exc).__name__}: {exc}"
+
+
 # -- manifest ------------------------------------------------------------------------------
-
-
-def _identity(manifest: Mapping[str, Any]) -> dict[str, Any]:
-    return {k: manifest.get(k) for k in _IDENTITY_KEYS}
 
 
 def read_manifest(
@@ -1107,7 +1274,8 @@ def read_manifest(
     Raises
     ------
     InputError
-        If `path` is not such a folder.
+        If `path` is not such a folder, or its manifest is damaged (unreadable JSON, a
+        missing or mistyped field); one line naming the file and the field.
     """
     folder = Path(path)
     mpath = folder / MANIFEST_FILE
@@ -1116,71 +1284,135 @@ def read_manifest(
     try:
         manifest = json.loads(mpath.read_text(encoding="utf-8"))
     except (OSError, ValueError) as exc:
-        raise InputError(f"{mpath}: unreadable manifest ({exc})") from None
+        reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise InputError(f"{mpath}: damaged manifest, not readable JSON ({reason})") from None
     if not isinstance(manifest, dict) or manifest.get("kind") not in kinds:
         what = "a sweep" if tuple(kinds) == ("mavsim-sweep",) else "a sweep or a run"
         raise InputError(f"{mpath}: not the manifest of {what}")
+    problem = _manifest_problem(manifest)
+    if problem:
+        raise InputError(f"{mpath}: damaged manifest: {problem}")
     return manifest
+
+
+#: Fields every manifest needs, per kind, with their JSON types.
+_MANIFEST_FIELDS: dict[str, tuple[tuple[str, type | tuple[type, ...]], ...]] = {
+    "mavsim-run": (("scenario", dict),),
+    "mavsim-sweep": (
+        ("scenario", dict),
+        ("grid", dict),
+        ("cells", list),
+        ("replications", int),
+        ("chunk_size", int),
+        ("scenario_hash", str),
+    ),
+}
+_CELL_FIELDS: tuple[tuple[str, type | tuple[type, ...]], ...] = (
+    ("cell", int),
+    ("values", dict),
+    ("key", str),
+    ("seed", int),
+)
+
+
+def _manifest_problem(manifest: Mapping[str, Any]) -> str | None:
+    """What is missing or mistyped in a manifest (None if it is usable)."""
+    for name, kind in _MANIFEST_FIELDS[str(manifest["kind"])]:
+        if not isinstance(manifest.get(name), kind):
+            return f"field {name!r} is missing or not a {getattr(kind, '__name__', kind)}"
+    if manifest["kind"] == "mavsim-run":
+        return None
+    if manifest["chunk_size"] < 1 or manifest["replications"] < 1:
+        return "chunk_size and replications must be at least 1"
+    for i, entry in enumerate(manifest["cells"]):
+        if not isinstance(entry, dict):
+            return f"cells[{i}] is not an object"
+        for name, kind in _CELL_FIELDS:
+            if not isinstance(entry.get(name), kind):
+                return f"cells[{i}].{name} is missing or not a {getattr(kind, '__name__', kind)}"
+        if entry["cell"] != i:
+            return f"cells[{i}].cell is {entry['cell']}, expected {i}"
+    return None
 
 
 def _jsonable_grid(grid: Mapping[str, Sequence[Any]]) -> dict[str, list[Any]]:
     return json.loads(json.dumps({k: list(v) for k, v in grid.items()}, default=str))
 
 
-def _terrain_hash(scenario: Scenario) -> str | None:
-    """The terrain hash of a cell (None if its terrain cannot be prepared here)."""
-    try:
-        return str(_prepared_for(scenario).terrain_hash)
-    except Exception:  # informative only: never fail a sweep over it
-        return None
+# -- the cost model ------------------------------------------------------------------------
+
+#: Seconds per replication: (fixed, per MAV and mission segment), by engine; measured on
+#: the 10 x 10 grid of the ``paper`` model. Only the order of magnitude matters.
+_COST_S: dict[str, tuple[float, float]] = {"des": (5e-4, 2e-5), "fast": (3e-5, 1e-6)}
+#: Extra cost factors: the ``mavsim-java`` model flies the streets round by round.
+_MODEL_FACTOR: dict[str, float] = {"paper": 1.0, "mavsim-java": 4.0}
 
 
-# -- the pilot -----------------------------------------------------------------------------
+def estimate_seconds_per_replication(scenario: Scenario, engine: str) -> float:
+    """A deterministic estimate of the cost of one replication (s), from the configuration.
 
-
-def _pilot_seconds_per_replication(
-    cells: Sequence[Cell], engine: str, replications: int, budget_s: float = 0.4
-) -> float:
-    """Time a few replications of the first and last cells (the pilot, in the parent).
-
-    Returns the *marginal* cost of a replication: a call of the vectorised engine has a
-    fixed cost (plans, stream seeding) that a lone replication would otherwise be charged
-    with, which cut fast sweeps into chunks of a handful of replications. At least two
-    batch sizes are timed, and the slope between the last two is the estimate.
+    A cost model, not a measurement: the same command always gets the same chunks (and
+    so the same shard files), whatever the load of the machine.
     """
-    from mavsim.sim import simulate
+    name = engine
+    if engine == "auto":
+        from mavsim.sim import fast_available
 
-    costs = []
+        name = "des"
+        if fast_available():
+            from mavsim.sim.fast import fast_applicable
+
+            name = "fast" if fast_applicable(scenario)[0] else "des"
+    fixed, per_unit = _COST_S.get(name, _COST_S["des"])
+    segments = scenario.mission.segments or len(scenario.mission.landmarks) or 5
+    units = max(int(scenario.swarm.size), 1) * max(int(segments), 1)
+    return (fixed + per_unit * units) * _MODEL_FACTOR.get(scenario.model, 1.0)
+
+
+def default_chunk_size(cells: Sequence[Cell], engine: str, replications: int, workers: int) -> int:
+    """The chunk size of a sweep without ``chunk_size``: :func:`choose_chunk_size` of the
+    cost model's mean over the first and last cells."""
     picks = [cells[0]] if len(cells) == 1 else [cells[0], cells[-1]]
-    for cell in picks:
-        try:
-            prepared = _prepared_for(cell.scenario)
-            n, spent = 1, 0.0
-            share_s = budget_s / len(picks)
-            timed: list[tuple[int, float]] = []
-            while True:
-                t0 = time.perf_counter()
-                simulate(cell.scenario, replications=range(n), engine=engine, prepared=prepared)
-                elapsed = time.perf_counter() - t0
-                spent += elapsed
-                timed.append((n, elapsed))
-                # Stop before a step that would overrun this cell's share of the budget.
-                if n >= replications or (len(timed) > 1 and spent + 4 * elapsed > share_s):
-                    break
-                n = min(n * 4, replications)
-        except Exception as exc:  # the cell's chunks will report it with cell and seed
-            _log.debug("pilot of cell %d failed: %s", cell.index, exc)
-            continue
-        per_rep = timed[-1][1] / timed[-1][0]
-        if len(timed) > 1:
-            (n0, t0_s), (n1, t1_s) = timed[-2], timed[-1]
-            slope = (t1_s - t0_s) / (n1 - n0)
-            # timing noise can make the slope tiny or negative; keep it within reason
-            per_rep = min(per_rep, max(slope, per_rep / 100.0))
-        costs.append(per_rep)
-    if not costs:
-        return DEFAULT_CHUNK_S / 100.0
-    return float(np.mean(costs))
+    per_rep = float(np.mean([estimate_seconds_per_replication(c.scenario, engine) for c in picks]))
+    return choose_chunk_size(per_rep, replications, len(cells), workers)
+
+
+# -- checks made once, in the parent ------------------------------------------------------
+
+
+def _prepare_cells(cells: Sequence[Cell]) -> list[Cell]:
+    """Build (or download) every distinct terrain once, here, before any worker starts.
+
+    What would fail in every chunk fails once, now: a terrain that cannot be loaded (an
+    offline download, a missing file), too few landmarks, ``tie_break: legacy_hash`` on a
+    map without line numbers. A download is cached, so workers read the cache.
+
+    Returns
+    -------
+    list of Cell
+        The cells with :attr:`Cell.terrain_hash` set.
+    """
+    from dataclasses import replace
+
+    from mavsim.errors import EngineError
+
+    hashes: dict[str, str] = {}
+    out = []
+    for cell in cells:
+        key = _prepare_key(cell.scenario)
+        if key not in hashes:
+            prepared = _prepared_for(cell.scenario)  # a TerrainError names --terrain
+            if cell.scenario.decision.tie_break == "legacy_hash":
+                g = prepared.terrain.graph
+                if not all("line" in d for _, d in g.nodes(data=True)):
+                    raise EngineError(
+                        f"cell {cell.index} ({cell.describe()}): decision.tie_break "
+                        "legacy_hash needs a legacy map (vertices.txt line numbers); use "
+                        "tie_break: random on other terrains"
+                    )
+            hashes[key] = str(prepared.terrain_hash)
+        out.append(replace(cell, terrain_hash=hashes[key]))
+    return out
 
 
 # -- the sweep -----------------------------------------------------------------------------
@@ -1205,14 +1437,176 @@ def _check_fast(cells: Sequence[Cell]) -> None:
 
 
 def write_summary(summary: pd.DataFrame, out_dir: str | os.PathLike[str]) -> None:
-    """Write ``summary.parquet`` and ``summary.csv`` into a sweep folder, atomically."""
-    from mavsim.records import write_parquet_atomic
+    """Write ``summary.parquet`` and ``summary.csv`` into a sweep folder, as a pair.
+
+    Both files are written to temporary files first and renamed only when both are
+    complete, so a failure (a full disk) leaves the old pair, never one new and one old.
+    """
+    from mavsim._atomic import atomic_path
 
     folder = Path(out_dir)
-    write_parquet_atomic(
-        pa.Table.from_pandas(summary, preserve_index=False), folder / SUMMARY_PARQUET
-    )
-    write_text_atomic(summary.to_csv(index=False), folder / SUMMARY_CSV)
+    table = pa.Table.from_pandas(summary, preserve_index=False)
+    with contextlib.ExitStack() as stack:
+        pq_tmp = stack.enter_context(atomic_path(folder / SUMMARY_PARQUET))
+        csv_tmp = stack.enter_context(atomic_path(folder / SUMMARY_CSV))
+        pq.write_table(table, pq_tmp, compression="zstd")
+        csv_tmp.write_text(summary.to_csv(index=False), encoding="utf-8")
+        # leaving the stack renames the CSV, then the Parquet file
+
+
+def _normal_grid(grid: Mapping[str, Sequence[Any]]) -> dict[str, list[str]]:
+    """A grid as a set of keys with sets of values.
+
+    The order of keys and values does not change which cells a sweep has (and cells are
+    matched by value), so it does not make another sweep.
+    """
+    jsonable = _jsonable_grid(grid)
+    return {
+        k: sorted(json.dumps(v, sort_keys=True) for v in jsonable[k]) for k in sorted(jsonable)
+    }
+
+
+def _check_options(
+    scenario: Scenario,
+    replications: int | None,
+    target_ci: float | None,
+    max_replications: int | None,
+    chunk_size: int | None,
+) -> tuple[int, int]:
+    """Replications per cell and the cap per cell; InputError for bad options."""
+    reps = int(scenario.run.replications if replications is None else replications)
+    if reps < 1:
+        raise InputError(f"--replications {reps}: give at least 1")
+    if target_ci is not None:
+        if not 0 < target_ci < 0.5:
+            raise InputError(f"--target-ci {target_ci}: give a half-width in (0, 0.5)")
+        cap = int(max_replications) if max_replications is not None else 10 * reps
+        if cap < reps:
+            raise InputError(f"--max-replications {cap}: must be at least --replications {reps}")
+    else:
+        if max_replications is not None:
+            raise InputError("--max-replications applies only with --target-ci")
+        cap = reps
+    if chunk_size is not None and chunk_size < 1:
+        raise InputError(f"--chunk-size {chunk_size}: give at least 1")
+    return reps, cap
+
+
+def _resume_cells(
+    folder: Path, old: Mapping[str, Any], request: Mapping[str, Any], cells: Sequence[Cell]
+) -> list[Cell]:
+    """Check that `old` (the folder's manifest) is the asked sweep; number cells as it does.
+
+    Cells are matched by value, so the grid may be given in another order.
+
+    Raises
+    ------
+    InputError
+        For another sweep, an older folder format, or a changed terrain (one line each).
+    """
+    from dataclasses import replace
+
+    if int(old.get("format", 1)) < SWEEP_FORMAT:
+        raise InputError(
+            f"{folder}: written by an older mavsim whose shards do not describe their "
+            "cell, so it cannot be resumed safely; repeat the sweep with another --out"
+        )
+    diffs = [
+        f"{k}: folder has {old.get(k)!r}, asked {request[k]!r}"
+        for k in _IDENTITY_KEYS
+        if k != "grid" and old.get(k) != request[k]
+    ]
+    if _normal_grid(old["grid"]) != _normal_grid(request["grid"]):
+        diffs.append(f"grid: folder has {old['grid']!r}, asked {request['grid']!r}")
+    entries = {str(e["key"]): e for e in old["cells"]}
+    if not diffs and set(entries) != {c.key for c in cells}:
+        diffs.append("cells: the grid resolves to other cells than the folder's")
+    if diffs:
+        raise InputError(
+            f"{folder}: --resume of a different sweep ({'; '.join(diffs)}); "
+            "repeat the original command or choose another --out"
+        )
+    renumbered = []
+    for cell in cells:
+        entry = entries[cell.key]
+        was = entry.get("terrain_hash")
+        if was != cell.terrain_hash:
+            raise InputError(
+                f"{folder}: --resume with a changed terrain: cell {entry['cell']} "
+                f"({cell.describe()}) has terrain hash {str(was)[:16]} in the folder, "
+                f"{str(cell.terrain_hash)[:16]} now (the map file or its cached download "
+                "changed); restore it, or repeat the sweep with another --out"
+            )
+        if int(entry["seed"]) != cell.seed or entry.get("scenario_hash") != cell.scenario_hash:
+            raise InputError(
+                f"{folder}: --resume of a different sweep (cell {entry['cell']} "
+                f"({cell.describe()}) has another seed or scenario hash)"
+            )
+        renumbered.append(replace(cell, index=int(entry["cell"])))
+    return sorted(renumbered, key=lambda c: c.index)
+
+
+def _existing_shards(folder: Path, manifest: Mapping[str, Any], notes: list[str]) -> set[Chunk]:
+    """The chunks already done (shards checked by value); damaged shards are set aside."""
+    for tmp in (folder / SHARDS_DIR).glob(".chunk-*.tmp"):
+        tmp.unlink(missing_ok=True)  # left by a killed writer
+    scan = scan_shards(folder, manifest, verify=True)
+    for p, reason in scan.damaged:
+        aside = p.with_name(f".{p.name}.damaged")
+        os.replace(p, aside)  # kept for inspection; hidden names are never read
+        notes.append(f"damaged shard {p.name} ({reason}) set aside as {aside.name}; run again")
+    return scan.chunks()
+
+
+def _new_manifest(
+    request: Mapping[str, Any],
+    scenario: Scenario,
+    cells: Sequence[Cell],
+    chunk_size: int,
+    grid_types: Mapping[str, str],
+    executor: _Executor,
+) -> dict[str, Any]:
+    from mavsim.records import package_versions, utc_timestamp
+    from mavsim.scenario import scenario_to_dict
+
+    return {
+        **request,
+        "chunk_size": int(chunk_size),
+        "grid_types": dict(grid_types),
+        "cells": [
+            {
+                "cell": c.index,
+                "values": c.values,
+                "key": c.key,
+                "seed": c.seed,
+                "scenario_hash": c.scenario_hash,
+                "terrain_hash": c.terrain_hash,
+            }
+            for c in cells
+        ],
+        "seeds": "cell seed = streams.cell_seed(root_seed, canonical JSON of the "
+        "cell's values) (root_seed itself without a grid); replication i of a cell "
+        "uses (cell seed, i)",
+        "terrain_hash": cells[0].terrain_hash,
+        "shards": "each shard's Parquet metadata 'mavsim.shard' holds its cell's key "
+        "(canonical JSON of the values), seed, scenario and terrain hashes; shards "
+        "are matched to cells by value",
+        "executor": executor.describe(),
+        "created_utc": utc_timestamp(),
+        "versions": package_versions(),
+        "scenario": scenario_to_dict(scenario),
+    }
+
+
+def _count_shards(folder: Path) -> int:
+    shard_dir = folder / SHARDS_DIR
+    if not shard_dir.is_dir():
+        return 0
+    return sum(1 for p in shard_dir.iterdir() if SHARD_RE.match(p.name))
+
+
+def _holds_sweep(folder: Path) -> bool:
+    return (folder / MANIFEST_FILE).exists() or any((folder / SHARDS_DIR).glob("*"))
 
 
 def run_sweep(
@@ -1244,7 +1638,8 @@ def run_sweep(
         Replications per cell (the initial number with `target_ci`); default
         ``scenario.run.replications``.
     out_dir : path-like
-        The sweep folder; must not already hold a sweep unless `resume`.
+        The sweep folder; must not already hold a sweep unless `resume`. It is locked
+        while the sweep runs.
     workers : int or None
         Local worker processes (default: all cores; 1 runs in-process), or the number of
         workers of ``dask="local"``.
@@ -1252,14 +1647,16 @@ def run_sweep(
         ``"tcp://host:port"`` of a Dask scheduler, or ``"local"`` for a LocalCluster on
         loopback.
     resume : bool
-        Continue the sweep in `out_dir`: chunks whose shard exists are skipped.
+        Continue the sweep in `out_dir`: chunks whose shard exists (matched by value,
+        with the same hashes) are skipped; damaged shards are set aside and run again.
     target_ci : float or None
         Stop adding chunks to a cell once the 95% half-width of its recognition decision
         error rate is below this.
     max_replications : int or None
         Cap per cell with `target_ci` (default ``10 * replications``).
     chunk_size : int or None
-        Replications per chunk (default: from a pilot run, about 2 s per chunk).
+        Replications per chunk (default: from a cost model of the configuration, about
+        2 s per chunk; deterministic).
     quiet : bool
         No progress bar (it is drawn only on a terminal anyway).
     engine : str or None
@@ -1268,137 +1665,99 @@ def run_sweep(
     Returns
     -------
     SweepResult
+        With :attr:`SweepResult.write_error` set if shards or the summary could not be
+        written (every finished shard is kept).
 
     Raises
     ------
     InputError
-        For a bad grid, options, a folder holding another sweep, or Dask missing.
+        For a bad grid, options or terrain, a folder holding another sweep (or locked by
+        another process, or not writable), a changed terrain on resume, or Dask missing.
+    ClusterLostError
+        If the Dask scheduler or every worker is lost (finished shards are kept).
     """
-    from mavsim.records import package_versions, utc_timestamp, write_json_atomic
-    from mavsim.scenario import scenario_hash, scenario_to_dict
+    from mavsim._atomic import check_writable, lock_folder
+    from mavsim.scenario import scenario_hash
 
     t0 = time.perf_counter()
     grid = dict(scenario.sweep) if grid is None else {k: tuple(v) for k, v in grid.items()}
-    reps = int(scenario.run.replications if replications is None else replications)
-    if reps < 1:
-        raise InputError(f"--replications {reps}: give at least 1")
+    reps, cap = _check_options(scenario, replications, target_ci, max_replications, chunk_size)
     engine = engine or scenario.run.engine
-    if target_ci is not None:
-        if not 0 < target_ci < 0.5:
-            raise InputError(f"--target-ci {target_ci}: give a half-width in (0, 0.5)")
-        cap = int(max_replications) if max_replications is not None else 10 * reps
-        if cap < reps:
-            raise InputError(f"--max-replications {cap}: must be at least --replications {reps}")
-    else:
-        if max_replications is not None:
-            raise InputError("--max-replications applies only with --target-ci")
-        cap = reps
-    if chunk_size is not None and chunk_size < 1:
-        raise InputError(f"--chunk-size {chunk_size}: give at least 1")
     cells = expand(scenario, grid)  # validates everything before anything is written
     if engine == "fast":
         _check_fast(cells)
+    cells = _prepare_cells(cells)  # the terrain: built or downloaded once, here
     grid_types = {k: _grid_type([c.values[k] for c in cells]) for k in grid_columns(grid)}
-
-    # Created before anything is written: a missing or unreachable Dask is bad input.
-    executor = _make_executor(workers, dask)
+    folder = Path(out_dir)
+    check_writable(folder)
+    request = {
+        "kind": "mavsim-sweep",
+        "format": SWEEP_FORMAT,
+        "scenario_name": scenario.name,
+        "scenario_hash": scenario_hash(scenario),
+        "root_seed": int(scenario.run.seed),
+        "grid": _jsonable_grid(grid),
+        "replications": reps,
+        "target_ci": target_ci,
+        "target_metric": TARGET_METRIC if target_ci is not None else None,
+        "max_replications": cap if target_ci is not None else None,
+        "engine": engine,
+    }
+    created = not folder.exists()
+    notes: list[str] = []
     try:
-        folder = Path(out_dir)
-        request = {
-            "kind": "mavsim-sweep",
-            "format": 1,
-            "scenario_name": scenario.name,
-            "scenario_hash": scenario_hash(scenario),
-            "root_seed": int(scenario.run.seed),
-            "grid": _jsonable_grid(grid),
-            "replications": reps,
-            "target_ci": target_ci,
-            "target_metric": TARGET_METRIC if target_ci is not None else None,
-            "max_replications": cap if target_ci is not None else None,
-            "engine": engine,
-        }
-        existing: set[str] = set()
-        if resume:
-            old = read_manifest(folder)
-            diffs = [k for k in _IDENTITY_KEYS if old.get(k) != request[k]]
-            if diffs:
-                detail = "; ".join(
-                    f"{k}: folder has {old.get(k)!r}, asked {request[k]!r}" for k in diffs
-                )
-                raise InputError(
-                    f"{folder}: --resume of a different sweep ({detail}); "
-                    "repeat the original command or choose another --out"
-                )
-            if chunk_size is not None and chunk_size != old["chunk_size"]:
-                raise InputError(
-                    f"--chunk-size {chunk_size}: the sweep in {folder} uses "
-                    f"{old['chunk_size']}; resume with it (or omit --chunk-size)"
-                )
-            chunk_size = int(old["chunk_size"])
-            manifest = old
-            shard_files = (folder / SHARDS_DIR).glob("chunk-*.parquet")
-            existing = {p.name for p in shard_files if SHARD_RE.match(p.name)}
-            for tmp in (folder / SHARDS_DIR).glob(".chunk-*.tmp"):
-                tmp.unlink(missing_ok=True)  # left by a killed writer
-        else:
-            if (folder / MANIFEST_FILE).exists() or any((folder / SHARDS_DIR).glob("*")):
+        with lock_folder(folder):
+            existing: set[Chunk] = set()
+            manifest: dict[str, Any] = {}
+            if resume:
+                manifest = read_manifest(folder)
+                cells = _resume_cells(folder, manifest, request, cells)
+                if chunk_size is not None and chunk_size != manifest["chunk_size"]:
+                    raise InputError(
+                        f"--chunk-size {chunk_size}: the sweep in {folder} uses "
+                        f"{manifest['chunk_size']}; resume with it (or omit --chunk-size)"
+                    )
+                chunk_size = int(manifest["chunk_size"])
+                existing = _existing_shards(folder, manifest, notes)
+            elif _holds_sweep(folder):
                 raise InputError(
                     f"{folder} already holds a sweep; pass --resume to continue "
                     "it, or choose another --out"
                 )
-            if chunk_size is None:
-                per_rep = _pilot_seconds_per_replication(cells, engine, reps)
-                chunk_size = choose_chunk_size(per_rep, reps, len(cells), executor.capacity)
-            manifest = {
-                **request,
-                "chunk_size": int(chunk_size),
-                "grid_types": grid_types,
-                "cells": [
-                    {
-                        "cell": c.index,
-                        "values": c.values,
-                        "key": c.key,
-                        "seed": c.seed,
-                        "scenario_hash": scenario_hash(c.scenario),
-                    }
-                    for c in cells
-                ],
-                "seeds": "cell seed = streams.cell_seed(root_seed, canonical JSON of the "
-                "cell's values) (root_seed itself without a grid); replication i of a cell "
-                "uses (cell seed, i)",
-                "terrain_hash": _terrain_hash(cells[0].scenario),
-                "executor": executor.describe(),
-                "created_utc": utc_timestamp(),
-                "versions": package_versions(),
-                "scenario": scenario_to_dict(scenario),
-            }
-            (folder / SHARDS_DIR).mkdir(parents=True, exist_ok=True)
-            write_json_atomic(manifest, folder / MANIFEST_FILE)
-
-        progress = Progress(0, "replications", enabled=None if not quiet else False)
-        sched = _Scheduler(
-            cells,
-            out_dir=folder,
-            replications=reps,
-            chunk_size=int(chunk_size),
-            target_ci=target_ci,
-            cap=cap,
-            engine=engine,
-            grid_types=grid_types,
-            existing=existing,
-            progress=progress,
-        )
-        sched.start()
-        try:
-            _drive(sched, executor, _chunk_fn or run_chunk)
-        finally:
-            progress.close()
+            # Made before anything is written: a missing or unreachable Dask is bad input.
+            executor = _make_executor(workers, dask)
+            try:
+                if not resume:
+                    if chunk_size is None:
+                        chunk_size = default_chunk_size(cells, engine, reps, executor.capacity)
+                    manifest = _new_manifest(
+                        request, scenario, cells, chunk_size, grid_types, executor
+                    )
+                    _write_manifest(manifest, folder)
+                    created = False  # from now on the folder holds the sweep
+                assert chunk_size is not None
+                sched = _Scheduler(
+                    cells,
+                    out_dir=folder,
+                    replications=reps,
+                    chunk_size=int(chunk_size),
+                    target_ci=target_ci,
+                    cap=cap,
+                    engine=engine,
+                    grid_types=grid_types,
+                    existing=existing,
+                    progress=Progress(0, "replications", enabled=None if not quiet else False),
+                )
+                _run_chunks(sched, executor, _chunk_fn or run_chunk, folder)
+            except BaseException:
+                executor.shutdown(cancel=True)
+                raise
+            executor.shutdown(cancel=False)
+            summary, write_error = _finish_folder(folder, sched)
     except BaseException:
-        executor.shutdown(cancel=True)
+        if created:
+            _remove_empty(folder)
         raise
-    executor.shutdown(cancel=False)
-    summary = summarize_folder(folder)
-    write_summary(summary, folder)
     return SweepResult(
         out_dir=folder,
         manifest=manifest,
@@ -1408,44 +1767,243 @@ def run_sweep(
         chunks_skipped=sched.chunks_skipped,
         replications_run=sched.replications_run,
         wall_s=time.perf_counter() - t0,
+        notes=notes,
+        write_error=write_error,
     )
+
+
+def _write_manifest(manifest: Mapping[str, Any], folder: Path) -> None:
+    from mavsim._atomic import output_error
+    from mavsim.records import write_json_atomic
+
+    try:
+        (folder / SHARDS_DIR).mkdir(parents=True, exist_ok=True)
+        write_json_atomic(manifest, folder / MANIFEST_FILE)
+    except OSError as exc:
+        raise output_error(exc, "--out", folder) from None
+
+
+def _run_chunks(
+    sched: _Scheduler,
+    executor: _Executor,
+    fn: Callable[[ChunkTask], ChunkOutcome],
+    folder: Path,
+) -> None:
+    """Schedule and run every chunk; ClusterLostError if the executor is lost."""
+    sched.start()
+    try:
+        _drive(sched, executor, fn)
+    except _LostError as exc:
+        raise ClusterLostError(str(exc), _count_shards(folder), folder) from None
+    finally:
+        sched.progress.close()
+
+
+def _finish_folder(folder: Path, sched: _Scheduler) -> tuple[pd.DataFrame, MavsimError | None]:
+    """The summary (written as a pair), and the one error to report if writing failed."""
+    from mavsim._atomic import output_error
+
+    summary = summarize_folder(folder)
+    full = [f for f in sched.failures if f.disk_full]
+    if full:
+        kept = _count_shards(folder)
+        return summary, OutputError(
+            f"--out {folder}: the disk is full; {len(full)} chunks could not be written, "
+            f"{kept} finished chunks are kept; free space, then repeat the command with "
+            "--resume"
+        )
+    try:
+        write_summary(summary, folder)
+    except OSError as exc:
+        return summary, output_error(exc, "--out", folder)
+    return summary, None
+
+
+def _remove_empty(folder: Path) -> None:
+    """Remove a sweep folder this call created that holds nothing but its lock file."""
+    from mavsim._atomic import LOCK_FILE
+
+    with contextlib.suppress(OSError):
+        leftovers = {p.name for p in folder.rglob("*")} - {LOCK_FILE, SHARDS_DIR}
+        if not leftovers:
+            (folder / LOCK_FILE).unlink(missing_ok=True)
+            with contextlib.suppress(OSError):
+                (folder / SHARDS_DIR).rmdir()
+            folder.rmdir()
 
 
 # -- reading a sweep folder ----------------------------------------------------------------
 
 
-def list_shards(path: str | os.PathLike[str]) -> dict[int, list[tuple[Chunk, Path]]]:
-    """The finished shards of a sweep folder, per cell, sorted by first replication.
+class _DamagedShardError(Exception):
+    """A shard that cannot be used: unreadable, truncated, or not of this format."""
 
-    Temporary files of writers still at work are ignored.
+
+@dataclass
+class FolderShards:
+    """The shards of a sweep folder, matched to the manifest's cells by their values.
+
+    Attributes
+    ----------
+    by_cell : dict
+        Manifest cell index -> ``[(Chunk, path), ...]`` sorted by first replication.
+    damaged : list of (Path, str)
+        Shards that cannot be read (truncated, unreadable, wrong schema), with the reason.
+    """
+
+    by_cell: dict[int, list[tuple[Chunk, Path]]] = field(default_factory=dict)
+    damaged: list[tuple[Path, str]] = field(default_factory=list)
+
+    def chunks(self) -> set[Chunk]:
+        """Every chunk with a usable shard."""
+        return {c for items in self.by_cell.values() for c, _ in items}
+
+
+def _shard_identity(path: Path, chunk: Chunk, columns: set[str], verify: bool) -> dict[str, Any]:
+    """The identity a shard carries; :class:`_DamagedShardError` if the file cannot be used."""
+    try:
+        meta = pq.read_metadata(path)
+        schema = meta.schema.to_arrow_schema()
+        if verify:  # read every page too: a damaged page is not seen in the footer
+            pq.read_table(path)
+    except (OSError, ValueError, pa.ArrowException) as exc:
+        raise _DamagedShardError(f"unreadable ({exc})") from None
+    raw = (schema.metadata or {}).get(SHARD_META_KEY)
+    try:
+        ident = json.loads(raw) if raw is not None else None
+    except ValueError:
+        ident = None
+    if not isinstance(ident, dict) or ident.get("kind") != "mavsim-shard":
+        raise _DamagedShardError("no shard identity in its Parquet metadata")
+    missing = sorted(columns - set(schema.names))
+    if missing:
+        raise _DamagedShardError(f"wrong schema: missing columns {', '.join(missing[:5])}")
+    if meta.num_rows != chunk.size:
+        raise _DamagedShardError(
+            f"{meta.num_rows} rows for replications {chunk.first}-{chunk.last}"
+        )
+    return ident
+
+
+def _shard_differences(
+    ident: Mapping[str, Any], entry: Mapping[str, Any], chunk: Chunk
+) -> list[str]:
+    diffs = [
+        f"{name} {ident.get(name)!r} (the manifest's: {entry.get(name)!r})"
+        for name in ("seed", "scenario_hash", "terrain_hash")
+        if ident.get(name) != entry.get(name)
+    ]
+    if (ident.get("first"), ident.get("last")) != (chunk.first, chunk.last):
+        diffs.append(f"replications {ident.get('first')}-{ident.get('last')}")
+    if int(entry["cell"]) != chunk.cell:
+        diffs.append(f"its values are those of cell {entry['cell']}, not {chunk.cell}")
+    return diffs
+
+
+def scan_shards(
+    path: str | os.PathLike[str],
+    manifest: Mapping[str, Any] | None = None,
+    *,
+    verify: bool = False,
+) -> FolderShards:
+    """Match the shards of a sweep folder to its manifest's cells **by value**.
+
+    A shard names its cell by the canonical JSON of the cell's values (its Parquet
+    metadata, :func:`shard_identity`), never by position alone: a shard is counted for
+    the manifest cell with those values, and only if its seed, scenario hash and terrain
+    hash are the manifest's. Temporary files of writers still at work are ignored.
+
+    Parameters
+    ----------
+    path : path-like
+        A sweep folder.
+    manifest : mapping, optional
+        Its manifest (read when not given).
+    verify : bool
+        Also read every shard's data (not only its footer) to find damaged pages.
+
+    Returns
+    -------
+    FolderShards
 
     Raises
     ------
-    MavsimError
-        If two shards of a cell overlap (never written by :func:`run_sweep`).
+    InputError
+        If a readable shard belongs to another sweep or cell (naming the file and what
+        differs), or two shards of a cell overlap.
     """
-    out: dict[int, list[tuple[Chunk, Path]]] = {}
-    folder = Path(path) / SHARDS_DIR
-    if not folder.is_dir():
-        return out
-    for p in folder.iterdir():
-        m = SHARD_RE.match(p.name)
-        if m:
-            chunk = Chunk(int(m[1]), int(m[2]), int(m[3]))
-            out.setdefault(chunk.cell, []).append((chunk, p))
-    for cell, items in out.items():
+    from mavsim.records import REPLICATION_FIELDS
+
+    folder = Path(path)
+    manifest = read_manifest(folder) if manifest is None else manifest
+    legacy = int(manifest.get("format", 1)) < SWEEP_FORMAT
+    entries = {str(e["key"]): e for e in manifest["cells"]}
+    by_index = {int(e["cell"]) for e in manifest["cells"]}
+    columns = {*REPLICATION_FIELDS, *grid_columns(manifest["grid"]), "cell"}
+    out = FolderShards()
+    shard_dir = folder / SHARDS_DIR
+    names = sorted(p.name for p in shard_dir.iterdir()) if shard_dir.is_dir() else []
+    for name in names:
+        m = SHARD_RE.match(name)
+        if not m:
+            continue
+        p = shard_dir / name
+        chunk = Chunk(int(m[1]), int(m[2]), int(m[3]))
+        if legacy:  # format 1 shards do not describe themselves: trust their names
+            if chunk.cell in by_index:
+                out.by_cell.setdefault(chunk.cell, []).append((chunk, p))
+            continue
+        try:
+            ident = _shard_identity(p, chunk, columns, verify)
+        except _DamagedShardError as exc:
+            out.damaged.append((p, str(exc)))
+            continue
+        entry = entries.get(str(ident.get("cell_key")))
+        if entry is None:
+            raise InputError(
+                f"{p}: a shard of another sweep: its cell {ident.get('cell_key')} is not "
+                "in the manifest; move it away or choose another --out"
+            )
+        diffs = _shard_differences(ident, entry, chunk)
+        if diffs:
+            raise InputError(
+                f"{p}: a shard of another sweep ({'; '.join(diffs)}); move it away or "
+                "choose another --out"
+            )
+        out.by_cell.setdefault(chunk.cell, []).append((chunk, p))
+    for cell, items in out.by_cell.items():
         items.sort(key=lambda cp: cp[0].first)
         for (a, _), (b, _) in itertools.pairwise(items):
             if b.first <= a.last:
-                raise MavsimError(
-                    f"{folder}: shards {a.shard_name} and {b.shard_name} of cell {cell} overlap"
+                raise InputError(
+                    f"{shard_dir}: shards {a.shard_name} and {b.shard_name} of cell {cell} overlap"
                 )
     return out
 
 
-def _read_cell(shards: Sequence[tuple[Chunk, Path]], columns: Sequence[str] | None) -> pa.Table:
-    tables = [pq.read_table(p, columns=list(columns) if columns else None) for _, p in shards]
-    return pa.concat_tables(tables) if tables else pa.table({})
+def list_shards(path: str | os.PathLike[str]) -> dict[int, list[tuple[Chunk, Path]]]:
+    """The usable shards of a sweep folder, per manifest cell (see :func:`scan_shards`)."""
+    return scan_shards(path).by_cell
+
+
+def _read_cell(
+    shards: Sequence[tuple[Chunk, Path]],
+    columns: Sequence[str] | None,
+    damaged: list[tuple[Path, str]] | None = None,
+) -> pa.Table:
+    """The rows of one cell's shards; a shard that fails to read is listed in `damaged`."""
+    tables = []
+    for _, p in shards:
+        try:
+            tables.append(pq.read_table(p, columns=list(columns) if columns else None))
+        except (OSError, ValueError, pa.ArrowException) as exc:
+            if damaged is None:
+                raise InputError(f"{p}: damaged shard ({exc})") from None
+            damaged.append((p, f"unreadable ({exc})"))
+    if not tables:
+        return pa.table({})
+    # Shards of one cell share a schema except for their identity metadata.
+    return pa.concat_tables([t.replace_schema_metadata(None) for t in tables])
 
 
 def read_rows(path: str | os.PathLike[str], columns: Sequence[str] | None = None) -> pd.DataFrame:
@@ -1458,6 +2016,11 @@ def read_rows(path: str | os.PathLike[str], columns: Sequence[str] | None = None
     columns : sequence of str, optional
         Only these columns (the default is all: records, grid keys, ``cell``).
 
+    Raises
+    ------
+    InputError
+        For a damaged shard or manifest, or a shard of another sweep.
+
     Notes
     -----
     Loads every shard: meant for small sweeps, tests and figures; prefer
@@ -1468,7 +2031,11 @@ def read_rows(path: str | os.PathLike[str], columns: Sequence[str] | None = None
     order = ["cell", "replication"]
     wanted = list(columns) if columns is not None else None
     read = None if wanted is None else [*wanted, *(c for c in order if c not in wanted)]
-    shards = list_shards(path)
+    scan = scan_shards(path)
+    if scan.damaged:
+        p, reason = scan.damaged[0]
+        raise InputError(f"{p}: damaged shard: {reason}")
+    shards = scan.by_cell
     frames = [_read_cell(shards[c], read).to_pandas() for c in sorted(shards)]
     if not frames:
         return pd.DataFrame(columns=wanted)
@@ -1487,11 +2054,22 @@ def _stopped(manifest: Mapping[str, Any], n: int, row: Mapping[str, float]) -> s
     return "cap" if n >= int(manifest["max_replications"]) else "incomplete"
 
 
-def summarize_folder(path: str | os.PathLike[str]) -> pd.DataFrame:
+def summarize_folder(
+    path: str | os.PathLike[str], damaged: list[tuple[Path, str]] | None = None
+) -> pd.DataFrame:
     """The summary table of a sweep folder (also of one still being written).
 
     Reads the shards one cell at a time and applies :func:`mavsim.analysis.summarize`
-    to each cell, so the numbers match ``mavsim run --json``.
+    to each cell, so the numbers match ``mavsim run --json``. Shards are matched to the
+    manifest's cells by value (:func:`scan_shards`).
+
+    Parameters
+    ----------
+    path : path-like
+        A sweep folder, or a ``mavsim run`` folder.
+    damaged : list, optional
+        Receives ``(path, reason)`` for every shard that cannot be read; their cells
+        count without them (and show as incomplete). Without it a damaged shard raises.
 
     Returns
     -------
@@ -1506,7 +2084,8 @@ def summarize_folder(path: str | os.PathLike[str]) -> pd.DataFrame:
     ------
     InputError
         If `path` is neither a sweep folder nor a ``mavsim run`` folder (which gives one
-        row, cell 0, without grid keys).
+        row, cell 0, without grid keys), its manifest is damaged, or a shard belongs to
+        another sweep.
     """
     import pandas as pd
 
@@ -1515,17 +2094,28 @@ def summarize_folder(path: str | os.PathLike[str]) -> pd.DataFrame:
     from mavsim.scenario import replace_dotted, scenario_from_dict
 
     manifest = read_manifest(path, kinds=("mavsim-sweep", "mavsim-run"))
-    base = scenario_from_dict(manifest["scenario"], source=str(Path(path) / MANIFEST_FILE))
+    mpath = Path(path) / MANIFEST_FILE
+    try:
+        base = scenario_from_dict(manifest["scenario"], source=str(mpath))
+    except InputError as exc:
+        first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise InputError(f"{mpath}: damaged manifest: its scenario is invalid ({first})") from None
     if manifest["kind"] == "mavsim-run":
         return _summarize_run_folder(Path(path), base)
-    shards = list_shards(path)
+    scan = scan_shards(path, manifest)
+    if damaged is not None:
+        damaged.extend(scan.damaged)
+    elif scan.damaged:
+        p, reason = scan.damaged[0]
+        raise InputError(f"{p}: damaged shard: {reason}")
+    shards = scan.by_cell
     keys = grid_columns(manifest["grid"])
     rows = []
     for entry in manifest["cells"]:
         index = int(entry["cell"])
         values = entry["values"]
         cell_scn = replace_dotted(base, {**values, "run.seed": int(entry["seed"])})
-        table = _read_cell(shards.get(index, []), REPLICATION_FIELDS)
+        table = _read_cell(shards.get(index, []), REPLICATION_FIELDS, damaged)
         n = table.num_rows
         if n:
             metrics = summary_row(summarize(table, cell_scn))

@@ -72,3 +72,10 @@ class TerrainError(InputError):
 
 class EngineError(InputError):
     """A configuration the requested engine cannot simulate (e.g. ``--engine fast``)."""
+
+
+class OutputError(MavsimError):
+    """Results could not be written (a full disk, an I/O error) or a cluster was lost.
+
+    Exit code 1: the input was fine, the environment failed. Finished work is kept.
+    """

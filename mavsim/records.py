@@ -22,8 +22,6 @@ import json
 import math
 import os
 import platform
-import secrets
-import shutil
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from importlib import metadata
@@ -34,7 +32,7 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from mavsim._atomic import atomic_path, fsync_dir
+from mavsim._atomic import atomic_path
 from mavsim.errors import InputError
 
 if TYPE_CHECKING:
@@ -388,6 +386,10 @@ def _write_run_files(
     write_json_atomic(summary, folder / SUMMARY_FILE)
 
 
+#: The files a run folder is made of: never carried over from an older run.
+_RUN_FILES = frozenset({REPLICATIONS_FILE, DECISIONS_FILE, MANIFEST_FILE, SUMMARY_FILE})
+
+
 def write_run(
     out_dir: str | os.PathLike[str],
     result: RunResultLike,
@@ -402,11 +404,12 @@ def write_run(
     Parameters
     ----------
     out_dir : path-like
-        The run folder. If it does not exist, the files are assembled in a temporary
-        sibling folder that is renamed to `out_dir` at the end, so a killed run leaves no
-        folder. If it exists, each file is replaced atomically; a ``decisions.parquet``
-        left from an earlier traced run is removed when `trace` is false, so the folder
-        never mixes two runs.
+        The run folder. Its files are assembled in a temporary sibling folder that then
+        takes the place of `out_dir` as a whole (an existing run folder is replaced, not
+        updated file by file), so a failure or a kill at any point leaves the old folder
+        intact, or no folder, and never one whose files come from two runs. Files that
+        are not run files (e.g. the user's notes) are carried over; a
+        ``decisions.parquet`` of an earlier traced run is not.
     result : RunResult
         ``records``, ``decisions`` and ``engine`` (``events`` and ``wall_s`` if present).
     scenario : Scenario
@@ -422,27 +425,27 @@ def write_run(
     -------
     pathlib.Path
         The run folder.
+
+    Raises
+    ------
+    InputError
+        If `out_dir` is a file, or cannot be written.
+    OutputError
+        If the disk is full (the old folder, if any, is kept).
     """
+    from mavsim._atomic import output_error, replace_folder
+
     out = Path(out_dir)
-    if out.exists():
-        if not out.is_dir():
-            raise InputError(f"--out {out}: exists and is not a folder")
-        _write_run_files(out, result, scenario, summary, trace, terrain_hash)
-        if not trace:
-            (out / DECISIONS_FILE).unlink(missing_ok=True)
-        return out
-    out.parent.mkdir(parents=True, exist_ok=True)
-    # os.mkdir (not mkdtemp, which makes 0o700 folders) keeps the user's umask.
-    tmp = out.parent / f".{out.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp"
-    os.mkdir(tmp)
+    if out.exists() and not out.is_dir():
+        raise InputError(f"--out {out}: exists and is not a folder")
     try:
-        _write_run_files(tmp, result, scenario, summary, trace, terrain_hash)
-        os.rename(tmp, out)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
-    fsync_dir(out.parent)
-    return out
+        return replace_folder(
+            out,
+            lambda tmp: _write_run_files(tmp, result, scenario, summary, trace, terrain_hash),
+            keep=lambda name: name not in _RUN_FILES and not name.startswith("."),
+        )
+    except OSError as exc:
+        raise output_error(exc, "--out", out) from None
 
 
 __all__ = [

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from mavsim.cli._common import add_format_argument, dumps_json, render_rows
@@ -114,7 +115,14 @@ def run(args: argparse.Namespace) -> int:
     from mavsim.batch import grid_columns, read_manifest, summarize_folder
 
     manifest = read_manifest(args.folder, kinds=("mavsim-sweep", "mavsim-run"))
-    summary = summarize_folder(args.folder)
+    damaged: list[tuple[Path, str]] = []
+    summary = summarize_folder(args.folder, damaged=damaged)
+    for path, reason in damaged:
+        print(
+            f"mavsim report: damaged shard {path}: {reason} (not counted; 'mavsim sweep "
+            "... --resume' runs it again)",
+            file=sys.stderr,
+        )
     keys = grid_columns(manifest.get("grid", {}))
     print(render_summary(summary, keys, args.format, all_columns=args.all))
     incomplete = int((summary["stopped"] == "incomplete").sum()) if len(summary) else 0

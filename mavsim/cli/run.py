@@ -187,6 +187,7 @@ def render_text(summary: Mapping[str, Any], out: Path | None) -> str:
 
 def run(args: argparse.Namespace) -> int:
     """Run the scenario; print the summary; write the run folder."""
+    from mavsim._atomic import check_writable
     from mavsim.analysis import summarize
     from mavsim.errors import InputError
     from mavsim.records import write_run
@@ -205,6 +206,8 @@ def run(args: argparse.Namespace) -> int:
         overrides.append(f"run.replications={args.replications}")
     scenario = load_scenario(args.scenario, overrides, terrain=args.terrain)
     engine = args.engine  # auto falls back to des for --trace (fast keeps no decisions)
+    out = Path(args.out) if args.out else _default_out(scenario.name)
+    check_writable(out)  # before simulating: a long run must not die on its write
 
     prepared = prepare(scenario)
     if not args.quiet:
@@ -228,7 +231,6 @@ def run(args: argparse.Namespace) -> int:
         wall_s=result.wall_s,
         seed=scenario.run.seed,
     )
-    out = Path(args.out) if args.out else _default_out(scenario.name)
     write_run(out, result, scenario, summary, trace=args.trace, terrain_hash=prepared.terrain_hash)
     if args.json:
         print(dumps_json(summary))

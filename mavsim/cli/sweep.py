@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import shlex
 import sys
 from typing import Any
 
@@ -29,6 +30,9 @@ output folder (--out):
   shards/           one Parquet file per chunk: chunk-<cell>-<first>-<last>.parquet
   summary.parquet   one row per cell: rates, 95% intervals, theory (also summary.csv)
   Killed (Ctrl-C or SIGKILL)? Repeat the command with --resume: finished chunks are kept.
+  Each shard names its cell's values and the scenario and terrain hashes: --resume
+  matches shards by value (the --grid options may come in any order) and refuses a
+  changed terrain. The folder is locked while a sweep writes it.
 
 --target-ci W:
   adds chunks to a cell until the 95% half-width of its recognition decision error
@@ -128,7 +132,8 @@ def register(subparsers: Any) -> None:
         type=int,
         default=None,
         metavar="N",
-        help="replications per chunk (default: sized by a pilot run to take ~2 s)",
+        help="replications per chunk (default: from a cost model of the scenario, about "
+        "2 s per chunk; the same command always gives the same chunks)",
     )
     add_scenario_options(parser, dest="set")
     parser.add_argument(
@@ -149,10 +154,16 @@ def _default_out(name: str) -> str:
     return f"{safe}-sweep"
 
 
+def _resume_command() -> str:
+    """The command line of this sweep with ``--resume`` (for a hint after a failure)."""
+    argv = [a for a in sys.argv[1:] if a != "--resume"]
+    return shlex.join(["mavsim", *argv, "--resume"])
+
+
 def run(args: argparse.Namespace) -> int:
     """Run the sweep; print the summary on stdout. Exit 1 if any chunk failed."""
-    from mavsim.batch import grid_columns, merge_grid, parse_grid, run_sweep
-    from mavsim.errors import InputError
+    from mavsim.batch import ClusterLostError, grid_columns, merge_grid, parse_grid, run_sweep
+    from mavsim.errors import InputError, OutputError
     from mavsim.scenario import load_scenario
 
     if args.dask_workers is not None and args.dask != "local":
@@ -184,8 +195,19 @@ def run(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         raise
+    except ClusterLostError as exc:
+        raise OutputError(
+            f"{exc.what}; {exc.kept} finished chunks are kept in {exc.folder}; to finish, "
+            f"repeat: {_resume_command()} (with --workers N instead of --dask to finish "
+            "here)"
+        ) from None
+    for note in result.notes:
+        print(f"mavsim sweep: {note}", file=sys.stderr)
+    # Every failure is listed before anything else can go wrong.
     for failure in result.failures:
         print(f"mavsim sweep: {failure}", file=sys.stderr)
+    if result.write_error is not None:
+        raise result.write_error
     print(render_summary(result.summary, grid_columns(grid), args.format))
     if interactive:
         print(
