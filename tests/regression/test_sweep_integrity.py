@@ -1,0 +1,300 @@
+"""Sweeps that cannot lie: resume by value, terrain identity, the folder lock, damage.
+
+Every test runs the real command (``python -m mavsim``) in a subprocess, or
+:func:`mavsim.batch.run_sweep` in-process where the point is the folder's content, and
+checks the outcome a researcher would see: the exit code, one line on stderr, the
+summary and the rows. The Dask tests live in ``test_sweep_cluster.py``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+import pyarrow.parquet as pq
+import pytest
+from conftest import REPO
+
+from mavsim import batch
+from mavsim.scenario import load_scenario
+
+FIXTURE_OSM = REPO / "tests" / "fixtures" / "blocks.osm"
+
+SCENARIO = """\
+name: integrity
+model: paper
+terrain: {kind: grid, rows: 6, cols: 6, spacing_m: 100}
+mission: {kind: path, segments: 3}
+swarm: {size: 3}
+errors: {recognition: 0.2, advice: 0.1}
+run: {replications: 12, seed: 4731, engine: des}
+"""
+GRID = ["swarm.size=1,3", "errors.recognition=0.1,0.3"]
+REPS = 12
+CHUNK = 4
+
+
+def mavsim(*args: str | Path, cwd: Path, timeout: float = 120) -> subprocess.CompletedProcess:
+    """Run ``python -m mavsim ARGS`` in a subprocess (the installed command's code)."""
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    return subprocess.run(
+        [sys.executable, "-m", "mavsim", *map(str, args)],
+        cwd=cwd,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
+
+
+def grid_args(grid: list[str]) -> list[str]:
+    return [a for item in grid for a in ("--grid", item)]
+
+
+def one_line(stderr: str) -> str:
+    """The stderr of a refused command: exactly one line, no traceback."""
+    assert "Traceback" not in stderr, stderr
+    lines = [ln for ln in stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1, stderr
+    return lines[0]
+
+
+def shard_files(out: Path) -> dict[str, bytes]:
+    return {p.name: p.read_bytes() for p in sorted((out / "shards").glob("chunk-*.parquet"))}
+
+
+def drop_some_shards(out: Path) -> int:
+    """Leave the folder as a sweep killed mid-run would: some shards, no summary."""
+    shards = sorted((out / "shards").glob("chunk-*.parquet"))
+    for p in shards[1::2]:
+        p.unlink()
+    for name in ("summary.parquet", "summary.csv"):
+        (out / name).unlink(missing_ok=True)
+    return len(shards[::2])
+
+
+@pytest.fixture
+def scenario_file(tmp_path: Path) -> Path:
+    path = tmp_path / "integrity.yaml"
+    path.write_text(SCENARIO, encoding="utf-8")
+    return path
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Summary and rows of the sweep, uninterrupted, in-process, with other chunks."""
+    path = tmp_path_factory.mktemp("scn") / "integrity.yaml"
+    path.write_text(SCENARIO, encoding="utf-8")
+    out = tmp_path_factory.mktemp("reference") / "sweep"
+    result = batch.run_sweep(
+        load_scenario(path),
+        batch.parse_grid(GRID),
+        replications=REPS,
+        out_dir=out,
+        workers=1,
+        chunk_size=REPS,
+    )
+    assert result.ok
+    return result.summary, batch.read_rows(out)
+
+
+# -- fault 1: resume with the grid in another order ---------------------------------------
+
+
+def test_resume_with_the_grid_options_swapped_matches_shards_by_value(
+    scenario_file, reference, tmp_path
+):
+    """Cells follow the --grid order; a resume in the other order must not mix cells."""
+    ref_summary, ref_rows = reference
+    out = tmp_path / "sweep"
+    first = mavsim(
+        "sweep", scenario_file, *grid_args(GRID), "-r", REPS, "--chunk-size", CHUNK,
+        "--workers", "1", "--out", out, "--quiet", "--format", "csv", cwd=tmp_path,
+    )  # fmt: skip
+    assert first.returncode == 0, first.stderr
+    kept = drop_some_shards(out)
+
+    swapped = grid_args(GRID[::-1])
+    resumed = mavsim(
+        "sweep", scenario_file, *swapped, "-r", REPS, "--chunk-size", CHUNK,
+        "--workers", "1", "--out", out, "--quiet", "--resume", "--format", "csv", cwd=tmp_path,
+    )  # fmt: skip
+    assert resumed.returncode == 0, resumed.stderr
+    assert len(shard_files(out)) == 4 * REPS // CHUNK > kept
+    pd.testing.assert_frame_equal(pd.read_parquet(out / "summary.parquet"), ref_summary)
+    pd.testing.assert_frame_equal(batch.read_rows(out), ref_rows)
+    # every shard's rows are those of the cell whose values its metadata names
+    manifest = json.loads((out / "manifest.json").read_text())
+    for p in (out / "shards").glob("chunk-*.parquet"):
+        ident = json.loads(pq.read_schema(p).metadata[batch.SHARD_META_KEY])
+        entry = manifest["cells"][ident["cell"]]
+        assert ident["cell_key"] == entry["key"]
+        rows = pq.read_table(p).to_pandas()
+        for key, value in entry["values"].items():
+            assert (rows[key] == value).all(), (p.name, key)
+
+
+def test_the_same_sweep_in_either_grid_order_gives_the_same_summary(scenario_file, tmp_path):
+    scn = load_scenario(scenario_file)
+    kw = {"replications": REPS, "workers": 1, "chunk_size": CHUNK}
+    a = batch.run_sweep(scn, batch.parse_grid(GRID), out_dir=tmp_path / "a", **kw)
+    b = batch.run_sweep(scn, batch.parse_grid(GRID[::-1]), out_dir=tmp_path / "b", **kw)
+    keys = ["swarm.size", "errors.recognition"]
+    metrics = [c for c in a.summary.columns if c not in ("cell", *keys)]
+
+    def by_value(df: pd.DataFrame) -> pd.DataFrame:
+        return df.sort_values(keys).reset_index(drop=True)[keys + metrics]
+
+    pd.testing.assert_frame_equal(by_value(a.summary), by_value(b.summary))
+
+
+def test_a_shard_of_another_cell_is_refused_naming_the_file(scenario_file, tmp_path):
+    out = tmp_path / "sweep"
+    scn = load_scenario(scenario_file)
+    kw = {"replications": REPS, "workers": 1, "chunk_size": CHUNK}
+    batch.run_sweep(scn, batch.parse_grid(GRID), out_dir=out, **kw)
+    shards = out / "shards"
+    # a shard renamed to another cell's name (what a position-keyed writer produced)
+    (shards / "chunk-1-0-3.parquet").unlink()
+    shutil.copy(shards / "chunk-2-0-3.parquet", shards / "chunk-1-0-3.parquet")
+    refused = mavsim("report", out, cwd=tmp_path)
+    assert refused.returncode == 2
+    line = one_line(refused.stderr)
+    assert "chunk-1-0-3.parquet" in line
+    assert "cell 2, not 1" in line
+    resumed = mavsim(
+        "sweep", scenario_file, *grid_args(GRID), "-r", REPS, "--chunk-size", CHUNK,
+        "--workers", "1", "--out", out, "--quiet", "--resume", cwd=tmp_path,
+    )  # fmt: skip
+    assert resumed.returncode == 2
+    assert "chunk-1-0-3.parquet" in one_line(resumed.stderr)
+
+
+# -- fault 2: resume after the terrain changed ----------------------------------------------
+
+
+def _move_a_node(osm: Path) -> None:
+    """Edit the map: move node 1011 by about 50 m (its streets get other lengths)."""
+    text = osm.read_text(encoding="utf-8")
+    edited = re.sub(
+        r'(<node id="1011"[^>]*lat=")45\.0010000(")', r"\g<1>45.0014500\g<2>", text, count=1
+    )
+    assert edited != text
+    osm.write_text(edited, encoding="utf-8")
+
+
+def test_resume_refuses_an_edited_terrain_file(scenario_file, tmp_path):
+    osm = tmp_path / "map.osm"
+    shutil.copy(FIXTURE_OSM, osm)
+    out = tmp_path / "sweep"
+    args = [
+        "sweep", scenario_file, "--terrain", osm, "--grid", "swarm.size=1,3", "-r", "8",
+        "--chunk-size", "2", "--workers", "1", "--out", out, "--quiet",
+    ]  # fmt: skip
+    first = mavsim(*args, cwd=tmp_path)
+    assert first.returncode == 0, first.stderr
+    drop_some_shards(out)
+    before = shard_files(out)
+    _move_a_node(osm)
+
+    resumed = mavsim(*args, "--resume", cwd=tmp_path)
+    assert resumed.returncode == 2, resumed.stderr
+    line = one_line(resumed.stderr)
+    assert "changed terrain" in line
+    assert "terrain hash" in line
+    assert shard_files(out) == before  # nothing written, nothing removed
+    assert not (out / "summary.parquet").exists()
+    # the original map resumes
+    shutil.copy(FIXTURE_OSM, osm)
+    again = mavsim(*args, "--resume", cwd=tmp_path)
+    assert again.returncode == 0, again.stderr
+
+
+def test_a_worker_that_sees_another_terrain_fails_its_chunk(scenario_file, tmp_path):
+    """The terrain edited while the sweep runs: chunks of the new map are refused."""
+    osm = tmp_path / "map.osm"
+    shutil.copy(FIXTURE_OSM, osm)
+    scn = load_scenario(scenario_file, terrain=str(osm))
+    cells = batch._prepare_cells(batch.expand(scn, {"swarm.size": (1,)}))
+    _move_a_node(osm)
+    batch._PREPARED.clear()  # a fresh worker loads the edited file
+    task = batch.ChunkTask(
+        chunk=batch.Chunk(0, 0, 1),
+        seed=cells[0].seed,
+        values=tuple(cells[0].values.items()),
+        grid_types=(("swarm.size", "int64"),),
+        scenario=cells[0].scenario,
+        engine="des",
+        shard_path=str(tmp_path / "shards" / "chunk-0-0-1.parquet"),
+        cell_key=cells[0].key,
+        scenario_hash=cells[0].scenario_hash,
+        terrain_hash=cells[0].terrain_hash,
+    )
+    with pytest.raises(batch.MavsimError, match="terrain changed during the sweep"):
+        batch.run_chunk(task)
+    assert not (tmp_path / "shards" / "chunk-0-0-1.parquet").exists()
+    batch._PREPARED.clear()
+
+
+# -- the lock -------------------------------------------------------------------------------
+
+
+def _start(args: list, cwd: Path) -> subprocess.Popen:
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    return subprocess.Popen(
+        [sys.executable, "-m", "mavsim", *map(str, args)],
+        cwd=cwd,
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+
+
+def _wait_for_shard(proc: subprocess.Popen, out: Path, timeout_s: float = 60) -> None:
+    deadline = time.monotonic() + timeout_s
+    while (
+        not list((out / "shards").glob("chunk-*.parquet")) if (out / "shards").is_dir() else True
+    ):
+        assert proc.poll() is None, proc.communicate()
+        assert time.monotonic() < deadline, "no shard written in time"
+        time.sleep(0.02)
+
+
+def test_a_second_sweep_on_a_locked_folder_exits_2_naming_the_pid(scenario_file, tmp_path):
+    out = tmp_path / "sweep"
+    args = [
+        "sweep", scenario_file, *grid_args(GRID), "-r", "1000", "--chunk-size", "5",
+        "--workers", "1", "--out", out, "--quiet",
+    ]  # fmt: skip
+    first = _start(args, tmp_path)
+    try:
+        _wait_for_shard(first, out)
+        t0 = time.monotonic()
+        second = mavsim(*args, "--resume", cwd=tmp_path)
+        assert time.monotonic() - t0 < 20
+        assert first.poll() is None, "the first sweep ended before the second was refused"
+        assert second.returncode == 2, second.stderr
+        line = one_line(second.stderr)
+        assert f"pid {first.pid}" in line
+        assert str(out) in line
+        # kill -9 leaves no stale lock: the kernel drops it with the process
+        first.send_signal(signal.SIGKILL)
+        first.wait(timeout=30)
+    finally:
+        if first.poll() is None:
+            first.kill()
+            first.wait()
+    resumed = mavsim(*args, "--resume", cwd=tmp_path, timeout=300)
+    assert resumed.returncode == 0, resumed.stderr
+    rows = batch.read_rows(out, columns=["cell", "replication"])
+    assert len(rows) == 4 * 1000
+    assert not rows.duplicated().any()
