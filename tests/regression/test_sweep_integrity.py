@@ -261,9 +261,7 @@ def _start(args: list, cwd: Path) -> subprocess.Popen:
 
 def _wait_for_shard(proc: subprocess.Popen, out: Path, timeout_s: float = 60) -> None:
     deadline = time.monotonic() + timeout_s
-    while (
-        not list((out / "shards").glob("chunk-*.parquet")) if (out / "shards").is_dir() else True
-    ):
+    while not any((out / "shards").glob("chunk-*.parquet")):
         assert proc.poll() is None, proc.communicate()
         assert time.monotonic() < deadline, "no shard written in time"
         time.sleep(0.02)
