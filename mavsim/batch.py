@@ -816,6 +816,23 @@ class _ProcessExecutor(_Executor):
         self._stop(cancel=cancel)
 
 
+def _quiet_loggers(prefix: str) -> dict[str, int]:
+    """Set `prefix` and its loggers that have a level of their own to CRITICAL.
+
+    Returns their previous levels. (A child's own level, as Dask's logging configuration
+    sets, wins over its parent's, so the parent alone is not enough.)
+    """
+    names = [prefix] + [
+        n
+        for n, lg in logging.root.manager.loggerDict.items()
+        if n.startswith(prefix + ".") and isinstance(lg, logging.Logger) and lg.level
+    ]
+    levels = {n: logging.getLogger(n).level for n in names}
+    for n in names:
+        logging.getLogger(n).setLevel(logging.CRITICAL)
+    return levels
+
+
 class _DaskExecutor(_Executor):
     kind = "dask"
 
@@ -829,6 +846,10 @@ class _DaskExecutor(_Executor):
             ) from None
         self.address = address
         self._cluster: Any = None
+        # The client logs every dropped connection with a traceback; a lost scheduler or
+        # worker is reported by this module in one line instead (see lost()).
+        self._log_levels = _quiet_loggers("distributed")
+        self._was_lost = False
         try:
             if address == "local":
                 n = workers or os.cpu_count() or 1
@@ -855,6 +876,11 @@ class _DaskExecutor(_Executor):
         self._polled = 0.0
 
     def lost(self) -> str | None:
+        what = self._check_lost()
+        self._was_lost |= what is not None
+        return what
+
+    def _check_lost(self) -> str | None:
         # The client stops "running" as soon as its connection to the scheduler drops,
         # and cancels every future; nothing finishes after that (the command would hang).
         if self._client.status != "running":
@@ -889,6 +915,10 @@ class _DaskExecutor(_Executor):
         with contextlib.suppress(Exception):
             if self._cluster is not None:
                 self._cluster.close()
+        if not self._was_lost:
+            # After a loss the client's own threads still log their reconnection attempts.
+            for name, level in self._log_levels.items():
+                logging.getLogger(name).setLevel(level)
 
     def shutdown(self, *, cancel: bool) -> None:
         with contextlib.suppress(Exception):
@@ -1542,7 +1572,9 @@ def _resume_cells(
                 f"{folder}: --resume of a different sweep (cell {entry['cell']} "
                 f"({cell.describe()}) has another seed or scenario hash)"
             )
-        renumbered.append(replace(cell, index=int(entry["cell"])))
+        # the folder's numbering and column order, whatever order the grid came in
+        values = {k: cell.values[k] for k in entry["values"]}
+        renumbered.append(replace(cell, index=int(entry["cell"]), values=values))
     return sorted(renumbered, key=lambda c: c.index)
 
 
@@ -1718,6 +1750,7 @@ def run_sweep(
                         f"{manifest['chunk_size']}; resume with it (or omit --chunk-size)"
                     )
                 chunk_size = int(manifest["chunk_size"])
+                grid_types = dict(manifest.get("grid_types") or grid_types)
                 existing = _existing_shards(folder, manifest, notes)
             elif _holds_sweep(folder):
                 raise InputError(
@@ -2002,8 +2035,9 @@ def _read_cell(
             damaged.append((p, f"unreadable ({exc})"))
     if not tables:
         return pa.table({})
-    # Shards of one cell share a schema except for their identity metadata.
-    return pa.concat_tables([t.replace_schema_metadata(None) for t in tables])
+    # Shards of one cell share their columns; only their identity metadata differs.
+    names = tables[0].column_names
+    return pa.concat_tables([t.select(names).replace_schema_metadata(None) for t in tables])
 
 
 def read_rows(path: str | os.PathLike[str], columns: Sequence[str] | None = None) -> pd.DataFrame:
