@@ -8,17 +8,20 @@ summary and the rows. The Dask tests live in ``test_sweep_cluster.py``.
 
 from __future__ import annotations
 
+import io
 import json
 import os
 import re
 import shutil
 import signal
+import socket
 import subprocess
 import sys
 import time
 from pathlib import Path
 
 import pandas as pd
+import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 from conftest import REPO
@@ -296,3 +299,162 @@ def test_a_second_sweep_on_a_locked_folder_exits_2_naming_the_pid(scenario_file,
     rows = batch.read_rows(out, columns=["cell", "replication"])
     assert len(rows) == 4 * 1000
     assert not rows.duplicated().any()
+
+
+# -- damaged shards and manifests -------------------------------------------------------
+
+
+def _sweep(scenario_file: Path, out: Path, *extra: str) -> list:
+    return [
+        "sweep", scenario_file, *grid_args(GRID), "-r", REPS, "--chunk-size", CHUNK,
+        "--workers", "1", "--out", out, "--quiet", "--format", "csv", *extra,
+    ]  # fmt: skip
+
+
+@pytest.mark.parametrize("damage", ["truncated", "wrong schema", "garbage"])
+def test_a_damaged_shard_is_named_by_report_and_run_again_by_resume(
+    damage, scenario_file, reference, tmp_path
+):
+    _, ref_rows = reference
+    out = tmp_path / "sweep"
+    assert mavsim(*_sweep(scenario_file, out), cwd=tmp_path).returncode == 0
+    victim = out / "shards" / "chunk-2-4-7.parquet"
+    if damage == "truncated":
+        data = victim.read_bytes()
+        victim.write_bytes(data[: len(data) // 2])
+    elif damage == "wrong schema":
+        pq.write_table(pa.table({"x": [1, 2, 3, 4]}), victim)
+    else:
+        victim.write_bytes(b"not a parquet file at all")
+
+    report = mavsim("report", out, "--format", "csv", cwd=tmp_path)
+    assert report.returncode == 0, report.stderr
+    assert "Traceback" not in report.stderr
+    named = [ln for ln in report.stderr.splitlines() if "damaged shard" in ln]
+    assert len(named) == 1
+    assert str(victim) in named[0]
+    assert "1 of 4 cells incomplete" in report.stderr
+    summary = pd.read_csv(io.StringIO(report.stdout))
+    assert summary["replications"].tolist() == [REPS, REPS, REPS - CHUNK, REPS]
+
+    resumed = mavsim(*_sweep(scenario_file, out, "--resume"), cwd=tmp_path)
+    assert resumed.returncode == 0, resumed.stderr
+    assert "chunk-2-4-7.parquet" in resumed.stderr  # said that it was set aside
+    assert "Traceback" not in resumed.stderr
+    pd.testing.assert_frame_equal(batch.read_rows(out), ref_rows)
+    clean = mavsim("report", out, cwd=tmp_path)
+    assert clean.returncode == 0
+    assert clean.stderr == ""
+
+
+@pytest.mark.parametrize(
+    ("damage", "what"),
+    [
+        ("{not json", "not readable JSON"),
+        ("drop scenario", "field 'scenario' is missing"),
+        ("drop cells", "field 'cells' is missing"),
+        ("bad cell", "cells[1].seed is missing"),
+    ],
+)
+def test_a_damaged_manifest_is_one_clear_line(damage, what, scenario_file, tmp_path):
+    out = tmp_path / "sweep"
+    assert mavsim(*_sweep(scenario_file, out), cwd=tmp_path).returncode == 0
+    manifest = out / "manifest.json"
+    if damage.startswith("{"):
+        manifest.write_text(damage)
+    else:
+        data = json.loads(manifest.read_text())
+        if damage == "drop scenario":
+            del data["scenario"]
+        elif damage == "drop cells":
+            del data["cells"]
+        else:
+            del data["cells"][1]["seed"]
+        manifest.write_text(json.dumps(data))
+    before = shard_files(out)
+    for args in (("report", out), _sweep(scenario_file, out, "--resume")):
+        done = mavsim(*args, cwd=tmp_path)
+        assert done.returncode == 2, done.stderr
+        line = one_line(done.stderr)
+        assert str(manifest) in line
+        assert what in line
+    assert shard_files(out) == before
+
+
+# -- fail once, before any worker starts -------------------------------------------------------
+
+
+def test_an_offline_osm_sweep_fails_once_and_writes_nothing(tmp_path):
+    scn = tmp_path / "offline.yaml"
+    scn.write_text(
+        SCENARIO.replace(
+            "terrain: {kind: grid, rows: 6, cols: 6, spacing_m: 100}",
+            "terrain: {kind: osm, bbox: [6.999, 44.999, 7.006, 45.007]}",
+        )
+    )
+    with socket.socket() as s:  # a port nobody listens on: the network is "down"
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    env = {
+        "MAVSIM_OVERPASS_URL": f"http://127.0.0.1:{port}/api",
+        "MAVSIM_NOMINATIM_URL": f"http://127.0.0.1:{port}/nominatim/",
+        "MAVSIM_CACHE_DIR": str(tmp_path / "cache"),
+        "NO_PROXY": "127.0.0.1,localhost",
+    }
+    out = tmp_path / "sweep"
+    done = mavsim_env(
+        env, "sweep", scn, *grid_args(GRID), "-r", 8, "--chunk-size", 1, "--workers", 2,
+        "--out", out, "--quiet", cwd=tmp_path,
+    )  # fmt: skip
+    assert done.returncode == 2, done.stderr
+    line = one_line(done.stderr)
+    assert "cannot download the OpenStreetMap network" in line
+    assert "--terrain" in line
+    assert not out.exists()
+
+
+def test_legacy_hash_on_a_generated_grid_fails_once_before_the_sweep(tmp_path):
+    out = tmp_path / "sweep"
+    done = mavsim(
+        "sweep", REPO / "scenarios" / "java-grid10.yaml",
+        "--set", "decision.tie_break=legacy_hash", "--grid", "swarm.size=1,3,5", "-r", 4,
+        "--chunk-size", 1, "--workers", 2, "--out", out, "--quiet", cwd=tmp_path,
+    )  # fmt: skip
+    assert done.returncode == 2, done.stderr
+    assert "legacy_hash needs a legacy map" in one_line(done.stderr)
+    assert not out.exists()
+
+
+def mavsim_env(env: dict[str, str], *args, cwd: Path) -> subprocess.CompletedProcess:
+    full = {**os.environ, **env, "PYTHONPATH": str(REPO)}
+    for k in ("HTTP_PROXY", "HTTPS_PROXY", "http_proxy", "https_proxy", "MAVSIM_OSM_TIMEOUT_S"):
+        full.pop(k, None)
+    return subprocess.run(
+        [sys.executable, "-m", "mavsim", *map(str, args)],
+        cwd=cwd,
+        env=full,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+
+
+# -- deterministic chunking -----------------------------------------------------------------
+
+
+def test_the_same_command_gives_the_same_shard_files(scenario_file, tmp_path):
+    """Default chunking comes from a cost model, not from the pilot's timing."""
+    files = []
+    for name in ("a", "b"):
+        out = tmp_path / name
+        done = mavsim(
+            "sweep", scenario_file, *grid_args(GRID), "-r", 40, "--workers", 2, "--out", out,
+            "--quiet", cwd=tmp_path,
+        )  # fmt: skip
+        assert done.returncode == 0, done.stderr
+        files.append(shard_files(out))
+    assert files[0] == files[1]  # names and bytes
+    manifest = json.loads((tmp_path / "a" / "manifest.json").read_text())
+    scn = load_scenario(scenario_file)
+    cells = batch.expand(scn, batch.parse_grid(GRID))
+    assert manifest["chunk_size"] == batch.default_chunk_size(cells, "des", 40, 2)
