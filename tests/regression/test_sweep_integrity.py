@@ -458,3 +458,68 @@ def test_the_same_command_gives_the_same_shard_files(scenario_file, tmp_path):
     scn = load_scenario(scenario_file)
     cells = batch.expand(scn, batch.parse_grid(GRID))
     assert manifest["chunk_size"] == batch.default_chunk_size(cells, "des", 40, 2)
+
+
+# -- a cached download that changed -----------------------------------------------------------
+
+
+def _fake_osm_module():
+    """The loopback Overpass server of the download tests (tests/unit)."""
+    import importlib.util
+
+    path = REPO / "tests" / "unit" / "test_terrain_download.py"
+    spec = importlib.util.spec_from_file_location("_download_fixtures", path)
+    assert spec is not None
+    assert spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_resume_refuses_a_changed_cached_download(tmp_path):
+    fake = _fake_osm_module()
+    srv = fake.FakeOSM()
+    cache = tmp_path / "cache"
+    env = {
+        "MAVSIM_OVERPASS_URL": f"http://127.0.0.1:{srv.port}/api",
+        "MAVSIM_NOMINATIM_URL": f"http://127.0.0.1:{srv.port}/nominatim/",
+        "MAVSIM_CACHE_DIR": str(cache),
+        "NO_PROXY": "127.0.0.1,localhost",
+    }
+    bbox = f"[{fake.WEST}, {fake.SOUTH}, {fake.EAST}, {fake.NORTH}]"
+    scn = tmp_path / "download.yaml"
+    scn.write_text(
+        SCENARIO.replace(
+            "terrain: {kind: grid, rows: 6, cols: 6, spacing_m: 100}",
+            f"terrain: {{kind: osm, bbox: {bbox}}}",
+        )
+    )
+    out = tmp_path / "sweep"
+    args = [
+        "sweep", scn, "--grid", "swarm.size=1,3", "-r", 8, "--chunk-size", 2,
+        "--workers", 2, "--out", out, "--quiet",
+    ]  # fmt: skip
+    try:
+        first = mavsim_env(env, *args, cwd=tmp_path)
+        assert first.returncode == 0, first.stderr
+        assert srv.hits["overpass"] == 1  # downloaded once, in the parent
+    finally:
+        srv.close()  # offline from now on: only the cache answers
+    drop_some_shards(out)
+    before = shard_files(out)
+    # The cached answer changes (a re-download of an edited map, or a damaged cache).
+    edited = 0
+    for path in cache.rglob("*.json"):
+        data = json.loads(path.read_text())
+        for el in data.get("elements", []) if isinstance(data, dict) else []:
+            if el.get("type") == "node" and el.get("id") == 1011:
+                el["lat"] += 0.00045
+                edited += 1
+        path.write_text(json.dumps(data))
+    assert edited == 1, "the cached Overpass answer was not found"
+
+    resumed = mavsim_env(env, *args, "--resume", cwd=tmp_path)
+    assert resumed.returncode == 2, resumed.stderr
+    line = one_line(resumed.stderr)
+    assert "changed terrain" in line
+    assert shard_files(out) == before
