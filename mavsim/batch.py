@@ -10,13 +10,20 @@ A sweep is a pure expansion of a scenario over a grid of dotted keys (docs/model
   ``i`` of a cell depends only on (cell seed, i), never on workers, executors, execution
   order or chunking;
 - **chunks** ``(cell, first, last)`` cut each cell's replications on a fixed grid of
-  ``chunk_size`` replications, sized so that one chunk takes seconds (a pilot run in the
-  parent measures the cost of a replication; ``chunk_size`` overrides it);
+  ``chunk_size`` replications, sized so that one chunk takes seconds by a cost model of
+  the configuration (:func:`estimate_seconds_per_replication`; never by a wall-clock
+  measurement, so the same command gives the same shard files; ``chunk_size`` overrides
+  it);
 - every chunk becomes one Parquet shard ``shards/chunk-<cell>-<first>-<last>.parquet``
   (``last`` inclusive), written atomically (temporary file + rename) by the worker, or by
   the parent for a remote Dask cluster that may not share the file system. The shard
   holds the :class:`~mavsim.records.ReplicationRecord` columns, one column per grid key
-  (named by its dotted key) and ``cell``.
+  (named by its dotted key) and ``cell``, and describes itself: its Parquet metadata
+  (:func:`shard_identity`) holds the cell's values, the cell seed, the scenario hash and
+  the terrain hash.
+
+Before any worker starts, the parent builds (or downloads, into the cache) every distinct
+terrain once and checks what would otherwise fail in every chunk (docs/model.md 9).
 
 Chunks run on a ``concurrent.futures`` executor: in-process (one worker), a
 ``ProcessPoolExecutor`` (default: all cores) or Dask distributed
@@ -25,8 +32,14 @@ worker process dies is retried (the pool is recreated); a chunk that raises is r
 with its cell, seed and replications while the others go on.
 
 ``resume=True`` skips every chunk whose shard exists, after checking that the folder's
-manifest describes the same sweep, so a sweep killed by SIGINT or SIGKILL and resumed loses
-nothing and duplicates nothing (shard names are deterministic and writes atomic).
+manifest describes the same sweep (the grid compared as sets, so the order of ``--grid``
+options does not matter) on the same terrain (the loaded terrain's hash), so a sweep
+killed by SIGINT or SIGKILL and resumed loses nothing and duplicates nothing. Shards are
+matched to the manifest's cells **by value**, never by position: a shard whose hashes
+differ from the manifest's is refused, naming the file; a damaged one (truncated,
+unreadable, wrong schema) is set aside and run again. The folder is locked
+(:func:`mavsim._atomic.lock_folder`) while a sweep writes it. A lost Dask scheduler (or a
+cluster without workers) ends the sweep with :class:`ClusterLostError`.
 
 With ``target_ci=W`` a cell keeps receiving chunks until the 95% half-width of its
 **recognition decision error rate** (the MAVs' ``recognition_wrong /
