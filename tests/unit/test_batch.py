@@ -236,6 +236,91 @@ def test_choose_chunk_size_targets_seconds_and_balances_workers():
     assert batch.choose_chunk_size(30.0, 10, 2, 2) == 1
 
 
+def test_the_cost_model_is_deterministic_and_grows_with_the_work(scenario):
+    est = batch.estimate_seconds_per_replication
+    small = make_scenario(swarm={"size": 1}, mission={"segments": 2})
+    big = make_scenario(swarm={"size": 15}, mission={"segments": 5})
+    assert est(scenario, "des") == est(scenario, "des")  # no measurement involved
+    assert est(small, "des") < est(scenario, "des") < est(big, "des")
+    assert est(scenario, "fast") < est(scenario, "des")
+    cells = batch.expand(scenario, GRID)
+    sizes = {batch.default_chunk_size(cells, "des", 10_000, 2) for _ in range(3)}
+    assert len(sizes) == 1
+    size = sizes.pop()
+    # about DEFAULT_CHUNK_S of modelled work per chunk (the cost is the mean of 2 cells)
+    per_rep = (est(cells[0].scenario, "des") + est(cells[-1].scenario, "des")) / 2
+    assert size == batch.choose_chunk_size(per_rep, 10_000, len(cells), 2)
+    assert abs(size * per_rep - batch.DEFAULT_CHUNK_S) <= per_rep
+
+
+def test_grid_order_does_not_make_another_sweep():
+    a = batch._normal_grid({"swarm.size": (1, 3), "errors.recognition": (0.1, 0.3)})
+    b = batch._normal_grid({"errors.recognition": (0.3, 0.1), "swarm.size": (3, 1)})
+    assert a == b
+    assert a != batch._normal_grid({"swarm.size": (1, 5), "errors.recognition": (0.1, 0.3)})
+
+
+def test_shards_describe_their_cell(scenario, tmp_path):
+    result = batch.run_sweep(scenario, GRID, replications=4, out_dir=tmp_path, workers=1)
+    manifest = result.manifest
+    assert manifest["format"] == batch.SWEEP_FORMAT
+    for entry in manifest["cells"]:
+        (path,) = (tmp_path / "shards").glob(f"chunk-{entry['cell']}-*.parquet")
+        ident = json.loads(pq.read_schema(path).metadata[batch.SHARD_META_KEY])
+        assert ident["cell_key"] == entry["key"]
+        assert ident["seed"] == entry["seed"]
+        assert ident["scenario_hash"] == entry["scenario_hash"]
+        assert ident["terrain_hash"] == entry["terrain_hash"] == manifest["terrain_hash"]
+        assert (ident["first"], ident["last"]) == (0, 3)
+
+
+def test_a_shard_with_another_seed_is_refused(scenario, tmp_path):
+    batch.run_sweep(scenario, GRID, replications=4, out_dir=tmp_path, workers=1)
+    (path,) = (tmp_path / "shards").glob("chunk-1-*.parquet")
+    table = pq.read_table(path)
+    meta = dict(table.schema.metadata)
+    ident = json.loads(meta[batch.SHARD_META_KEY])
+    ident["seed"] += 1
+    meta[batch.SHARD_META_KEY] = json.dumps(ident).encode()
+    pq.write_table(table.replace_schema_metadata(meta), path)
+    with pytest.raises(InputError, match=rf"{path.name}: a shard of another sweep \(seed"):
+        batch.summarize_folder(tmp_path)
+    with pytest.raises(InputError, match=path.name):
+        batch.run_sweep(scenario, GRID, replications=4, out_dir=tmp_path, workers=1, resume=True)
+
+
+def test_the_folder_lock_is_exclusive_and_released(tmp_path):
+    from mavsim._atomic import lock_folder
+
+    held = rf"locked by another mavsim process \(pid {os.getpid()}\)"
+    with lock_folder(tmp_path / "out"):
+        assert (tmp_path / "out" / ".lock").read_text().strip() == str(os.getpid())
+        # a second open file description: flock refuses it even in this process
+        with pytest.raises(InputError, match=held), lock_folder(tmp_path / "out"):
+            pass
+    with lock_folder(tmp_path / "out"):  # released on exit
+        pass
+
+
+def test_replace_folder_keeps_the_old_folder_when_filling_fails(tmp_path):
+    from mavsim._atomic import replace_folder
+
+    out = tmp_path / "run"
+    replace_folder(out, lambda d: (d / "a.txt").write_text("old"))
+
+    def half_then_fail(d: Path) -> None:
+        (d / "a.txt").write_text("new")
+        raise OSError(28, "No space left on device")
+
+    with pytest.raises(OSError, match="No space"):
+        replace_folder(out, half_then_fail)
+    assert [p.name for p in out.iterdir()] == ["a.txt"]
+    assert (out / "a.txt").read_text() == "old"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]  # no temporary left
+    replace_folder(out, lambda d: (d / "b.txt").write_text("new"))
+    assert [p.name for p in out.iterdir()] == ["b.txt"]
+
+
 # -- sweeps: rows, identity, resume --------------------------------------------------------
 
 
