@@ -234,3 +234,31 @@ def test_a_worker_killed_mid_sweep_changes_no_row(
     assert proc.returncode == 0, err
     assert _shards(out) == TOTAL
     pd.testing.assert_frame_equal(batch.read_rows(out), reference)
+
+
+def test_losing_every_worker_ends_the_sweep_with_a_resume_hint(
+    cluster: Cluster, scenario_file: Path, tmp_path: Path
+) -> None:
+    out = tmp_path / "sweep"
+    proc = _start_and_wait_for_a_shard(
+        _sweep_args(scenario_file, out, "--dask", cluster.address), out, tmp_path
+    )
+    try:
+        for nanny in cluster.workers:  # workers and their nannies: nobody restarts them
+            for child in psutil.Process(nanny.pid).children(recursive=True):
+                child.send_signal(signal.SIGKILL)
+            nanny.send_signal(signal.SIGKILL)
+        t0 = time.monotonic()
+        _, err = proc.communicate(timeout=60)
+        elapsed = time.monotonic() - t0
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert elapsed < 30, f"took {elapsed:.1f} s"
+    assert proc.returncode == 1, err
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert len(lines) == 1, err
+    assert f"lost every worker of the Dask cluster at {cluster.address}" in lines[0]
+    assert f"{_shards(out)} finished chunks are kept" in lines[0]
+    assert "--resume" in lines[0]
