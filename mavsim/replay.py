@@ -89,6 +89,11 @@ class Flight:
         (legs and hover windows); their sum is the swarm's energy.
     simulated : bool
         False when only the plan was drawn (no flight).
+    energy_mav : numpy.ndarray
+        Per row of `energy_pieces`, the MAV that spent it (-1: the whole swarm evenly).
+    splits : list of tuple
+        Every split, ``(time_s, parent_group, child_groups, landmark)``; a split into c
+        parts counts c - 1 splits, as the record's ``splits`` does.
     """
 
     scenario: Scenario
@@ -102,6 +107,13 @@ class Flight:
     ends: dict[int, tuple[float, str, float, float]] = field(default_factory=dict)
     energy_pieces: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
     simulated: bool = False
+    energy_mav: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
+    splits: list[tuple[float, int, tuple[int, ...], str]] = field(default_factory=list)
+
+    @property
+    def split_times_s(self) -> np.ndarray:
+        """Time of every split counted by the record (one entry per extra part, s)."""
+        return np.sort([t for t, _, kids, _ in self.splits for _ in range(len(kids) - 1)])
 
     @property
     def duration_s(self) -> float:
@@ -181,7 +193,9 @@ def _observed_replication(prepared: Any, scenario: Scenario, replication: int) -
             super().__init__(prepared, scenario, replication, trace=True)
             self.obs_keys: list[list[tuple[float, float, float, int]]] = [[] for _ in self.mavs]
             self.obs_energy: list[tuple[float, float, float]] = []
+            self.obs_energy_mav: list[int] = []
             self.obs_ends: dict[int, tuple[float, str, float, float]] = {}
+            self.obs_splits: dict[tuple[float, int], tuple[str, list[int]]] = {}
 
         def hover(self, mav: Any, now: float, duration_s: float) -> None:
             super().hover(mav, now, duration_s)
@@ -190,6 +204,7 @@ def _observed_replication(prepared: Any, scenario: Scenario, replication: int) -
             keys.append((now, mav.x, mav.y, gid))
             keys.append((now + duration_s, mav.x, mav.y, gid))
             self.obs_energy.append((now, now + duration_s, self.hover_w * duration_s))
+            self.obs_energy_mav.append(mav.id)
 
         def fly(self, sub: Any, dest: str) -> None:
             members = list(sub.members)
@@ -203,6 +218,19 @@ def _observed_replication(prepared: Any, scenario: Scenario, replication: int) -
                 keys.append((t1, x1, y1, sub.id))
                 d = (t1 - t0) * self.speed_mps
                 self.obs_energy.append((t0, t1, self.power.flight_energy_j(d, self.speed_mps)))
+                self.obs_energy_mav.append(mav.id)
+
+        def new_group_id(self) -> int:
+            gid = super().new_group_id()
+            # only a split makes new ids, while the splitting decision's record is the
+            # latest in the trace (it is appended before the parts are made)
+            d = self.trace[-1] if self.trace else None
+            if d is not None:
+                _, kids = self.obs_splits.setdefault(
+                    (float(self.env.now), d.group), (d.landmark, [])
+                )
+                kids.append(gid)
+            return gid
 
         def _end(self, mavs: Sequence[Any], kind: str) -> None:
             now = float(self.env.now)
@@ -286,6 +314,8 @@ def reconstruct(scenario: Scenario, replication: int = 0, *, simulate: bool = Tr
         ends=dict(rep.obs_ends),
         energy_pieces=energy,
         simulated=True,
+        energy_mav=np.array(rep.obs_energy_mav, dtype=int),
+        splits=[(t, g, tuple(kids), lm) for (t, g), (lm, kids) in sorted(rep.obs_splits.items())],
     )
 
 
@@ -357,6 +387,7 @@ def _reconstruct_java(prepared: Any, scenario: Scenario, replication: int) -> Fl
         ends=ends,
         energy_pieces=np.array(energy, dtype=float).reshape(-1, 3),
         simulated=True,
+        energy_mav=np.full(len(energy), -1, dtype=int),
     )
 
 
