@@ -11,7 +11,8 @@ swarm has spent so far. The decision records (``trace``) give the votes.
 :func:`animate` draws the static map once (terrain, landmarks, the plan) and, per frame,
 only the moving artists (MAVs coloured by group, group sizes, decision markers, clock,
 energy counter, the latest votes), then writes a GIF through Pillow (an adaptive palette
-shared by all frames keeps it small), an MP4 through ffmpeg, or a self-contained HTML page.
+shared by all frames keeps it small) or an MP4 through ffmpeg; ``.html`` goes to the
+interactive browser viewer (:mod:`mavsim.viewer`).
 :func:`draw_static_map` and :func:`draw_routes` also serve the ``map`` plot kind.
 """
 
@@ -597,6 +598,10 @@ def animate(
         )
     if not flight.simulated:
         raise InputError("animate: the flight was not simulated")
+    if ext == ".html":  # the interactive viewer, not a film: fps and frames do not apply
+        from mavsim.viewer import write_html
+
+        return write_html(flight, path)
     if not fps > 0:
         raise InputError(f"--fps must be > 0, got {fps}")
     if max_frames < 2:
@@ -749,9 +754,6 @@ def animate(
         with atomic_path(path, suffix=ext) as tmp:
             if ext == ".gif":
                 _write_gif(_render_frames(fig, update, n, dpi), fps, tmp)
-            elif ext == ".html":
-                title = f"mavsim replay: {scn.name}, replication {flight.replication}"
-                _write_html(_render_frames(fig, update, n, dpi), fps, tmp, title)
             else:
                 writer = animation.FFMpegWriter(fps=max(1, round(fps)))
                 with writer.saving(fig, str(tmp), dpi):
@@ -813,57 +815,6 @@ def _write_gif(frames: list[Any], fps: float, path: Path) -> None:
         disposal=1,
         optimize=False,
     )
-
-
-_PLAYER = """<!DOCTYPE html>
-<html lang="en"><head><meta charset="utf-8"><title>{title}</title>
-<style>body{{font-family:sans-serif;margin:1em}} #c{{margin-top:.4em}}
-button{{min-width:4.5em}} input{{width:{width}px}}</style></head>
-<body><h3>{title}</h3><img id="f" width="{width}" height="{height}" alt="replay frame">
-<div id="c"><button id="p">pause</button> <button id="b">&#9664;</button>
-<button id="n">&#9654;</button> <span id="i"></span><br>
-<input id="s" type="range" min="0" max="{last}" value="0"></div>
-<script>
-const F = {frames};
-const D = {durations};
-let k = 0, playing = true, timer = null;
-const img = document.getElementById("f"), s = document.getElementById("s");
-const info = document.getElementById("i"), p = document.getElementById("p");
-function show(j) {{ k = (j + F.length) % F.length; img.src = "data:image/png;base64," + F[k];
-  s.value = k; info.textContent = "frame " + (k + 1) + " / " + F.length; }}
-function tick() {{ show(k + 1); timer = setTimeout(tick, D[k]); }}
-function play(on) {{ playing = on; p.textContent = on ? "pause" : "play";
-  clearTimeout(timer); if (on) timer = setTimeout(tick, D[k]); }}
-p.onclick = () => play(!playing);
-document.getElementById("b").onclick = () => {{ play(false); show(k - 1); }};
-document.getElementById("n").onclick = () => {{ play(false); show(k + 1); }};
-s.oninput = () => {{ play(false); show(parseInt(s.value)); }};
-show(0); play(true);
-</script></body></html>
-"""
-
-
-def _write_html(frames: list[Any], fps: float, path: Path, title: str) -> None:
-    """A self-contained page: the frames as palette PNGs and a small player."""
-    import base64
-    import html as html_mod
-    import io
-
-    encoded = []
-    for frame in frames:
-        buf = io.BytesIO()
-        frame.save(buf, format="PNG", optimize=True)
-        encoded.append(base64.b64encode(buf.getvalue()).decode("ascii"))
-    w, h = frames[0].size
-    page = _PLAYER.format(
-        title=html_mod.escape(title),
-        width=w,
-        height=h,
-        last=len(frames) - 1,
-        frames=json.dumps(encoded),
-        durations=json.dumps(_durations_ms(len(frames), fps)),
-    )
-    path.write_text(page, encoding="utf-8")
 
 
 def _palette(first: Any, image_mod: Any) -> Any:

@@ -14,13 +14,18 @@ MAVs coloured by group (a split starts new colours, with the group sizes beside 
 every swarm decision ringed where it is taken (green correct, orange wrong; wrong ones
 stay marked with a cross), a clock, the swarm's energy so far and the latest votes.
 
-formats (by extension): .gif (Pillow, default), .html (self-contained player),
-.mp4 (needs ffmpeg on the PATH)
+formats (by extension): .gif (Pillow, default), .mp4 (needs ffmpeg on the PATH),
+.html (an interactive viewer in one self-contained file: pan and zoom, play at 0.25x to
+64x, step decision by decision, the votes, splits and losses with their reasons)
+
+--find failure|split|wrong|success picks the first replication, from --replication on,
+that shows it (mission success as in `mavsim run`) and says which.
 
 examples:
   mavsim replay scenarios/grid10.yaml --seed 7 -o flight.gif
   mavsim replay scenarios/carleton.yaml --seed 1 --set errors.recognition=0.3 -o c.gif
   mavsim replay scenarios/carleton.yaml --terrain ../shared/data/mavsim-java/carleton
+  mavsim replay scenarios/carleton.yaml --find split -o flight.html
 """
 
 
@@ -45,6 +50,11 @@ def register(subparsers: Any) -> None:
         "--out",
         metavar="FILE",
         help="output .gif, .html or .mp4 (default: <scenario name>.gif)",
+    )
+    parser.add_argument(
+        "--find",
+        choices=("failure", "split", "wrong", "success"),
+        help="replay the first replication from --replication on that shows this",
     )
     add_scenario_options(parser)
     parser.add_argument("--fps", type=float, default=10.0, help="frames per second (default: 10)")
@@ -74,14 +84,26 @@ def run(args: argparse.Namespace) -> int:
     overrides = list(args.overrides) + ([f"run.seed={args.seed}"] if args.seed is not None else [])
     scenario = load_scenario(args.scenario, overrides, terrain=args.terrain)
     out = Path(args.out) if args.out else Path(f"{scenario.name}.gif")
-    path, flight = replay(
-        scenario,
-        out,
-        replication=args.replication,
-        fps=args.fps,
-        max_frames=args.max_frames,
-        dpi=args.dpi,
-    )
+    if args.find:
+        from mavsim.viewer.find import FIND_KINDS, find_replication
+
+        args.replication = find_replication(scenario, args.find, args.replication)
+        print(f"--find {args.find}: replication {args.replication} shows {FIND_KINDS[args.find]}")
+    if out.suffix.lower() == ".html":
+        from mavsim.replay import reconstruct
+        from mavsim.viewer import write_html
+
+        flight = reconstruct(scenario, args.replication)
+        path = write_html(flight, out)
+    else:
+        path, flight = replay(
+            scenario,
+            out,
+            replication=args.replication,
+            fps=args.fps,
+            max_frames=args.max_frames,
+            dpi=args.dpi,
+        )
     rec = flight.record
     assert rec is not None
     print(

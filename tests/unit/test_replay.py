@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import base64
-import io
 import json
 import math
 import time
@@ -102,13 +100,10 @@ def test_html_and_bad_formats(tmp_path: Path) -> None:
     flight = replay.reconstruct(scn, 0)
     html = replay.animate(flight, tmp_path / "r.html", max_frames=4, dpi=40)
     text = html.read_text()
-    assert "<img" in text
-    assert "<script>" in text
-    frames = json.loads(text.split("const F = ", 1)[1].split(";\n", 1)[0])
-    assert len(frames) == 4
-    for b64 in frames:
-        with Image.open(io.BytesIO(base64.b64decode(b64))) as im:
-            assert im.format == "PNG"
+    # the interactive viewer (tests/unit/test_viewer.py), not a film of frames
+    assert "<img" not in text
+    data = json.loads(text.split('type="application/json">', 1)[1].split("</script>", 1)[0])
+    assert data["record"]["flight_time_s"] == flight.record.flight_time_s
     with pytest.raises(InputError, match="format"):
         replay.animate(flight, tmp_path / "r.avi")
     with pytest.raises(InputError, match="max-frames"):
