@@ -134,7 +134,7 @@
   function drawStatic() {
     drawn.streets = 0; drawn.landmarks = 0; drawn.plan = 0; drawn.labels = 0;
     if (layer("streets")) {
-      ctx.strokeStyle = "#c8c8c8"; ctx.lineWidth = 1.2; ctx.beginPath();
+      ctx.strokeStyle = "#c3cfdf"; ctx.lineWidth = 1.5; ctx.beginPath();
       for (let e = 0; e < D.edges.length; e += 2) {
         const a = D.edges[e], b = D.edges[e + 1];
         ctx.moveTo(sx(nodeX(a)), sy(nodeY(a))); ctx.lineTo(sx(nodeX(b)), sy(nodeY(b)));

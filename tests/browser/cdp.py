@@ -136,9 +136,7 @@ class Page:
         )
         x, y = box
         for kind in ("mousePressed", "mouseReleased"):
-            self.send(
-                "Input.dispatchMouseEvent", type=kind, x=x, y=y, button="left", clickCount=1
-            )
+            self.send("Input.dispatchMouseEvent", type=kind, x=x, y=y, button="left", clickCount=1)
 
     def key(self, key: str, code: str, key_code: int) -> None:
         """A real key press (down and up) sent to the focused page."""
