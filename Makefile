@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: install run test test-slow lint format bench bench-quick paper docs clean
+.PHONY: install install-browser run test test-slow lint format bench bench-quick paper docs clean
 
 install: $(STAMP)
 
@@ -13,6 +13,14 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install -qq --upgrade pip
 	$(BIN)/python -m pip install -qq -e '.[dev,dask,notebooks]'
 	touch $(STAMP)
+
+## install-browser: Debian's headless Chromium for tests/browser (as root; never a
+## browser download of its own). Does nothing when a chromium is already on the PATH.
+install-browser:
+	@if command -v chromium >/dev/null 2>&1; then :; \
+	elif [ "$$(id -u)" != 0 ]; then echo "install-browser: run as root (apt-get install chromium)" >&2; exit 1; \
+	else apt-get update -qq >/dev/null && DEBIAN_FRONTEND=noninteractive \
+	  apt-get install -y -qq --no-install-recommends chromium >/dev/null; fi
 
 ## run: the main job, offline, on the bundled 10x10 grid scenario
 run: $(STAMP)
