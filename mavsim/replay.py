@@ -22,6 +22,7 @@ import itertools
 import json
 import math
 import os
+import textwrap
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -539,16 +540,80 @@ def draw_routes(ax: Axes, flight: Flight) -> None:
             )
 
 
-def _vote_text(d: DecisionRecord, time_fmt: str) -> str:
+#: Characters per line of the side panel of a frame (monospace), so nothing is clipped.
+_PANEL_CHARS = 34
+
+
+def _fit(text: str, width: int = _PANEL_CHARS) -> str:
+    return text if len(text) <= width else text[: width - 1] + "…"
+
+
+def _vote_text(d: DecisionRecord, time_fmt: str, names: dict[str, str] | None = None) -> str:
+    """Two panel lines for decision `d`, landmarks by their readable names."""
+    names = names or {}
     votes = json.loads(d.votes) if d.votes else {}
     ranked = sorted(votes.items(), key=lambda kv: -kv[1])
-    tally = ", ".join(f"{k}:{v}" for k, v in ranked[:3]) + (", ..." if len(ranked) > 3 else "")
+    tally = " ".join(f"{v}×{names.get(k, k)}" for k, v in ranked[:2]) + (
+        " …" if len(ranked) > 2 else ""
+    )
     mark = "ok" if d.correct else "WRONG"
     kind = "adv" if d.kind == "advice" else "rec" if d.kind == "recognition" else d.kind
+    where = names.get(d.landmark, d.landmark)
     return (
-        f"{d.time_s:{time_fmt}} s g{d.group} {kind} @{d.landmark}\n"
-        f"   {{{tally}}} -> {d.chosen} {mark}"
+        _fit(f"{d.time_s:{time_fmt}} s g{d.group} {kind} @{where}")
+        + "\n"
+        + _fit(f" {mark}: {tally} -> {names.get(d.chosen, d.chosen)}")
     )
+
+
+def frame_counters(flight: Flight, time_s: float) -> dict[str, int]:
+    """What a replay frame counts at `time_s`, from the replication's records.
+
+    MAVs flying, arrived, lost (aborted, gave up or failed) and stopped at a wrong
+    landmark; the swarm decisions taken and the wrong ones (the decision records); the
+    splits (as the record counts them: a split into c parts counts c - 1, whenever its
+    parts' votes close); the groups flying. At the end of the flight these equal the
+    record's ``group_decisions``, ``splits`` and ``mavs_lost``.
+    """
+    m = flight.swarm_size
+    kinds = [flight.end_kind(j, time_s) for j in range(m)]
+    gids = flight.groups(time_s)
+    past = [d for d in flight.decisions if d.time_s <= time_s]
+    return {
+        "flying": kinds.count("active"),
+        "arrived": kinds.count("success"),
+        "lost": kinds.count("lost") + kinds.count("failed"),
+        "wrong_landmark": kinds.count("wrong"),
+        "decisions": len(past),
+        "wrong": sum(not d.correct for d in past),
+        "splits": int((flight.split_times_s <= time_s).sum()),
+        "groups": len({int(gids[j]) for j in range(m) if kinds[j] == "active"}),
+    }
+
+
+def _spread(xy: np.ndarray, keys: Sequence[Any], sep_m: float) -> np.ndarray:
+    """Drawn positions that keep MAVs apart: the MAVs of one key (a group, or an end
+    spot) closer than `sep_m` are laid out on hexagonal rings around their centre."""
+    out = xy.copy()
+    by: dict[Any, list[int]] = {}
+    for j, k in enumerate(keys):
+        by.setdefault(k, []).append(j)
+    for members in by.values():
+        if len(members) < 2:
+            continue
+        centre = xy[members].mean(axis=0)
+        spread = float(np.max(np.hypot(*(xy[members] - centre).T)))
+        if spread >= sep_m * len(members) / 2:
+            continue  # far enough apart on screen already
+        ring, slot = 0, 0
+        for j in members:
+            n = max(1, 6 * ring)
+            a = 2 * math.pi * slot / n
+            out[j] = centre + ring * sep_m * np.array([math.cos(a), math.sin(a)])
+            slot += 1
+            if slot >= n:
+                ring, slot = ring + 1, 0
+    return out
 
 
 def animate(
@@ -627,9 +692,18 @@ def animate(
         draw_static_map(ax, flight, zoom=True)
         scn = flight.scenario
         ax.set_title(
-            f"{scn.name}: replication {flight.replication} (seed {scn.run.seed})", fontsize=8.5
+            f"{scn.name}: replication {flight.replication} (seed {scn.run.seed})", fontsize=10
         )
-        ax.legend(loc="lower left", fontsize=6, framealpha=0.8, frameon=True)
+        ax.tick_params(labelsize=8)
+        ax.xaxis.label.set_fontsize(8)
+        ax.yaxis.label.set_fontsize(8)
+        ax.legend(loc="lower left", fontsize=7.5, framealpha=0.8, frameon=True)
+        from mavsim.viewer.export import flight_events, landmark_names
+
+        names = landmark_names(flight)
+        # markers of one group drawn at least a marker apart (MAVs fly 3 m apart)
+        px_per_m = ax.get_window_extent().width / float(np.ptp(ax.get_xlim()))
+        sep_m = 1.15 * math.sqrt(22.0) * fig.dpi / 72.0 / px_per_m
         # moving artists
         dots = ax.scatter(
             np.zeros(m), np.zeros(m), s=22, zorder=9, edgecolors="black", linewidths=0.4
@@ -647,7 +721,7 @@ def animate(
             linewidths=2.0 if n_bad < 40 else 1.2,
         )
         labels = [
-            ax.text(0, 0, "", fontsize=7, zorder=10, fontweight="bold", visible=False)
+            ax.text(0, 0, "", fontsize=8, zorder=10, fontweight="bold", visible=False)
             for _ in range(m)
         ]
         # a short trail behind every group shows where it comes from
@@ -659,41 +733,59 @@ def animate(
             "",
             va="top",
             ha="left",
-            fontsize=8,
+            fontsize=8.5,
             family="monospace",
             transform=info.transAxes,
         )
         log = info.text(
             0.0,
-            0.60,
+            0.63,
             "",
             va="top",
             ha="left",
-            fontsize=6.2,
+            fontsize=7.5,
             family="monospace",
             transform=info.transAxes,
         )
+        # the legend of the groups flying: a coloured line per group with its size
+        legend_rows = [
+            info.text(
+                0.0,
+                0.36 - 0.05 * r,
+                "",
+                va="top",
+                ha="left",
+                fontsize=8.5,
+                fontweight="bold",
+                family="monospace",
+                transform=info.transAxes,
+            )
+            for r in range(5)
+        ]
+        why = info.text(
+            0.0,
+            0.0,
+            "",
+            va="bottom",
+            ha="left",
+            fontsize=7.5,
+            family="monospace",
+            color=_BAD,
+            transform=info.transAxes,
+        )
+        losses = [
+            e
+            for e in flight_events(flight, names)
+            if e["kind"] in ("lost", "failed", "wrong_landmark")
+        ]
         dec_t = np.array([d.time_s for d in flight.decisions])
         dec_xy = np.array([pos[d.landmark] for d in flight.decisions]).reshape(-1, 2)
         dec_ok = np.array([d.correct for d in flight.decisions], dtype=bool)
         end_colour = {"lost": _LOST, "failed": _LOST, "success": _OK, "wrong": _BAD}
-        # a group id first appears at a split (or is 0, the whole swarm)
-        first_seen: dict[int, float] = {}
-        for k in flight.keys:
-            for t_s, g in zip(k[:, 0], k[:, 3], strict=True):
-                first_seen[int(g)] = min(first_seen.get(int(g), math.inf), float(t_s))
-        # a split into c parts gives c new ids at one instant and counts c - 1 splits
-        born: dict[float, int] = {}
-        for g, t_s in first_seen.items():
-            if g != 0:
-                born[t_s] = born.get(t_s, 0) + 1
-        split_times = np.sort([t_s for t_s, c in born.items() for _ in range(c - 1)])
         record = flight.record
         assert record is not None
-        if scn.energy.model == "legacy_quadratic":  # the original's d P(s), without / s
-            energy_label, energy_unit = "swarm d·P(s)", "kW·m"
-        else:
-            energy_label, energy_unit = "energy (swarm)", "kJ"
+        # the original's d P(s), without / s
+        energy_unit = "kW·m" if scn.energy.model == "legacy_quadratic" else "kJ"
 
         def update(i: int) -> list[Any]:
             t = float(times[i])
@@ -701,10 +793,15 @@ def animate(
             gids = flight.groups(t)
             kinds = [flight.end_kind(j, t) for j in range(m)]
             active = np.array([k == "active" for k in kinds])
-            dots.set_offsets(xy[active] if active.any() else np.zeros((0, 2)))
+            spots = [
+                ("g", int(g)) if k == "active" else (k, round(x), round(y))
+                for k, g, (x, y) in zip(kinds, gids, xy, strict=True)
+            ]
+            shown = _spread(xy, spots, sep_m)
+            dots.set_offsets(shown[active] if active.any() else np.zeros((0, 2)))
             dots.set_facecolor([_group_colour(int(g)) for g in gids[active]])
             done = ~active
-            ends.set_offsets(xy[done] if done.any() else np.zeros((0, 2)))
+            ends.set_offsets(shown[done] if done.any() else np.zeros((0, 2)))
             ends.set_facecolor([end_colour[k] for k in kinds if k != "active"])
             recent = (dec_t <= t) & (dec_t > t - fade_s)
             recent[: max(0, int(np.searchsorted(dec_t, t, side="right")) - 4)] = False
@@ -732,24 +829,37 @@ def animate(
                 trail.set_data(pts[:, 0], pts[:, 1])
                 trail.set_color(_group_colour(gid))
                 trail.set_visible(True)
-            counts = {k: kinds.count(k) for k in END_KINDS}
             past = flight.decisions[: int(np.searchsorted(dec_t, t, side="right"))]
             header.set_text(
-                f"t = {t:{tfmt}} s / {total:.0f} s\n"
-                f"{energy_label} = {energy[i] / 1e3:8.2f} {energy_unit}\n"
-                f"MAVs: {counts['active']} flying, {counts['success']} arrived,\n"
-                f"      {counts['lost'] + counts['failed']} lost, "
-                f"{counts['wrong']} at a wrong landmark\n"
-                f"groups: {len(groups_now)}   splits: "
-                f"{int(np.searchsorted(split_times, t, side='right'))}\n"
-                f"decisions: {len(past)}, wrong: {sum(not d.correct for d in past)}\n"
-                f"m = {m}, p = {scn.errors.recognition:g}, q = {scn.errors.advice:g}\n"
-                f"radio: {scn.radio.model}"
-                + (f" {scn.radio.range_m:g} m" if scn.radio.model == "disk" else "")
-                + (f", loss {scn.radio.loss:g}" if scn.radio.loss else "")
+                _header_text(flight, t, total, tfmt, f"{energy[i] / 1e3:.2f} {energy_unit}")
             )
-            log.set_text("latest votes:\n" + "\n".join(_vote_text(d, tfmt) for d in past[-6:]))
-            return [dots, ends, rings, wrong, header, log, *labels, *trails]
+            log.set_text(
+                "latest votes:\n" + "\n".join(_vote_text(d, tfmt, names) for d in past[-4:])
+            )
+            ranked = sorted(groups_now.items(), key=lambda kv: (-len(kv[1]), kv[0]))
+            for r, row in enumerate(legend_rows):
+                if r < len(ranked) and (r < 4 or len(ranked) == 5):
+                    gid, members = ranked[r]
+                    row.set_text(f"● group {gid}: {len(members)} MAV(s)")
+                    row.set_color(_group_colour(gid))
+                elif r == 4 and len(ranked) > 5:
+                    row.set_text(f"  + {len(ranked) - 4} more groups")
+                    row.set_color("0.3")
+                else:
+                    row.set_text("no group flying" if r == 0 and not ranked else "")
+                    row.set_color("0.3")
+            # why the latest MAVs were lost, in three lines
+            gone = [e for e in losses if e["t"] <= t]
+            why.set_text(
+                ""
+                if not gone
+                else _fit(f"{gone[-1]['t']:{tfmt}} s: {gone[-1]['text']}")
+                + "\n"
+                + "\n".join(
+                    _fit(line) for line in textwrap.wrap(gone[-1]["reason"], _PANEL_CHARS)[:3]
+                )
+            )
+            return [dots, ends, rings, wrong, header, log, why, *labels, *trails, *legend_rows]
 
         with atomic_path(path, suffix=ext) as tmp:
             if ext == ".gif":
@@ -761,6 +871,24 @@ def animate(
                         update(i)
                         writer.grab_frame()
     return path
+
+
+def _header_text(flight: Flight, t: float, total: float, tfmt: str, energy: str) -> str:
+    """The counters panel of a frame at `t` (:func:`frame_counters`), short lines."""
+    c = frame_counters(flight, t)
+    scn = flight.scenario
+    radio = scn.radio.model + (f" {scn.radio.range_m:g} m" if scn.radio.model == "disk" else "")
+    lines = [
+        f"t = {t:{tfmt}} / {total:.0f} s",
+        f"energy (swarm) {energy}",
+        f"flying {c['flying']}  arrived {c['arrived']}",
+        f"lost {c['lost']}  wrong landmark {c['wrong_landmark']}",
+        f"decisions {c['decisions']}  wrong {c['wrong']}",
+        f"splits {c['splits']}  groups {c['groups']}",
+        f"m = {flight.swarm_size}, p = {scn.errors.recognition:g}, q = {scn.errors.advice:g}",
+        f"radio: {radio}" + (f", loss {scn.radio.loss:g}" if scn.radio.loss else ""),
+    ]
+    return "\n".join(_fit(line) for line in lines)
 
 
 def _render_frames(fig: Any, update: Any, n: int, dpi: int) -> list[Any]:

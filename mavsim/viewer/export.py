@@ -20,7 +20,7 @@ if TYPE_CHECKING:
     from mavsim.records import DecisionRecord
     from mavsim.replay import Flight
 
-__all__ = ["END_LABELS", "LOSS_REASONS", "flight_data", "landmark_names"]
+__all__ = ["END_LABELS", "LOSS_REASONS", "flight_data", "flight_events", "landmark_names"]
 
 #: How a MAV's flight ended, as the page says it.
 END_LABELS: dict[str, str] = {
@@ -176,9 +176,15 @@ def _loss_reason(flight: Flight, mav: int, kind: str, time_s: float, names: dict
     return LOSS_REASONS["retries"]
 
 
-def _events(
-    flight: Flight, names: dict[str, str], node_ix: dict[str, int], pos: dict[str, Any]
-) -> list[dict[str, Any]]:
+def flight_events(flight: Flight, names: dict[str, str] | None = None) -> list[dict[str, Any]]:
+    """Splits, wrong decisions, losses and arrivals of `flight`, in time order.
+
+    Each is a dict with ``t`` (s), ``kind`` (``split``, ``wrong``, ``lost``, ``failed``,
+    ``arrived``, ``wrong_landmark``), ``x``, ``y`` (m), ``count`` (splits or MAVs),
+    ``text`` (what happened) and ``reason`` (why, in the words of docs/model.md).
+    """
+    names = landmark_names(flight) if names is None else names
+    pos = flight.terrain.positions()
     ev: list[dict[str, Any]] = []
     for t, parent, kids, lm in flight.splits:
         x, y = pos[lm]
@@ -334,7 +340,7 @@ def flight_data(flight: Flight) -> dict[str, Any]:
         "tracks": tracks,
         "groups": groups,
         "decisions": _decisions(flight, names, node_ix),
-        "events": _events(flight, names, node_ix, pos),
+        "events": flight_events(flight, names),
         "ends": [
             [_r(flight.ends[j][0], 3), _END_KIND[flight.ends[j][1]]] if j in flight.ends else None
             for j in range(flight.swarm_size)
