@@ -295,6 +295,15 @@ def _node_id(attrs: dict[str, Any], fallback: Any) -> str:
     return str(orig)
 
 
+def _street_name(value: Any) -> str:
+    """An OSM way's ``name`` as one string (osmnx gives a list for merged ways)."""
+    if isinstance(value, str):
+        return value.strip()
+    if isinstance(value, list | tuple):
+        return " / ".join(sorted({v.strip() for v in value if isinstance(v, str) and v.strip()}))
+    return ""
+
+
 def graph_to_terrain(g: Any, *, name: str, source: str, notes: list[str]) -> Terrain:
     """Convert a projected osmnx MultiDiGraph to an undirected :class:`Terrain`.
 
@@ -324,6 +333,9 @@ def graph_to_terrain(g: Any, *, name: str, source: str, notes: list[str]) -> Ter
             length = max(((xa - xb) ** 2 + (ya - yb) ** 2) ** 0.5, 1e-3)
         if not t.has_edge(a, b) or length < t.edges[a, b]["length_m"]:
             t.add_edge(a, b, length_m=length)
+            street = _street_name(d.get("name"))
+            if street:  # for readable landmark names in replays; not in the terrain hash
+                t.edges[a, b]["name"] = street
     if loops:
         notes.append(f"dropped {loops} self-loop edges")
     notes.append(

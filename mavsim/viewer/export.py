@@ -71,8 +71,8 @@ def _r(v: float, nd: int = 1) -> float:
 
 def _street_names(value: Any) -> list[str]:
     # osmnx gives a str, or a list where ways were simplified or consolidated together
-    if isinstance(value, str):
-        return [value] if value.strip() else []
+    if isinstance(value, str):  # the terrain joins the names of merged ways with " / "
+        return [v.strip() for v in value.split(" / ") if v.strip()]
     if isinstance(value, list | tuple):
         return [str(v) for v in value if isinstance(v, str) and v.strip()]
     return []

@@ -188,7 +188,9 @@ def test_viewer_in_chromium(page: Page, tmp_path: Path) -> None:
     assert (arrived == rec.swarm_size) == rec.success_all
     assert (arrived >= math.ceil(rec.swarm_size / 2)) == rec.success_majority
     joules = float(page.js("document.getElementById('energy-swarm').dataset.joules"))
-    assert joules == pytest.approx(rec.energy_j_swarm, rel=1e-6)
+    # the page adds pieces exported to the millijoule
+    half_mj = 0.0005 * len(flight.energy_pieces)
+    assert joules == pytest.approx(rec.energy_j_swarm, abs=half_mj + 1e-3)
     end_png = _not_blank(page.screenshot(tmp_path / "end.png"))
 
     # a toggled layer disappears: no street drawn, no street pixel left
