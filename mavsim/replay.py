@@ -591,16 +591,26 @@ def frame_counters(flight: Flight, time_s: float) -> dict[str, int]:
     }
 
 
-def _spread(xy: np.ndarray, keys: Sequence[Any], sep_m: float) -> np.ndarray:
-    """Drawn positions that keep MAVs apart: the MAVs of one key (a group, or an end
-    spot) closer than `sep_m` are laid out on hexagonal rings around their centre."""
+def _spread(xy: np.ndarray, order: Sequence[Any], sep_m: float) -> np.ndarray:
+    """Drawn positions that keep MAVs apart on screen.
+
+    MAVs within a few marker widths of each other (a group in formation, MAVs lost where
+    it voted) are laid out on hexagonal rings `sep_m` apart around their centre, in the
+    order of `order` (flying groups first), unless they already stand apart.
+    """
     out = xy.copy()
-    by: dict[Any, list[int]] = {}
-    for j, k in enumerate(keys):
-        by.setdefault(k, []).append(j)
-    for members in by.values():
+    clusters: list[tuple[np.ndarray, list[int]]] = []  # greedy: join the first near seed
+    for j, p in enumerate(xy):
+        for seed, members in clusters:
+            if math.hypot(*(p - seed)) < 3 * sep_m:
+                members.append(j)
+                break
+        else:
+            clusters.append((p, [j]))
+    for _, members in clusters:
         if len(members) < 2:
             continue
+        members.sort(key=lambda j: (order[j], j))
         centre = xy[members].mean(axis=0)
         spread = float(np.max(np.hypot(*(xy[members] - centre).T)))
         if spread >= sep_m * len(members) / 2:
@@ -793,11 +803,8 @@ def animate(
             gids = flight.groups(t)
             kinds = [flight.end_kind(j, t) for j in range(m)]
             active = np.array([k == "active" for k in kinds])
-            spots = [
-                ("g", int(g)) if k == "active" else (k, round(x), round(y))
-                for k, g, (x, y) in zip(kinds, gids, xy, strict=True)
-            ]
-            shown = _spread(xy, spots, sep_m)
+            order = [(k != "active", int(g)) for k, g in zip(kinds, gids, strict=True)]
+            shown = _spread(xy, order, sep_m)
             dots.set_offsets(shown[active] if active.any() else np.zeros((0, 2)))
             dots.set_facecolor([_group_colour(int(g)) for g in gids[active]])
             done = ~active

@@ -193,34 +193,40 @@
       }
     }
   }
-  // screen positions that keep every MAV visible: members of a group closer on screen
-  // than a marker are laid out on rings around the group's centre
+  // screen positions that keep every MAV visible: MAVs that fall within a few markers
+  // of each other on screen (a group in formation, MAVs lost where it voted) are laid
+  // out on hexagonal rings around their centre, flying groups first
   function markerLayout(st) {
-    const byGroup = new Map();
+    const near = 5 * MARKER_PX;
+    const clusters = []; // greedy: a MAV joins the first cluster whose seed is near
     st.mavs.forEach((v, j) => {
-      const key = v.kind === "active" ? "g" + v.g : v.kind + Math.round(v.x) + "," + Math.round(v.y);
-      if (!byGroup.has(key)) byGroup.set(key, []);
-      byGroup.get(key).push(j);
+      const x = sx(v.x), y = sy(v.y);
+      const c = clusters.find((k) => Math.hypot(k.x - x, k.y - y) < near);
+      if (c) c.members.push(j); else clusters.push({ x, y, members: [j] });
     });
     const out = new Array(m);
-    for (const members of byGroup.values()) {
+    const rank = (v) => (v.kind === "active" ? 0 : 1);
+    for (const { members } of clusters) {
+      members.sort((a, b) => rank(st.mavs[a]) - rank(st.mavs[b]) ||
+        st.mavs[a].g - st.mavs[b].g || a - b);
       let cx = 0, cy = 0, spread = 0;
-      for (const j of members) { cx += st.mavs[j].x; cy += st.mavs[j].y; }
+      for (const j of members) { cx += sx(st.mavs[j].x); cy += sy(st.mavs[j].y); }
       cx /= members.length; cy /= members.length;
-      for (const j of members) spread = Math.max(spread, Math.hypot(st.mavs[j].x - cx, st.mavs[j].y - cy));
-      const apart = spread * view.scale >= MARKER_PX * members.length;
-      members.forEach((j, r) => {
-        if (apart || members.length === 1) {
-          out[j] = [sx(st.mavs[j].x), sy(st.mavs[j].y)];
-          return;
-        }
-        // ring 0 holds one marker, ring k holds 6k (a hexagonal packing)
-        let ring = 0, left = r;
-        while (left >= Math.max(1, 6 * ring)) { left -= Math.max(1, 6 * ring); ring++; }
-        const n = Math.max(1, 6 * ring), a = (2 * Math.PI * left) / n;
+      for (const j of members) {
+        spread = Math.max(spread, Math.hypot(sx(st.mavs[j].x) - cx, sy(st.mavs[j].y) - cy));
+      }
+      if (members.length === 1 || spread >= MARKER_PX * members.length) {
+        for (const j of members) out[j] = [sx(st.mavs[j].x), sy(st.mavs[j].y)];
+        continue;
+      }
+      // ring 0 holds one marker, ring k holds 6k (a hexagonal packing)
+      let ring = 0, slot = 0;
+      for (const j of members) {
+        const n = Math.max(1, 6 * ring), a = (2 * Math.PI * slot) / n - Math.PI / 2;
         const d = ring * 2.2 * MARKER_PX;
-        out[j] = [sx(cx) + d * Math.cos(a), sy(cy) + d * Math.sin(a)];
-      });
+        out[j] = [cx + d * Math.cos(a), cy + d * Math.sin(a)];
+        if (++slot >= n) { ring++; slot = 0; }
+      }
     }
     return out;
   }
