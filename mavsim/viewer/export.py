@@ -239,7 +239,9 @@ def flight_events(flight: Flight, names: dict[str, str] | None = None) -> list[d
                 else _loss_reason(flight, first, kind, float(flight.ends[first][0]), names),
             }
         )
-    ev.sort(key=lambda e: (e["t"], e["kind"]))
+    # at one instant: the split, then the wrong decision, then what became of the MAVs
+    rank = {"split": 0, "wrong": 1}
+    ev.sort(key=lambda e: (e["t"], rank.get(e["kind"], 2)))
     return ev
 
 

@@ -112,7 +112,7 @@
   const wx = (px) => (px - W / 2) / view.scale + view.cx;
   const wy = (py) => view.cy - (py - H / 2) / view.scale;
   // the follow camera: the active MAVs and the next waypoints in view, at least 400 m wide
-  function follow(st) {
+  function follow(st, ease) {
     const act = st.mavs.filter((v) => v.kind === "active");
     const pts = act.length ? act : st.mavs;
     let x0 = Infinity, y0 = Infinity, x1 = -Infinity, y1 = -Infinity;
@@ -122,8 +122,8 @@
     const half = Math.max(200, (x1 - x0) / 2 + 120, (y1 - y0) / 2 + 120);
     const cx = (x0 + x1) / 2, cy = (y0 + y1) / 2;
     const target = Math.min(W, H) / (2 * half);
-    // ease toward the target so the camera does not jump at splits
-    const a = 0.25;
+    // while playing, ease toward the target so the camera does not jump at splits
+    const a = ease;
     view.cx += a * (cx - view.cx); view.cy += a * (cy - view.cy);
     view.scale = view.scale * Math.pow(target / view.scale, a);
   }
@@ -238,7 +238,7 @@
       const done = new Set();
       for (let j = 0; j < m; j++) {
         const k = tracks[j];
-        const last = Math.min(upper(k.t, t), k.t.length);
+        const last = Math.min(upper(k.t, t) + 1, k.t.length); // the leg flown now too
         for (let i = 1; i < last; i++) {
           const key = k.g[i - 1] + ":" + k.t[i - 1];
           if (done.has(key) || (k.x[i] === k.x[i - 1] && k.y[i] === k.y[i - 1])) continue;
@@ -272,6 +272,11 @@
       }
     }
     const xy = markerLayout(st);
+    drawn.mavsInView = 0;
+    st.mavs.forEach((v, j) => {
+      const [x, y] = xy[j];
+      if (v.kind === "active" && x >= 0 && y >= 0 && x <= W && y <= H) drawn.mavsInView++;
+    });
     st.mavs.forEach((v, j) => {
       const [x, y] = xy[j];
       ctx.lineWidth = 1.5; ctx.strokeStyle = "#111";
@@ -403,7 +408,7 @@
   }
   function render() {
     const st = state(now);
-    if ($("follow").checked) follow(st);
+    if ($("follow").checked) follow(st, playing ? 0.25 : 1);
     ctx.setTransform(dpr, 0, 0, dpr, 0, 0);
     ctx.clearRect(0, 0, W, H);
     drawStatic();
@@ -511,8 +516,6 @@
     (M.loss ? ", loss " + M.loss : "") + "; energy in " + M.energy_unit + ".";
   resize();
   fitBox(minX, minY, maxX, maxY, 20);
-  follow(state(0)); view.scale = Math.min(W, H) / 400; // start on the swarm
-  for (let i = 0; i < 20; i++) follow(state(0));
   render();
   window.mavsimViewer = { seek, play, pause, duration, data: D };
 })();

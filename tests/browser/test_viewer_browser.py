@@ -172,6 +172,10 @@ def test_viewer_in_chromium(page: Page, tmp_path: Path) -> None:
     t = split_s + 0.5
     assert int(at["n-decisions"]) == sum(d.time_s <= t for d in trace)
     assert int(at["n-splits"]) == int((flight.split_times_s <= t).sum()) >= 1
+    # the follow camera keeps every flying MAV in view
+    flying = int(at["n-flying"])
+    assert flying >= 1
+    assert page.js("document.getElementById('map').dataset.mavsInView") == str(flying)
     _not_blank(page.screenshot(tmp_path / "split.png"))
 
     # the End key: the counters equal the replication's record
