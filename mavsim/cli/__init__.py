@@ -24,6 +24,7 @@ COMMANDS: tuple[str, ...] = (
     "sweep",
     "plot",
     "replay",
+    "view",
     "report",
     "plan",
     "paper",

@@ -14,9 +14,10 @@ from __future__ import annotations
 import html
 import json
 import os
+import re
 from importlib import resources
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from mavsim._atomic import atomic_path
 from mavsim.viewer.export import flight_data
@@ -24,7 +25,7 @@ from mavsim.viewer.export import flight_data
 if TYPE_CHECKING:
     from mavsim.replay import Flight
 
-__all__ = ["flight_data", "page_html", "write_html"]
+__all__ = ["flight_data", "page_html", "page_with", "write_html"]
 
 
 def _asset(name: str) -> str:
@@ -37,16 +38,22 @@ def _inline_json(data: object) -> str:
     return text.replace("</", "<\\/").replace("\u2028", "\\u2028").replace("\u2029", "\\u2029")
 
 
+def page_with(data: dict[str, Any], extra: str = "") -> str:
+    """The viewer page of exported `data`; `extra` HTML goes before the viewer's script."""
+    parts = {
+        "TITLE": html.escape(data["meta"]["title"]),
+        "STYLE": _asset("viewer.css"),
+        "DATA": _inline_json(data),
+        "EXTRA": extra,
+        "SCRIPT": _asset("viewer.js"),
+    }
+    # one pass over the template: text inside the data is never taken for a placeholder
+    return re.sub(r"\{\{([A-Z]+)\}\}", lambda m: parts[m.group(1)], _asset("page.html"))
+
+
 def page_html(flight: Flight) -> str:
     """The viewer page of `flight` as one self-contained HTML string."""
-    data = flight_data(flight)
-    page = _asset("page.html")
-    return (
-        page.replace("{{TITLE}}", html.escape(data["meta"]["title"]))
-        .replace("{{STYLE}}", _asset("viewer.css"))
-        .replace("{{DATA}}", _inline_json(data))
-        .replace("{{SCRIPT}}", _asset("viewer.js"))
-    )
+    return page_with(flight_data(flight))
 
 
 def write_html(flight: Flight, out: str | os.PathLike[str]) -> Path:

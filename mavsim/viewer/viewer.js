@@ -2,7 +2,11 @@
 // Plain browser JavaScript, no library: a 2D canvas, the data inline in the page.
 "use strict";
 (function () {
-  const D = JSON.parse(document.getElementById("flight-data").textContent);
+  // a sweep page embeds several flights and picks one by the address: #flight=K
+  const pick = new URLSearchParams(location.hash.slice(1)).get("flight");
+  const source = (pick !== null && document.getElementById("flight-data-" + pick)) ||
+    document.getElementById("flight-data");
+  const D = JSON.parse(source.textContent);
   const M = D.meta;
   const m = M.swarm_size;
   const $ = (id) => document.getElementById(id);
@@ -509,6 +513,8 @@
   });
   window.addEventListener("resize", () => { resize(); render(); });
 
+  $("title").textContent = M.title + (M.cell !== undefined ? ", cell " + M.cell : "");
+  document.title = $("title").textContent;
   $("mission").textContent = M.mission + ", " + m + " MAVs";
   $("duration").textContent = duration.toFixed(1);
   $("about").textContent = "model " + M.model + ", p = " + M.recognition + ", q = " + M.advice +

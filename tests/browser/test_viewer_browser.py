@@ -263,3 +263,29 @@ def test_carleton_viewer_is_small_and_quick(page: Page, shared_data: Path, tmp_p
     assert int(end["n-lost"]) == rec.mavs_lost == 6
     _not_blank(page.screenshot(tmp_path / "carleton-end.png"))
     assert _problems(page) == []
+
+
+def test_sweep_page_picks_a_cell_and_a_replication(page: Page, tmp_path: Path) -> None:
+    from mavsim.cli import main
+
+    folder = tmp_path / "sweep"
+    argv = ["sweep", str(SCENARIOS / "grid10.yaml"), "--grid", "swarm.size=3,5"]
+    assert main([*argv, "--replications", "2", "--workers", "1", "--out", str(folder)]) == 0
+    out = tmp_path / "view.html"
+    assert main(["view", str(folder), "--replication", "0-1", "-o", str(out)]) == 0
+    _open(page, out)
+    assert page.js("document.getElementById('sweep').hidden") is False
+    assert "replication 0" in page.js("document.getElementById('title').textContent")
+    # pick cell 1 (5 MAVs), replication 1: the page reloads on that flight
+    page.js(
+        "(() => { const p = document.getElementById('pick'); p.value = '3';"
+        " p.dispatchEvent(new Event('change')); })()"
+    )
+    page.wait_event("Page.loadEventFired")
+    time.sleep(0.2)
+    assert "replication 1" in page.js("document.getElementById('title').textContent")
+    assert page.js("document.getElementById('n-flying').textContent") == "5"
+    row = page.js("document.getElementById('sweep-row').textContent")
+    assert "swarm_size5" in row
+    _not_blank(page.screenshot(tmp_path / "sweep.png"))
+    assert _problems(page) == []

@@ -146,3 +146,46 @@ def test_cli_find_nothing_is_one_line(tmp_path: Path, capsys: pytest.CaptureFixt
         main([*argv, "--find", "sometimes", "-o", str(out)])
     assert exc.value.code == 2
     assert "--find" in capsys.readouterr().err
+
+
+def _sweep(tmp_path: Path) -> Path:
+    folder = tmp_path / "sweep"
+    argv = ["sweep", str(GRID10), "--grid", "swarm.size=3,5", "--replications", "3"]
+    assert main([*argv, "--workers", "1", "--out", str(folder)]) == 0
+    return folder
+
+
+def test_view_a_sweep_folder(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from mavsim.batch import summarize_folder
+
+    folder = _sweep(tmp_path)
+    out = tmp_path / "view.html"
+    assert main(["view", str(folder), "--replication", "0-1", "-o", str(out)]) == 0
+    text = out.read_text(encoding="utf-8")
+    sweep = json.loads(text.split('id="sweep-data" type="application/json">', 1)[1].split("<")[0])
+    assert sweep["picks"] == [{"cell": c, "replication": r} for c in (0, 1) for r in (0, 1)]
+    table = summarize_folder(folder)
+    assert [row["swarm_size"] for row in sweep["rows"]] == list(table["swarm_size"])
+    # each embedded flight is the cell's scenario (its swarm size and seed)
+    for i, pick in enumerate(sweep["picks"]):
+        raw = text.split(f'id="flight-data-{i}" type="application/json">', 1)[1]
+        data = json.loads(raw.split("</script>", 1)[0])
+        assert data["meta"]["cell"] == pick["cell"]
+        assert data["meta"]["replication"] == pick["replication"]
+        row = sweep["rows"][pick["cell"]]
+        assert data["meta"]["swarm_size"] == row["swarm_size"]
+        assert data["meta"]["seed"] == row["seed"]
+    capsys.readouterr()
+    # bad input: one line, exit 2, nothing written
+    bad = tmp_path / "bad.html"
+    for argv in (
+        ["view", str(folder), "--replication", "7", "-o", str(bad)],
+        ["view", str(folder), "--replication", "a-b", "-o", str(bad)],
+        ["view", str(folder), "--cell", "9", "-o", str(bad)],
+        ["view", str(tmp_path / "nowhere"), "-o", str(bad)],
+        ["view", str(folder), "-o", str(tmp_path / "v.gif")],
+    ):
+        assert main(argv) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1
+        assert not bad.exists()
