@@ -747,6 +747,17 @@ def animate(
             family="monospace",
             transform=info.transAxes,
         )
+        # static: rasterised once with the map, not redrawn per frame
+        info.text(
+            0.0,
+            0.79,
+            _setup_text(flight),
+            va="top",
+            ha="left",
+            fontsize=8.5,
+            family="monospace",
+            transform=info.transAxes,
+        )
         log = info.text(
             0.0,
             0.63,
@@ -883,8 +894,6 @@ def animate(
 def _header_text(flight: Flight, t: float, total: float, tfmt: str, energy: str) -> str:
     """The counters panel of a frame at `t` (:func:`frame_counters`), short lines."""
     c = frame_counters(flight, t)
-    scn = flight.scenario
-    radio = scn.radio.model + (f" {scn.radio.range_m:g} m" if scn.radio.model == "disk" else "")
     lines = [
         f"t = {t:{tfmt}} / {total:.0f} s",
         f"energy (swarm) {energy}",
@@ -892,6 +901,15 @@ def _header_text(flight: Flight, t: float, total: float, tfmt: str, energy: str)
         f"lost {c['lost']}  wrong landmark {c['wrong_landmark']}",
         f"decisions {c['decisions']}  wrong {c['wrong']}",
         f"splits {c['splits']}  groups {c['groups']}",
+    ]
+    return "\n".join(_fit(line) for line in lines)
+
+
+def _setup_text(flight: Flight) -> str:
+    """The scenario lines of the panel (the same in every frame: drawn once)."""
+    scn = flight.scenario
+    radio = scn.radio.model + (f" {scn.radio.range_m:g} m" if scn.radio.model == "disk" else "")
+    lines = [
         f"m = {flight.swarm_size}, p = {scn.errors.recognition:g}, q = {scn.errors.advice:g}",
         f"radio: {radio}" + (f", loss {scn.radio.loss:g}" if scn.radio.loss else ""),
     ]
