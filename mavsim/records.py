@@ -333,6 +333,21 @@ def utc_timestamp() -> str:
     return now.isoformat().replace("+00:00", "Z")
 
 
+def tie_break_origin(scenario: Scenario) -> str:
+    """Where the scenario's ``decision.tie_break`` comes from, for summaries and manifests.
+
+    ``"scenario"`` (the file or ``--set``), ``"mavsim-java preset, legacy map"`` or
+    ``"mavsim-java preset"`` (``legacy_hash`` on legacy folders, ``random`` elsewhere:
+    docs/compat.md), or ``"default"``.
+    """
+    if "decision.tie_break" in scenario.locations:
+        return "scenario"
+    if scenario.model == "mavsim-java":
+        legacy = scenario.terrain.kind == "legacy"
+        return "mavsim-java preset, legacy map" if legacy else "mavsim-java preset"
+    return "default"
+
+
 def make_manifest(
     result: RunResultLike,
     scenario: Scenario,
@@ -360,6 +375,10 @@ def make_manifest(
         "events": getattr(result, "events", None),
         "wall_s": getattr(result, "wall_s", None),
         "trace": bool(trace),
+        "tie_break": {
+            "value": scenario.decision.tie_break,
+            "origin": tie_break_origin(scenario),
+        },
         "files": files,
         "created_utc": utc_timestamp(),
         "versions": package_versions(),

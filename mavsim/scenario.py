@@ -1073,9 +1073,12 @@ def _resolve(explicit: dict[str, Any]) -> dict[str, Any]:
     model = explicit.get("model", values["model"])
     if model == "mavsim-java":
         kind = explicit.get("terrain.kind", values["terrain.kind"])
+        # the original's HashMap tie order needs its vertex lines, which every legacy
+        # folder carries (its grids included): docs/compat.md
+        legacy_ties = {"decision.tie_break": "legacy_hash"} if kind == "legacy" else {}
         if kind == "legacy" and not _legacy_marks_landmarks(explicit.get("terrain.file")):
             kind = "grid"  # the original's grid files mark none: it drew them like grids
-        preset = {**JAVA_PRESET, **JAVA_PRESET_BY_TERRAIN.get(kind, {})}
+        preset = {**JAVA_PRESET, **JAVA_PRESET_BY_TERRAIN.get(kind, {}), **legacy_ties}
         values.update(preset)
     values.update({k: v for k, v in explicit.items() if k != "sweep"})
     values["sweep"] = dict(explicit.get("sweep", {}))
@@ -1710,7 +1713,9 @@ def schema_markdown() -> str:
         "3.4). Keys written in the file or given with `--set` always win over the preset. "
         "The landmark defaults depend on the terrain kind: grids draw 25% of the nodes at "
         "random for every replication, legacy maps use the landmarks their files mark "
-        "(legacy files that mark none, like the original's grids, are treated as grids).",
+        "(legacy files that mark none, like the original's grids, are treated as grids). "
+        "Ties default to `legacy_hash` (the original's HashMap order) on every legacy "
+        "folder, whose vertex lines it needs, and to `random` elsewhere (docs/compat.md).",
         "",
     ]
     header = [

@@ -137,6 +137,10 @@ def render_text(summary: Mapping[str, Any], out: Path | None) -> str:
         f"mavsim run: {s['scenario']} ({s['model']} model), {s['replications']} replications, "
         f"m = {s['swarm_size']}, p = {_num(s['recognition_error'])}, "
         f"q = {_num(s['advice_error'])}, engine {s['engine']}, seed {s['seed']}",
+    ]
+    if s.get("tie_break"):
+        lines.append(f"  ties: {s['tie_break']} ({s.get('tie_break_origin', 'scenario')})")
+    lines += [
         "",
         f"  {'':28}{'rate':>10}  {'95% CI':<22}{'theory':>10}",
     ]
@@ -189,7 +193,7 @@ def run(args: argparse.Namespace) -> int:
     """Run the scenario; print the summary; write the run folder."""
     from mavsim.analysis import summarize
     from mavsim.errors import InputError
-    from mavsim.records import write_run
+    from mavsim.records import tie_break_origin, write_run
     from mavsim.scenario import load_scenario
     from mavsim.sim import simulate
     from mavsim.sim.prepare import prepare
@@ -227,6 +231,8 @@ def run(args: argparse.Namespace) -> int:
         events_per_s=result.events / result.wall_s if result.wall_s > 0 else None,
         wall_s=result.wall_s,
         seed=scenario.run.seed,
+        tie_break=scenario.decision.tie_break,
+        tie_break_origin=tie_break_origin(scenario),
     )
     out = Path(args.out) if args.out else _default_out(scenario.name)
     write_run(out, result, scenario, summary, trace=args.trace, terrain_hash=prepared.terrain_hash)

@@ -17,7 +17,9 @@ geometry (:func:`fast_applicable` says which, and why not):
     lockstep walks on the street graph. At a landmark the ``m`` votes of every
     replication there are drawn and counted with one ``bincount``; the vote-free
     stretches between landmarks are flown in one step each (pointer-jumping tables per
-    target), exactly as round by round. Next hops toward each target are the Prepared's
+    target), exactly as round by round; every tie policy of the DES, ``legacy_hash``
+    included (the original's HashMap order on legacy maps). Next hops toward each target
+    are the Prepared's
     (one Dijkstra tree per target, never a V x V matrix), reused across replications.
 
 Randomness
@@ -72,7 +74,8 @@ IntArray = NDArray[np.int64]
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
 
-#: Tie policies the fast engine implements (``legacy_hash`` needs the DES).
+#: Tie policies the fast engine implements in both models (``legacy_hash``, the original's
+#: HashMap order, only in the mavsim-java model: it needs a legacy map's vertex lines).
 FAST_TIE_POLICIES: tuple[str, ...] = ("optimistic", "random", "lowest_id", "own")
 
 #: Landmark rounds of uniforms drawn per replication at a time (mavsim-java model).
@@ -110,7 +113,8 @@ def fast_applicable(scenario: Scenario, trace: bool = False) -> tuple[bool, str]
             f"faults.failure_rate_per_s is {faults.failure_rate_per_s:g} (fast needs 0)"
         )
     dec = scenario.decision
-    if dec.tie_break not in FAST_TIE_POLICIES:
+    java_hash = scenario.model == "mavsim-java" and dec.tie_break == "legacy_hash"
+    if dec.tie_break not in FAST_TIE_POLICIES and not java_hash:
         reasons.append(
             f"decision.tie_break is {dec.tie_break!r} (fast implements "
             + ", ".join(FAST_TIE_POLICIES)
@@ -777,6 +781,7 @@ def _java_walk(
     energy_per_m: float = 1.0,
     battery_j: float | None = None,
     fixed_landmarks: bool = False,
+    hash_rank: IntArray | None = None,
 ) -> _JavaOutcome:
     """Lockstep walks of ``R`` swarms along their tours (docs/model.md 3.4).
 
@@ -798,6 +803,9 @@ def _java_walk(
     fixed_landmarks : bool
         Every replication has the same landmarks (``is_landmark`` rows equal): the
         vote-free stretches are then flown in one step each (:meth:`_StreetTables.jumps`).
+    hash_rank : ndarray of int, shape (V,), optional
+        ``legacy_hash`` ties: each node's bucket in the original's HashMap (its
+        ``vertices.txt`` line mod 16), see :func:`_legacy_hash_order`.
     """
     n_rep, n_stop = tours.shape
     targets = np.unique(tours[:, 1:])
@@ -917,9 +925,14 @@ def _java_walk(
             j = np.minimum((frac * dm1).astype(np.int64), dm1 - 1)
             vote = np.where(right, nhl[:, None], j + (j >= nhl[:, None]))
             counts = vote_counts(vote, d_max)
-            chosen, _ = choose_values(
-                counts, None, tie, functools.partial(_take_rows, ties, reps), nhl
-            )
+            tie_fn = functools.partial(_take_rows, ties, reps)
+            if tie == "legacy_hash":
+                if hash_rank is None:
+                    raise EngineError("legacy_hash ties need the vertex lines of a legacy map")
+                order = _legacy_hash_order(st, cv, vote, hash_rank, d_max)
+                chosen, _ = choose_values(counts, None, "lowest_id", tie_fn, nhl, order)
+            else:
+                chosen, _ = choose_values(counts, None, tie, tie_fn, nhl)
             move[li] = chosen
             ok = chosen == nhl
             lm_rounds[reps] += 1  # reps are distinct
@@ -964,6 +977,41 @@ def _java_walk(
         by_degree_rounds=deg_rounds,
         by_degree_wrong=deg_wrong,
     )
+
+
+def _legacy_hash_order(
+    st: _StreetTables, nodes: IntArray, vote: IntArray, hash_rank: IntArray, d_max: int
+) -> IntArray:
+    """The rank of each neighbour in the original's vote HashMap (``legacy_hash`` ties).
+
+    The DES (:mod:`mavsim.sim.java`) takes, among the tied vertices, the smallest
+    ``line mod 16`` (the HashMap bucket), then the first voted (insertion order within a
+    bucket); MAV ``i``'s vote is column ``i`` here, as voters vote in id order there.
+
+    Parameters
+    ----------
+    st : _StreetTables
+    nodes : ndarray of int, shape (n,)
+        The landmark each row votes at.
+    vote : ndarray of int, shape (n, m)
+        Local neighbour index of every vote.
+    hash_rank : ndarray of int, shape (V,)
+        Bucket of every node.
+    d_max : int
+        Columns of the result (the largest degree).
+
+    Returns
+    -------
+    ndarray of int, shape (n, d_max)
+        ``bucket * (m + 1) + first voter`` of each local neighbour (columns beyond a
+        node's degree get no votes, so their rank is never read).
+    """
+    n, m = vote.shape
+    slots = st.indptr[nodes][:, None] + np.arange(d_max)
+    nbr = st.indices[np.minimum(slots, st.indices.size - 1)]
+    first = np.full((n, d_max), m, dtype=np.int64)
+    np.minimum.at(first, (np.repeat(np.arange(n), m), vote.ravel()), np.tile(np.arange(m), n))
+    return np.asarray(hash_rank[nbr] * (m + 1) + first, dtype=np.int64)
 
 
 def _java_tours(
@@ -1024,6 +1072,16 @@ def _java_outcome(
     tours, masks = _java_tours(ctx, scenario, st, streams)
     m = int(scenario.swarm.size)
     err = scenario.errors
+    hash_rank = None
+    if scenario.decision.tie_break == "legacy_hash":
+        graph = ctx.terrain.graph
+        try:
+            hash_rank = np.array([int(graph.nodes[n]["line"]) % 16 for n in st.nodes])
+        except KeyError:
+            raise EngineError(
+                "decision.tie_break legacy_hash needs a legacy map (vertices.txt line "
+                "numbers); use tie_break: random on other terrains"
+            ) from None
     out = _java_walk(
         st,
         tours,
@@ -1037,6 +1095,7 @@ def _java_outcome(
         float(ctx.power.flight_energy_j(1.0, float(scenario.swarm.speed_mps))),
         scenario.swarm.battery_j,
         not _landmarks_per_replication(scenario),
+        hash_rank,
     )
     return out, tours
 
