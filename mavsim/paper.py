@@ -6,14 +6,15 @@ Swarms of Micro Aerial Vehicles with Quality Amplification", Sensors 21(14):4731
 
 - ``tables/``: the fractional gain ``(1 - p_m)/(1 - p)`` for m = 2..7 and the optimum
   (the p maximising the gain, by root finding) for m = 2..21, from :mod:`mavsim.theory`;
-- ``figures/figure3.png``: the gain against p, odd and even m in two panels;
+- ``figures/figure3.png``: the gain against p for m = 2..21, odd and even m in two panels;
 - ``figures/figure5-<map>.png`` and ``figure6-<map>.png``: error and energy against the
   swarm size m in {1, 3, 5, 7, 10, 15, 20, 30} for p = q in {0.1, 0.2, 0.3}, from sweeps
-  of the ``mavsim-java`` model (the original program) on the original maps, with the same
-  sweeps of the ``paper`` model beside them;
+  of the ``mavsim-java`` model (the original program) on the original maps, the published
+  means of the original's runs drawn as points beside them (:mod:`mavsim.published`), and
+  the same sweeps of the ``paper`` model (abort, and reroute for the energy);
 - ``sweeps/``: the sweep folders (reusable: a second run resumes them);
-- ``REPORT.md``: every table beside the values the paper prints, where they are known, and
-  the differences explained.
+- ``REPORT.md``: every table beside the values the paper prints, where they are known,
+  every published cell beside the simulated one (z scores), and the differences explained.
 
 The original maps are the Java MAVSIM files in ``<shared>/mavsim-java`` (``shared`` is
 ``$MAVSIM_SHARED_DATA``, else ``../shared/data`` next to the repository); without them the
@@ -33,6 +34,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from mavsim.analysis import Z95
 from mavsim.errors import InputError
 
 if TYPE_CHECKING:
@@ -60,9 +62,16 @@ M_VALUES: tuple[int, ...] = (1, 3, 5, 7, 10, 15, 20, 30)
 #: Error probabilities p = q of Figures 5 and 6.
 P_VALUES: tuple[float, ...] = (0.1, 0.2, 0.3)
 
-#: Replications per cell of the published runs, and of ``--quick``.
-REPLICATIONS = 100
+#: Replications per cell of a full run (the published runs have 100), and of ``--quick``.
+REPLICATIONS = 200
 QUICK_REPLICATIONS = 10
+
+#: Fewer replications than this make a smoke run: its z scores are no evidence either way,
+#: so the report claims no agreement.
+SMOKE_BELOW = 50
+
+#: Swarm sizes of Figure 3 and Table 2 (the paper's m = 2..21).
+FIGURE3_M: tuple[int, ...] = tuple(range(2, 22))
 
 #: The original maps (docs/model.md 3.4).
 MAPS: tuple[str, ...] = ("grid10", "grid25", "carleton", "paris", "unicamp")
@@ -81,8 +90,8 @@ GAIN_P_VALUES: tuple[float, ...] = (0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 
 #: has no k-hop shortest path).
 PAPER_SEGMENTS = 5
 
-#: Root seed of every sweep of the reproduction.
-SEED = 20210710
+#: Root seed of every sweep of the reproduction: the bundled scenarios' (scenarios/*.yaml).
+SEED = 20210714
 
 
 # ----------------------------------------------------------------------------- theory
@@ -205,6 +214,20 @@ def paper_maps(shared: Path | None, names: Sequence[str] | None = None) -> list[
     return out
 
 
+def skipped_maps(shared: Path | None, names: Sequence[str] | None = None) -> dict[str, str]:
+    """The maps of `names` that :func:`paper_maps` leaves out, each with the reason."""
+    ran = {m.name for m in paper_maps(shared, names)}
+    where = shared / "mavsim-java" if shared else None
+    reason = (
+        f"its original file {where}/<map>/vertices.txt is missing"
+        if where
+        else "a street map needs the original's files (the shared reference data "
+        "mavsim-java/<map>/, found through $MAVSIM_SHARED_DATA or ../shared/data), which "
+        "were not found"
+    )
+    return {n: reason for n in (names or MAPS) if n not in ran}
+
+
 def _java_scenario(pmap: PaperMap, p: float, replications: int) -> Scenario:
     from mavsim.scenario import scenario_from_dict
 
@@ -239,12 +262,14 @@ def _paper_segments(pmap: PaperMap) -> int:
     return max(1, min(PAPER_SEGMENTS, int(nx.diameter(lg.graph))))
 
 
-def _paper_scenario(pmap: PaperMap, p: float, replications: int, segments: int) -> Scenario:
+def _paper_scenario(
+    pmap: PaperMap, p: float, replications: int, segments: int, on_error: str = "abort"
+) -> Scenario:
     from mavsim.scenario import scenario_from_dict
 
     return scenario_from_dict(
         {
-            "name": f"paper-paper-{pmap.name}",
+            "name": f"paper-paper-{pmap.name}" + ("" if on_error == "abort" else f"-{on_error}"),
             "model": "paper",
             "terrain": pmap.terrain,
             "landmarks": pmap.paper_landmarks,
@@ -256,7 +281,7 @@ def _paper_scenario(pmap: PaperMap, p: float, replications: int, segments: int) 
                 "alternatives": "binary",
                 "advice_scope": "per_mav",
             },
-            "decision": {"rule": "majority", "tie_break": "optimistic", "on_error": "abort"},
+            "decision": {"rule": "majority", "tie_break": "optimistic", "on_error": on_error},
             "radio": {"model": "ideal"},
             "energy": {"model": "difranco2016"},
             "run": {"replications": replications, "seed": SEED},
@@ -336,35 +361,83 @@ def _sweep_over_m(
     return pd.concat(frames, ignore_index=True)
 
 
-def _figure_pair(
-    java: pd.DataFrame | None, paper: pd.DataFrame, pmap: PaperMap, what: str, path: Path
-) -> Path:
-    """Figure 5 (error) or 6 (energy) of one map: mavsim-java | paper model."""
+def _draw_published(ax: Any, name: str, what: str, scale: float = 1.0) -> bool:
+    """The published means of map `name` as points (95% error bars), coloured per p.
+
+    Colours follow the simulated curves (one per p, in increasing p). Returns whether
+    the map has published cells.
+    """
+    from mavsim import plot, published
+
+    table = published.published_cells()
+    drawn = False
+    for i, p in enumerate(P_VALUES):
+        cells = [(m, table.get((name, round(p, 6), m))) for m in M_VALUES]
+        xs = [m for m, c in cells if c is not None]
+        if not xs:
+            continue
+        stats = [c["accuracy" if what == "error" else "energy"] for _m, c in cells if c]
+        ys = np.array([1.0 - st.mean if what == "error" else st.mean for st in stats]) / scale
+        err = np.array([Z95 * st.se for st in stats]) / scale
+        colour = plot.PALETTE[i % len(plot.PALETTE)]
+        ax.errorbar(xs, ys, yerr=err, fmt="D", ms=4.5, mfc="white", color=colour, capsize=2)
+        drawn = True
+    if drawn:
+        from matplotlib.lines import Line2D
+
+        handles, labels = ax.get_legend_handles_labels()
+        handles.append(Line2D([], [], marker="D", ls="", mfc="white", color="0.3"))
+        labels.append("published (original's runs)")
+        ax.legend(handles, labels, loc="best", fontsize="small")
+    return drawn
+
+
+def _figure5(java: pd.DataFrame, paper: pd.DataFrame, pmap: PaperMap, path: Path) -> Path:
+    """Figure 5 of one map: mavsim-java round error with the published points | paper."""
     from mavsim import plot
 
     with plot.plot_style():
-        fig = plot.new_figure(7.0, 2.9)
+        fig = plot.new_figure(7.4, 3.0)
         axes = fig.subplots(1, 2)
-        if java is not None:
-            if what == "error":
-                plot.draw_error_vs_m(axes[0], java, "round-error")
-            else:
-                _scale, unit = plot.draw_energy_vs_m(axes[0], java, "energy_j_per_mav")
-                prefix = {"J": "", "kJ": "k", "MJ": "M"}[unit]
-                axes[0].set_ylabel(f"energy per MAV, d·P(s) ({prefix}W·m)")
-            axes[0].set_title(f"mavsim-java model (original), {pmap.name}")
-        if what == "error":
-            plot.draw_error_vs_m(axes[1], paper, "segment")
-        else:
-            plot.draw_energy_vs_m(axes[1], paper, "energy_j_per_mav", legend=java is None)
-        k = int(paper["segments"].iloc[0]) if "segments" in paper.columns else PAPER_SEGMENTS
-        axes[1].set_title(f"paper model (majority), {pmap.name}, k = {k}")
-        number = 5 if what == "error" else 6
-        fig.suptitle(
-            f"Figure {number}: {'decision error' if what == 'error' else 'energy'} "
-            f"against swarm size, p = q"
-        )
+        plot.draw_error_vs_m(axes[0], java, "round-error")
+        _draw_published(axes[0], pmap.name, "error")
+        axes[0].set_title(f"mavsim-java model (original), {pmap.name}")
+        plot.draw_error_vs_m(axes[1], paper, "segment")
+        axes[1].set_title(f"paper model (majority), {pmap.name}, k = {_k_of(paper)}")
+        fig.suptitle("Figure 5: decision error against swarm size, p = q")
     return plot.save_figure(fig, path)
+
+
+def _figure6(
+    java: pd.DataFrame,
+    paper: pd.DataFrame,
+    reroute: pd.DataFrame,
+    pmap: PaperMap,
+    path: Path,
+) -> Path:
+    """Figure 6 of one map: mavsim-java energy with published points | paper abort, reroute."""
+    from mavsim import plot
+
+    with plot.plot_style():
+        fig = plot.new_figure(10.5, 3.0)
+        axes = fig.subplots(1, 3)
+        scale, unit = plot.draw_energy_vs_m(axes[0], java, "energy_j_per_mav", legend=False)
+        prefix = {"J": "", "kJ": "k", "MJ": "M"}[unit]
+        axes[0].set_ylabel(f"energy per MAV, d·P(s) ({prefix}W·m)")
+        if not _draw_published(axes[0], pmap.name, "energy", scale):
+            axes[0].legend(loc="best", fontsize="small")
+        axes[0].set_title(f"mavsim-java model, {pmap.name}")
+        k = _k_of(paper)
+        plot.draw_energy_vs_m(axes[1], paper, "energy_j_per_mav")
+        axes[1].set_title(f"paper model, abort, k = {k}")
+        plot.draw_energy_vs_m(axes[2], reroute, "energy_j_per_mav", legend=False)
+        axes[2].set_title(f"paper model, reroute, k = {k}")
+        fig.suptitle("Figure 6: energy per MAV against swarm size, p = q")
+    return plot.save_figure(fig, path)
+
+
+def _k_of(paper: pd.DataFrame) -> int:
+    return int(paper["segments"].iloc[0]) if "segments" in paper.columns else PAPER_SEGMENTS
 
 
 # ---------------------------------------------------------------------------- report
@@ -495,12 +568,297 @@ _DIFFERENCES = """\
 """
 
 
+def m5_derivative() -> dict[str, Any]:
+    """The m = 5 derivative of the gain, exactly, and the paper's sign slip.
+
+    With optimistic ties the gain is g(p) = (1 - p_5)/(1 - p)
+    = sum_{i=3}^{5} C(5, i) (1-p)^(i-1) p^(5-i), a polynomial; its derivative factors as
+    (p - 1)(24 p^2 - 3 p - 1). The paper prints the quadratic factor as 24p^2 - 3p + 1,
+    which has no real root, yet quotes the root of 24p^2 - 3p - 1.
+
+    Returns
+    -------
+    dict
+        ``derivative`` (coefficients, increasing powers), ``quotient`` and ``remainder``
+        of its division by 24p^2 - 3p - 1, ``root`` (the root in (0, 1/2)),
+        ``root_closed_form`` ((3 + sqrt(105))/48), ``printed_discriminant`` (of
+        24p^2 - 3p + 1: negative, no real root).
+    """
+    from numpy.polynomial import Polynomial
+
+    one_minus, p = Polynomial([1.0, -1.0]), Polynomial([0.0, 1.0])
+    gain = Polynomial([0.0])
+    for i in range(3, 6):
+        gain = gain + math.comb(5, i) * one_minus ** (i - 1) * p ** (5 - i)
+    deriv = gain.deriv()
+    quotient, remainder = divmod(deriv, Polynomial([-1.0, -3.0, 24.0]))
+    roots = [complex(r) for r in deriv.roots()]
+    roots_in = [r.real for r in roots if abs(r.imag) < 1e-12 and 0.0 < r.real < 0.5]
+    return {
+        "derivative": [float(c) for c in deriv.coef],
+        "quotient": [float(c) for c in quotient.coef],
+        "remainder": [float(c) for c in np.atleast_1d(remainder.coef)],
+        "root": float(roots_in[0]),
+        "root_closed_form": (3.0 + math.sqrt(105.0)) / 48.0,
+        "printed_discriminant": 3.0**2 - 4.0 * 24.0 * 1.0,
+    }
+
+
+def _pm(stat: Any, scale: float, fmt: str) -> str:
+    return f"{stat.mean / scale:{fmt}} ± {stat.se / scale:{fmt}}"
+
+
+def _comparison_tables(name: str, comps: Sequence[Any]) -> list[str]:
+    """Per metric, an m x p table: published mean ± SE, simulated mean ± SE, z."""
+    from mavsim import published
+
+    lines: list[str] = []
+    for metric, (_k, _col, label) in published.METRICS.items():
+        scale, fmt = (1.0, ".5f") if metric == "accuracy" else (1e6, ".3f")
+        unit = "" if metric == "accuracy" else ", MW·m"
+        rows = []
+        for m in M_VALUES:
+            row: dict[str, Any] = {"m": m}
+            for p in P_VALUES:
+                c = next((c for c in comps if c.metric == metric and c.m == m and c.p == p), None)
+                if c is None:
+                    continue
+                row[f"published p={p:g}"] = _pm(c.published, scale, fmt)
+                row[f"mavsim p={p:g}"] = _pm(c.simulated, scale, fmt)
+                row[f"z p={p:g}"] = f"{c.z:+.1f}"
+            rows.append(row)
+        lines += [f"{name}, {label}{unit}, mean ± SE:", "", _md_table(rows, list(rows[0])), ""]
+    return lines
+
+
+def _published_section(
+    maps: Sequence[PaperMap],
+    summaries: dict[tuple[str, str], pd.DataFrame],
+    ties: dict[str, str],
+    skipped: dict[str, str],
+    smoke: bool,
+    replications: int,
+) -> list[str]:
+    """Every published cell of the original beside mavsim's, with z scores and counts."""
+    from mavsim import published
+
+    lines = [
+        "## The original's published runs, cell by cell",
+        "",
+        "The original Java MAVSIM's per-run results behind the paper's Figures 5 and 6 "
+        "(100 runs per cell) ship with mavsim as `mavsim/data/published_v2.json`. Each "
+        f"cell of the `mavsim-java` sweeps ({replications} replications) is set beside "
+        "its published cell: z = (mavsim - published) / sqrt(SE_mavsim^2 + "
+        "SE_published^2).",
+        "",
+        f"Origin of the table: {published.published_origin()}",
+        "",
+    ]
+    every: list[Any] = []
+    per_map: list[dict[str, Any]] = []
+    for pmap in maps:
+        comps = published.compare(pmap.name, summaries[("mavsim-java", pmap.name)])
+        every += comps
+        row: dict[str, Any] = {
+            "map": pmap.name,
+            "terrain": "original file" if pmap.source == "legacy" else "regenerated grid",
+            "tie_break": ties[pmap.name],
+        }
+        for metric in published.METRICS:
+            n = sum(1 for c in comps if c.metric == metric)
+            row[f"{metric} |z|<=3"] = f"{published.count_within(comps, metric, 3)}/{n}"
+            row[f"{metric} |z|<=4"] = f"{published.count_within(comps, metric, 4)}/{n}"
+        per_map.append(row)
+        lines += [f"### {pmap.name} ({row['terrain']}, tie_break {ties[pmap.name]})", ""]
+        lines += _comparison_tables(pmap.name, comps)
+    if skipped:
+        lines += ["Maps skipped:", ""]
+        lines += [f"- {name}: {why}" for name, why in skipped.items()]
+        lines.append("")
+    if smoke:
+        lines += [
+            f"**Smoke run** ({replications} replications per cell): the tables show that "
+            "every step works, not that mavsim agrees with the original; no agreement is "
+            "claimed (run without `--quick` for 200 replications per cell).",
+            "",
+        ]
+        return lines
+    lines += ["### Agreement counts", "", _md_table(per_map, list(per_map[0])), ""]
+    for metric in published.METRICS:
+        n = sum(1 for c in every if c.metric == metric)
+        lines.append(
+            f"- {metric}: {published.count_within(every, metric, 3)} of {n} cells within "
+            f"|z| <= 3, {published.count_within(every, metric, 4)} of {n} within |z| <= 4."
+        )
+    lines += [
+        "",
+        "On the original's files the `mavsim-java` preset breaks vote ties in the "
+        "original's HashMap order (`tie_break: legacy_hash`); elsewhere with a fair coin "
+        "(`random`). The order is not neutral where 3-way ties are frequent (carleton, "
+        "m = 3..7): see docs/compat.md.",
+        "",
+    ]
+    return lines
+
+
+def _saving_section(
+    maps: Sequence[PaperMap], summaries: dict[tuple[str, str], pd.DataFrame], smoke: bool
+) -> list[str]:
+    """The paper's "about 35%" energy saving, from the published runs and from mavsim."""
+    from mavsim import published
+
+    table = published.published_cells()
+    rows = []
+    for pmap in maps:
+        java = summaries[("mavsim-java", pmap.name)]
+        for p in P_VALUES:
+            row: dict[str, Any] = {"map": pmap.name, "p = q": f"{p:g}"}
+            pub = {m: table[(pmap.name, p, m)]["energy"] for m in M_VALUES}
+            m_b, save, se = published.energy_saving(pub, M_VALUES)
+            row["published: best m"] = m_b
+            row["published saving"] = f"{100 * save:.1f}% ± {100 * se:.1f}"
+            sim = {
+                int(r["swarm_size"]): published._simulated_stat(r, "energy_j_per_mav")
+                for _, r in java[np.isclose(java["recognition_error"], p)].iterrows()
+            }
+            m_b, save, se = published.energy_saving(sim, M_VALUES)
+            row["mavsim: best m"] = m_b
+            row["mavsim saving"] = f"{100 * save:.1f}% ± {100 * se:.1f}"
+            rows.append(row)
+    lines = [
+        '## The paper\'s "about 35%" energy saving',
+        "",
+        "The paper says a swarm saves about 35% of the energy of a single MAV. Below, the "
+        "largest saving 1 - E(m)/E(1) over m in {3, ..., 30} of the per-MAV energy "
+        "(± SE, delta method), from the published runs and from mavsim's `mavsim-java` "
+        "sweeps. The published runs never reach 35%: at most about 29% (grid10, "
+        "p = 0.3, m = 30), and essentially nothing on unicamp (about 3% at most, within "
+        "two SE of no saving), whose few landmarks leave few votes to go wrong.",
+        "",
+        _md_table(rows, list(rows[0])),
+        "",
+    ]
+    if smoke:
+        lines += ["(Smoke run: the mavsim column is not evidence either way.)", ""]
+    return lines
+
+
+def _recovery_section(
+    maps: Sequence[PaperMap], summaries: dict[tuple[str, str], pd.DataFrame]
+) -> list[str]:
+    """Energy per MAV of the paper model under abort and under reroute."""
+    rows = []
+    for pmap in maps:
+        ab = summaries[("paper", pmap.name)]
+        rr = summaries[("paper-reroute", pmap.name)]
+        for p in P_VALUES:
+            row: dict[str, Any] = {"map": pmap.name, "p = q": f"{p:g}"}
+            for m in (1, 5, 30):
+                a = ab[(ab["swarm_size"] == m) & np.isclose(ab["recognition_error"], p)]
+                r = rr[(rr["swarm_size"] == m) & np.isclose(rr["recognition_error"], p)]
+                if a.empty or r.empty:
+                    continue
+                row[f"abort m={m} (kJ)"] = f"{float(a['energy_j_per_mav'].iloc[0]) / 1e3:.1f}"
+                row[f"reroute m={m} (kJ)"] = f"{float(r['energy_j_per_mav'].iloc[0]) / 1e3:.1f}"
+            rows.append(row)
+    return [
+        "## The paper model's energy: abort against reroute",
+        "",
+        "Under `on_error: abort` a group that decides wrongly stops where it is, so a "
+        "single MAV (which errs often) flies a short part of the plan and spends little: "
+        "the energy per MAV grows with m because more MAVs keep flying, which says "
+        "nothing about a saving. Under `reroute` every MAV flies the whole mission: a "
+        "wrong decision costs a detour (a new shortest landmark path toward the target), "
+        "never an abandoned plan, and each MAV flies on until it believes it is at the "
+        "target (it succeeds if it truly is). The energy per MAV is then the cost of one "
+        "mission flown to its end, and it falls with m: fewer wrong decisions, fewer "
+        "detours. That is the comparison the paper's claim needs; the right panel of "
+        "Figure 6 plots it.",
+        "",
+        _md_table(rows, list(rows[0])),
+        "",
+    ]
+
+
+def _erratum_section() -> list[str]:
+    d = m5_derivative()
+    return [
+        "## The m = 5 derivative (sign slip)",
+        "",
+        "For m = 5 with ties counted correct the gain is the polynomial "
+        "g(p) = 1 + p + p^2 - 9p^3 + 6p^4, whose derivative is "
+        "g'(p) = 1 + 2p - 27p^2 + 24p^3 = (p - 1)(24p^2 - 3p - 1) (remainder of the "
+        f"division: {max(abs(c) for c in d['remainder']):.1g}). The paper prints the "
+        "quadratic factor as 24p^2 - 3p + 1, which has no real root (discriminant "
+        f"{d['printed_discriminant']:g}), yet quotes the root of 24p^2 - 3p - 1: "
+        f"p = (3 + sqrt(105))/48 = {d['root_closed_form']:.5f} (the root of g' found "
+        f"numerically: {d['root']:.5f}). The sign of the constant term slipped; the root, "
+        "and Table 2's optimum, are right.",
+        "",
+    ]
+
+
+def _header(
+    *,
+    smoke: bool,
+    quick: bool,
+    replications: int,
+    maps: Sequence[PaperMap],
+    skipped: dict[str, str],
+    shared: Path | None,
+    wall_s: float,
+    reps_run: int,
+    reps_total: int,
+) -> list[str]:
+    from mavsim import __version__
+
+    mode = "quick run (`--quick`)" if quick else "smoke run" if smoke else "full run"
+    lines = [
+        "# mavsim: the paper reproduced",
+        "",
+    ]
+    if smoke:
+        lines += [
+            f"> **Smoke run** ({replications} replications per cell): every artefact is "
+            "produced from real sweeps, but too few replications to claim agreement with "
+            "the paper or the original; the counts of agreement are left out.",
+            "",
+        ]
+    lines += [
+        "Barbeau, Garcia-Alfaro, Kranakis and Santos, *GPS-Free, Error Tolerant Path "
+        "Planning for Swarms of Micro Aerial Vehicles with Quality Amplification*, "
+        "Sensors 21(14):4731, 2021.",
+        "",
+        f"- mavsim {__version__}; {mode}; {replications} replications per cell; root seed "
+        f"{SEED} (the bundled scenarios').",
+        f"- {reps_total} replications in all; {reps_run} simulated by this run in "
+        f"{wall_s:.0f} s, the others read back from the sweep folders in `sweeps*/`.",
+        "- Maps: "
+        + ", ".join(f"{m.name} ({m.source})" for m in maps)
+        + (
+            "; original Java MAVSIM files from the shared reference data."
+            if shared
+            else "; the shared reference data was not found, so only the regenerated grids ran."
+        ),
+    ]
+    if skipped:
+        lines.append("- Skipped: " + "; ".join(f"{n} ({why})" for n, why in skipped.items()))
+    lines += [
+        f"- Swarm sizes m in {{{', '.join(map(str, M_VALUES))}}}, p = q in "
+        f"{{{', '.join(f'{p:g}' for p in P_VALUES)}}}.",
+        "",
+    ]
+    return lines
+
+
 def _report(
     out: Path,
     *,
     quick: bool,
     replications: int,
     maps: Sequence[PaperMap],
+    skipped: dict[str, str],
+    ties: dict[str, str],
     shared: Path | None,
     gain_rows: Sequence[dict[str, Any]],
     opt_rows: Sequence[dict[str, Any]],
@@ -511,29 +869,19 @@ def _report(
     reps_run: int,
     reps_total: int,
 ) -> str:
-    from mavsim import __version__
-
-    lines = [
-        "# mavsim: the paper reproduced",
-        "",
-        "Barbeau, Garcia-Alfaro, Kranakis and Santos, *GPS-Free, Error Tolerant Path "
-        "Planning for Swarms of Micro Aerial Vehicles with Quality Amplification*, "
-        "Sensors 21(14):4731, 2021.",
-        "",
-        f"- mavsim {__version__}; {'quick run (`--quick`)' if quick else 'full run'}; "
-        f"{replications} replications per cell; root seed {SEED}.",
-        f"- {reps_total} replications in all; {reps_run} simulated by this run in "
-        f"{wall_s:.0f} s, the others read back from the sweep folders in `sweeps*/`.",
-        "- Maps: "
-        + ", ".join(f"{m.name} ({m.source})" for m in maps)
-        + (
-            "; original Java MAVSIM files from the shared reference data."
-            if shared
-            else "; the shared reference data was not found, so only the bundled grids ran."
-        ),
-        f"- Swarm sizes m in {{{', '.join(map(str, M_VALUES))}}}, p = q in "
-        f"{{{', '.join(f'{p:g}' for p in P_VALUES)}}}.",
-        "",
+    smoke = quick or replications < SMOKE_BELOW
+    lines = _header(
+        smoke=smoke,
+        quick=quick,
+        replications=replications,
+        maps=maps,
+        skipped=skipped,
+        shared=shared,
+        wall_s=wall_s,
+        reps_run=reps_run,
+        reps_total=reps_total,
+    )
+    lines += [
         "## Table 1: fractional gain (1 - p_m)/(1 - p), m = 2..7 (closed form)",
         "",
         "Ties count as correct (the paper's formula). The paper's printed entries of this "
@@ -562,6 +910,7 @@ def _report(
         "m = 2 with optimistic ties has gain 1 + p, maximal at the boundary p = 1/2; "
         "with fair ties m = 2 gains nothing (its optimum is undefined, shown as -).",
         "",
+        *_erratum_section(),
         "## Figures",
         "",
     ]
@@ -569,23 +918,26 @@ def _report(
         lines.append(f"- [{f.name}](figures/{f.name})")
     lines += [
         "",
-        "Figure 3 is `figures/figure3.png` (the gain; odd and even m in two panels, optimum "
-        "marked). In Figures 5 and 6 the left panels are the `mavsim-java` model (the "
-        "original program's semantics: synchronous rounds, plurality of per-MAV votes, a "
-        "tour of all landmarks; round error = 1 - round accuracy) and the right panels the "
-        "`paper` model (majority votes, Algorithms 1-2; binary alternatives, ideal radio, "
-        "abort on error; segment error = advice or recognition decision wrong, the closed "
-        "form 1 - (1 - p_m)(1 - q_m) dashed). Bands are 95% intervals (Wilson for rates, "
-        "normal for means). In the right panels of Figure 6 the energy per MAV grows "
-        "with m: fewer MAVs abort after a wrong swarm decision, so more of them fly the "
-        "whole plan; each cell draws its own plans (its own seed), which adds plan-length "
+        "Figure 3 is `figures/figure3.png`: the gain for m = 2..21 as in the paper, odd and "
+        "even m in two panels, each optimum marked. In Figures 5 and 6 the left panels are "
+        "the `mavsim-java` model (the original program's semantics: synchronous rounds, "
+        "plurality of per-MAV votes, a tour of all landmarks; round error = 1 - round "
+        "accuracy), with the published means of the original's runs as hollow diamonds "
+        "(95% error bars) in the colour of the simulated curve of the same p. The other "
+        "panels are the `paper` model (majority votes, Algorithms 1-2; binary "
+        "alternatives, ideal radio; segment error = advice or recognition decision wrong, "
+        "the closed form 1 - (1 - p_m)(1 - q_m) dashed), with `abort` on error, and in "
+        "Figure 6 also with `reroute`. Bands are 95% intervals (Wilson for rates, normal "
+        "for means). Each cell draws its own plans (its own seed), which adds plan-length "
         "noise from cell to cell. The paper model's error tables are identical on maps "
         "with the same plan length: a cell's seed depends only on the root seed and the "
         "cell's values, and with binary alternatives no draw depends on the map (common "
         "random numbers); only the plans' geometry, hence the energy, differs.",
         "",
     ]
+    lines += _published_section(maps, summaries, ties, skipped, smoke, replications)
     agree = agree_total = 0
+    lines += ["## Tables of Figures 5 and 6, map by map", ""]
     for pmap in maps:
         java = summaries.get(("mavsim-java", pmap.name))
         paper = summaries[("paper", pmap.name)]
@@ -598,7 +950,7 @@ def _report(
             "",
             *parts,
         ]
-    if agree_total:
+    if agree_total and not smoke:
         lines += [
             "## Agreement of the paper model with its closed form",
             "",
@@ -607,15 +959,9 @@ def _report(
             "is expected by chance alone).",
             "",
         ]
-    lines += [
-        "## Printed values of the original program's figures",
-        "",
-        "The published Figures 5 and 6 are plots; this report does not quote numbers read "
-        "off them. Compare `figures/figure5-*.png` and `figure6-*.png` with the paper's "
-        "figures by eye, or the tables above with values you read from them.",
-        "",
-        _DIFFERENCES,
-    ]
+    lines += _saving_section(maps, summaries, smoke)
+    lines += _recovery_section(maps, summaries)
+    lines.append(_DIFFERENCES)
     return "\n".join(lines)
 
 
@@ -674,15 +1020,18 @@ def reproduce(
         _write_csv(gain_rows, tables / "gain.csv"),
         _write_csv(opt_rows, tables / "optimum.csv"),
     ]
-    result.figures.append(plot.save_figure(plot.gain_figure(), figures / "figure3.png"))
+    result.figures.append(plot.save_figure(plot.gain_figure(FIGURE3_M), figures / "figure3.png"))
 
     sweeps = out / ("sweeps-quick" if quick else "sweeps") / f"r{reps}"
     segments: dict[str, int] = {}
+    ties: dict[str, str] = {}
     counts: dict[str, int] = {}
     for pmap in chosen:
         k = _paper_segments(pmap)
         segments[pmap.name] = k
-        say(f"{pmap.name}: mavsim-java model, {len(M_VALUES) * len(P_VALUES)} cells x {reps}")
+        cells = len(M_VALUES) * len(P_VALUES)
+        ties[pmap.name] = _java_scenario(pmap, P_VALUES[0], reps).decision.tie_break
+        say(f"{pmap.name}: mavsim-java model ({ties[pmap.name]} ties), {cells} cells x {reps}")
         java = _sweep_over_m(
             functools.partial(_java_scenario, pmap, replications=reps),
             sweeps / f"java-{pmap.name}",
@@ -692,7 +1041,7 @@ def reproduce(
             workers,
             counts,
         )
-        say(f"{pmap.name}: paper model (k = {k}), {len(M_VALUES) * len(P_VALUES)} cells x {reps}")
+        say(f"{pmap.name}: paper model (k = {k}), {cells} cells x {reps}")
         paper = _sweep_over_m(
             functools.partial(_paper_scenario, pmap, replications=reps, segments=k),
             sweeps / f"paper-{pmap.name}",
@@ -702,16 +1051,27 @@ def reproduce(
             workers,
             counts,
         )
-        paper["segments"] = k
+        say(f"{pmap.name}: paper model with reroute (k = {k}), {cells} cells x {reps}")
+        reroute = _sweep_over_m(
+            functools.partial(
+                _paper_scenario, pmap, replications=reps, segments=k, on_error="reroute"
+            ),
+            sweeps / f"paper-reroute-{pmap.name}",
+            reps,
+            M_VALUES,
+            P_VALUES,
+            workers,
+            counts,
+        )
+        paper["segments"] = reroute["segments"] = k
         result.summaries[("mavsim-java", pmap.name)] = java
         result.summaries[("paper", pmap.name)] = paper
+        result.summaries[("paper-reroute", pmap.name)] = reroute
+        result.figures.append(_figure5(java, paper, pmap, figures / f"figure5-{pmap.name}.png"))
         result.figures.append(
-            _figure_pair(java, paper, pmap, "error", figures / f"figure5-{pmap.name}.png")
+            _figure6(java, paper, reroute, pmap, figures / f"figure6-{pmap.name}.png")
         )
-        result.figures.append(
-            _figure_pair(java, paper, pmap, "energy", figures / f"figure6-{pmap.name}.png")
-        )
-        for model, df in (("java", java), ("paper", paper)):
+        for model, df in (("java", java), ("paper", paper), ("paper-reroute", reroute)):
             path = tables / f"sweep-{model}-{pmap.name}.csv"
             df.to_csv(path, index=False)
             result.tables.append(path)
@@ -724,6 +1084,8 @@ def reproduce(
         quick=quick,
         replications=reps,
         maps=chosen,
+        skipped=skipped_maps(shared, maps or (QUICK_MAPS if quick else MAPS)),
+        ties=ties,
         shared=shared,
         gain_rows=gain_rows,
         opt_rows=opt_rows,
