@@ -1000,7 +1000,8 @@ def reproduce(
     t0 = time.perf_counter()
     say = log or (lambda _msg: None)
     out = Path(out_dir)
-    reps = int(replications or (QUICK_REPLICATIONS if quick else REPLICATIONS))
+    default = QUICK_REPLICATIONS if quick else REPLICATIONS
+    reps = int(default if replications is None else replications)  # 0 is an error, not unset
     if reps < 1:
         raise InputError(f"paper: --replications {reps}: give at least 1")
     shared = shared_data_dir()

@@ -8,17 +8,23 @@ from typing import Any
 
 EPILOG = """\
 writes into --out:
-  REPORT.md         every table beside the paper's printed values, differences explained
+  REPORT.md         every table beside the paper's printed values, every published cell of
+                    the original (mavsim/data/published_v2.json) beside mavsim's with its
+                    z score, differences explained
   tables/*.csv      fractional gain (m = 2..7), optimum (m = 2..21), the sweep summaries
-  figures/*.png     Figure 3 (gain), Figures 5 and 6 (error, energy against m) per map
+  figures/*.png     Figure 3 (gain, m = 2..21), Figures 5 and 6 (error, energy against m)
+                    per map, the published means as points
   sweeps*/          the sweep folders (a second run resumes them)
 
 The original maps come from $MAVSIM_SHARED_DATA/mavsim-java, else ../shared/data next to
-the repository; without them the sweeps run on the bundled grids.
+the repository; on them the mavsim-java model breaks ties in the original's HashMap order
+(docs/compat.md). Without them the sweeps run on regenerated grids with fair ties and the
+report says which maps were skipped. Fewer than 50 replications per cell (--quick) make a
+smoke run: the report then claims no agreement.
 
 examples:
   mavsim paper --out paper --quick      # about half a minute
-  mavsim paper --out paper              # 100 replications per cell on every map
+  mavsim paper --out paper              # 200 replications per cell on every map
   make paper QUICK=1
 """
 
@@ -44,7 +50,7 @@ def register(subparsers: Any) -> None:
         "--replications",
         type=int,
         metavar="R",
-        help="replications per cell (default: 100, or 10 with --quick)",
+        help="replications per cell (default: 200, or 10 with --quick)",
     )
     parser.add_argument(
         "--maps", metavar="LIST", help="comma-separated maps: grid10,grid25,carleton,paris,unicamp"

@@ -322,3 +322,16 @@ def test_all_published_cells_agree(shared_data: Path, tmp_path: Path) -> None:
 def test_paper_cli_bad_map(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["paper", "--out", str(tmp_path), "--maps", "atlantis"]) == 2
     assert "unknown map 'atlantis'" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("reps", ["0", "-3"])
+def test_paper_cli_bad_replications(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], reps: str
+) -> None:
+    """--replications 0 is refused at once (it used to fall back to a full run)."""
+    out = tmp_path / "paper"
+    assert main(["paper", "--out", str(out), "--replications", reps]) == 2
+    err = capsys.readouterr().err
+    assert f"--replications {reps}: give at least 1" in err
+    assert "Traceback" not in err
+    assert not out.exists()
