@@ -731,9 +731,7 @@ def _saving_section(
         "The paper says a swarm saves about 35% of the energy of a single MAV. Below, the "
         "largest saving 1 - E(m)/E(1) over m in {3, ..., 30} of the per-MAV energy "
         "(± SE, delta method), from the published runs and from mavsim's `mavsim-java` "
-        "sweeps. The published runs never reach 35%: at most about 29% (grid10, "
-        "p = 0.3, m = 30), and essentially nothing on unicamp (about 3% at most, within "
-        "two SE of no saving), whose few landmarks leave few votes to go wrong.",
+        f"sweeps. {_published_saving_summary()}",
         "",
         _md_table(rows, list(rows[0])),
         "",
@@ -741,6 +739,30 @@ def _saving_section(
     if smoke:
         lines += ["(Smoke run: the mavsim column is not evidence either way.)", ""]
     return lines
+
+
+def _published_saving_summary() -> str:
+    """The largest saving of the published runs, and the smallest map's, in one sentence."""
+    from mavsim import published
+
+    table = published.published_cells()
+    best: dict[str, tuple[float, float, float, int]] = {}
+    for name in MAPS:
+        for p in P_VALUES:
+            energy = {m: table[(name, p, m)]["energy"] for m in M_VALUES}
+            m, save, se = published.energy_saving(energy, M_VALUES)
+            if name not in best or save > best[name][0]:
+                best[name] = (save, se, p, m)
+    top = max(best, key=lambda n: best[n][0])
+    low = min(best, key=lambda n: best[n][0])
+    s_t, _se, p_t, m_t = best[top]
+    s_l, se_l, p_l, _m = best[low]
+    verdict = "short of" if s_t < 0.35 else "reaching"
+    return (
+        f"Over all five maps the published runs save at most {100 * s_t:.0f}% ({top}, "
+        f"p = {p_t:g}, m = {m_t}), {verdict} 35%, and on {low} at most {100 * s_l:.1f}% "
+        f"(p = {p_l:g}; {s_l / se_l:.1f} SE from no saving at all)."
+    )
 
 
 def _recovery_section(
