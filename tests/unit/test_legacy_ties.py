@@ -14,8 +14,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from mavsim import records
 from mavsim.cli import main
-from mavsim.records import tie_break_origin
 from mavsim.scenario import load_scenario, scenario_from_dict
 from mavsim.sim import simulate
 from mavsim.sim.fast import choose_values, fast_applicable, vote_counts
@@ -65,19 +65,19 @@ def test_preset_uses_the_hash_order_on_legacy_folders(tmp_path: Path) -> None:
     bare = java_on(write_legacy(tmp_path / "bare", marks=False))
     assert bare.landmarks.select == "random"
     assert bare.decision.tie_break == "legacy_hash"
-    assert tie_break_origin(marked) == "mavsim-java preset, legacy map"
+    assert records.tie_break_origin(marked) == "mavsim-java preset, legacy map"
 
 
 def test_preset_keeps_fair_ties_elsewhere_and_explicit_keys_win(tmp_path: Path) -> None:
     grid = scenario_from_dict({"model": "mavsim-java", "terrain": {"kind": "grid"}})
     assert grid.decision.tie_break == "random"
-    assert tie_break_origin(grid) == "mavsim-java preset"
+    assert records.tie_break_origin(grid) == "mavsim-java preset"
     folder = write_legacy(tmp_path / "m")
     paper = scenario_from_dict({"terrain": {"kind": "legacy", "file": str(folder)}})
     assert paper.decision.tie_break == "optimistic"  # the preset is the java model's only
     mine = java_on(folder, decision={"tie_break": "random"})
     assert mine.decision.tie_break == "random"
-    assert tie_break_origin(mine) == "scenario"
+    assert records.tie_break_origin(mine) == "scenario"
 
 
 def test_terrain_option_onto_a_legacy_folder_switches_the_ties(tmp_path: Path) -> None:
@@ -92,7 +92,7 @@ def test_terrain_option_onto_a_legacy_folder_switches_the_ties(tmp_path: Path) -
 
 # ------------------------------------------------------------------- the fast engine
 def test_fast_engine_runs_legacy_hash(tmp_path: Path) -> None:
-    s = java_on(write_legacy(tmp_path / "map"))
+    s = java_on(write_legacy(tmp_path / "map"), decision={"tie_break": "legacy_hash"})
     ok, why = fast_applicable(s)
     assert ok, why
     res = simulate(s, engine="auto")
