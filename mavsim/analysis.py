@@ -44,7 +44,12 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from mavsim.records import REPLICATION_FIELDS, REPLICATION_SCHEMA, ReplicationRecord
+from mavsim.records import (
+    HEADLINE_SUCCESS,
+    REPLICATION_FIELDS,
+    REPLICATION_SCHEMA,
+    ReplicationRecord,
+)
 
 if TYPE_CHECKING:
     import pyarrow as pa
@@ -66,6 +71,7 @@ MEAN_METRICS: tuple[str, ...] = (
     "round_accuracy",
     "energy_j_per_mav",
     "energy_j_swarm",
+    "energy_wm_per_mav",
     "distance_m",
     "flight_time_s",
 )
@@ -110,6 +116,52 @@ def wilson_interval(k: float, n: float, z: float = Z95) -> tuple[float, float]:
     # Exact bounds at the edges, free of rounding.
     lo = 0.0 if k == 0 else max(0.0, centre - half)
     hi = 1.0 if k == n else min(1.0, centre + half)
+    return (lo, hi)
+
+
+#: Counts up to which :func:`rate_interval` widens Wilson's bound to the exact one.
+SMALL_COUNT = 3.0
+
+
+def rate_interval(k: float, n: float, z: float = Z95) -> tuple[float, float]:
+    """Wilson's interval, widened to the exact bound next to 0 and n events.
+
+    Wilson's lower bound at 1 to 3 events lies above the Clopper-Pearson bound (at one
+    event about 0.18 / n against 0.025 / n), so for rates of a fraction of 1 / n its
+    coverage falls to about 0.84 (Brown, Cai and DasGupta 2001). For ``0 < k <= 3`` the
+    lower bound is therefore the smaller of Wilson's and the exact one (symmetrically the
+    upper bound for ``0 < n - k <= 3``). `k` may be fractional (effective trials).
+
+    Parameters
+    ----------
+    k : float
+        Events, ``0 <= k <= n``.
+    n : float
+        Trials, >= 0.
+    z : float
+        Standard normal quantile (1.959964 for 95%).
+
+    Returns
+    -------
+    (lo, hi) : tuple of float
+        The interval, within [0, 1]; ``(nan, nan)`` when n = 0.
+
+    Examples
+    --------
+    >>> lo, hi = rate_interval(1, 1000)
+    >>> round(lo * 1000, 4), round(wilson_interval(1, 1000)[0] * 1000, 4)
+    (0.0253, 0.1765)
+    """
+    lo, hi = wilson_interval(k, n, z)
+    if n <= 0:
+        return (lo, hi)
+    from scipy.special import betaincinv
+
+    tail = math.erfc(z / math.sqrt(2.0)) / 2.0  # one-sided level, 0.025 at z = 1.96
+    if 0.0 < k <= SMALL_COUNT:
+        lo = min(lo, float(betaincinv(k, n - k + 1.0, tail)))
+    if 0.0 < n - k <= SMALL_COUNT:
+        hi = max(hi, float(betaincinv(k + 1.0, n - k, 1.0 - tail)))
     return (lo, hi)
 
 
@@ -163,8 +215,9 @@ def theory_conditions(scenario: Scenario) -> list[str]:
         reasons.append(f"radio.model is {s.radio.model}, not ideal")
     if s.radio.loss > 0:
         reasons.append("radio.loss > 0")
-    if s.radio.latency_s > 0 and s.radio.latency_s >= s.radio.vote_window_s:
-        reasons.append("radio.latency_s >= radio.vote_window_s: votes arrive too late")
+    # a vote arriving exactly at the window's end counts (docs/model.md 3.7)
+    if s.radio.latency_s > s.radio.vote_window_s:
+        reasons.append("radio.latency_s > radio.vote_window_s: votes arrive too late")
     if any(b.end_s > b.start_s for b in s.faults.blackouts):
         reasons.append("radio blackouts")
     if s.faults.failure_rate_per_s > 0:
@@ -288,27 +341,73 @@ def _num(x: float | None) -> float | None:
     return x if math.isfinite(x) else None
 
 
-def _rate(k: float, n: float, theory: float | None) -> dict[str, Any]:
-    lo, hi = wilson_interval(k, n)
-    return {
-        "rate": _num(k / n) if n > 0 else None,
-        "ci95": [_num(lo), _num(hi)],
-        "theory": _num(theory),
-    }
-
-
 def _clustered_rate(sums: RateSums, theory: float | None) -> dict[str, Any]:
     lo, hi = sums.interval()
     return {"rate": _num(sums.rate), "ci95": [_num(lo), _num(hi)], "theory": _num(theory)}
 
 
-def _mean(values: NDArray[Any]) -> dict[str, Any]:
+def _mean(values: NDArray[Any], theory: float | None = None) -> dict[str, Any]:
     mean, lo, hi = mean_ci(values)
-    return {"mean": _num(mean), "ci95": [_num(lo), _num(hi)]}
+    return {"mean": _num(mean), "ci95": [_num(lo), _num(hi)], "theory": _num(theory)}
 
 
 def _sum(col: NDArray[Any]) -> int:
     return int(col.sum()) if col.size else 0
+
+
+#: Record columns (events, trials, independent group decisions) of each rate metric.
+RATE_COLUMNS: dict[str, tuple[str, str, str]] = {
+    "recognition_decision_error": (
+        "recognition_wrong",
+        "recognition_decisions",
+        "recognition_group_decisions",
+    ),
+    "advice_decision_error": ("advice_wrong", "advice_decisions", "advice_group_decisions"),
+    "segment_error": ("segment_pairs_wrong", "segment_pairs", "segment_groups"),
+}
+
+#: Why MAVs are lost: summary key -> record column (docs/metrics.md "Losses").
+LOSS_COLUMNS: dict[str, str] = {
+    "wrong": "mavs_lost_wrong",
+    "retries": "mavs_lost_retries",
+    "legs": "mavs_lost_legs",
+    "separated": "mavs_lost_separated",
+    "battery": "mavs_battery_out",
+    "failure": "mavs_failed",
+}
+
+
+def rate_sums(columns: Mapping[str, Any], metric: str) -> RateSums:
+    """The :class:`RateSums` of a rate metric from record columns.
+
+    Parameters
+    ----------
+    columns : mapping
+        Record column name -> per-replication values (a dict of arrays, a pyarrow Table
+        or a DataFrame indexed by column name).
+    metric : str
+        One of :data:`RATE_METRICS`. ``mission_success`` is a rate over replications, each
+        one independent trial (:data:`mavsim.records.HEADLINE_SUCCESS`).
+
+    Returns
+    -------
+    RateSums
+    """
+    if metric == "mission_success":
+        k = np.asarray(columns[HEADLINE_SUCCESS], dtype=float)
+        ones = np.ones_like(k)
+        return RateSums.of(k, ones, ones)
+    if metric not in RATE_COLUMNS:
+        raise ValueError(f"{metric!r} is not a rate metric; use one of {', '.join(RATE_METRICS)}")
+    k_col, n_col, g_col = RATE_COLUMNS[metric]
+    return RateSums.of(columns[k_col], columns[n_col], columns[g_col])
+
+
+def rate_sums_columns(metric: str) -> tuple[str, ...]:
+    """The record columns :func:`rate_sums` reads for `metric`."""
+    if metric == "mission_success":
+        return (HEADLINE_SUCCESS,)
+    return RATE_COLUMNS[metric]
 
 
 def summarize(
@@ -328,22 +427,18 @@ def summarize(
     dict
         The keys of docs/architecture.md "Run summary", in that order, with plain JSON
         types (undefined values such as a rate over zero decisions are None). Rates are
-        ``{"rate", "ci95": [lo, hi], "theory"}`` with 95% Wilson intervals; means are
-        ``{"mean", "ci95"}``. The mission-success theory is the mean over replications
-        of the plan success for each replication's own number of segments. ``decisions``
-        is the number of swarm decisions (``group_decisions``): recognition plus advice
-        for ``paper``, the landmark-round votes for ``mavsim-java``.
+        ``{"rate", "ci95": [lo, hi], "theory"}`` with 95% intervals on the effective
+        trials (:class:`RateSums`); means are ``{"mean", "ci95", "theory"}``. The
+        mission-success theory is the mean over replications of the plan success for
+        each replication's own number of segments; ``round_accuracy``'s theory is the
+        mean of ``round_accuracy_theory``. ``decisions`` is the number of swarm decisions
+        (``group_decisions``). ``mavs_lost_by`` splits ``mavs_lost`` by reason
+        (:data:`LOSS_COLUMNS`). Every key is defined in docs/metrics.md.
     """
     c = _columns(records)
     n_reps = int(c["replication"].size)
     errs = _decision_errors(scenario)
-
-    rec = RateSums.of(c["recognition_wrong"], c["recognition_decisions"])
-    adv = RateSums.of(c["advice_wrong"], c["advice_decisions"])
     segments = c["segments"].astype(np.int64)
-    correct = c["segments_correct"].astype(np.int64)
-    seg_n = _sum(np.minimum(correct + 1, segments))
-    seg_k = _sum(correct < segments)
 
     success_theory: float | None = None
     theory = dict.fromkeys(METRICS)
@@ -360,34 +455,47 @@ def summarize(
             )
         else:
             success_theory = theory["mission_success"]
+    theory["mission_success"] = success_theory
+    acc_theory = c["round_accuracy_theory"].astype(float)
+    if acc_theory.size and not np.isnan(acc_theory).any():
+        theory["round_accuracy"] = float(acc_theory.mean())
 
     java = scenario.model == "mavsim-java"
-    return {
+    out: dict[str, Any] = {
         "scenario": scenario.name,
         "model": scenario.model,
         "replications": n_reps,
         "swarm_size": scenario.swarm.size,
         "recognition_error": scenario.errors.recognition,
         "advice_error": scenario.errors.advice,
-        "mission_success": _rate(_sum(c["success_majority"]), n_reps, success_theory),
-        "recognition_decision_error": _clustered_rate(rec, theory["recognition_decision_error"]),
-        "advice_decision_error": _clustered_rate(adv, theory["advice_decision_error"]),
-        "segment_error": _rate(seg_k, seg_n, theory["segment_error"]),
-        "round_accuracy": _mean(c["round_accuracy"].astype(float)),
-        "energy_j_per_mav": _mean(c["energy_j_per_mav"].astype(float)),
-        "energy_j_swarm": _mean(c["energy_j_swarm"].astype(float)),
-        "distance_m": _mean(c["distance_m"].astype(float)),
-        "flight_time_s": _mean(c["flight_time_s"].astype(float)),
-        "messages": {
-            "sent": _sum(c["messages_sent"]),
-            "delivered": _sum(c["messages_delivered"]),
-            "lost": _sum(c["messages_lost"]),
-        },
-        "decisions": _sum(c["group_decisions"]),
-        "rounds": _sum(c["rounds"]) if java else None,
-        "splits": _sum(c["splits"]),
-        "mavs_lost": _sum(c["mavs_lost"]),
     }
+    # replications are independent trials: mission success needs no clustering
+    k_ok = _sum(c[HEADLINE_SUCCESS])
+    lo, hi = rate_interval(k_ok, n_reps)
+    out["mission_success"] = {
+        "rate": _num(k_ok / n_reps) if n_reps else None,
+        "ci95": [_num(lo), _num(hi)],
+        "theory": _num(success_theory),
+    }
+    for metric in RATE_METRICS[1:]:
+        out[metric] = _clustered_rate(rate_sums(c, metric), theory[metric])
+    for metric in MEAN_METRICS:
+        out[metric] = _mean(c[metric].astype(float), theory[metric])
+    out.update(
+        {
+            "messages": {
+                "sent": _sum(c["messages_sent"]),
+                "delivered": _sum(c["messages_delivered"]),
+                "lost": _sum(c["messages_lost"]),
+            },
+            "decisions": _sum(c["group_decisions"]),
+            "rounds": _sum(c["rounds"]) if java else None,
+            "splits": _sum(c["splits"]),
+            "mavs_lost": _sum(c["mavs_lost"]),
+            "mavs_lost_by": {key: _sum(c[col]) for key, col in LOSS_COLUMNS.items()},
+        }
+    )
+    return out
 
 
 @dataclass
@@ -395,10 +503,21 @@ class RateSums:
     """Running sums for a pooled rate ``sum(k_i) / sum(n_i)`` over replications i.
 
     The decisions of one replication are not independent (with an ideal radio the MAVs
-    of a group decide alike), so the interval of :meth:`interval` treats each
-    replication as a cluster: Wilson's interval on the effective number of trials
-    ``r (1 - r) / var``, with ``var`` the ratio estimator's between-replication variance
-    (capped at the raw count). Sums merge, so chunks of a sweep can be combined.
+    of a group decide alike), so :meth:`interval` works on the effective number of
+    independent trials (:meth:`effective_trials`), estimated from clusters: the
+    replications, and within them the group decisions ``g_i`` (one vote of one group,
+    however many MAVs it has). Sums merge, so chunks of a sweep can be combined.
+
+    Attributes
+    ----------
+    k, n : float
+        Events (e.g. wrong MAV decisions) and trials (MAV decisions), summed.
+    kk, kn, nn : float
+        Sums of ``k_i^2``, ``k_i n_i`` and ``n_i^2`` (the between-replication variance).
+    reps : int
+        Replications (clusters) summed.
+    groups : float
+        Independent group decisions, summed: the effective trials at 0 or ``n`` events.
     """
 
     k: float = 0.0
@@ -407,12 +526,17 @@ class RateSums:
     kn: float = 0.0
     nn: float = 0.0
     reps: int = 0
+    groups: float = 0.0
 
     @classmethod
-    def of(cls, k: Any, n: Any) -> RateSums:
-        """Sums of per-replication counts ``k`` (events) and ``n`` (trials)."""
+    def of(cls, k: Any, n: Any, groups: Any = None) -> RateSums:
+        """Sums of per-replication counts ``k`` (events), ``n`` (trials), ``groups``.
+
+        Without `groups` every trial is taken as independent (``groups = n``).
+        """
         ka = np.asarray(k, dtype=float)
         na = np.asarray(n, dtype=float)
+        ga = na if groups is None else np.asarray(groups, dtype=float)
         return cls(
             float(ka.sum()),
             float(na.sum()),
@@ -420,6 +544,7 @@ class RateSums:
             float((ka * na).sum()),
             float((na * na).sum()),
             int(ka.size),
+            float(ga.sum()),
         )
 
     def __add__(self, other: RateSums) -> RateSums:
@@ -430,6 +555,7 @@ class RateSums:
             self.kn + other.kn,
             self.nn + other.nn,
             self.reps + other.reps,
+            self.groups + other.groups,
         )
 
     @property
@@ -438,29 +564,74 @@ class RateSums:
         return self.k / self.n if self.n > 0 else math.nan
 
     def effective_trials(self) -> float:
-        """Trials worth of independent information (at most ``n``)."""
+        """Trials worth of independent information.
+
+        At most ``min(n, groups)``: the MAVs of one group decision count once. With
+        ``0 < rate < 1`` and at least two replications it is ``r (1 - r) / var``, ``var``
+        the ratio estimator's between-replication variance, when that is smaller. At a
+        rate of 0 or 1 no variance can be estimated and it is ``groups``, the number of
+        independent group decisions (never the MAV decisions).
+        """
         if self.n <= 0:
             return 0.0
+        cap = min(self.n, self.groups) if self.groups > 0 else self.n
         r = self.k / self.n
         if self.reps < 2 or r <= 0.0 or r >= 1.0:
-            return self.n
+            return cap
         resid = self.kk - 2.0 * r * self.kn + r * r * self.nn  # sum (k_i - r n_i)^2
         var = self.reps / (self.reps - 1) * max(resid, 0.0) / (self.n * self.n)
         if var <= 0.0:
-            return self.n
-        return min(self.n, r * (1.0 - r) / var)
+            return cap
+        return min(cap, r * (1.0 - r) / var)
 
     def interval(self, z: float = Z95) -> tuple[float, float]:
-        """95% interval of the rate, clustered by replication (see the class)."""
+        """95% interval of the rate on the effective trials (:func:`rate_interval`)."""
         n_eff = self.effective_trials()
         if n_eff <= 0:
             return (math.nan, math.nan)
-        return wilson_interval(self.rate * n_eff, n_eff, z)
+        return rate_interval(self.rate * n_eff, n_eff, z)
+
+
+def theory_outside(summary: Mapping[str, Any]) -> list[str]:
+    """The metrics of `summary` whose closed form lies outside their 95% interval.
+
+    Metrics without a theory value or without an interval are not checked.
+    """
+    out = []
+    for m in METRICS:
+        entry = summary[m]
+        t, (lo, hi) = entry.get("theory"), entry["ci95"]
+        if t is None or lo is None or hi is None:
+            continue
+        if not lo <= t <= hi:
+            out.append(m)
+    return out
+
+
+def theory_in_ci(summary: Mapping[str, Any]) -> float:
+    """1.0 if every closed form of `summary` lies in its interval, 0.0 if one does not, NaN
+    if none can be checked (the sweep summary's ``theory_in_ci`` column)."""
+    checked = [
+        m
+        for m in METRICS
+        if summary[m].get("theory") is not None and None not in summary[m]["ci95"]
+    ]
+    if not checked:
+        return math.nan
+    return 0.0 if theory_outside(summary) else 1.0
+
+
+#: The sweep-summary columns of :func:`summary_row`, in order.
+SUMMARY_COLUMNS: tuple[str, ...] = (
+    *(f"{m}{suffix}" for m in METRICS for suffix in ("", "_lo", "_hi", "_theory")),
+    "theory_in_ci",
+)
 
 
 def summary_row(summary: Mapping[str, Any]) -> dict[str, float]:
     """Flatten a summary into the sweep-summary columns ``M``, ``M_lo``, ``M_hi``,
-    ``M_theory`` for every metric of :data:`METRICS` (NaN where undefined).
+    ``M_theory`` for every metric of :data:`METRICS` (NaN where undefined), and
+    ``theory_in_ci`` (:func:`theory_in_ci`).
     """
 
     def f(x: Any) -> float:
@@ -472,19 +643,29 @@ def summary_row(summary: Mapping[str, Any]) -> dict[str, float]:
         row[m] = f(entry["rate"] if m in RATE_METRICS else entry["mean"])
         row[f"{m}_lo"], row[f"{m}_hi"] = f(entry["ci95"][0]), f(entry["ci95"][1])
         row[f"{m}_theory"] = f(entry.get("theory"))
+    row["theory_in_ci"] = theory_in_ci(summary)
     return row
 
 
 __all__ = [
+    "LOSS_COLUMNS",
     "MEAN_METRICS",
     "METRICS",
+    "RATE_COLUMNS",
     "RATE_METRICS",
+    "SUMMARY_COLUMNS",
     "THEORY_TIES",
     "Z95",
+    "RateSums",
     "mean_ci",
+    "rate_interval",
+    "rate_sums",
+    "rate_sums_columns",
     "summarize",
     "summary_row",
     "theory_conditions",
     "theory_for",
+    "theory_in_ci",
+    "theory_outside",
     "wilson_interval",
 ]

@@ -349,9 +349,8 @@ def _figure_pair(
             if what == "error":
                 plot.draw_error_vs_m(axes[0], java, "round-error")
             else:
-                _scale, unit = plot.draw_energy_vs_m(axes[0], java, "energy_j_per_mav")
-                prefix = {"J": "", "kJ": "k", "MJ": "M"}[unit]
-                axes[0].set_ylabel(f"energy per MAV, d·P(s) ({prefix}W·m)")
+                _scale, unit = plot.draw_energy_vs_m(axes[0], java, "energy_wm_per_mav")
+                axes[0].set_ylabel(f"energy per MAV, d·P(s) ({unit})")
             axes[0].set_title(f"mavsim-java model (original), {pmap.name}")
         if what == "error":
             plot.draw_error_vs_m(axes[1], paper, "segment")
@@ -428,7 +427,7 @@ def _map_tables(java: pd.DataFrame | None, paper: pd.DataFrame) -> tuple[list[st
                 )
                 # the java engine counts its landmark votes as advice decisions
                 ej[f"at landmarks, p = {p:g}"] = f"{float(jr['advice_decision_error']):.4f}"
-                en[f"java p={p:g} (MW·m)"] = f"{jr['energy_j_per_mav'] / 1e6:.3f}"
+                en[f"java p={p:g} (MW·m)"] = f"{jr['energy_wm_per_mav'] / 1e6:.3f}"
         err_p.append(ep)
         err_j.append(ej)
         en_rows.append(en)

@@ -503,13 +503,13 @@ def error_vs_m_figure(
 
 
 # ----------------------------------------------------------------------- energy-vs-m
-def _energy_unit(values: np.ndarray) -> tuple[float, str]:
+def _energy_unit(values: np.ndarray, base: str = "J") -> tuple[float, str]:
     top = float(np.nanmax(np.abs(values))) if np.isfinite(values).any() else 0.0
     if top >= 1e6:
-        return 1e6, "MJ"
+        return 1e6, f"M{base}"
     if top >= 1e4:
-        return 1e3, "kJ"
-    return 1.0, "J"
+        return 1e3, f"k{base}"
+    return 1.0, base
 
 
 #: Energy quantities of :func:`draw_energy_vs_m`: name -> axis label.
@@ -517,7 +517,10 @@ ENERGY_QUANTITIES: dict[str, str] = {
     "energy_j_per_mav": "energy per MAV",
     "energy_j_swarm": "energy of the swarm",
     "per_success": "energy per successful mission",
+    "energy_wm_per_mav": "d·P(s) per MAV, not joules",
 }
+#: The unit of each energy quantity (the mavsim-java model's is the original's W·m).
+_ENERGY_BASE_UNITS: dict[str, str] = {"energy_wm_per_mav": "W·m"}
 
 
 def draw_energy_vs_m(
@@ -535,7 +538,7 @@ def draw_energy_vs_m(
         raise InputError(
             f"{kind}: unknown quantity {quantity!r}; allowed: {', '.join(ENERGY_QUANTITIES)}"
         )
-    _require(df, ["swarm_size", "energy_j_per_mav", "energy_j_swarm"], kind)
+    _require(df, ["swarm_size", quantity if quantity != "per_success" else "energy_j_swarm"], kind)
     if quantity == "per_success":
         _require(df, ["mission_success"], kind)
     x = _x_column(df, ["swarm_size", "swarm.size"], kind, "the swarm size (swarm.size)")
@@ -553,7 +556,8 @@ def draw_energy_vs_m(
         else:
             v, lo, hi, _ = _series(r, quantity, False)
         series.append((r[x].to_numpy(dtype=float), v, lo, hi))
-    scale, unit = _energy_unit(np.concatenate([s[1] for s in series]))
+    base = _ENERGY_BASE_UNITS.get(quantity, "J")
+    scale, unit = _energy_unit(np.concatenate([s[1] for s in series]), base)
     for i, (curve, (xs, v, lo, hi)) in enumerate(zip(curves, series, strict=True)):
         colour = PALETTE[i % len(PALETTE)]
         ax.fill_between(xs, lo / scale, hi / scale, color=colour, alpha=0.18, lw=0)
@@ -565,6 +569,15 @@ def draw_energy_vs_m(
     if legend:
         _legend(ax, False, loc="best")
     return scale, unit
+
+
+def _only_wm(df: pd.DataFrame) -> bool:
+    """The summary has energy in W·m only (a ``mavsim-java`` sweep)."""
+    return (
+        "energy_wm_per_mav" in df.columns
+        and bool(df["energy_wm_per_mav"].notna().any())
+        and ("energy_j_per_mav" not in df.columns or bool(df["energy_j_per_mav"].isna().all()))
+    )
 
 
 def energy_vs_m_figure(
@@ -586,7 +599,9 @@ def energy_vs_m_figure(
     Figure
     """
     quantities = ["energy_j_per_mav", "energy_j_swarm"]
-    if (
+    if _only_wm(df):  # the mavsim-java model: the original's W·m, no joules
+        quantities = ["energy_wm_per_mav"]
+    elif (
         per_success
         and "mission_success" in df.columns
         and bool((df["mission_success"].fillna(0) > 0).any())

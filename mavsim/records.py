@@ -41,6 +41,11 @@ if TYPE_CHECKING:
     from mavsim.scenario import Scenario
 
 
+#: The record column of the headline mission success, the same in every command, plot and
+#: replay (docs/metrics.md): at least ceil(m/2) of the m MAVs reached the target.
+HEADLINE_SUCCESS = "success_majority"
+
+
 @dataclass(slots=True)
 class ReplicationRecord:
     """The outcome of one replication (docs/architecture.md "Record fields").
@@ -53,7 +58,21 @@ class ReplicationRecord:
     ``mavsim-java`` swarm never splits, so there each decision is the whole swarm's move
     and is counted once. ``rounds``, ``rounds_correct`` and
     ``round_accuracy`` belong to the ``mavsim-java`` model (0, 0 and NaN for ``paper``).
-    Energies are in joules, distance in metres (mean per MAV), times in seconds.
+    Energies are in joules, distance in metres (mean per MAV), times in seconds; the
+    ``mavsim-java`` model's energy is in the original's unit, W·m
+    (``energy_wm_per_mav``; its joule columns are NaN), and ``energy_wm_per_mav`` is NaN
+    for ``paper``.
+
+    ``advice_group_decisions`` and ``recognition_group_decisions`` split
+    ``group_decisions`` by kind: the independent trials of the decision errors' intervals.
+    ``segment_pairs`` counts the (MAV, segment) pairs started (a MAV starts a segment
+    attempt with its advice decision), ``segment_pairs_wrong`` those flown wrong (advice
+    or recognition wrong), ``segment_groups`` the group decisions that started them.
+    ``mavs_lost`` splits by reason into ``mavs_lost_wrong`` (a wrong decision under
+    ``abort``), ``mavs_lost_retries`` (out of ``decision.max_retries``), ``mavs_lost_legs``
+    (the leg bound), ``mavs_lost_separated`` (left alone by a split, out of radio range of
+    every other MAV, when lost), ``mavs_battery_out`` and ``mavs_failed``. Every column is
+    defined in docs/metrics.md.
     """
 
     replication: int
@@ -69,6 +88,11 @@ class ReplicationRecord:
     advice_decisions: int
     advice_wrong: int
     group_decisions: int
+    advice_group_decisions: int
+    recognition_group_decisions: int
+    segment_pairs: int
+    segment_pairs_wrong: int
+    segment_groups: int
     recognition_readings: int
     recognition_readings_wrong: int
     advice_readings: int
@@ -76,8 +100,10 @@ class ReplicationRecord:
     rounds: int
     rounds_correct: int
     round_accuracy: float
+    round_accuracy_theory: float
     energy_j_per_mav: float
     energy_j_swarm: float
+    energy_wm_per_mav: float
     distance_m: float
     flight_time_s: float
     messages_sent: int
@@ -87,6 +113,10 @@ class ReplicationRecord:
     mavs_lost: int
     mavs_failed: int
     mavs_battery_out: int
+    mavs_lost_wrong: int
+    mavs_lost_retries: int
+    mavs_lost_legs: int
+    mavs_lost_separated: int
     events: int
     engine: str
 

@@ -30,6 +30,7 @@ import numpy as np
 
 from mavsim._atomic import atomic_path
 from mavsim.errors import InputError
+from mavsim.records import HEADLINE_SUCCESS
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -210,9 +211,9 @@ def _observed_replication(prepared: Any, scenario: Scenario, replication: int) -
                 x, y = mav.position(now)
                 self.obs_ends.setdefault(mav.id, (now, kind, x, y))
 
-        def lose_group(self, sub: Any) -> None:
+        def lose_group(self, sub: Any, reason: str) -> None:
             self._end(sub.members, "lost")
-            super().lose_group(sub)
+            super().lose_group(sub, reason)
 
         def finish_group(self, sub: Any) -> None:
             self._end(sub.members, "success" if sub.x == self.target else "wrong")
@@ -343,7 +344,7 @@ def _reconstruct_java(prepared: Any, scenario: Scenario, replication: int) -> Fl
             np.array([(ti, pos[st.ids[vi]][0] + dx, pos[st.ids[vi]][1], 0.0) for ti, vi in path])
         )
     end_t = path[-1][0]
-    kind = "success" if record.success_all else "lost"
+    kind = "success" if getattr(record, HEADLINE_SUCCESS) else "lost"
     ends = {i: (end_t, kind, float(keys[i][-1, 1]), float(keys[i][-1, 2])) for i in range(m)}
     return Flight(
         scenario=scenario,

@@ -7,6 +7,7 @@ from pathlib import Path
 from typing import Any
 
 from mavsim.cli._common import add_scenario_options
+from mavsim.records import HEADLINE_SUCCESS
 
 EPILOG = """\
 The replication is simulated on the discrete-event engine and drawn as a time-lapse:
@@ -87,6 +88,6 @@ def run(args: argparse.Namespace) -> int:
     print(
         f"{path}: replication {args.replication}, seed {scenario.run.seed}, "
         f"{rec.flight_time_s:.1f} s simulated, {len(flight.decisions)} decisions, "
-        f"{rec.splits} splits, success {'yes' if rec.success_all else 'no'}"
+        f"{rec.splits} splits, success {'yes' if getattr(rec, HEADLINE_SUCCESS) else 'no'}"
     )
     return 0

@@ -308,9 +308,12 @@ class Group:
         if phase == ADVICE:
             rep.advice_decisions += len(values)
             rep.advice_wrong += n_wrong
+            rep.advice_group_decisions += 1
         else:
             rep.recognition_decisions += len(values)
             rep.recognition_wrong += n_wrong
+            rep.recognition_group_decisions += 1
+        rep.count_segment_pairs(self.choices, correct, phase == ADVICE)
         parts: dict[str, list[Mav]] = {}
         for mav, value in self.choices:
             parts.setdefault(value, []).append(mav)
@@ -353,7 +356,7 @@ class Group:
         rep = self.rep
         right = value == self.correct
         if not right and rep.on_error == "abort":
-            rep.lose_group(sub)
+            rep.lose_group(sub, "wrong")
             return
         sub.clean = self.clean and right
         sub.phase = RECOGNITION
@@ -367,7 +370,7 @@ class Group:
         expected = plan[sub.idx + 1]
         mode = rep.on_error
         if not right and mode == "abort":
-            rep.lose_group(sub)
+            rep.lose_group(sub, "wrong")
             return
         sub.clean = self.clean and right
         sub.phase = ADVICE
@@ -380,7 +383,7 @@ class Group:
         elif mode == "backtrack":
             sub.retries += 1
             if sub.retries > rep.max_retries:
-                rep.lose_group(sub)
+                rep.lose_group(sub, "retries")
                 return
             sub.idx = sub.confirmed_idx
             if sub.confirmed_x != x:
@@ -467,6 +470,8 @@ class Replication:
         self.messages_sent = self.messages_delivered = self.messages_lost = 0
         self.splits = 0
         self.segments_correct = 0
+        self.advice_group_decisions = self.recognition_group_decisions = 0
+        self.segment_pairs = self.segment_pairs_wrong = self.segment_groups = 0
         rate = float(s.faults.failure_rate_per_s)
         m = self.planned_size
         if rate > 0:
@@ -590,7 +595,7 @@ class Replication:
         now = env.now
         sub.legs += 1
         if sub.legs > self.max_legs:
-            self.lose_group(sub)
+            self.lose_group(sub, "legs")
             return
         d = self.leg_m(sub.x, dest)
         duration = d / self.speed_mps
@@ -620,11 +625,49 @@ class Replication:
         else:
             mav.battery_out = True
 
-    def lose_group(self, sub: Group) -> None:
-        """The group is lost (aborted or gave up)."""
+    def lose_group(self, sub: Group, reason: str) -> None:
+        """The group is lost (aborted or gave up) for `reason`.
+
+        A MAV alone after a split, out of radio range of every other MAV still flying or
+        arrived, is lost as ``"separated"`` whatever its last decision: it had no one to
+        vote with.
+        """
+        if len(sub.members) == 1 and self.splits and self._out_of_range(sub.members[0]):
+            reason = "separated"
         for mav in sub.members:
             mav.fate = FATE_LOST
+            mav.lost_reason = reason
         sub.members = []
+
+    def _out_of_range(self, mav: Mav) -> bool:
+        reach = self.radio.range_m
+        if not math.isfinite(reach):
+            return False
+        others = [o for o in self.mavs if o is not mav and o.fate != FATE_LOST]
+        return all(math.hypot(o.x - mav.x, o.y - mav.y) > reach for o in others)
+
+    def count_segment_pairs(
+        self, choices: list[tuple[Mav, str]], correct: str, advice: bool
+    ) -> None:
+        """Count the (MAV, segment) pairs of one group decision (``segment_pairs*``).
+
+        An advice decision starts a pair per deciding MAV; the pair is wrong if that
+        advice or the recognition that ends it is wrong, counted once. A recognition with
+        no open pair (a false belief put the group at its next waypoint) starts its own.
+        """
+        started = False
+        for mav, value in choices:
+            wrong = value != correct
+            if advice or not mav.seg_open:
+                self.segment_pairs += 1
+                started = True
+                mav.seg_wrong = False
+            if wrong and not mav.seg_wrong:
+                self.segment_pairs_wrong += 1
+                mav.seg_wrong = True
+            mav.seg_open = advice
+        if started:
+            self.segment_groups += 1
 
     def finish_group(self, sub: Group) -> None:
         """The group believes it reached the target; it succeeds iff it is there."""
@@ -645,6 +688,10 @@ class Replication:
         ok = sum(1 for mav in self.mavs if mav.success)
         energy = [mav.energy_j for mav in self.mavs]
         lost = sum(1 for mav in self.mavs if mav.fate == FATE_LOST)
+        reasons = dict.fromkeys(("wrong", "retries", "legs", "separated"), 0)
+        for mav in self.mavs:
+            if mav.lost_reason:
+                reasons[mav.lost_reason] += 1
         swarm_j = float(sum(energy))
         return ReplicationRecord(
             replication=self.replication,
@@ -660,6 +707,11 @@ class Replication:
             advice_decisions=self.advice_decisions,
             advice_wrong=self.advice_wrong,
             group_decisions=self.group_decisions,
+            advice_group_decisions=self.advice_group_decisions,
+            recognition_group_decisions=self.recognition_group_decisions,
+            segment_pairs=self.segment_pairs,
+            segment_pairs_wrong=self.segment_pairs_wrong,
+            segment_groups=self.segment_groups,
             recognition_readings=self.recognition_readings,
             recognition_readings_wrong=self.recognition_readings_wrong,
             advice_readings=self.advice_readings,
@@ -667,8 +719,10 @@ class Replication:
             rounds=0,
             rounds_correct=0,
             round_accuracy=math.nan,
+            round_accuracy_theory=math.nan,
             energy_j_per_mav=swarm_j / m,
             energy_j_swarm=swarm_j,
+            energy_wm_per_mav=math.nan,
             distance_m=float(sum(mav.distance_m for mav in self.mavs)) / m,
             flight_time_s=float(env.now),
             messages_sent=self.messages_sent,
@@ -678,6 +732,10 @@ class Replication:
             mavs_lost=lost,
             mavs_failed=sum(1 for mav in self.mavs if mav.failed),
             mavs_battery_out=sum(1 for mav in self.mavs if mav.battery_out),
+            mavs_lost_wrong=reasons["wrong"],
+            mavs_lost_retries=reasons["retries"],
+            mavs_lost_legs=reasons["legs"],
+            mavs_lost_separated=reasons["separated"],
             events=events,
             engine="des",
         )

@@ -52,6 +52,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from mavsim.errors import EngineError, InputError
+from mavsim.sim.java import plurality_theory
 from mavsim.sim.streams import Streams, plan_stream
 
 if TYPE_CHECKING:
@@ -737,6 +738,8 @@ class _JavaOutcome:
     #: Landmark rounds and wrong moves at landmarks of each degree, summed over the batch.
     by_degree_rounds: IntArray
     by_degree_wrong: IntArray
+    #: Expected wrong landmark rounds per replication (``round_accuracy_theory``).
+    theory_miss: FloatArray
 
 
 class _BlockDraws:
@@ -810,6 +813,9 @@ def _java_walk(
     # single-vote accuracy by degree - 1 (mavsim.theory.single_vote_accuracy); 1 at d = 1
     dm1_all = np.arange(d_max, dtype=np.float64)
     acc_by_dm1 = np.where(dm1_all > 0, (1 - p) * (1 - q) + p * q / np.maximum(dm1_all, 1), 1.0)
+    # the swarm's exact plurality accuracy by degree - 1 (NaN without a closed form)
+    miss_by_dm1 = np.array([1.0 - plurality_theory(m, d + 1, p, q, tie) for d in range(d_max)])
+    theory_miss = np.zeros(n_rep, dtype=np.float64)
 
     cur = tours[:, 0].copy()
     stop = np.ones(n_rep, dtype=np.int64)
@@ -923,6 +929,7 @@ def _java_walk(
             move[li] = chosen
             ok = chosen == nhl
             lm_rounds[reps] += 1  # reps are distinct
+            theory_miss[reps] += miss_by_dm1[dm1[:, 0]]
             lm_wrong[reps] += ~ok
             off_hop[reps] += m - counts[np.arange(reps.size), nhl]
             readings[reps] += m
@@ -963,6 +970,7 @@ def _java_walk(
         steps=steps,
         by_degree_rounds=deg_rounds,
         by_degree_wrong=deg_wrong,
+        theory_miss=theory_miss,
     )
 
 
@@ -1052,6 +1060,7 @@ def _run_java(ctx: _RunContext, scenario: Scenario, reps: Sequence[int]) -> list
     rounds = out.rounds
     with np.errstate(invalid="ignore", divide="ignore"):
         accuracy = np.where(rounds > 0, out.rounds_correct / np.maximum(rounds, 1), math.nan)
+        theory_acc = np.where(rounds > 0, 1.0 - out.theory_miss / np.maximum(rounds, 1), math.nan)
     pairs = n_lm * m * (m - 1)  # every voter broadcasts to the others at each landmark
     cols: dict[str, Any] = {
         "replication": [int(r) for r in reps],
@@ -1068,6 +1077,11 @@ def _run_java(ctx: _RunContext, scenario: Scenario, reps: Sequence[int]) -> list
         "advice_decisions": n_lm,
         "advice_wrong": out.landmark_wrong,
         "group_decisions": n_lm,
+        "advice_group_decisions": n_lm,
+        "recognition_group_decisions": 0,
+        "segment_pairs": 0,
+        "segment_pairs_wrong": 0,
+        "segment_groups": 0,
         "recognition_readings": 0,
         "recognition_readings_wrong": 0,
         "advice_readings": out.readings,
@@ -1075,8 +1089,11 @@ def _run_java(ctx: _RunContext, scenario: Scenario, reps: Sequence[int]) -> list
         "rounds": rounds,
         "rounds_correct": out.rounds_correct,
         "round_accuracy": accuracy,
-        "energy_j_per_mav": per_mav,
-        "energy_j_swarm": per_mav * m,
+        "round_accuracy_theory": theory_acc,
+        # the original's d (0.95 s^2 - 20.4 s + 130) is W·m, not joules
+        "energy_j_per_mav": math.nan,
+        "energy_j_swarm": math.nan,
+        "energy_wm_per_mav": per_mav,
         "distance_m": out.distance_m,
         "flight_time_s": out.distance_m / speed,
         "messages_sent": pairs,
@@ -1086,6 +1103,10 @@ def _run_java(ctx: _RunContext, scenario: Scenario, reps: Sequence[int]) -> list
         "mavs_lost": np.where(ok, 0, m),
         "mavs_failed": 0,
         "mavs_battery_out": np.where(out.battery_out, m, 0),
+        "mavs_lost_wrong": 0,
+        "mavs_lost_retries": 0,
+        "mavs_lost_legs": np.where(ok | out.battery_out, 0, m),
+        "mavs_lost_separated": 0,
         "events": rounds,
         "engine": "fast",
     }
@@ -1308,6 +1329,9 @@ class _PaperOutcome:
     distance_m_total: FloatArray
     flight_time_s: FloatArray
     steps: IntArray
+    group_steps: dict[str, IntArray]
+    segment_pairs: IntArray
+    segment_pairs_wrong: IntArray
 
 
 def _value_ranks(
@@ -1399,6 +1423,10 @@ def _paper_kernel(
     readings = {"advice": zeros.copy(), "recognition": zeros.copy()}
     readings_wrong = {"advice": zeros.copy(), "recognition": zeros.copy()}
     sent, delivered, splits, seg_ok, steps = (zeros.copy() for _ in range(5))
+    group_steps = {"advice": zeros.copy(), "recognition": zeros.copy()}
+    # (MAV, segment) pairs: started by the advice decision; under abort a MAV that
+    # decides wrong leaves the plan, so each wrong pair is counted once
+    seg_pairs, seg_wrong = zeros.copy(), zeros.copy()
     e_on = np.zeros(n_rep)  # energy of one MAV still on the plan
     d_on = np.zeros(n_rep)
     t_on = np.zeros(n_rep)
@@ -1467,6 +1495,10 @@ def _paper_kernel(
         sent[:] += pairs
         delivered[:] += pairs
         steps[:] += alive
+        group_steps[kind] += alive
+        if kind == "advice":
+            seg_pairs[:] += n
+        seg_wrong[:] += np.where(alive, lost, 0)
         # the vote window is hovered by every MAV of the group; the lost ones stop here
         e_on[alive] += hover_j
         t_on[alive] += window
@@ -1499,6 +1531,9 @@ def _paper_kernel(
         distance_m_total=d_lost + n_final * d_on,
         flight_time_s=t_on,
         steps=steps,
+        group_steps=group_steps,
+        segment_pairs=seg_pairs,
+        segment_pairs_wrong=seg_wrong,
     )
 
 
@@ -1541,6 +1576,11 @@ def _run_paper(ctx: _RunContext, scenario: Scenario, reps: Sequence[int]) -> lis
             "advice_decisions": out.decisions["advice"],
             "advice_wrong": out.wrong["advice"],
             "group_decisions": out.steps,
+            "advice_group_decisions": out.group_steps["advice"],
+            "recognition_group_decisions": out.group_steps["recognition"],
+            "segment_pairs": out.segment_pairs,
+            "segment_pairs_wrong": out.segment_pairs_wrong,
+            "segment_groups": out.group_steps["advice"],
             "recognition_readings": out.readings["recognition"],
             "recognition_readings_wrong": out.readings_wrong["recognition"],
             "advice_readings": out.readings["advice"],
@@ -1548,8 +1588,10 @@ def _run_paper(ctx: _RunContext, scenario: Scenario, reps: Sequence[int]) -> lis
             "rounds": 0,
             "rounds_correct": 0,
             "round_accuracy": math.nan,
+            "round_accuracy_theory": math.nan,
             "energy_j_per_mav": out.energy_j_swarm / m,
             "energy_j_swarm": out.energy_j_swarm,
+            "energy_wm_per_mav": math.nan,
             "distance_m": out.distance_m_total / m,
             "flight_time_s": out.flight_time_s,
             "messages_sent": out.messages_sent,
@@ -1559,6 +1601,10 @@ def _run_paper(ctx: _RunContext, scenario: Scenario, reps: Sequence[int]) -> lis
             "mavs_lost": m - n_fin,
             "mavs_failed": 0,
             "mavs_battery_out": 0,
+            "mavs_lost_wrong": m - n_fin,  # abort: a wrong decision is the only loss
+            "mavs_lost_retries": 0,
+            "mavs_lost_legs": 0,
+            "mavs_lost_separated": 0,
             "events": out.steps,
             "engine": "fast",
         }

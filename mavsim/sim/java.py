@@ -40,6 +40,7 @@ broadcasts its vote to the others at each landmark round, over a perfect radio.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Generator
 from typing import TYPE_CHECKING, Any
@@ -56,7 +57,14 @@ if TYPE_CHECKING:
     from mavsim.scenario import Scenario
     from mavsim.sim.prepare import Prepared
 
-__all__ = ["JAVA_TIE_BREAKS", "JavaReplication", "check_java_scenario", "run_replication"]
+__all__ = [
+    "JAVA_TIE_BREAKS",
+    "THEORY_TIES",
+    "JavaReplication",
+    "check_java_scenario",
+    "plurality_theory",
+    "run_replication",
+]
 
 #: Tie policies of the ``mavsim-java`` model.
 JAVA_TIE_BREAKS: tuple[str, ...] = ("random", "optimistic", "lowest_id", "legacy_hash")
@@ -155,6 +163,7 @@ class JavaReplication:
         self.rounds_correct = 0
         self.decisions = 0
         self.decisions_wrong = 0
+        self.theory_miss = 0.0  # expected wrong landmark rounds (round_accuracy_theory)
         self.readings = 0
         self.readings_wrong = 0
         self.messages = 0
@@ -269,6 +278,9 @@ class JavaReplication:
                         yield self.done
                         move = self._plurality(counts, hop)
                     self.decisions += 1
+                    self.theory_miss += 1.0 - plurality_theory(
+                        alive, len(nbrs), self.p, self.q, self.tie_break
+                    )
                     self.readings += alive
                     self.readings_wrong += alive - counts.get(hop, 0)
                     self.messages += alive * (alive - 1)
@@ -355,6 +367,11 @@ class JavaReplication:
             advice_decisions=self.decisions,
             advice_wrong=self.decisions_wrong,
             group_decisions=self.decisions,
+            advice_group_decisions=self.decisions,
+            recognition_group_decisions=0,
+            segment_pairs=0,
+            segment_pairs_wrong=0,
+            segment_groups=0,
             recognition_readings=0,
             recognition_readings_wrong=0,
             advice_readings=self.readings,
@@ -362,8 +379,11 @@ class JavaReplication:
             rounds=rounds,
             rounds_correct=self.rounds_correct,
             round_accuracy=self.rounds_correct / rounds if rounds else math.nan,
-            energy_j_per_mav=self.energy_j,
-            energy_j_swarm=self.energy_j * m,
+            round_accuracy_theory=1.0 - self.theory_miss / rounds if rounds else math.nan,
+            # the original's d (0.95 s^2 - 20.4 s + 130) is W·m, not joules
+            energy_j_per_mav=math.nan,
+            energy_j_swarm=math.nan,
+            energy_wm_per_mav=self.energy_j,
             distance_m=self.distance_m,
             flight_time_s=float(env.now),
             messages_sent=self.messages,
@@ -373,9 +393,45 @@ class JavaReplication:
             mavs_lost=lost,
             mavs_failed=failed,
             mavs_battery_out=m if self.battery_out else 0,
+            mavs_lost_wrong=0,
+            mavs_lost_retries=0,
+            mavs_lost_legs=lost - failed if not self.completed and not self.battery_out else 0,
+            mavs_lost_separated=0,
             events=events,
             engine="des",
         )
+
+
+#: Tie policies of the model with an exact plurality accuracy (mavsim.theory).
+THEORY_TIES: tuple[str, ...] = ("random", "optimistic")
+
+
+@functools.lru_cache(maxsize=4096)
+def plurality_theory(m: int, degree: int, p: float, q: float, tie: str) -> float:
+    """The exact accuracy of one landmark round (``mavsim.theory.plurality_accuracy``).
+
+    Parameters
+    ----------
+    m : int
+        Voting MAVs.
+    degree : int
+        Degree of the landmark (candidate next hops).
+    p, q : float
+        Recognition and advice error.
+    tie : str
+        The scenario's tie policy.
+
+    Returns
+    -------
+    float
+        The accuracy; NaN for tie policies without a closed form (``lowest_id``,
+        ``legacy_hash``), 1 at degree 1.
+    """
+    if tie not in THEORY_TIES:
+        return math.nan
+    from mavsim.theory import plurality_accuracy
+
+    return float(plurality_accuracy(m, degree, p, q, tie))
 
 
 def run_replication(

@@ -56,6 +56,12 @@ class Mav:
         ``(t0_s, t1_s, x0, y0, x1, y1)``: the current leg, for :meth:`position`.
     x, y : float
         Position when hovering (m).
+    lost_reason : str
+        Why a lost MAV was lost (``"wrong"``, ``"retries"``, ``"legs"``, ``"separated"``;
+        failures and battery have their own flags); empty otherwise.
+    seg_open, seg_wrong : bool
+        The MAV's current segment attempt (from its advice decision to its recognition)
+        is open, and has been flown wrong (for ``segment_pairs_wrong``).
     """
 
     __slots__ = (
@@ -70,7 +76,10 @@ class Mav:
         "id",
         "inbox",
         "leg",
+        "lost_reason",
         "reading",
+        "seg_open",
+        "seg_wrong",
         "success",
         "x",
         "y",
@@ -92,6 +101,9 @@ class Mav:
         self.x = 0.0
         self.y = 0.0
         self.drop_at_s = math.inf
+        self.lost_reason = ""
+        self.seg_open = False
+        self.seg_wrong = False
 
     def position(self, time_s: float) -> tuple[float, float]:
         """Where the MAV is at `time_s` (m): along its current leg, or where it hovers."""

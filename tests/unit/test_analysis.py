@@ -16,6 +16,7 @@ from mavsim.analysis import (
     Z95,
     RateSums,
     mean_ci,
+    rate_interval,
     summarize,
     summary_row,
     theory_conditions,
@@ -28,8 +29,8 @@ from mavsim.scenario import replace_dotted, scenario_from_dict
 SUMMARY_KEYS = [
     "scenario", "model", "replications", "swarm_size", "recognition_error", "advice_error",
     "mission_success", "recognition_decision_error", "advice_decision_error", "segment_error",
-    "round_accuracy", "energy_j_per_mav", "energy_j_swarm", "distance_m", "flight_time_s",
-    "messages", "decisions", "rounds", "splits", "mavs_lost",
+    "round_accuracy", "energy_j_per_mav", "energy_j_swarm", "energy_wm_per_mav", "distance_m",
+    "flight_time_s", "messages", "decisions", "rounds", "splits", "mavs_lost", "mavs_lost_by",
 ]  # fmt: skip
 
 
@@ -142,12 +143,15 @@ def rec(i: int, **over: object) -> ReplicationRecord:
         replication=i, seed=1, swarm_size=5, segments=5, segments_correct=5,
         success_all=True, success_any=True, success_majority=True, recognition_decisions=5,
         recognition_wrong=0, advice_decisions=5, advice_wrong=0, group_decisions=10,
-        recognition_readings=25,
+        advice_group_decisions=5, recognition_group_decisions=5, segment_pairs=25,
+        segment_pairs_wrong=0, segment_groups=5, recognition_readings=25,
         recognition_readings_wrong=0, advice_readings=25, advice_readings_wrong=0, rounds=0,
-        rounds_correct=0, round_accuracy=math.nan, energy_j_per_mav=1000.0,
-        energy_j_swarm=5000.0, distance_m=500.0, flight_time_s=100.0, messages_sent=200,
+        rounds_correct=0, round_accuracy=math.nan, round_accuracy_theory=math.nan,
+        energy_j_per_mav=1000.0, energy_j_swarm=5000.0, energy_wm_per_mav=math.nan,
+        distance_m=500.0, flight_time_s=100.0, messages_sent=200,
         messages_delivered=200, messages_lost=0, splits=0, mavs_lost=0, mavs_failed=0,
-        mavs_battery_out=0, events=400, engine="des",
+        mavs_battery_out=0, mavs_lost_wrong=0, mavs_lost_retries=0, mavs_lost_legs=0,
+        mavs_lost_separated=0, events=400, engine="des",
     )  # fmt: skip
     return dataclasses.replace(base, **over)  # type: ignore[arg-type]
 
@@ -159,7 +163,8 @@ def hand_made() -> list[ReplicationRecord]:
         rec(1, recognition_wrong=1, advice_wrong=1, energy_j_per_mav=1100.0, splits=1),
         rec(2, segments_correct=2, success_majority=False, recognition_decisions=3,
             advice_decisions=3, group_decisions=6, recognition_wrong=1, energy_j_per_mav=900.0,
-            mavs_lost=5,
+            advice_group_decisions=3, recognition_group_decisions=3, segment_pairs=15,
+            segment_pairs_wrong=5, segment_groups=3, mavs_lost=5, mavs_lost_wrong=5,
             messages_lost=7, messages_delivered=193),
         rec(3, recognition_wrong=2, energy_j_per_mav=1200.0),
     ]  # fmt: skip
@@ -180,23 +185,28 @@ def test_summary_keys_and_counts():
     )
     assert (s["recognition_error"], s["advice_error"]) == (0.2, 0.1)
     assert s["mission_success"]["rate"] == 0.75
-    assert s["mission_success"]["ci95"] == pytest.approx(list(wilson_interval(3, 4)))
+    assert s["mission_success"]["ci95"] == pytest.approx(list(rate_interval(3, 4)))
     # recognition: 0 + 1 + 1 + 2 wrong of 5 + 5 + 3 + 5 decisions
     assert s["recognition_decision_error"]["rate"] == pytest.approx(4 / 18)
-    clustered = RateSums.of([0, 1, 1, 2], [5, 5, 3, 5]).interval()
+    clustered = RateSums.of([0, 1, 1, 2], [5, 5, 3, 5], [5, 5, 3, 5]).interval()
     assert s["recognition_decision_error"]["ci95"] == pytest.approx(list(clustered))
     assert s["advice_decision_error"]["rate"] == pytest.approx(1 / 18)
-    # segments attempted: 5 + 5 + 3 + 5, one of them failed
-    assert s["segment_error"]["rate"] == pytest.approx(1 / 18)
-    assert s["segment_error"]["ci95"] == pytest.approx(list(wilson_interval(1, 18)))
+    # (MAV, segment) pairs started: 25 + 25 + 15 + 25, the 5 of one segment flown wrong
+    assert s["segment_error"]["rate"] == pytest.approx(5 / 90)
+    seg = RateSums.of([0, 0, 5, 0], [25, 25, 15, 25], [5, 5, 3, 5]).interval()
+    assert s["segment_error"]["ci95"] == pytest.approx(list(seg))
     _mean, lo, hi = mean_ci([1000.0, 1100.0, 900.0, 1200.0])
-    assert s["energy_j_per_mav"] == {"mean": pytest.approx(1050.0), "ci95": [lo, hi]}
-    assert s["energy_j_swarm"] == {"mean": 5000.0, "ci95": [5000.0, 5000.0]}
-    assert s["round_accuracy"] == {"mean": None, "ci95": [None, None]}
+    assert s["energy_j_per_mav"] == {
+        "mean": pytest.approx(1050.0), "ci95": [lo, hi], "theory": None}  # fmt: skip
+    assert s["energy_j_swarm"] == {"mean": 5000.0, "ci95": [5000.0, 5000.0], "theory": None}
+    assert s["round_accuracy"] == {"mean": None, "ci95": [None, None], "theory": None}
+    assert s["energy_wm_per_mav"]["mean"] is None
     assert s["messages"] == {"sent": 800, "delivered": 793, "lost": 7}
     assert s["decisions"] == 36
     assert s["rounds"] is None
     assert (s["splits"], s["mavs_lost"]) == (1, 5)
+    lost_by = {"wrong": 5, "retries": 0, "legs": 0, "separated": 0, "battery": 0, "failure": 0}
+    assert s["mavs_lost_by"] == lost_by
 
 
 def test_summary_theory_values():
@@ -308,7 +318,7 @@ def test_summary_row_flattens_for_sweeps():
     row = summary_row(s)
     assert set(row) == {
         f"{m}{suffix}" for m in METRICS for suffix in ("", "_lo", "_hi", "_theory")
-    }
+    } | {"theory_in_ci"}
     assert row["mission_success"] == 0.75
     assert row["mission_success_lo"] == s["mission_success"]["ci95"][0]
     assert row["energy_j_per_mav"] == pytest.approx(1050.0)

@@ -329,7 +329,9 @@ def test_java_error_free_tour_flies_shortest_paths() -> None:
         assert rec.round_accuracy == 1.0
         assert rec.rounds == rec.rounds_correct
         assert rec.rounds == round(mission.length_m / 100.0)
-        assert rec.energy_j_per_mav == pytest.approx(mission.length_m * per_m, rel=1e-12)
+        # the original's d (0.95 s^2 - 20.4 s + 130): W·m, not joules
+        assert rec.energy_wm_per_mav == pytest.approx(mission.length_m * per_m, rel=1e-12)
+        assert math.isnan(rec.energy_j_per_mav)
         assert rec.flight_time_s == pytest.approx(mission.length_m / 5.0)
         assert rec.success_all
         assert rec.segments_correct == rec.segments
@@ -348,8 +350,8 @@ def test_java_off_landmark_rounds_are_correct_and_energy_per_edge() -> None:
         assert rec.round_accuracy == pytest.approx(rec.rounds_correct / rec.rounds)
         # every edge of the grid is 100 m
         assert rec.distance_m == pytest.approx(100.0 * rec.rounds)
-        assert rec.energy_j_per_mav == pytest.approx(100.0 * rec.rounds * per_m)
-        assert rec.energy_j_swarm == pytest.approx(3 * rec.energy_j_per_mav)
+        assert rec.energy_wm_per_mav == pytest.approx(100.0 * rec.rounds * per_m)
+        assert math.isnan(rec.energy_j_swarm)
 
 
 def test_java_same_seed_same_records() -> None:
@@ -373,7 +375,7 @@ def test_java_failures_and_battery() -> None:
     for r in des(s, range(3)).records:
         assert r.mavs_battery_out == 3
         assert not r.success_any
-        assert r.energy_j_per_mav == pytest.approx(20000.0)
+        assert r.energy_wm_per_mav == pytest.approx(20000.0)
 
 
 def test_java_replication_object_uses_prepared_landmarks() -> None:

@@ -230,8 +230,8 @@ def test_java_records_off_landmark_rounds_and_energy() -> None:
         assert r.rounds - r.rounds_correct == r.advice_wrong
         assert r.round_accuracy == pytest.approx(r.rounds_correct / r.rounds)
         per_m = 0.95 * 5.0**2 - 20.4 * 5.0 + 130.0  # legacy_quadratic at 5 m/s
-        assert r.energy_j_per_mav == pytest.approx(r.distance_m * per_m)
-        assert r.energy_j_swarm == pytest.approx(3 * r.energy_j_per_mav)
+        assert r.energy_wm_per_mav == pytest.approx(r.distance_m * per_m)
+        assert math.isnan(r.energy_j_per_mav)
         assert r.segments == 24  # a tour of the 25 landmarks of the 10 x 10 grid
     assert np.mean([r.round_accuracy for r in res.records]) < 1.0
 

@@ -249,6 +249,9 @@ def test_round_error_of_a_java_sweep(tmp_path_factory: pytest.TempPathFactory) -
     np.testing.assert_allclose(
         line.get_ydata(), 1 - df.sort_values("swarm_size")["round_accuracy"]
     )
-    # no closed form for the original program's rule: no dashed line
-    assert not [ln for ln in ax.lines if ln.get_linestyle() == "--"]
+    # the closed form: per-landmark plurality accuracy weighted by the landmark rounds
+    (dashed,) = [ln for ln in ax.lines if ln.get_linestyle() == "--"]
+    np.testing.assert_allclose(
+        dashed.get_ydata(), 1 - df.sort_values("swarm_size")["round_accuracy_theory"]
+    )
     _check_png(plot.plot_results(out, "energy-vs-m", tmp_path_factory.mktemp("f") / "e.png"))

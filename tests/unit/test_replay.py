@@ -128,7 +128,9 @@ def test_java_tour_is_rebuilt_from_its_trace(tmp_path: Path) -> None:
     steps = np.hypot(np.diff(walk[:, 1]), np.diff(walk[:, 2]))
     assert math.isclose(steps.sum(), rec.distance_m, rel_tol=1e-9)
     assert math.isclose(walk[-1, 0], rec.flight_time_s, rel_tol=1e-9)
-    assert math.isclose(flight.energy_j(rec.flight_time_s), rec.energy_j_swarm, rel_tol=1e-9)
+    # the mavsim-java energy is the original's W·m (energy_wm_per_mav), per MAV
+    swarm_wm = rec.energy_wm_per_mav * rec.swarm_size
+    assert math.isclose(flight.energy_j(rec.flight_time_s), swarm_wm, rel_tol=1e-9)
     # it ends on the tour's last landmark, and the swarm never splits
     end = flight.terrain.positions()[flight.mission.waypoints[-1]]
     assert np.allclose(flight.positions(rec.flight_time_s).mean(axis=0), end)

@@ -27,7 +27,7 @@ from mavsim.sim.streams import Streams
 
 Z = 4.5
 #: Per metre energy of the original's formula at s = 5 m/s: 0.95 s^2 - 20.4 s + 130.
-LEGACY_J_PER_M = 0.95 * 5.0**2 - 20.4 * 5.0 + 130.0
+LEGACY_WM_PER_M = 0.95 * 5.0**2 - 20.4 * 5.0 + 130.0
 
 
 def java_grid(**over: Any) -> Scenario:
@@ -70,7 +70,7 @@ def check_accuracy_by_degree(s: Scenario, reps: int, tie: str) -> dict[int, int]
         assert r.rounds - r.rounds_correct == wrong_moves[r.replication]
         assert r.advice_wrong == wrong_moves[r.replication]
         assert r.round_accuracy == pytest.approx(r.rounds_correct / r.rounds)
-        assert r.energy_j_per_mav == pytest.approx(r.distance_m * LEGACY_J_PER_M, rel=1e-12)
+        assert r.energy_wm_per_mav == pytest.approx(r.distance_m * LEGACY_WM_PER_M, rel=1e-12)
     return dict(total)
 
 
@@ -129,7 +129,7 @@ def test_legacy_map_energy_is_sum_over_edges_flown(shared_data: Path) -> None:
         mission = prepared.mission_for(Streams(s.run.seed, r.replication), prepared.lgraph)
         assert mission.segments == len(prepared.landmarks) - 1  # a tour of all landmarks
         assert r.distance_m == pytest.approx(mission.length_m, rel=1e-9)
-        assert r.energy_j_per_mav == pytest.approx(mission.length_m * LEGACY_J_PER_M, rel=1e-9)
+        assert r.energy_wm_per_mav == pytest.approx(mission.length_m * LEGACY_WM_PER_M, rel=1e-9)
         assert r.round_accuracy == 1.0
         assert r.success_all
 
