@@ -363,3 +363,82 @@ def test_rate_sums_interval_covers_at_95_percent():
         hits += lo <= p <= hi
     se = math.sqrt(0.95 * 0.05 / trials)
     assert abs(hits / trials - 0.95) < 4 * se
+
+
+# -- honest intervals at (near) zero counts, on clustered data like the engine's ---------
+
+
+def clustered_datasets(
+    rng: np.random.Generator, rate: float, sets: int, reps: int = 200
+) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """Data sets of `reps` replications shaped like the engine's records.
+
+    A replication takes 5 to 10 swarm decisions; the deciding group is the whole swarm
+    of 9 MAVs (80%) or, after a split, 4 or 5 of them. A group decision is wrong with
+    probability `rate` and then all its MAVs are wrong, so the pooled MAV rate is `rate`
+    and the MAV decisions of a group are one trial. Returns (wrong MAV decisions, MAV
+    decisions, group decisions) per replication for every set.
+    """
+    out = []
+    for _ in range(sets):
+        g = rng.integers(5, 11, size=reps)
+        total = int(g.sum())
+        sizes = np.where(rng.random(total) < 0.8, 9, rng.integers(4, 6, size=total))
+        wrong = rng.random(total) < rate
+        rep_of = np.repeat(np.arange(reps), g)
+        k = np.bincount(rep_of, weights=sizes * wrong, minlength=reps)
+        n = np.bincount(rep_of, weights=sizes, minlength=reps)
+        out.append((k, n, g))
+    return out
+
+
+@pytest.mark.parametrize("rate", [0.0, 0.0001, 0.0004, 0.0007, 0.00095])
+def test_clustered_interval_coverage_at_tiny_rates(rate: float) -> None:
+    """Coverage >= 0.93 at nominal 0.95 for 0 <= r < 0.001 (docs/metrics.md "Intervals").
+
+    2000 data sets of ~1500 swarm decisions (~13,500 MAV decisions): at these rates most
+    sets have 0 to 2 events. The check is one-sided at two standard errors of the
+    simulated coverage, so it holds for the true coverage with ~97.7% confidence.
+    """
+    rng = np.random.default_rng(13)
+    sets = clustered_datasets(rng, rate, 2000)
+    hits = 0
+    for k, n, g in sets:
+        lo, hi = RateSums.of(k, n, g).interval()
+        hits += lo <= rate <= hi
+    cover = hits / len(sets)
+    se = math.sqrt(max(cover * (1 - cover), 0.95 * 0.05) / len(sets))
+    assert cover - 2 * se >= 0.93
+
+
+def test_zero_events_bound_is_the_group_decisions_bound() -> None:
+    """The issue's sweep: 13,500 MAV decisions by ~1,500 swarm decisions, none wrong.
+
+    The bound is Wilson's at 0 of the 1,500 independent trials (about 0.0026), not of the
+    13,500 MAV decisions (0.000284); and it covers every rate that 0 events cannot rule
+    out at the 5% level, 1 - 0.05^(1/G).
+    """
+    reps = 200
+    groups = np.full(reps, 7.5)
+    sums = RateSums.of(np.zeros(reps), 9 * groups, groups)
+    assert sums.effective_trials() == 1500
+    lo, hi = sums.interval()
+    assert lo == 0.0
+    assert hi == pytest.approx(wilson_interval(0, 1500)[1], rel=1e-12)
+    assert 0.0025 < hi < 0.0027
+    assert hi >= 1 - 0.05 ** (1 / 1500)
+    # all events: the mirror image
+    full = RateSums.of(9 * groups, 9 * groups, groups)
+    assert full.interval() == pytest.approx((1 - hi, 1.0), rel=1e-12)
+
+
+def test_one_event_interval_reaches_down_to_the_exact_bound() -> None:
+    """Wilson's lower bound at 1 event of n is ~0.18 / n; the exact one 0.0253 / n."""
+    n = 1500
+    lo, hi = rate_interval(1, n)
+    assert lo == pytest.approx(stats.beta.ppf(0.025, 1, n), rel=1e-9)
+    assert lo < wilson_interval(1, n)[0] / 5
+    assert hi == wilson_interval(1, n)[1]
+    # beyond 3 events Wilson's own bounds stand
+    assert rate_interval(4, n) == wilson_interval(4, n)
+    assert rate_interval(n - 2, n)[1] == pytest.approx(stats.beta.ppf(0.975, n - 1, 2))

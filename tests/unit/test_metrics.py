@@ -1,0 +1,189 @@
+"""Every number means one thing (docs/metrics.md): the definitions that every engine,
+summary and command share, checked on real simulations."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import pytest
+
+from mavsim.analysis import summarize, theory_conditions, wilson_interval
+from mavsim.cli import main
+from mavsim.scenario import Scenario, load_scenario
+from mavsim.sim import simulate
+from mavsim.theory import majority_error
+from tests.conftest import SCENARIOS
+
+GRID10 = SCENARIOS / "grid10.yaml"
+
+
+def _grid10(*overrides: str) -> Scenario:
+    return load_scenario(GRID10, list(overrides))
+
+
+# -- intervals at zero events -----------------------------------------------------------
+
+
+def test_zero_errors_interval_counts_group_decisions_not_mav_decisions() -> None:
+    """m = 9 deciding alike: 0 wrong of 9000 MAV decisions is 0 of 1000 trials.
+
+    The 9 MAVs of the swarm hear each other and adopt the same value, so each advice
+    decision of the swarm is one trial; the upper bound is Wilson's at 0 of the number
+    of swarm decisions, not of MAV decisions (9 times too narrow).
+    """
+    sc = _grid10(
+        "swarm.size=9",
+        "errors.recognition=0.02",
+        "errors.advice=0.02",
+        "decision.on_error=backtrack",
+    )
+    recs = simulate(sc, range(200), engine="des").records
+    s = summarize(recs, sc)["advice_decision_error"]
+    assert s["rate"] == 0.0
+    assert sum(r.splits for r in recs) == 0  # one group: a swarm decision is 9 MAVs'
+    mav_decisions = sum(r.advice_decisions for r in recs)
+    swarm_decisions = mav_decisions // 9
+    assert s["ci95"] == pytest.approx(list(wilson_interval(0, swarm_decisions)), rel=1e-12)
+    assert s["ci95"][1] > 8 * wilson_interval(0, mav_decisions)[1]
+
+
+# -- one headline success ---------------------------------------------------------------
+
+
+def test_replay_reports_the_headline_success(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """grid10, neighbours, p = q = 0.3, reroute, replication 3: a majority arrives, not all.
+
+    ``run`` and ``sweep`` count it a success (``success_majority``); so must ``replay``.
+    """
+    sets = [
+        "errors.alternatives=neighbours",
+        "errors.recognition=0.3",
+        "errors.advice=0.3",
+        "decision.on_error=reroute",
+    ]
+    rec = simulate(_grid10(*sets), [3], engine="des").records[0]
+    assert rec.success_majority
+    assert not rec.success_all
+    args = ["replay", str(GRID10), "--replication", "3", "--max-frames", "4", "--dpi", "40"]
+    for kv in sets:
+        args += ["--set", kv]
+    assert main([*args, "-o", str(tmp_path / "r.gif")]) == 0
+    assert "success yes" in capsys.readouterr().out
+
+
+# -- segment error ----------------------------------------------------------------------
+
+
+def test_segment_error_counts_every_mav_so_splitting_cannot_improve_it() -> None:
+    """Radio range (100 m) below the formation spacing (150 m): every MAV votes alone.
+
+    Each MAV then decides with its own readings, wrong with p (recognition) and q
+    (advice), so the share of (MAV, segment) pairs flown wrong is 1 - (1-p)(1-q) =
+    0.6975, whatever the groups do; the best sub-group's progress would say ~0.
+    """
+    p = q = 0.45
+    sc = _grid10(
+        "swarm.size=21",
+        f"errors.recognition={p}",
+        f"errors.advice={q}",
+        "radio.model=disk",
+        "radio.range_m=100",
+        "swarm.formation_spacing_m=150",
+    )
+    recs = simulate(sc, range(100), engine="des").records
+    s = summarize(recs, sc)
+    assert s["mission_success"]["rate"] == 0.0
+    seg = s["segment_error"]
+    lo, hi = seg["ci95"]
+    assert lo <= 1 - (1 - p) * (1 - q) <= hi
+    assert seg["rate"] > s["recognition_decision_error"]["rate"]
+    assert seg["rate"] > s["advice_decision_error"]["rate"]
+    # per replication: a pair per MAV and advice decision, wrong if its advice was
+    for r in recs:
+        assert r.segment_pairs == r.advice_decisions
+        assert r.advice_wrong <= r.segment_pairs_wrong <= r.segment_pairs
+
+
+@pytest.mark.parametrize("engine", ["des", "fast"])
+def test_segment_error_is_its_closed_form_under_the_theorys_conditions(engine: str) -> None:
+    """Ideal radio, abort, binary, optimistic ties: 1 - (1-p_m)(1-q_m) within 3 SE."""
+    m, p, q = 5, 0.25, 0.2
+    sc = _grid10(f"swarm.size={m}", f"errors.recognition={p}", f"errors.advice={q}")
+    assert theory_conditions(sc) == []
+    recs = simulate(sc, range(600), engine=engine).records
+    s = summarize(recs, sc)["segment_error"]
+    theory = 1 - (1 - float(majority_error(m, p))) * (1 - float(majority_error(m, q)))
+    assert s["theory"] == pytest.approx(theory, rel=1e-12)
+    # the swarm never splits: every pair of a replication's segment is decided alike,
+    # so the trials are the swarm's segments
+    segments = sum(r.segment_groups for r in recs)
+    se = math.sqrt(theory * (1 - theory) / segments)
+    assert abs(s["rate"] - theory) < 3 * se
+
+
+# -- a vote at exactly the window's end -------------------------------------------------
+
+
+def test_latency_equal_to_the_window_counts_and_keeps_the_theory() -> None:
+    """Votes arriving exactly when the window closes count: the engines agree with the
+    summary, which keeps the closed forms (docs/metrics.md "Theory conditions")."""
+    base = _grid10("radio.vote_window_s=1.0")
+    late = _grid10("radio.vote_window_s=1.0", "radio.latency_s=1.0")
+    assert theory_conditions(late) == []
+    for engine in ("des", "fast"):
+        a = simulate(base, range(30), engine=engine).records
+        b = simulate(late, range(30), engine=engine).records
+        assert a == b  # the same votes count: nothing changes
+    s = summarize(simulate(late, range(30), engine="des").records, late)
+    assert s["mission_success"]["theory"] is not None
+    assert s["segment_error"]["theory"] is not None
+    later = _grid10("radio.vote_window_s=1.0", "radio.latency_s=1.25")
+    assert theory_conditions(later)
+
+
+# -- why MAVs are lost ------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "overrides",
+    [
+        ["decision.on_error=abort", "errors.recognition=0.3"],
+        ["decision.on_error=backtrack", "decision.max_retries=0", "errors.recognition=0.3"],
+        ["faults.failure_rate_per_s=0.002", "swarm.battery_j=15000"],
+        ["radio.model=disk", "radio.range_m=1", "errors.recognition=0.3", "errors.advice=0.3"],
+    ],
+)
+def test_every_lost_mav_has_one_reason(overrides: list[str]) -> None:
+    sc = _grid10(*overrides)
+    recs = simulate(sc, range(40), engine="des").records
+    for r in recs:
+        reasons = (
+            r.mavs_lost_wrong,
+            r.mavs_lost_retries,
+            r.mavs_lost_legs,
+            r.mavs_lost_separated,
+            r.mavs_battery_out,
+            r.mavs_failed,
+        )
+        assert sum(reasons) == r.mavs_lost
+    lost_by = summarize(recs, sc)["mavs_lost_by"]
+    assert sum(lost_by.values()) == sum(r.mavs_lost for r in recs) > 0
+    if "decision.on_error=abort" in overrides:
+        assert lost_by["wrong"] == sum(r.mavs_lost for r in recs)
+    if "decision.max_retries=0" in overrides:
+        assert lost_by["retries"] > 0
+    if "faults.failure_rate_per_s=0.002" in overrides:
+        assert lost_by["failure"] > 0
+        assert lost_by["battery"] > 0
+    if "radio.range_m=1" in overrides:
+        assert lost_by["separated"] > 0
+
+
+def test_fast_abort_losses_are_wrong_decisions() -> None:
+    sc = _grid10("errors.recognition=0.3")
+    recs = simulate(sc, range(50), engine="fast").records
+    assert sum(r.mavs_lost for r in recs) > 0
+    assert all(r.mavs_lost_wrong == r.mavs_lost for r in recs)
