@@ -260,6 +260,72 @@ def _decision_errors(scenario: Scenario) -> tuple[float, float] | None:
     return p_m, q_m
 
 
+def energy_theory_conditions(scenario: Scenario) -> list[str]:
+    """Why the energy closed form (:func:`energy_theory_j`) does not apply (empty if it does).
+
+    It holds where the swarm never splits and every MAV flies the plan until its group is
+    lost: under the theory's conditions (:func:`theory_conditions`, abort on error), or
+    without errors at all (p = q = 0) and without failures or a battery limit.
+    """
+    s = scenario
+    if s.model != "paper":
+        return [f"model is {s.model}, not paper"]
+    if not theory_conditions(s):
+        return []
+    if s.errors.recognition == 0 and s.errors.advice == 0:
+        reasons = []
+        if s.faults.failure_rate_per_s > 0:
+            reasons.append("faults.failure_rate_per_s > 0")
+        if s.swarm.battery_j is not None:
+            reasons.append("swarm.battery_j is set")
+        return reasons
+    return ["errors with decision.on_error other than abort, or outside the theory"]
+
+
+def energy_theory_j(legs_j: Sequence[float], hover_j: float, p_m: float, q_m: float) -> float:
+    """Expected energy of one MAV flying a plan under abort, swarm never splitting (J).
+
+    At segment i, reached with probability ``S^i`` (``S = (1 - p_m)(1 - q_m)``), the
+    swarm hovers one vote window for the advice (``hover_j``), and with probability
+    ``1 - q_m`` flies the leg (``legs_j[i]``) and hovers one more window to recognise:
+    ``E = sum_i S^i (h + (1 - q_m)(L_i + h))``. Without errors it is the planned route
+    plus two hover windows per segment.
+
+    Parameters
+    ----------
+    legs_j : sequence of float
+        Flight energy of each leg of the plan (J), in order.
+    hover_j : float
+        Hover energy of one vote window (J).
+    p_m, q_m : float
+        The swarm's recognition and advice decision errors.
+
+    Returns
+    -------
+    float
+
+    Examples
+    --------
+    >>> energy_theory_j([100.0, 100.0], 10.0, 0.0, 0.0)
+    240.0
+    """
+    reach = 1.0
+    total = 0.0
+    for leg in legs_j:
+        total += reach * (hover_j + (1.0 - q_m) * (leg + hover_j))
+        reach *= (1.0 - p_m) * (1.0 - q_m)
+    return total
+
+
+def decision_errors(scenario: Scenario) -> tuple[float, float] | None:
+    """(p_m, q_m) of the energy closed form, or None where it does not apply."""
+    if energy_theory_conditions(scenario):
+        return None
+    if scenario.errors.recognition == 0 and scenario.errors.advice == 0:
+        return (0.0, 0.0)
+    return _decision_errors(scenario)
+
+
 def theory_for(scenario: Scenario, segments: int | None = None) -> dict[str, float | None]:
     """Closed-form values of every metric of :data:`METRICS` (None where none applies).
 
@@ -456,9 +522,14 @@ def summarize(
         else:
             success_theory = theory["mission_success"]
     theory["mission_success"] = success_theory
+    # closed forms per replication (its own plan): their mean is the metric's theory
     acc_theory = c["round_accuracy_theory"].astype(float)
     if acc_theory.size and not np.isnan(acc_theory).any():
         theory["round_accuracy"] = float(acc_theory.mean())
+    e_theory = c["energy_j_per_mav_theory"].astype(float)
+    if e_theory.size and not np.isnan(e_theory).any():
+        theory["energy_j_per_mav"] = float(e_theory.mean())
+        theory["energy_j_swarm"] = float(e_theory.mean()) * scenario.swarm.size
 
     java = scenario.model == "mavsim-java"
     out: dict[str, Any] = {
@@ -657,6 +728,9 @@ __all__ = [
     "THEORY_TIES",
     "Z95",
     "RateSums",
+    "decision_errors",
+    "energy_theory_conditions",
+    "energy_theory_j",
     "mean_ci",
     "rate_interval",
     "rate_sums",

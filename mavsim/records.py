@@ -68,6 +68,8 @@ class ReplicationRecord:
     ``segment_pairs`` counts the (MAV, segment) pairs started (a MAV starts a segment
     attempt with its advice decision), ``segment_pairs_wrong`` those flown wrong (advice
     or recognition wrong), ``segment_groups`` the group decisions that started them.
+    ``energy_j_per_mav_theory`` is the closed form of ``energy_j_per_mav`` for this
+    replication's plan (``mavsim.analysis.energy_theory_j``; NaN where it does not hold).
     ``mavs_lost`` splits by reason into ``mavs_lost_wrong`` (a wrong decision under
     ``abort``), ``mavs_lost_retries`` (out of ``decision.max_retries``), ``mavs_lost_legs``
     (the leg bound), ``mavs_lost_separated`` (left alone by a split, out of radio range of
@@ -102,6 +104,7 @@ class ReplicationRecord:
     round_accuracy: float
     round_accuracy_theory: float
     energy_j_per_mav: float
+    energy_j_per_mav_theory: float
     energy_j_swarm: float
     energy_wm_per_mav: float
     distance_m: float

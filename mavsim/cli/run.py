@@ -132,6 +132,8 @@ def _ci(ci: Any) -> str:
 
 def render_text(summary: Mapping[str, Any], out: Path | None) -> str:
     """The readable summary of a run (what ``mavsim run`` prints without --json)."""
+    from mavsim.analysis import theory_outside
+
     s = summary
     lines = [
         f"mavsim run: {s['scenario']} ({s['model']} model), {s['replications']} replications, "
@@ -164,25 +166,42 @@ def render_text(summary: Mapping[str, Any], out: Path | None) -> str:
         ("flight time (s)", "flight_time_s"),
     ]
     if s["model"] == "mavsim-java":
-        means.insert(0, ("round accuracy", "round_accuracy"))
-    lines.append(f"  {'':28}{'mean':>10}  95% CI")
+        # the original's d (0.95 s^2 - 20.4 s + 130) is not joules (docs/metrics.md)
+        means[:2] = [
+            ("round accuracy", "round_accuracy"),
+            ("d·P(s) per MAV (W·m, not J)", "energy_wm_per_mav"),
+        ]
+    lines.append(f"  {'':28}{'mean':>10}  {'95% CI':<22}{'theory':>10}")
     for label, key in means:
         r = s.get(key) or {}
-        lines.append(f"  {label:<28}{_num(r.get('mean'), 6):>10}  {_ci(r.get('ci95'))}")
+        lines.append(
+            f"  {label:<28}{_num(r.get('mean'), 6):>10}  {_ci(r.get('ci95')):<22}"
+            f"{_num(r.get('theory'), 6):>10}"
+        )
     msg = s.get("messages") or {}
+    lost_by = s.get("mavs_lost_by") or {}
     lines += [
         "",
         f"  messages: {msg.get('sent', 0):,} sent, {msg.get('delivered', 0):,} delivered, "
         f"{msg.get('lost', 0):,} lost",
         f"  decisions: {s.get('decisions') or 0:,}"
         + (f", rounds: {s['rounds']:,}" if s.get("rounds") is not None else "")
-        + f", splits: {s.get('splits') or 0:,}, MAVs lost: {s.get('mavs_lost') or 0:,}",
+        + f", splits: {s.get('splits') or 0:,}, MAVs lost: {s.get('mavs_lost') or 0:,}"
+        + _lost_by(lost_by),
         f"  wall time {s['wall_s']:.2f} s, {s['events']:,} events "
         f"({s['events_per_s']:,.0f} events/s)",
     ]
+    outside = theory_outside(s)
+    if outside:
+        lines.append(f"  theory outside its 95% interval: {', '.join(outside)} (docs/metrics.md)")
     if out is not None:
         lines.append(f"  written to {out}")
     return "\n".join(lines)
+
+
+def _lost_by(lost_by: Mapping[str, int]) -> str:
+    parts = [f"{n:,} {reason}" for reason, n in lost_by.items() if n]
+    return f" ({', '.join(parts)})" if parts else ""
 
 
 def run(args: argparse.Namespace) -> int:

@@ -60,6 +60,7 @@ group before its next vote; blackouts are handled by the radio.
 
 from __future__ import annotations
 
+import itertools
 import math
 from typing import TYPE_CHECKING, Any
 
@@ -677,6 +678,17 @@ class Replication:
             mav.success = there
         sub.members = []
 
+    def energy_theory_j(self) -> float:
+        """The closed form of this plan's energy per MAV (NaN where it does not hold)."""
+        from mavsim.analysis import decision_errors, energy_theory_j
+
+        errs = decision_errors(self.scenario)
+        if errs is None:
+            return math.nan
+        plan = self.plan
+        legs_j = [self.leg_m(a, b) * self.energy_per_m for a, b in itertools.pairwise(plan)]
+        return energy_theory_j(legs_j, self.hover_window_j, *errs)
+
     # -- run ----------------------------------------------------------------------------
     def run(self) -> ReplicationRecord:
         """Simulate the replication and return its record."""
@@ -721,6 +733,7 @@ class Replication:
             round_accuracy=math.nan,
             round_accuracy_theory=math.nan,
             energy_j_per_mav=swarm_j / m,
+            energy_j_per_mav_theory=self.energy_theory_j(),
             energy_j_swarm=swarm_j,
             energy_wm_per_mav=math.nan,
             distance_m=float(sum(mav.distance_m for mav in self.mavs)) / m,

@@ -1092,6 +1092,7 @@ def _run_java(ctx: _RunContext, scenario: Scenario, reps: Sequence[int]) -> list
         "round_accuracy_theory": theory_acc,
         # the original's d (0.95 s^2 - 20.4 s + 130) is W·m, not joules
         "energy_j_per_mav": math.nan,
+        "energy_j_per_mav_theory": math.nan,
         "energy_j_swarm": math.nan,
         "energy_wm_per_mav": per_mav,
         "distance_m": out.distance_m,
@@ -1330,6 +1331,7 @@ class _PaperOutcome:
     flight_time_s: FloatArray
     steps: IntArray
     group_steps: dict[str, IntArray]
+    energy_theory_j: FloatArray
     segment_pairs: IntArray
     segment_pairs_wrong: IntArray
 
@@ -1532,9 +1534,22 @@ def _paper_kernel(
         flight_time_s=t_on,
         steps=steps,
         group_steps=group_steps,
+        energy_theory_j=_energy_theory(scenario, leg_j, hover_j),
         segment_pairs=seg_pairs,
         segment_pairs_wrong=seg_wrong,
     )
+
+
+def _energy_theory(scenario: Scenario, leg_j: FloatArray, hover_j: float) -> FloatArray:
+    """Per replication, ``mavsim.analysis.energy_theory_j`` of its plan (NaN if none)."""
+    from mavsim.analysis import decision_errors
+
+    errs = decision_errors(scenario)
+    if errs is None:
+        return np.full(leg_j.shape[0], math.nan)
+    p_m, q_m = errs
+    reach = ((1.0 - p_m) * (1.0 - q_m)) ** np.arange(leg_j.shape[1])
+    return (reach * (hover_j + (1.0 - q_m) * (leg_j + hover_j))).sum(axis=1)
 
 
 def _run_paper(ctx: _RunContext, scenario: Scenario, reps: Sequence[int]) -> list[Any]:
@@ -1590,6 +1605,7 @@ def _run_paper(ctx: _RunContext, scenario: Scenario, reps: Sequence[int]) -> lis
             "round_accuracy": math.nan,
             "round_accuracy_theory": math.nan,
             "energy_j_per_mav": out.energy_j_swarm / m,
+            "energy_j_per_mav_theory": out.energy_theory_j,
             "energy_j_swarm": out.energy_j_swarm,
             "energy_wm_per_mav": math.nan,
             "distance_m": out.distance_m_total / m,

@@ -382,6 +382,7 @@ class JavaReplication:
             round_accuracy_theory=1.0 - self.theory_miss / rounds if rounds else math.nan,
             # the original's d (0.95 s^2 - 20.4 s + 130) is W·m, not joules
             energy_j_per_mav=math.nan,
+            energy_j_per_mav_theory=math.nan,
             energy_j_swarm=math.nan,
             energy_wm_per_mav=self.energy_j,
             distance_m=self.distance_m,

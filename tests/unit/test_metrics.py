@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from mavsim.analysis import summarize, theory_conditions, wilson_interval
@@ -187,3 +188,34 @@ def test_fast_abort_losses_are_wrong_decisions() -> None:
     recs = simulate(sc, range(50), engine="fast").records
     assert sum(r.mavs_lost for r in recs) > 0
     assert all(r.mavs_lost_wrong == r.mavs_lost for r in recs)
+
+
+# -- energy closed forms ----------------------------------------------------------------
+
+
+def test_energy_without_errors_is_the_planned_route_plus_hover() -> None:
+    """p = q = 0 (any on_error): every MAV flies the plan and hovers two windows per
+    segment, so each replication's energy is its closed form exactly."""
+    sc = _grid10("errors.recognition=0", "errors.advice=0", "decision.on_error=backtrack")
+    recs = simulate(sc, range(10), engine="des").records
+    for r in recs:
+        assert r.energy_j_per_mav == pytest.approx(r.energy_j_per_mav_theory, rel=1e-12)
+    s = summarize(recs, sc)
+    assert s["energy_j_per_mav"]["theory"] == pytest.approx(s["energy_j_per_mav"]["mean"])
+    assert s["energy_j_swarm"]["theory"] == pytest.approx(5 * s["energy_j_per_mav"]["mean"])
+
+
+@pytest.mark.parametrize("engine", ["des", "fast"])
+def test_energy_under_abort_matches_its_closed_form(engine: str) -> None:
+    """E = sum_i S^i (h + (1 - q_m)(L_i + h)), S = (1-p_m)(1-q_m): within 3 SE."""
+    sc = _grid10("errors.recognition=0.3", "errors.advice=0.3", "mission.segments=8")
+    recs = simulate(sc, range(400), engine=engine).records
+    s = summarize(recs, sc)["energy_j_per_mav"]
+    assert s["theory"] is not None
+    e = np.array([r.energy_j_per_mav for r in recs])
+    assert abs(e.mean() - s["theory"]) < 3 * e.std(ddof=1) / math.sqrt(e.size)
+    # it is no closed form where groups split and carry on
+    split = _grid10("errors.recognition=0.3", "decision.on_error=backtrack")
+    assert (
+        summarize(simulate(split, range(5)).records, split)["energy_j_per_mav"]["theory"] is None
+    )
