@@ -8,7 +8,9 @@ A sweep is a pure expansion of a scenario over a grid of dotted keys (docs/model
   sweep's root seed and the canonical JSON of its resolved values (an empty grid has one
   cell whose seed is the root seed itself, so it reproduces ``mavsim run``); replication
   ``i`` of a cell depends only on (cell seed, i), never on workers, executors, execution
-  order or chunking;
+  order or chunking; its flight plan (the ``mission`` and ``landmarks`` streams) depends
+  on (root seed, i) alone (``run.plan_seed``), so replication ``i`` of every cell flies
+  the same plan: common random plans (docs/metrics.md; ``run.plan_seed: -1`` turns it off);
 - **chunks** ``(cell, first, last)`` cut each cell's replications on a fixed grid of
   ``chunk_size`` replications, sized so that one chunk takes seconds (a pilot run in the
   parent measures the cost of a replication; ``chunk_size`` overrides it);
@@ -29,10 +31,9 @@ manifest describes the same sweep, so a sweep killed by SIGINT or SIGKILL and re
 nothing and duplicates nothing (shard names are deterministic and writes atomic).
 
 With ``target_ci=W`` a cell keeps receiving chunks until the 95% half-width of its
-**recognition decision error rate** (the MAVs' ``recognition_wrong /
-recognition_decisions`` pooled over the cell's replications, the summary's
-``recognition_decision_error``, with its replication-clustered Wilson interval,
-:class:`mavsim.analysis.RateSums`) is below ``W``, or ``max_replications`` is reached. Each
+``target_metric`` (a rate of the summary, ``mission_success`` by default, with the
+summary's interval on the effective trials, :func:`mavsim.analysis.rate_sums`) is below
+``W``, or ``max_replications`` is reached. Each
 decision is taken after a whole batch of chunks of that cell is in, so the replications a
 cell ends with are themselves reproducible. The sequential stop makes the reported interval
 slightly optimistic, as for any sequential design.
@@ -71,7 +72,14 @@ import pyarrow.parquet as pq
 import yaml
 
 from mavsim._atomic import write_text_atomic
-from mavsim.analysis import MEAN_METRICS, RATE_METRICS, RateSums
+from mavsim.analysis import (
+    MEAN_METRICS,
+    RATE_METRICS,
+    SUMMARY_COLUMNS,
+    RateSums,
+    rate_sums,
+    rate_sums_columns,
+)
 from mavsim.errors import InputError, MavsimError
 from mavsim.progress import Progress
 
@@ -120,11 +128,9 @@ SHARD_RE = re.compile(r"^chunk-(\d+)-(\d+)-(\d+)\.parquet$")
 
 #: The run summary's metrics, each with ``M``, ``M_lo``, ``M_hi``, ``M_theory`` columns.
 SUMMARY_METRICS: tuple[str, ...] = RATE_METRICS + MEAN_METRICS
-_SUMMARY_COLUMNS = tuple(
-    f"{m}{suffix}" for m in SUMMARY_METRICS for suffix in ("", "_lo", "_hi", "_theory")
-)
-#: The metric whose interval ``target_ci`` drives.
-TARGET_METRIC = "recognition_decision_error"
+_SUMMARY_COLUMNS = SUMMARY_COLUMNS
+#: The default metric whose interval ``target_ci`` drives (``target_metric``).
+TARGET_METRIC = "mission_success"
 
 #: A chunk should take about this long (s): long enough to amortise task overhead.
 DEFAULT_CHUNK_S = 2.0
@@ -396,7 +402,10 @@ def expand(scenario: Scenario, grid: Mapping[str, Sequence[Any]]) -> list[Cell]:
         plain = scenario_to_dict(resolved)
         cell_values = {k: _dotted_get(plain, k) for k in columns}
         seed = cell_seed(root_seed, cell_values) if cell_values else root_seed
-        cell_scn = replace_dotted(resolved, {"run.seed": seed})
+        fixed = {"run.seed": seed}
+        if resolved.run.plan_seed is None:  # common random plans (docs/metrics.md)
+            fixed["run.plan_seed"] = root_seed
+        cell_scn = replace_dotted(resolved, fixed)
         cells.append(Cell(index, cell_values, _canonical(cell_values), seed, cell_scn))
     keys_seen = {c.key for c in cells}
     if len(keys_seen) != len(cells):
@@ -510,6 +519,7 @@ class ChunkTask:
     engine: str
     shard_path: str | None
     attempt: int = 0
+    target_metric: str = TARGET_METRIC
 
     def describe(self) -> str:
         """Cell, values, seed and replications, for error messages."""
@@ -561,12 +571,13 @@ def _prepare_key(scenario: Scenario) -> str:
     ``swarm.size``, the errors) share one prepared terrain, as ``Prepared`` allows.
     """
     from mavsim.scenario import scenario_to_dict
+    from mavsim.sim.streams import plan_seed_of
 
     data = scenario_to_dict(scenario)
     lm, mission = scenario.landmarks, scenario.mission
     seeded = (lm.select == "random" and not lm.per_replication) or not mission.per_replication
     key = {k: data[k] for k in ("model", "terrain", "landmarks", "mission", "energy")}
-    key["seed"] = scenario.run.seed if seeded else None
+    key["seed"] = plan_seed_of(scenario) if seeded else None  # the plan streams' root
     text = json.dumps(key, sort_keys=True, separators=(",", ":"), default=str)
     return hashlib.sha256(text.encode()).hexdigest()
 
@@ -620,9 +631,7 @@ def run_chunk(task: ChunkTask) -> ChunkOutcome:
     if got != list(range(c.first, c.last + 1)):
         raise MavsimError(f"engine returned replications {got[:3]}... for {c.first}-{c.last}")
     table = shard_table(records, task)
-    rec = RateSums.of(
-        [r.recognition_wrong for r in records], [r.recognition_decisions for r in records]
-    )
+    rec = rate_sums(table, task.target_metric)
     if task.shard_path is not None:
         write_parquet_atomic(table, task.shard_path)
         out_table = None
@@ -877,6 +886,7 @@ class _Scheduler:
         target_ci: float | None,
         cap: int,
         engine: str,
+        target_metric: str = TARGET_METRIC,
         grid_types: Mapping[str, str],
         existing: set[str],
         progress: Progress,
@@ -886,6 +896,7 @@ class _Scheduler:
         self.replications = replications
         self.chunk_size = chunk_size
         self.target_ci = target_ci
+        self.target_metric = target_metric
         self.engine = engine
         self.grid_types = tuple(grid_types.items())
         self.existing = existing
@@ -923,12 +934,9 @@ class _Scheduler:
     def _counts_on_disk(self, chunk: Chunk) -> tuple[int, RateSums]:
         if self.target_ci is None:
             return chunk.size, RateSums()
-        t = pq.read_table(
-            self.shards / chunk.shard_name, columns=["recognition_wrong", "recognition_decisions"]
-        )
-        return t.num_rows, RateSums.of(
-            t["recognition_wrong"].to_numpy(), t["recognition_decisions"].to_numpy()
-        )
+        columns = list(rate_sums_columns(self.target_metric))
+        t = pq.read_table(self.shards / chunk.shard_name, columns=columns)
+        return t.num_rows, rate_sums(t, self.target_metric)
 
     def _task(self, cell: Cell, chunk: Chunk) -> ChunkTask:
         return ChunkTask(
@@ -939,6 +947,7 @@ class _Scheduler:
             scenario=cell.scenario,
             engine=self.engine,
             shard_path=str(self.shards / chunk.shard_name),
+            target_metric=self.target_metric,
         )
 
     def _absorb(self, st: _CellState, chunk: Chunk, rows: int, sums: RateSums) -> None:
@@ -1225,6 +1234,7 @@ def run_sweep(
     dask: str | None = None,
     resume: bool = False,
     target_ci: float | None = None,
+    target_metric: str | None = None,
     max_replications: int | None = None,
     chunk_size: int | None = None,
     quiet: bool = True,
@@ -1254,8 +1264,11 @@ def run_sweep(
     resume : bool
         Continue the sweep in `out_dir`: chunks whose shard exists are skipped.
     target_ci : float or None
-        Stop adding chunks to a cell once the 95% half-width of its recognition decision
-        error rate is below this.
+        Stop adding chunks to a cell once the 95% half-width of `target_metric` is below
+        this.
+    target_metric : str or None
+        A rate metric of :data:`mavsim.analysis.RATE_METRICS` (default
+        ``mission_success``); only with `target_ci`.
     max_replications : int or None
         Cap per cell with `target_ci` (default ``10 * replications``).
     chunk_size : int or None
@@ -1287,11 +1300,18 @@ def run_sweep(
         if not 0 < target_ci < 0.5:
             raise InputError(f"--target-ci {target_ci}: give a half-width in (0, 0.5)")
         cap = int(max_replications) if max_replications is not None else 10 * reps
+        target_metric = target_metric or TARGET_METRIC
+        if target_metric not in RATE_METRICS:
+            raise InputError(
+                f"--target-metric {target_metric}: allowed: {', '.join(RATE_METRICS)}"
+            )
         if cap < reps:
             raise InputError(f"--max-replications {cap}: must be at least --replications {reps}")
     else:
         if max_replications is not None:
             raise InputError("--max-replications applies only with --target-ci")
+        if target_metric is not None:
+            raise InputError("--target-metric applies only with --target-ci")
         cap = reps
     if chunk_size is not None and chunk_size < 1:
         raise InputError(f"--chunk-size {chunk_size}: give at least 1")
@@ -1313,7 +1333,7 @@ def run_sweep(
             "grid": _jsonable_grid(grid),
             "replications": reps,
             "target_ci": target_ci,
-            "target_metric": TARGET_METRIC if target_ci is not None else None,
+            "target_metric": target_metric,
             "max_replications": cap if target_ci is not None else None,
             "engine": engine,
         }
@@ -1384,6 +1404,7 @@ def run_sweep(
             target_ci=target_ci,
             cap=cap,
             engine=engine,
+            target_metric=target_metric or TARGET_METRIC,
             grid_types=grid_types,
             existing=existing,
             progress=progress,
@@ -1481,7 +1502,8 @@ def _stopped(manifest: Mapping[str, Any], n: int, row: Mapping[str, float]) -> s
     target = manifest.get("target_ci")
     if target is None:
         return "fixed" if n >= int(manifest["replications"]) else "incomplete"
-    lo, hi = row[f"{TARGET_METRIC}_lo"], row[f"{TARGET_METRIC}_hi"]
+    metric = manifest.get("target_metric") or TARGET_METRIC
+    lo, hi = row[f"{metric}_lo"], row[f"{metric}_hi"]
     if n > 0 and math.isfinite(lo) and math.isfinite(hi) and (hi - lo) / 2 < target:
         return "target"
     return "cap" if n >= int(manifest["max_replications"]) else "incomplete"

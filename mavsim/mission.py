@@ -242,11 +242,11 @@ def plan_replication(
     lgraph : LandmarkGraph
     mission : Mission
     """
-    from mavsim.sim.streams import Streams, plan_stream
+    from mavsim.sim.streams import plan_seed_of, plan_stream, streams_for
     from mavsim.terrain.landmarks import build_landmark_graph, select_landmarks
 
-    seed = scenario.run.seed
-    streams = Streams(seed, replication)
+    seed = plan_seed_of(scenario)  # the plan streams' root (common random plans)
+    streams = streams_for(scenario, replication)
     spec = scenario.landmarks
     fixed_set = not (spec.select == "random" and spec.per_replication)
     rng = plan_stream(seed, "landmarks") if fixed_set else streams.get("landmarks")

@@ -244,13 +244,13 @@ def reconstruct(scenario: Scenario, replication: int = 0, *, simulate: bool = Tr
     Flight
     """
     from mavsim.sim.prepare import prepare
-    from mavsim.sim.streams import Streams
+    from mavsim.sim.streams import streams_for
 
     if replication < 0:
         raise InputError(f"replication must be >= 0, got {replication}")
     prepared = prepare(scenario)
     if not simulate:
-        streams = Streams(scenario.run.seed, replication)
+        streams = streams_for(scenario, replication)
         lgraph = prepared.landmark_graph(streams)
         mission = prepared.mission_for(streams, lgraph)
         return Flight(scenario, replication, prepared.terrain, lgraph, mission)
@@ -299,7 +299,7 @@ def _reconstruct_java(prepared: Any, scenario: Scenario, replication: int) -> Fl
     against the record (rounds, distance); the swarm never splits (one group).
     """
     from mavsim.sim.java import JavaReplication
-    from mavsim.sim.streams import Streams
+    from mavsim.sim.streams import streams_for
 
     rep = JavaReplication(prepared, scenario, replication, trace=True)
     record = rep.run()
@@ -350,7 +350,7 @@ def _reconstruct_java(prepared: Any, scenario: Scenario, replication: int) -> Fl
         scenario=scenario,
         replication=replication,
         terrain=prepared.terrain,
-        lgraph=prepared.landmark_graph(Streams(scenario.run.seed, replication)),
+        lgraph=prepared.landmark_graph(streams_for(scenario, replication)),
         mission=rep.mission,
         record=record,
         decisions=trace,

@@ -290,6 +290,13 @@ class RunSpec:
         "des: the SimPy model; fast: the vectorised engine; auto: fast where it applies.",
         choices=("auto", "des", "fast"),
     )
+    plan_seed: int | None = _f(
+        None,
+        "Root seed of the flight-plan streams (mission, landmarks); null: run.seed. A sweep "
+        "sets it to its root seed in every cell, so replication i of every cell flies the "
+        "same plan (common random plans, docs/metrics.md); -1 turns that off.",
+        lo=-1,
+    )
 
 
 @dataclass(frozen=True)

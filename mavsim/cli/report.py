@@ -19,7 +19,9 @@ and their theory beside them, or every column with --all):
   swarm_size, recognition_error, advice_error, and for each metric M (mission_success,
   recognition_decision_error, advice_decision_error, segment_error, round_accuracy,
   energy_j_per_mav, energy_j_swarm, distance_m, flight_time_s): M, M_lo, M_hi (95%
-  interval: Wilson for rates, normal for means) and M_theory (empty where no theory applies)
+  interval: Wilson for rates, normal for means) and M_theory (empty where no theory applies),
+  and theory_in_ci (1: every closed form of the cell lies in its interval, 0: one does not;
+  the text output counts those cells). Every column is defined in docs/metrics.md.
 
 examples:
   mavsim report results/grid10-sweep
@@ -93,7 +95,29 @@ def text_rows(
             for r, src in zip(rows, raw, strict=True):
                 t = _clean(src[theory])
                 r[f"{short}_theory"] = None if t is None else float(f"{t:.4g}")
+    if "theory_in_ci" in summary and not summary["theory_in_ci"].isna().all():
+        columns.append("theory_in_ci")
+        for r, src in zip(rows, raw, strict=True):
+            t = _clean(src["theory_in_ci"])
+            r["theory_in_ci"] = None if t is None else ("yes" if t else "NO")
     return rows, columns
+
+
+def theory_outside_count(summary: pd.DataFrame) -> str | None:
+    """The text summary's line counting the cells whose closed form lies outside its
+    interval (``theory_in_ci == 0``), or None when there are none."""
+    if "theory_in_ci" not in summary or not len(summary):
+        return None
+    flagged = summary["theory_in_ci"] == 0
+    n = int(flagged.sum())
+    if not n:
+        return None
+    checked = int(summary["theory_in_ci"].notna().sum())
+    cells = ", ".join(str(c) for c in summary.loc[flagged, "cell"].tolist()[:20])
+    return (
+        f"theory outside its 95% interval in {n} of {checked} cells with a closed form "
+        f"(cells {cells}; theory_in_ci = 0)"
+    )
 
 
 def render_summary(
@@ -117,6 +141,9 @@ def run(args: argparse.Namespace) -> int:
     summary = summarize_folder(args.folder)
     keys = grid_columns(manifest.get("grid", {}))
     print(render_summary(summary, keys, args.format, all_columns=args.all))
+    outside = theory_outside_count(summary)
+    if outside and args.format == "text":
+        print(outside)
     incomplete = int((summary["stopped"] == "incomplete").sum()) if len(summary) else 0
     if incomplete:
         print(

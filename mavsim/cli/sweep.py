@@ -7,7 +7,7 @@ import sys
 from typing import Any
 
 from mavsim.cli._common import add_format_argument, add_scenario_options
-from mavsim.cli.report import render_summary
+from mavsim.cli.report import render_summary, theory_outside_count
 
 EPILOG = """\
 grid:
@@ -112,8 +112,14 @@ def register(subparsers: Any) -> None:
         type=float,
         default=None,
         metavar="W",
-        help="add replications per cell until the 95%% half-width of its recognition "
-        "decision error rate is below W",
+        help="add replications per cell until the 95%% half-width of --target-metric is below W",
+    )
+    parser.add_argument(
+        "--target-metric",
+        default=None,
+        metavar="NAME",
+        help="with --target-ci: the rate whose interval is driven: mission_success "
+        "(default), recognition_decision_error, advice_decision_error or segment_error",
     )
     parser.add_argument(
         "--max-replications",
@@ -172,6 +178,7 @@ def run(args: argparse.Namespace) -> int:
             dask=args.dask,
             resume=args.resume,
             target_ci=args.target_ci,
+            target_metric=args.target_metric,
             max_replications=args.max_replications,
             chunk_size=args.chunk_size,
             quiet=not interactive,
@@ -187,6 +194,9 @@ def run(args: argparse.Namespace) -> int:
     for failure in result.failures:
         print(f"mavsim sweep: {failure}", file=sys.stderr)
     print(render_summary(result.summary, grid_columns(grid), args.format))
+    outside = theory_outside_count(result.summary)
+    if outside and args.format == "text":
+        print(outside)
     if interactive:
         print(
             f"mavsim sweep: {len(result.summary)} cells, {result.replications_run} "

@@ -70,7 +70,7 @@ from simpy.core import EmptySchedule
 from mavsim.physics.radio import make_radio
 from mavsim.records import DecisionRecord, ReplicationRecord, encode_votes
 from mavsim.sim.mav import FATE_ACTIVE, FATE_DONE, FATE_LOST, Mav, mav_process
-from mavsim.sim.streams import Streams
+from mavsim.sim.streams import streams_for
 from mavsim.sim.voting import decide, group_correct, majority_threshold
 
 if TYPE_CHECKING:
@@ -413,7 +413,7 @@ class Replication:
         self.replication = replication
         self.scenario = s
         self.prepared = prepared
-        self.streams = streams = Streams(s.run.seed, replication)
+        self.streams = streams = streams_for(s, replication)
         self.lgraph: LandmarkGraph = prepared.landmark_graph(streams)
         self.mission: Mission = prepared.mission_for(streams, self.lgraph, s)
         self.target = self.mission.waypoints[-1]

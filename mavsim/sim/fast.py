@@ -53,7 +53,7 @@ from numpy.typing import NDArray
 
 from mavsim.errors import EngineError, InputError
 from mavsim.sim.java import plurality_theory
-from mavsim.sim.streams import Streams, plan_stream
+from mavsim.sim.streams import Streams, plan_seed_of, plan_stream, streams_for
 
 if TYPE_CHECKING:
     from mavsim.physics.energy import PowerModel
@@ -527,7 +527,7 @@ def _fixed_lgraph(ctx: _RunContext, scenario: Scenario) -> LandmarkGraph:
         return ctx.lgraph
     from mavsim.terrain.landmarks import build_landmark_graph, select_landmarks
 
-    rng = plan_stream(scenario.run.seed, "landmarks")
+    rng = plan_stream(plan_seed_of(scenario), "landmarks")
     marks = select_landmarks(ctx.terrain, scenario.landmarks, rng)
     ctx.lgraph = build_landmark_graph(ctx.terrain, marks, scenario.mission.flight)
     return ctx.lgraph
@@ -1017,7 +1017,7 @@ def _java_tours(
             picks = s.get("mission").permutation(len(marks))[:count]
         else:
             if shared_order is None:
-                shared_order = plan_stream(s.seed, "mission").permutation(len(marks))[:count]
+                shared_order = s.shared("mission").permutation(len(marks))[:count]
             picks = shared_order
         tours.append(idx[picks])
     return np.stack(tours), masks
@@ -1028,7 +1028,7 @@ def _java_outcome(
 ) -> tuple[_JavaOutcome, IntArray]:
     """Walk the replications `reps`; return the outcome and the tours."""
     st = _street_tables(ctx.terrain, ctx.terrain_hash)
-    streams = [Streams(scenario.run.seed, int(r)) for r in reps]
+    streams = [streams_for(scenario, int(r)) for r in reps]
     tours, masks = _java_tours(ctx, scenario, st, streams)
     m = int(scenario.swarm.size)
     err = scenario.errors
@@ -1288,7 +1288,7 @@ def _paper_plans(
 
         plans = []
         for r in reps:
-            s = Streams(scenario.run.seed, r)
+            s = streams_for(scenario, r)
             marks = select_landmarks(ctx.terrain, scenario.landmarks, s.get("landmarks"))
             lg = build_landmark_graph(ctx.terrain, marks, spec.flight)
             mission = make_mission(ctx.terrain, lg, spec, s.get("mission"))
@@ -1296,7 +1296,7 @@ def _paper_plans(
         return plans, None
     lgraph = _fixed_lgraph(ctx, scenario)
     if spec.kind != "path" or not spec.per_replication:
-        rng = plan_stream(scenario.run.seed, "mission")
+        rng = plan_stream(plan_seed_of(scenario), "mission")
         mission = make_mission(ctx.terrain, lgraph, spec, rng)
         plan = _make_plan(lgraph, mission.waypoints)
         return [plan] * len(reps), None
@@ -1555,7 +1555,7 @@ def _energy_theory(scenario: Scenario, leg_j: FloatArray, hover_j: float) -> Flo
 def _run_paper(ctx: _RunContext, scenario: Scenario, reps: Sequence[int]) -> list[Any]:
     reps = [int(r) for r in reps]
     seed = int(scenario.run.seed)
-    plans, tables = _paper_plans(ctx, scenario, reps, _BulkStreams(seed, reps))
+    plans, tables = _paper_plans(ctx, scenario, reps, _BulkStreams(plan_seed_of(scenario), reps))
     # plans of one batch may differ in length only with per-replication landmark sets
     by_len: dict[int, list[int]] = {}
     if tables is not None:  # sampled k-hop plans: one length

@@ -50,7 +50,7 @@ import simpy
 from mavsim.errors import EngineError
 from mavsim.records import DecisionRecord, ReplicationRecord, encode_votes
 from mavsim.sim.engine import Uniforms, run_until_empty
-from mavsim.sim.streams import Streams
+from mavsim.sim.streams import streams_for
 from mavsim.sim.voting import majority_threshold
 
 if TYPE_CHECKING:
@@ -106,7 +106,7 @@ class JavaReplication:
         self.prepared = prepared
         self.scenario = s
         self.replication = replication
-        streams = Streams(s.run.seed, replication)
+        streams = streams_for(s, replication)
         lgraph = prepared.landmark_graph(streams)
         self.mission = prepared.mission_for(streams, lgraph, s)
         st = prepared.streets

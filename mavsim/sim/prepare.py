@@ -33,6 +33,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from mavsim.errors import InputError
+from mavsim.sim.streams import plan_seed_of
 
 if TYPE_CHECKING:
     from mavsim.mission import Mission
@@ -265,7 +266,9 @@ class Prepared:
         ):
             return False
         fixed_random = self.lgraph is not None and mine.landmarks.select == "random"
-        if (fixed_random or self.mission is not None) and scenario.run.seed != mine.run.seed:
+        if (fixed_random or self.mission is not None) and plan_seed_of(scenario) != plan_seed_of(
+            mine
+        ):
             return False
         if self.mission is not None and scenario.mission != mine.mission:
             return False
@@ -313,7 +316,7 @@ def prepare(scenario: Scenario) -> Prepared:
     lgraph = None
     if not (spec.select == "random" and spec.per_replication):
         # A random set that is not per replication comes from the root seed alone.
-        rng = plan_stream(scenario.run.seed, "landmarks") if spec.select == "random" else None
+        rng = plan_stream(plan_seed_of(scenario), "landmarks") if spec.select == "random" else None
         landmarks = select_landmarks(terrain, spec, rng)
         lgraph = build_landmark_graph(terrain, landmarks, scenario.mission.flight)
     mission = None
@@ -321,7 +324,7 @@ def prepare(scenario: Scenario) -> Prepared:
         from mavsim.mission import make_mission
 
         mission = make_mission(
-            terrain, lgraph, scenario.mission, plan_stream(scenario.run.seed, "mission")
+            terrain, lgraph, scenario.mission, plan_stream(plan_seed_of(scenario), "mission")
         )
     return Prepared(
         scenario=scenario,

@@ -36,6 +36,9 @@ STREAM_ID: Mapping[str, int] = MappingProxyType(
     }
 )
 
+#: The streams that draw the flight plan: seeded by the plan seed (common random plans).
+PLAN_STREAMS: frozenset[str] = frozenset({"mission", "landmarks"})
+
 #: First spawn-key word of the replication-independent streams. Replication indices are
 #: kept below it so that a shared stream can never coincide with a replication's stream.
 SHARED_KEY = 2**32 - 1
@@ -86,10 +89,11 @@ class Streams:
     True
     """
 
-    __slots__ = ("_cache", "replication", "seed")
+    __slots__ = ("_cache", "plan_seed", "replication", "seed")
 
-    def __init__(self, seed: int, replication: int) -> None:
+    def __init__(self, seed: int, replication: int, plan_seed: int | None = None) -> None:
         self.seed = _check_seed(seed)
+        self.plan_seed = self.seed if plan_seed is None else _check_seed(plan_seed)
         if (
             isinstance(replication, bool)
             or not isinstance(replication, int | np.integer)
@@ -117,7 +121,8 @@ class Streams:
         """
         gen = self._cache.get(name)
         if gen is None:
-            gen = _generator(self.seed, (self.replication, _stream_id(name)))
+            root = self.plan_seed if name in PLAN_STREAMS else self.seed
+            gen = _generator(root, (self.replication, _stream_id(name)))
             self._cache[name] = gen
         return gen
 
@@ -128,10 +133,27 @@ class Streams:
         ``mission.per_replication`` is false. Equal to ``plan_stream(seed, name)``; not
         cached, so every call starts the stream from its beginning.
         """
-        return plan_stream(self.seed, name)
+        root = self.plan_seed if name in PLAN_STREAMS else self.seed
+        return plan_stream(root, name)
 
     def __repr__(self) -> str:
         return f"Streams(seed={self.seed}, replication={self.replication})"
+
+
+def plan_seed_of(scenario: Any) -> int:
+    """The root seed of a scenario's plan streams (:data:`PLAN_STREAMS`).
+
+    ``run.plan_seed`` when set (a sweep sets it to its root seed: common random plans),
+    else ``run.seed`` (also for -1, which turns common random plans off).
+    """
+    run = scenario.run
+    plan = getattr(run, "plan_seed", None)
+    return int(run.seed) if plan is None or plan < 0 else int(plan)
+
+
+def streams_for(scenario: Any, replication: int) -> Streams:
+    """The :class:`Streams` of one replication of `scenario` (run seed and plan seed)."""
+    return Streams(int(scenario.run.seed), replication, plan_seed_of(scenario))
 
 
 def plan_stream(seed: int, name: str) -> np.random.Generator:
@@ -185,4 +207,14 @@ def cell_seed(root_seed: int, cell_key: str | Mapping[str, Any]) -> int:
     return int.from_bytes(digest[:8], "big") & (2**63 - 1)
 
 
-__all__ = ["MAX_REPLICATION", "SHARED_KEY", "STREAM_ID", "Streams", "cell_seed", "plan_stream"]
+__all__ = [
+    "MAX_REPLICATION",
+    "PLAN_STREAMS",
+    "SHARED_KEY",
+    "STREAM_ID",
+    "Streams",
+    "cell_seed",
+    "plan_seed_of",
+    "plan_stream",
+    "streams_for",
+]

@@ -77,7 +77,7 @@ def test_yaml_sweep_section_and_grid_merge_with_the_command_line_winning(
     assert len(summary) == 8
     assert summary["replications"].tolist() == [4] * 8
     assert summary["advice_error"].tolist() == [0.0, 0.0, 0.2, 0.2] * 2
-    lines = out.splitlines()
+    lines = table_lines(out)
     assert lines[0].split()[:7] == [
         "cell",
         "swarm.size",
@@ -89,6 +89,21 @@ def test_yaml_sweep_section_and_grid_merge_with_the_command_line_winning(
     ]
     assert len(lines) == 9
     assert all(line.split()[5] == "fixed" for line in lines[1:])
+
+
+def table_lines(out: str) -> list[str]:
+    """The summary table's lines, after checking the count line that may follow it.
+
+    The text summary ends with a count of the cells whose closed form lies outside its
+    interval (those marked NO in theory_in_ci), when there are any.
+    """
+    lines = out.splitlines()
+    flagged = sum(1 for line in lines[1:] if line.split()[-1] == "NO")
+    if flagged:
+        assert lines[-1].startswith(f"theory outside its 95% interval in {flagged} of ")
+        return lines[:-1]
+    assert not lines[-1].startswith("theory outside")
+    return lines
 
 
 def test_tied_keys_sweep_p_equal_q(capsys, scenario_file, tmp_path):
@@ -209,7 +224,7 @@ def test_a_folder_is_never_overwritten_and_resume_checks_the_sweep(
     assert "different sweep (replications: folder has 2, asked 3)" in err
     code, out, err = sweep(capsys, *base, "-r", "2", "--resume")
     assert code == 0, err
-    assert len(out.splitlines()) == 3
+    assert len(table_lines(out)) == 3
 
 
 def test_a_failing_cell_is_reported_exit_1_and_the_rest_is_summarised(
@@ -238,7 +253,7 @@ def test_a_failing_cell_is_reported_exit_1_and_the_rest_is_summarised(
     summary = pd.read_csv(out_dir / "summary.csv")
     assert summary["replications"].tolist() == [2, 0, 2, 0]
     assert summary["stopped"].tolist() == ["fixed", "incomplete", "fixed", "incomplete"]
-    assert len(out.splitlines()) == 5
+    assert len(table_lines(out)) == 5
 
 
 def _run_cli(args: list[str], cwd: Path, pre: str = "") -> subprocess.CompletedProcess[str]:

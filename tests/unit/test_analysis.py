@@ -21,6 +21,7 @@ from mavsim.analysis import (
     summary_row,
     theory_conditions,
     theory_for,
+    theory_outside,
     wilson_interval,
 )
 from mavsim.records import ReplicationRecord, records_table
@@ -443,3 +444,19 @@ def test_one_event_interval_reaches_down_to_the_exact_bound() -> None:
     # beyond 3 events Wilson's own bounds stand
     assert rate_interval(4, n) == wilson_interval(4, n)
     assert rate_interval(n - 2, n)[1] == pytest.approx(stats.beta.ppf(0.975, n - 1, 2))
+
+
+def test_theory_in_ci_flags_a_closed_form_outside_its_interval():
+    s = summarize(hand_made(), SCEN)
+    # hand_made: success 3 of 4 [0.30, 0.95]; theory ((1 - p_5)(1 - q_5))^5 = 0.91 inside
+    assert "mission_success" not in theory_outside(s)
+    inside = {m for m in METRICS if s[m]["theory"] is not None} - set(theory_outside(s))
+    assert "mission_success" in inside
+    moved = dict(s)
+    moved["mission_success"] = {**s["mission_success"], "theory": 0.01}
+    assert "mission_success" in theory_outside(moved)
+    assert summary_row(moved)["theory_in_ci"] == 0.0
+    # no closed form at all: nothing to check
+    no_theory = summarize(hand_made(), replace_dotted(SCEN, {"decision.on_error": "reroute"}))
+    assert theory_outside(no_theory) == []
+    assert math.isnan(summary_row(no_theory)["theory_in_ci"])

@@ -14,6 +14,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pyarrow.parquet as pq
 import pytest
@@ -192,9 +193,16 @@ def test_expand_rejects_bad_keys_and_values(scenario, grid, message):
 def test_cells_share_a_prepared_terrain_unless_the_seed_draws_it(scenario):
     by_size = batch.expand(scenario, {"swarm.size": (1, 3), "errors.advice": (0.1, 0.2)})
     assert len({batch._prepare_key(c.scenario) for c in by_size}) == 1
-    # A landmark set drawn once from the root seed differs between cells (their seeds).
+    # A landmark set drawn once from the root seed is the same in every cell (common
+    # random plans: the plan streams' seed is the sweep's root seed) ...
     drawn = make_scenario(landmarks={"select": "random", "fraction": 0.5})
     cells = batch.expand(drawn, {"swarm.size": (1, 3)})
+    assert len({batch._prepare_key(c.scenario) for c in cells}) == 1
+    # ... unless run.plan_seed: -1 turns common random plans off (the cells' seeds)
+    own = make_scenario(
+        landmarks={"select": "random", "fraction": 0.5}, run={"seed": 7, "plan_seed": -1}
+    )
+    cells = batch.expand(own, {"swarm.size": (1, 3)})
     assert len({batch._prepare_key(c.scenario) for c in cells}) == 2
     by_terrain = batch.expand(scenario, {"terrain.rows": (5, 6)})
     assert len({batch._prepare_key(c.scenario) for c in by_terrain}) == 2
@@ -700,3 +708,69 @@ def test_format_duration():
     assert format_duration(7500) == "2h05m"
     assert format_duration(float("inf")) == "?"
     assert format_duration(float("nan")) == "?"
+
+
+# -- common random plans -------------------------------------------------------------------
+
+
+def _plans(cell_scenario: object, reps: range) -> list[tuple[str, ...]]:
+    from mavsim.sim.prepare import prepare
+    from mavsim.sim.streams import streams_for
+
+    prepared = prepare(cell_scenario)
+    out = []
+    for i in reps:
+        streams = streams_for(cell_scenario, i)
+        lgraph = prepared.landmark_graph(streams)
+        out.append(tuple(prepared.mission_for(streams, lgraph, cell_scenario).waypoints))
+    return out
+
+
+def test_cells_that_differ_only_in_m_fly_identical_plans(tmp_path):
+    """Replication i of every cell flies the same plan and landmark draw (docs/metrics.md).
+
+    Without errors every MAV flies the whole plan, so energy and distance per MAV are
+    the plan's alone: equal across m, replication by replication.
+    """
+    scn = make_scenario(
+        errors={"recognition": 0.0, "advice": 0.0},
+        landmarks={"select": "random", "fraction": 0.5, "per_replication": True},
+    )
+    grid = {"swarm.size": (1, 3, 5)}
+    cells = batch.expand(scn, grid)
+    assert len({c.seed for c in cells}) == 3  # the other streams still differ per cell
+    plans = [_plans(c.scenario, range(8)) for c in cells]
+    assert plans[0] == plans[1] == plans[2]
+    assert len(set(plans[0])) > 1  # and differ between replications
+    result = batch.run_sweep(scn, grid, replications=8, out_dir=tmp_path / "s", workers=1)
+    rows = batch.read_rows(tmp_path / "s").sort_values(["cell", "replication"])
+    per_cell = [rows[rows["cell"] == c]["distance_m"].to_numpy() for c in range(3)]
+    assert result.ok
+    # (to rounding: the per-MAV mean is a sum over m MAVs divided by m)
+    np.testing.assert_allclose(per_cell[1], per_cell[0], rtol=1e-12)
+    np.testing.assert_allclose(per_cell[2], per_cell[0], rtol=1e-12)
+    # run.plan_seed: -1 turns it off: each cell draws its own plans
+    own = batch.expand(make_scenario(run={"seed": 7, "plan_seed": -1}), grid)
+    assert _plans(own[0].scenario, range(8)) != _plans(own[1].scenario, range(8))
+
+
+def test_target_metric_drives_the_stop(tmp_path):
+    scn = make_scenario()
+    kw = {"replications": 40, "target_ci": 0.03, "max_replications": 4000, "chunk_size": 40}
+    res = batch.run_sweep(
+        scn,
+        {"swarm.size": (3,)},
+        out_dir=tmp_path / "t",
+        workers=1,
+        engine="fast",
+        target_metric="advice_decision_error",
+        **kw,
+    )
+    row = res.summary.iloc[0]
+    assert row["stopped"] == "target"
+    assert (row["advice_decision_error_hi"] - row["advice_decision_error_lo"]) / 2 < 0.03
+    assert res.manifest["target_metric"] == "advice_decision_error"
+    with pytest.raises(InputError, match="--target-metric energy_j_per_mav: allowed"):
+        batch.run_sweep(scn, {}, out_dir=tmp_path / "x", target_metric="energy_j_per_mav", **kw)
+    with pytest.raises(InputError, match="only with --target-ci"):
+        batch.run_sweep(scn, {}, out_dir=tmp_path / "y", target_metric="mission_success")
