@@ -553,15 +553,18 @@ def draw_energy_vs_m(
                 v = np.where(s > 0, e / s, np.nan)
                 lo = np.where(shi > 0, elo / shi, np.nan)
                 hi = np.where(slo > 0, ehi / slo, np.nan)
+            th = np.full(len(v), np.nan)  # a ratio of two estimates: no closed form kept
         else:
-            v, lo, hi, _ = _series(r, quantity, False)
-        series.append((r[x].to_numpy(dtype=float), v, lo, hi))
+            v, lo, hi, th = _series(r, quantity, False)
+        series.append((r[x].to_numpy(dtype=float), v, lo, hi, th))
     base = _ENERGY_BASE_UNITS.get(quantity, "J")
     scale, unit = _energy_unit(np.concatenate([s[1] for s in series]), base)
-    for i, (curve, (xs, v, lo, hi)) in enumerate(zip(curves, series, strict=True)):
+    for i, (curve, (xs, v, lo, hi, th)) in enumerate(zip(curves, series, strict=True)):
         colour = PALETTE[i % len(PALETTE)]
         ax.fill_between(xs, lo / scale, hi / scale, color=colour, alpha=0.18, lw=0)
         ax.plot(xs, v / scale, "o-", color=colour, label=curve.label)
+        if np.isfinite(th).any():  # the closed form, dashed as for the errors
+            ax.plot(xs, th / scale, "--", color=colour, lw=1.0)
     ax.set_xlabel(_AXIS_LABELS["swarm_size"])
     ax.set_ylabel(f"{ENERGY_QUANTITIES[quantity]} ({unit})")
     ax.set_ylim(bottom=0.0)
@@ -580,10 +583,26 @@ def _only_wm(df: pd.DataFrame) -> bool:
     )
 
 
+#: Why energy per MAV moves with m and p under each ``decision.on_error`` (docs/metrics.md).
+ON_ERROR_NOTES: dict[str, str] = {
+    "abort": "lost groups stop flying: energy per MAV rises with m, falls with p",
+    "backtrack": "wrong turns are flown back: errors add energy",
+    "reroute": "wrong turns add detours: errors add energy",
+}
+
+
 def energy_vs_m_figure(
-    df: pd.DataFrame, *, per_success: bool = True, title: str | None = None
+    df: pd.DataFrame,
+    *,
+    per_success: bool = True,
+    title: str | None = None,
+    on_error: str | None = None,
 ) -> Figure:
     """Energy per MAV, for the swarm, and per successful mission against swarm size.
+
+    The closed form (``M_theory``, where it holds) is dashed. The figure states the
+    ``decision.on_error`` policy that produced it (a column of `df` when swept, else
+    `on_error`), since under ``abort`` the energy per MAV falls with the error rate.
 
     Parameters
     ----------
@@ -593,6 +612,8 @@ def energy_vs_m_figure(
         Add the third panel (energy per successful mission), when any mission succeeded.
     title : str, optional
         Figure title.
+    on_error : str, optional
+        The sweep's ``decision.on_error`` (from its manifest) when not a grid column.
 
     Returns
     -------
@@ -612,9 +633,22 @@ def energy_vs_m_figure(
         axes = fig.subplots(1, len(quantities), squeeze=False)[0]
         for i, (ax, quantity) in enumerate(zip(axes, quantities, strict=True)):
             draw_energy_vs_m(ax, df, quantity, legend=i == 0)
-        if title:
-            fig.suptitle(title)
+        note = _on_error_note(df, on_error)
+        if title or note:
+            fig.suptitle("\n".join(t for t in (title, note) if t), fontsize="medium")
     return fig
+
+
+def _on_error_note(df: pd.DataFrame, on_error: str | None) -> str | None:
+    """``decision.on_error: abort (why ...)``, or None when unknown."""
+    if "decision.on_error" in df.columns:
+        return "decision.on_error swept: " + ", ".join(
+            str(v) for v in dict.fromkeys(df["decision.on_error"].tolist())
+        )
+    if on_error is None:
+        return None
+    why = ON_ERROR_NOTES.get(on_error)
+    return f"decision.on_error: {on_error}" + (f" ({why})" if why else "")
 
 
 # ---------------------------------------------------------------------- success-vs-k
@@ -888,7 +922,9 @@ def plot_results(
         if kind == "error-vs-m":
             fig = error_vs_m_figure(df, metric or "segment", log_y=log_y, title=title)
         elif kind == "energy-vs-m":
-            fig = energy_vs_m_figure(df, title=title)
+            folder = Path(results) if Path(results).is_dir() else None
+            policy = (_manifest_scenario(folder) or {}).get("decision", {}).get("on_error")
+            fig = energy_vs_m_figure(df, title=title, on_error=policy)
         elif kind == "success-vs-k":
             fig = success_vs_k_figure(df, title=title)
         else:

@@ -255,3 +255,23 @@ def test_round_error_of_a_java_sweep(tmp_path_factory: pytest.TempPathFactory) -
         dashed.get_ydata(), 1 - df.sort_values("swarm_size")["round_accuracy_theory"]
     )
     _check_png(plot.plot_results(out, "energy-vs-m", tmp_path_factory.mktemp("f") / "e.png"))
+
+
+def test_energy_vs_m_dashes_its_closed_form_and_states_the_policy(
+    m_sweep: Path, tmp_path: Path
+) -> None:
+    """grid10 with abort: the closed form holds (no splits), dashed per curve; the figure
+    says which on_error policy produced it."""
+    df = plot.load_summary(m_sweep)
+    fig = plot.energy_vs_m_figure(df, on_error="abort")
+    ax = fig.axes[0]
+    scale = {"(J)": 1.0, "(kJ)": 1e3, "(MJ)": 1e6}[ax.get_ylabel().split()[-1]]
+    dashed = [ln for ln in ax.lines if ln.get_linestyle() == "--"]
+    assert len(dashed) == 2  # one per p
+    rows = df[df["errors.recognition"] == 0.1].sort_values("swarm_size")
+    ys = {tuple(np.round(np.asarray(ln.get_ydata()) * scale, 6)) for ln in dashed}
+    assert tuple(np.round(rows["energy_j_per_mav_theory"].to_numpy(), 6)) in ys
+    assert "decision.on_error: abort" in fig._suptitle.get_text()
+    # plot_results reads the policy from the sweep's manifest
+    out = plot.plot_results(m_sweep, "energy-vs-m", tmp_path / "e.png")
+    _check_png(out)
