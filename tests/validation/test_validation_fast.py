@@ -253,8 +253,9 @@ def test_paper_streets_flight_plurality_binary() -> None:
 # --------------------------------------------------------------- mavsim-java model
 JAVA_METRICS = (
     "round_accuracy",
+    "round_accuracy_theory",
     "rounds",
-    "energy_j_per_mav",
+    "energy_wm_per_mav",
     "distance_m",
     "flight_time_s",
     "segments_correct",
@@ -283,7 +284,7 @@ def test_java_grid10_battery_runs_out() -> None:
         for r in out:
             assert not r.success_any
             assert r.distance_m == pytest.approx(4.0e5 / per_m)
-            assert r.energy_j_per_mav == pytest.approx(4.0e5)
+            assert r.energy_wm_per_mav == pytest.approx(4.0e5)
 
 
 @pytest.mark.slow
