@@ -13,6 +13,7 @@ from mavsim.analysis import summarize, theory_conditions, wilson_interval
 from mavsim.cli import main
 from mavsim.scenario import Scenario, load_scenario
 from mavsim.sim import simulate
+from mavsim.sim.prepare import prepare
 from mavsim.theory import majority_error
 from tests.conftest import SCENARIOS
 
@@ -219,3 +220,41 @@ def test_energy_under_abort_matches_its_closed_form(engine: str) -> None:
     assert (
         summarize(simulate(split, range(5)).records, split)["energy_j_per_mav"]["theory"] is None
     )
+
+
+# -- mavsim-java: energy unit and round-accuracy theory ---------------------------------
+
+
+def test_java_round_accuracy_theory_weights_plurality_accuracy_by_landmark_rounds() -> None:
+    """One MAV: the plurality accuracy at a landmark of degree d is the single vote's,
+    (1-p)(1-q) + pq/(d-1) (docs/model.md 3.4); off-landmark rounds are correct."""
+    p = q = 0.2
+    sc = load_scenario(
+        SCENARIOS / "java-grid10.yaml",
+        ["swarm.size=1", f"errors.recognition={p}", f"errors.advice={q}"],
+    )
+    prepared = prepare(sc)
+    res = simulate(sc, range(6), engine="des", trace=True, prepared=prepared)
+    graph = prepared.terrain.graph
+    for rec in res.records:
+        moves = [d for d in res.decisions if d.replication == rec.replication]
+        miss = 0.0
+        for d in moves:
+            deg = graph.degree(d.landmark)
+            if deg > 1:
+                miss += 1 - ((1 - p) * (1 - q) + p * q / (deg - 1))
+        assert rec.round_accuracy_theory == pytest.approx(1 - miss / rec.rounds, rel=1e-12)
+        assert math.isnan(rec.energy_j_per_mav)
+        assert rec.energy_wm_per_mav > 0
+
+
+def test_java_round_accuracy_matches_its_theory() -> None:
+    """m = 5, p = q = 0.3, fair ties: mean round accuracy within 3 SE of its closed form."""
+    sc = load_scenario(
+        SCENARIOS / "java-grid10.yaml", ["errors.recognition=0.3", "errors.advice=0.3"]
+    )
+    recs = simulate(sc, range(200), engine="fast").records
+    s = summarize(recs, sc)["round_accuracy"]
+    acc = np.array([r.round_accuracy for r in recs])
+    assert s["theory"] == pytest.approx(np.mean([r.round_accuracy_theory for r in recs]))
+    assert abs(acc.mean() - s["theory"]) < 3 * acc.std(ddof=1) / math.sqrt(acc.size)
