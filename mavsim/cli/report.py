@@ -18,10 +18,11 @@ and their theory beside them, or every column with --all):
   cell, the grid keys, replications, stopped (fixed | target | cap | incomplete), seed,
   swarm_size, recognition_error, advice_error, and for each metric M (mission_success,
   recognition_decision_error, advice_decision_error, segment_error, round_accuracy,
-  energy_j_per_mav, energy_j_swarm, distance_m, flight_time_s): M, M_lo, M_hi (95%
-  interval: Wilson for rates, normal for means) and M_theory (empty where no theory applies),
-  and theory_in_ci (1: every closed form of the cell lies in its interval, 0: one does not;
-  the text output counts those cells). Every column is defined in docs/metrics.md.
+  energy_j_per_mav, energy_j_swarm, energy_wm_per_mav, distance_m, flight_time_s): M,
+  M_lo, M_hi (95% interval: Wilson on the effective trials for rates, normal for means)
+  and M_theory (empty where no theory applies), and theory_in_ci (1: every closed form
+  of the cell lies in its interval, 0: one does not; the text output counts those cells).
+  Every column is defined in docs/metrics.md.
 
 examples:
   mavsim report results/grid10-sweep
