@@ -421,9 +421,8 @@ def _figure6(
     with plot.plot_style():
         fig = plot.new_figure(10.5, 3.0)
         axes = fig.subplots(1, 3)
-        scale, unit = plot.draw_energy_vs_m(axes[0], java, "energy_j_per_mav", legend=False)
-        prefix = {"J": "", "kJ": "k", "MJ": "M"}[unit]
-        axes[0].set_ylabel(f"energy per MAV, d·P(s) ({prefix}W·m)")
+        scale, unit = plot.draw_energy_vs_m(axes[0], java, "energy_wm_per_mav", legend=False)
+        axes[0].set_ylabel(f"energy per MAV, d·P(s) ({unit})")
         if not _draw_published(axes[0], pmap.name, "energy", scale):
             axes[0].legend(loc="best", fontsize="small")
         axes[0].set_title(f"mavsim-java model, {pmap.name}")
@@ -501,7 +500,7 @@ def _map_tables(java: pd.DataFrame | None, paper: pd.DataFrame) -> tuple[list[st
                 )
                 # the java engine counts its landmark votes as advice decisions
                 ej[f"at landmarks, p = {p:g}"] = f"{float(jr['advice_decision_error']):.4f}"
-                en[f"java p={p:g} (MW·m)"] = f"{jr['energy_j_per_mav'] / 1e6:.3f}"
+                en[f"java p={p:g} (MW·m)"] = f"{jr['energy_wm_per_mav'] / 1e6:.3f}"
         err_p.append(ep)
         err_j.append(ej)
         en_rows.append(en)
@@ -718,7 +717,7 @@ def _saving_section(
             row["published: best m"] = m_b
             row["published saving"] = f"{100 * save:.1f}% ± {100 * se:.1f}"
             sim = {
-                int(r["swarm_size"]): published._simulated_stat(r, "energy_j_per_mav")
+                int(r["swarm_size"]): published._simulated_stat(r, "energy_wm_per_mav")
                 for _, r in java[np.isclose(java["recognition_error"], p)].iterrows()
             }
             m_b, save, se = published.energy_saving(sim, M_VALUES)

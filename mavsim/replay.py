@@ -32,6 +32,7 @@ import numpy as np
 
 from mavsim._atomic import atomic_path
 from mavsim.errors import InputError
+from mavsim.records import HEADLINE_SUCCESS
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -240,9 +241,9 @@ def _observed_replication(prepared: Any, scenario: Scenario, replication: int) -
                 x, y = mav.position(now)
                 self.obs_ends.setdefault(mav.id, (now, kind, x, y))
 
-        def lose_group(self, sub: Any) -> None:
+        def lose_group(self, sub: Any, reason: str) -> None:
             self._end(sub.members, "lost")
-            super().lose_group(sub)
+            super().lose_group(sub, reason)
 
         def finish_group(self, sub: Any) -> None:
             self._end(sub.members, "success" if sub.x == self.target else "wrong")
@@ -273,13 +274,13 @@ def reconstruct(scenario: Scenario, replication: int = 0, *, simulate: bool = Tr
     Flight
     """
     from mavsim.sim.prepare import prepare
-    from mavsim.sim.streams import Streams
+    from mavsim.sim.streams import streams_for
 
     if replication < 0:
         raise InputError(f"replication must be >= 0, got {replication}")
     prepared = prepare(scenario)
     if not simulate:
-        streams = Streams(scenario.run.seed, replication)
+        streams = streams_for(scenario, replication)
         lgraph = prepared.landmark_graph(streams)
         mission = prepared.mission_for(streams, lgraph)
         return Flight(scenario, replication, prepared.terrain, lgraph, mission)
@@ -330,7 +331,7 @@ def _reconstruct_java(prepared: Any, scenario: Scenario, replication: int) -> Fl
     against the record (rounds, distance); the swarm never splits (one group).
     """
     from mavsim.sim.java import JavaReplication
-    from mavsim.sim.streams import Streams
+    from mavsim.sim.streams import streams_for
 
     rep = JavaReplication(prepared, scenario, replication, trace=True)
     record = rep.run()
@@ -375,13 +376,13 @@ def _reconstruct_java(prepared: Any, scenario: Scenario, replication: int) -> Fl
             np.array([(ti, pos[st.ids[vi]][0] + dx, pos[st.ids[vi]][1], 0.0) for ti, vi in path])
         )
     end_t = path[-1][0]
-    kind = "success" if record.success_all else "lost"
+    kind = "success" if getattr(record, HEADLINE_SUCCESS) else "lost"
     ends = {i: (end_t, kind, float(keys[i][-1, 1]), float(keys[i][-1, 2])) for i in range(m)}
     return Flight(
         scenario=scenario,
         replication=replication,
         terrain=prepared.terrain,
-        lgraph=prepared.landmark_graph(Streams(scenario.run.seed, replication)),
+        lgraph=prepared.landmark_graph(streams_for(scenario, replication)),
         mission=rep.mission,
         record=record,
         decisions=trace,

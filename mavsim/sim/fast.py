@@ -54,7 +54,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from mavsim.errors import EngineError, InputError
-from mavsim.sim.streams import Streams, plan_stream
+from mavsim.sim.java import plurality_theory
+from mavsim.sim.streams import Streams, plan_seed_of, plan_stream, streams_for
 
 if TYPE_CHECKING:
     from mavsim.physics.energy import PowerModel
@@ -530,7 +531,7 @@ def _fixed_lgraph(ctx: _RunContext, scenario: Scenario) -> LandmarkGraph:
         return ctx.lgraph
     from mavsim.terrain.landmarks import build_landmark_graph, select_landmarks
 
-    rng = plan_stream(scenario.run.seed, "landmarks")
+    rng = plan_stream(plan_seed_of(scenario), "landmarks")
     marks = select_landmarks(ctx.terrain, scenario.landmarks, rng)
     ctx.lgraph = build_landmark_graph(ctx.terrain, marks, scenario.mission.flight)
     return ctx.lgraph
@@ -741,6 +742,8 @@ class _JavaOutcome:
     #: Landmark rounds and wrong moves at landmarks of each degree, summed over the batch.
     by_degree_rounds: IntArray
     by_degree_wrong: IntArray
+    #: Expected wrong landmark rounds per replication (``round_accuracy_theory``).
+    theory_miss: FloatArray
 
 
 class _BlockDraws:
@@ -818,6 +821,9 @@ def _java_walk(
     # single-vote accuracy by degree - 1 (mavsim.theory.single_vote_accuracy); 1 at d = 1
     dm1_all = np.arange(d_max, dtype=np.float64)
     acc_by_dm1 = np.where(dm1_all > 0, (1 - p) * (1 - q) + p * q / np.maximum(dm1_all, 1), 1.0)
+    # the swarm's exact plurality accuracy by degree - 1 (NaN without a closed form)
+    miss_by_dm1 = np.array([1.0 - plurality_theory(m, d + 1, p, q, tie) for d in range(d_max)])
+    theory_miss = np.zeros(n_rep, dtype=np.float64)
 
     cur = tours[:, 0].copy()
     stop = np.ones(n_rep, dtype=np.int64)
@@ -936,6 +942,7 @@ def _java_walk(
             move[li] = chosen
             ok = chosen == nhl
             lm_rounds[reps] += 1  # reps are distinct
+            theory_miss[reps] += miss_by_dm1[dm1[:, 0]]
             lm_wrong[reps] += ~ok
             off_hop[reps] += m - counts[np.arange(reps.size), nhl]
             readings[reps] += m
@@ -976,6 +983,7 @@ def _java_walk(
         steps=steps,
         by_degree_rounds=deg_rounds,
         by_degree_wrong=deg_wrong,
+        theory_miss=theory_miss,
     )
 
 
@@ -1057,7 +1065,7 @@ def _java_tours(
             picks = s.get("mission").permutation(len(marks))[:count]
         else:
             if shared_order is None:
-                shared_order = plan_stream(s.seed, "mission").permutation(len(marks))[:count]
+                shared_order = s.shared("mission").permutation(len(marks))[:count]
             picks = shared_order
         tours.append(idx[picks])
     return np.stack(tours), masks
@@ -1068,7 +1076,7 @@ def _java_outcome(
 ) -> tuple[_JavaOutcome, IntArray]:
     """Walk the replications `reps`; return the outcome and the tours."""
     st = _street_tables(ctx.terrain, ctx.terrain_hash)
-    streams = [Streams(scenario.run.seed, int(r)) for r in reps]
+    streams = [streams_for(scenario, int(r)) for r in reps]
     tours, masks = _java_tours(ctx, scenario, st, streams)
     m = int(scenario.swarm.size)
     err = scenario.errors
@@ -1111,6 +1119,7 @@ def _run_java(ctx: _RunContext, scenario: Scenario, reps: Sequence[int]) -> list
     rounds = out.rounds
     with np.errstate(invalid="ignore", divide="ignore"):
         accuracy = np.where(rounds > 0, out.rounds_correct / np.maximum(rounds, 1), math.nan)
+        theory_acc = np.where(rounds > 0, 1.0 - out.theory_miss / np.maximum(rounds, 1), math.nan)
     pairs = n_lm * m * (m - 1)  # every voter broadcasts to the others at each landmark
     cols: dict[str, Any] = {
         "replication": [int(r) for r in reps],
@@ -1127,6 +1136,11 @@ def _run_java(ctx: _RunContext, scenario: Scenario, reps: Sequence[int]) -> list
         "advice_decisions": n_lm,
         "advice_wrong": out.landmark_wrong,
         "group_decisions": n_lm,
+        "advice_group_decisions": n_lm,
+        "recognition_group_decisions": 0,
+        "segment_pairs": 0,
+        "segment_pairs_wrong": 0,
+        "segment_groups": 0,
         "recognition_readings": 0,
         "recognition_readings_wrong": 0,
         "advice_readings": out.readings,
@@ -1134,8 +1148,12 @@ def _run_java(ctx: _RunContext, scenario: Scenario, reps: Sequence[int]) -> list
         "rounds": rounds,
         "rounds_correct": out.rounds_correct,
         "round_accuracy": accuracy,
-        "energy_j_per_mav": per_mav,
-        "energy_j_swarm": per_mav * m,
+        "round_accuracy_theory": theory_acc,
+        # the original's d (0.95 s^2 - 20.4 s + 130) is W·m, not joules
+        "energy_j_per_mav": math.nan,
+        "energy_j_per_mav_theory": math.nan,
+        "energy_j_swarm": math.nan,
+        "energy_wm_per_mav": per_mav,
         "distance_m": out.distance_m,
         "flight_time_s": out.distance_m / speed,
         "messages_sent": pairs,
@@ -1145,6 +1163,10 @@ def _run_java(ctx: _RunContext, scenario: Scenario, reps: Sequence[int]) -> list
         "mavs_lost": np.where(ok, 0, m),
         "mavs_failed": 0,
         "mavs_battery_out": np.where(out.battery_out, m, 0),
+        "mavs_lost_wrong": 0,
+        "mavs_lost_retries": 0,
+        "mavs_lost_legs": np.where(ok | out.battery_out, 0, m),
+        "mavs_lost_separated": 0,
         "events": rounds,
         "engine": "fast",
     }
@@ -1325,7 +1347,7 @@ def _paper_plans(
 
         plans = []
         for r in reps:
-            s = Streams(scenario.run.seed, r)
+            s = streams_for(scenario, r)
             marks = select_landmarks(ctx.terrain, scenario.landmarks, s.get("landmarks"))
             lg = build_landmark_graph(ctx.terrain, marks, spec.flight)
             mission = make_mission(ctx.terrain, lg, spec, s.get("mission"))
@@ -1333,7 +1355,7 @@ def _paper_plans(
         return plans, None
     lgraph = _fixed_lgraph(ctx, scenario)
     if spec.kind != "path" or not spec.per_replication:
-        rng = plan_stream(scenario.run.seed, "mission")
+        rng = plan_stream(plan_seed_of(scenario), "mission")
         mission = make_mission(ctx.terrain, lgraph, spec, rng)
         plan = _make_plan(lgraph, mission.waypoints)
         return [plan] * len(reps), None
@@ -1367,6 +1389,10 @@ class _PaperOutcome:
     distance_m_total: FloatArray
     flight_time_s: FloatArray
     steps: IntArray
+    group_steps: dict[str, IntArray]
+    energy_theory_j: FloatArray
+    segment_pairs: IntArray
+    segment_pairs_wrong: IntArray
 
 
 def _value_ranks(
@@ -1458,6 +1484,10 @@ def _paper_kernel(
     readings = {"advice": zeros.copy(), "recognition": zeros.copy()}
     readings_wrong = {"advice": zeros.copy(), "recognition": zeros.copy()}
     sent, delivered, splits, seg_ok, steps = (zeros.copy() for _ in range(5))
+    group_steps = {"advice": zeros.copy(), "recognition": zeros.copy()}
+    # (MAV, segment) pairs: started by the advice decision; under abort a MAV that
+    # decides wrong leaves the plan, so each wrong pair is counted once
+    seg_pairs, seg_wrong = zeros.copy(), zeros.copy()
     e_on = np.zeros(n_rep)  # energy of one MAV still on the plan
     d_on = np.zeros(n_rep)
     t_on = np.zeros(n_rep)
@@ -1526,6 +1556,10 @@ def _paper_kernel(
         sent[:] += pairs
         delivered[:] += pairs
         steps[:] += alive
+        group_steps[kind] += alive
+        if kind == "advice":
+            seg_pairs[:] += n
+        seg_wrong[:] += np.where(alive, lost, 0)
         # the vote window is hovered by every MAV of the group; the lost ones stop here
         e_on[alive] += hover_j
         t_on[alive] += window
@@ -1558,13 +1592,29 @@ def _paper_kernel(
         distance_m_total=d_lost + n_final * d_on,
         flight_time_s=t_on,
         steps=steps,
+        group_steps=group_steps,
+        energy_theory_j=_energy_theory(scenario, leg_j, hover_j),
+        segment_pairs=seg_pairs,
+        segment_pairs_wrong=seg_wrong,
     )
+
+
+def _energy_theory(scenario: Scenario, leg_j: FloatArray, hover_j: float) -> FloatArray:
+    """Per replication, ``mavsim.analysis.energy_theory_j`` of its plan (NaN if none)."""
+    from mavsim.analysis import decision_errors
+
+    errs = decision_errors(scenario)
+    if errs is None:
+        return np.full(leg_j.shape[0], math.nan)
+    p_m, q_m = errs
+    reach = ((1.0 - p_m) * (1.0 - q_m)) ** np.arange(leg_j.shape[1])
+    return (reach * (hover_j + (1.0 - q_m) * (leg_j + hover_j))).sum(axis=1)
 
 
 def _run_paper(ctx: _RunContext, scenario: Scenario, reps: Sequence[int]) -> list[Any]:
     reps = [int(r) for r in reps]
     seed = int(scenario.run.seed)
-    plans, tables = _paper_plans(ctx, scenario, reps, _BulkStreams(seed, reps))
+    plans, tables = _paper_plans(ctx, scenario, reps, _BulkStreams(plan_seed_of(scenario), reps))
     # plans of one batch may differ in length only with per-replication landmark sets
     by_len: dict[int, list[int]] = {}
     if tables is not None:  # sampled k-hop plans: one length
@@ -1600,6 +1650,11 @@ def _run_paper(ctx: _RunContext, scenario: Scenario, reps: Sequence[int]) -> lis
             "advice_decisions": out.decisions["advice"],
             "advice_wrong": out.wrong["advice"],
             "group_decisions": out.steps,
+            "advice_group_decisions": out.group_steps["advice"],
+            "recognition_group_decisions": out.group_steps["recognition"],
+            "segment_pairs": out.segment_pairs,
+            "segment_pairs_wrong": out.segment_pairs_wrong,
+            "segment_groups": out.group_steps["advice"],
             "recognition_readings": out.readings["recognition"],
             "recognition_readings_wrong": out.readings_wrong["recognition"],
             "advice_readings": out.readings["advice"],
@@ -1607,8 +1662,11 @@ def _run_paper(ctx: _RunContext, scenario: Scenario, reps: Sequence[int]) -> lis
             "rounds": 0,
             "rounds_correct": 0,
             "round_accuracy": math.nan,
+            "round_accuracy_theory": math.nan,
             "energy_j_per_mav": out.energy_j_swarm / m,
+            "energy_j_per_mav_theory": out.energy_theory_j,
             "energy_j_swarm": out.energy_j_swarm,
+            "energy_wm_per_mav": math.nan,
             "distance_m": out.distance_m_total / m,
             "flight_time_s": out.flight_time_s,
             "messages_sent": out.messages_sent,
@@ -1618,6 +1676,10 @@ def _run_paper(ctx: _RunContext, scenario: Scenario, reps: Sequence[int]) -> lis
             "mavs_lost": m - n_fin,
             "mavs_failed": 0,
             "mavs_battery_out": 0,
+            "mavs_lost_wrong": m - n_fin,  # abort: a wrong decision is the only loss
+            "mavs_lost_retries": 0,
+            "mavs_lost_legs": 0,
+            "mavs_lost_separated": 0,
             "events": out.steps,
             "engine": "fast",
         }

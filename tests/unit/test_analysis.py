@@ -16,10 +16,12 @@ from mavsim.analysis import (
     Z95,
     RateSums,
     mean_ci,
+    rate_interval,
     summarize,
     summary_row,
     theory_conditions,
     theory_for,
+    theory_outside,
     wilson_interval,
 )
 from mavsim.records import ReplicationRecord, records_table
@@ -28,8 +30,8 @@ from mavsim.scenario import replace_dotted, scenario_from_dict
 SUMMARY_KEYS = [
     "scenario", "model", "replications", "swarm_size", "recognition_error", "advice_error",
     "mission_success", "recognition_decision_error", "advice_decision_error", "segment_error",
-    "round_accuracy", "energy_j_per_mav", "energy_j_swarm", "distance_m", "flight_time_s",
-    "messages", "decisions", "rounds", "splits", "mavs_lost",
+    "round_accuracy", "energy_j_per_mav", "energy_j_swarm", "energy_wm_per_mav", "distance_m",
+    "flight_time_s", "messages", "decisions", "rounds", "splits", "mavs_lost", "mavs_lost_by",
 ]  # fmt: skip
 
 
@@ -142,12 +144,16 @@ def rec(i: int, **over: object) -> ReplicationRecord:
         replication=i, seed=1, swarm_size=5, segments=5, segments_correct=5,
         success_all=True, success_any=True, success_majority=True, recognition_decisions=5,
         recognition_wrong=0, advice_decisions=5, advice_wrong=0, group_decisions=10,
-        recognition_readings=25,
+        advice_group_decisions=5, recognition_group_decisions=5, segment_pairs=25,
+        segment_pairs_wrong=0, segment_groups=5, recognition_readings=25,
         recognition_readings_wrong=0, advice_readings=25, advice_readings_wrong=0, rounds=0,
-        rounds_correct=0, round_accuracy=math.nan, energy_j_per_mav=1000.0,
-        energy_j_swarm=5000.0, distance_m=500.0, flight_time_s=100.0, messages_sent=200,
+        rounds_correct=0, round_accuracy=math.nan, round_accuracy_theory=math.nan,
+        energy_j_per_mav=1000.0, energy_j_per_mav_theory=math.nan, energy_j_swarm=5000.0,
+        energy_wm_per_mav=math.nan,
+        distance_m=500.0, flight_time_s=100.0, messages_sent=200,
         messages_delivered=200, messages_lost=0, splits=0, mavs_lost=0, mavs_failed=0,
-        mavs_battery_out=0, events=400, engine="des",
+        mavs_battery_out=0, mavs_lost_wrong=0, mavs_lost_retries=0, mavs_lost_legs=0,
+        mavs_lost_separated=0, events=400, engine="des",
     )  # fmt: skip
     return dataclasses.replace(base, **over)  # type: ignore[arg-type]
 
@@ -159,7 +165,8 @@ def hand_made() -> list[ReplicationRecord]:
         rec(1, recognition_wrong=1, advice_wrong=1, energy_j_per_mav=1100.0, splits=1),
         rec(2, segments_correct=2, success_majority=False, recognition_decisions=3,
             advice_decisions=3, group_decisions=6, recognition_wrong=1, energy_j_per_mav=900.0,
-            mavs_lost=5,
+            advice_group_decisions=3, recognition_group_decisions=3, segment_pairs=15,
+            segment_pairs_wrong=5, segment_groups=3, mavs_lost=5, mavs_lost_wrong=5,
             messages_lost=7, messages_delivered=193),
         rec(3, recognition_wrong=2, energy_j_per_mav=1200.0),
     ]  # fmt: skip
@@ -180,23 +187,28 @@ def test_summary_keys_and_counts():
     )
     assert (s["recognition_error"], s["advice_error"]) == (0.2, 0.1)
     assert s["mission_success"]["rate"] == 0.75
-    assert s["mission_success"]["ci95"] == pytest.approx(list(wilson_interval(3, 4)))
+    assert s["mission_success"]["ci95"] == pytest.approx(list(rate_interval(3, 4)))
     # recognition: 0 + 1 + 1 + 2 wrong of 5 + 5 + 3 + 5 decisions
     assert s["recognition_decision_error"]["rate"] == pytest.approx(4 / 18)
-    clustered = RateSums.of([0, 1, 1, 2], [5, 5, 3, 5]).interval()
+    clustered = RateSums.of([0, 1, 1, 2], [5, 5, 3, 5], [5, 5, 3, 5]).interval()
     assert s["recognition_decision_error"]["ci95"] == pytest.approx(list(clustered))
     assert s["advice_decision_error"]["rate"] == pytest.approx(1 / 18)
-    # segments attempted: 5 + 5 + 3 + 5, one of them failed
-    assert s["segment_error"]["rate"] == pytest.approx(1 / 18)
-    assert s["segment_error"]["ci95"] == pytest.approx(list(wilson_interval(1, 18)))
+    # (MAV, segment) pairs started: 25 + 25 + 15 + 25, the 5 of one segment flown wrong
+    assert s["segment_error"]["rate"] == pytest.approx(5 / 90)
+    seg = RateSums.of([0, 0, 5, 0], [25, 25, 15, 25], [5, 5, 3, 5]).interval()
+    assert s["segment_error"]["ci95"] == pytest.approx(list(seg))
     _mean, lo, hi = mean_ci([1000.0, 1100.0, 900.0, 1200.0])
-    assert s["energy_j_per_mav"] == {"mean": pytest.approx(1050.0), "ci95": [lo, hi]}
-    assert s["energy_j_swarm"] == {"mean": 5000.0, "ci95": [5000.0, 5000.0]}
-    assert s["round_accuracy"] == {"mean": None, "ci95": [None, None]}
+    assert s["energy_j_per_mav"] == {
+        "mean": pytest.approx(1050.0), "ci95": [lo, hi], "theory": None}  # fmt: skip
+    assert s["energy_j_swarm"] == {"mean": 5000.0, "ci95": [5000.0, 5000.0], "theory": None}
+    assert s["round_accuracy"] == {"mean": None, "ci95": [None, None], "theory": None}
+    assert s["energy_wm_per_mav"]["mean"] is None
     assert s["messages"] == {"sent": 800, "delivered": 793, "lost": 7}
     assert s["decisions"] == 36
     assert s["rounds"] is None
     assert (s["splits"], s["mavs_lost"]) == (1, 5)
+    lost_by = {"wrong": 5, "retries": 0, "legs": 0, "separated": 0, "battery": 0, "failure": 0}
+    assert s["mavs_lost_by"] == lost_by
 
 
 def test_summary_theory_values():
@@ -308,7 +320,7 @@ def test_summary_row_flattens_for_sweeps():
     row = summary_row(s)
     assert set(row) == {
         f"{m}{suffix}" for m in METRICS for suffix in ("", "_lo", "_hi", "_theory")
-    }
+    } | {"theory_in_ci"}
     assert row["mission_success"] == 0.75
     assert row["mission_success_lo"] == s["mission_success"]["ci95"][0]
     assert row["energy_j_per_mav"] == pytest.approx(1050.0)
@@ -353,3 +365,98 @@ def test_rate_sums_interval_covers_at_95_percent():
         hits += lo <= p <= hi
     se = math.sqrt(0.95 * 0.05 / trials)
     assert abs(hits / trials - 0.95) < 4 * se
+
+
+# -- honest intervals at (near) zero counts, on clustered data like the engine's ---------
+
+
+def clustered_datasets(
+    rng: np.random.Generator, rate: float, sets: int, reps: int = 200
+) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """Data sets of `reps` replications shaped like the engine's records.
+
+    A replication takes 5 to 10 swarm decisions; the deciding group is the whole swarm
+    of 9 MAVs (80%) or, after a split, 4 or 5 of them. A group decision is wrong with
+    probability `rate` and then all its MAVs are wrong, so the pooled MAV rate is `rate`
+    and the MAV decisions of a group are one trial. Returns (wrong MAV decisions, MAV
+    decisions, group decisions) per replication for every set.
+    """
+    out = []
+    for _ in range(sets):
+        g = rng.integers(5, 11, size=reps)
+        total = int(g.sum())
+        sizes = np.where(rng.random(total) < 0.8, 9, rng.integers(4, 6, size=total))
+        wrong = rng.random(total) < rate
+        rep_of = np.repeat(np.arange(reps), g)
+        k = np.bincount(rep_of, weights=sizes * wrong, minlength=reps)
+        n = np.bincount(rep_of, weights=sizes, minlength=reps)
+        out.append((k, n, g))
+    return out
+
+
+@pytest.mark.parametrize("rate", [0.0, 0.0001, 0.0004, 0.0007, 0.00095])
+def test_clustered_interval_coverage_at_tiny_rates(rate: float) -> None:
+    """Coverage >= 0.93 at nominal 0.95 for 0 <= r < 0.001 (docs/metrics.md "Intervals").
+
+    2000 data sets of ~1500 swarm decisions (~13,500 MAV decisions): at these rates most
+    sets have 0 to 2 events. The check is one-sided at two standard errors of the
+    simulated coverage, so it holds for the true coverage with ~97.7% confidence.
+    """
+    rng = np.random.default_rng(13)
+    sets = clustered_datasets(rng, rate, 2000)
+    hits = 0
+    for k, n, g in sets:
+        lo, hi = RateSums.of(k, n, g).interval()
+        hits += lo <= rate <= hi
+    cover = hits / len(sets)
+    se = math.sqrt(max(cover * (1 - cover), 0.95 * 0.05) / len(sets))
+    assert cover - 2 * se >= 0.93
+
+
+def test_zero_events_bound_is_the_group_decisions_bound() -> None:
+    """The issue's sweep: 13,500 MAV decisions by ~1,500 swarm decisions, none wrong.
+
+    The bound is Wilson's at 0 of the 1,500 independent trials (about 0.0026), not of the
+    13,500 MAV decisions (0.000284); and it covers every rate that 0 events cannot rule
+    out at the 5% level, 1 - 0.05^(1/G).
+    """
+    reps = 200
+    groups = np.full(reps, 7.5)
+    sums = RateSums.of(np.zeros(reps), 9 * groups, groups)
+    assert sums.effective_trials() == 1500
+    lo, hi = sums.interval()
+    assert lo == 0.0
+    assert hi == pytest.approx(wilson_interval(0, 1500)[1], rel=1e-12)
+    assert 0.0025 < hi < 0.0027
+    assert hi >= 1 - 0.05 ** (1 / 1500)
+    # all events: the mirror image
+    full = RateSums.of(9 * groups, 9 * groups, groups)
+    assert full.interval() == pytest.approx((1 - hi, 1.0), rel=1e-12)
+
+
+def test_one_event_interval_reaches_down_to_the_exact_bound() -> None:
+    """Wilson's lower bound at 1 event of n is ~0.18 / n; the exact one 0.0253 / n."""
+    n = 1500
+    lo, hi = rate_interval(1, n)
+    assert lo == pytest.approx(stats.beta.ppf(0.025, 1, n), rel=1e-9)
+    assert lo < wilson_interval(1, n)[0] / 5
+    assert hi == wilson_interval(1, n)[1]
+    # beyond 3 events Wilson's own bounds stand
+    assert rate_interval(4, n) == wilson_interval(4, n)
+    assert rate_interval(n - 2, n)[1] == pytest.approx(stats.beta.ppf(0.975, n - 1, 2))
+
+
+def test_theory_in_ci_flags_a_closed_form_outside_its_interval():
+    s = summarize(hand_made(), SCEN)
+    # hand_made: success 3 of 4 [0.30, 0.95]; theory ((1 - p_5)(1 - q_5))^5 = 0.91 inside
+    assert "mission_success" not in theory_outside(s)
+    inside = {m for m in METRICS if s[m]["theory"] is not None} - set(theory_outside(s))
+    assert "mission_success" in inside
+    moved = dict(s)
+    moved["mission_success"] = {**s["mission_success"], "theory": 0.01}
+    assert "mission_success" in theory_outside(moved)
+    assert summary_row(moved)["theory_in_ci"] == 0.0
+    # no closed form at all: nothing to check
+    no_theory = summarize(hand_made(), replace_dotted(SCEN, {"decision.on_error": "reroute"}))
+    assert theory_outside(no_theory) == []
+    assert math.isnan(summary_row(no_theory)["theory_in_ci"])
