@@ -38,7 +38,7 @@ __all__ = [
 #: Compared metrics: name -> (published key, summary column, label).
 METRICS: dict[str, tuple[str, str, str]] = {
     "accuracy": ("acc", "round_accuracy", "round accuracy"),
-    "energy": ("energy", "energy_wm_per_mav", "energy per MAV (W·m)"),
+    "energy": ("energy", "energy_wm_per_mav", "energy per MAV"),
 }
 
 _FILE = "published_v2.json"

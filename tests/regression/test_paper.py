@@ -240,10 +240,14 @@ def test_reproduce_smoke(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Non
     assert len(java) == len(model) == cells
     assert (java["replications"] == 3).all()
     assert java["round_accuracy"].between(0, 1).all()
-    # the closed form exists for the grid's fair ties: plurality accuracy per landmark round
-    assert java["round_accuracy_theory"].between(0, 1).all()
-    gap = (java["round_accuracy"] - java["round_accuracy_theory"]).abs()
-    assert (gap <= java["round_accuracy_hi"] - java["round_accuracy_lo"] + 0.05).all()
+    if paper.shared_data_dir() is not None:
+        # the original's grid10 folder: its HashMap tie order has no closed form
+        assert java["round_accuracy_theory"].isna().all()
+    else:
+        # a regenerated grid with fair ties: plurality accuracy per landmark round
+        assert java["round_accuracy_theory"].between(0, 1).all()
+        gap = (java["round_accuracy"] - java["round_accuracy_theory"]).abs()
+        assert (gap <= java["round_accuracy_hi"] - java["round_accuracy_lo"] + 0.05).all()
     # the paper model's closed form is the segment error of optimistic-tie majorities
     pm = theory.majority_error(model["swarm_size"].to_numpy(), model["recognition_error"])
     np.testing.assert_allclose(model["segment_error_theory"], 1 - (1 - pm) ** 2, rtol=1e-9)
