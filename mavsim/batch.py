@@ -73,6 +73,7 @@ import yaml
 from mavsim._atomic import write_text_atomic
 from mavsim.analysis import MEAN_METRICS, RATE_METRICS, RateSums
 from mavsim.errors import InputError, MavsimError
+from mavsim.limits import MAX_VALUES, check_count, check_grid_cells
 from mavsim.progress import Progress
 
 if TYPE_CHECKING:
@@ -206,12 +207,19 @@ def parse_grid_item(text: str) -> tuple[str, tuple[Any, ...]]:
     for part in (p.strip() for p in rest.split(",")):
         if not part:
             continue
+        # the bound counts the values already listed, so "1-9000,1-9000" is refused too
+        room = max(MAX_VALUES - len(values), 0)
         if _INT_RANGE.fullmatch(part):
-            values.extend(parse_number_list(part, integer=True, what=f"--grid {key}"))
+            values.extend(
+                parse_number_list(part, integer=True, what=f"--grid {key}", max_values=room)
+            )
         elif _NUM_RANGE.fullmatch(part):
-            values.extend(parse_number_list(part, integer=False, what=f"--grid {key}"))
+            values.extend(
+                parse_number_list(part, integer=False, what=f"--grid {key}", max_values=room)
+            )
         else:
             values.append(_yaml_scalar(part))
+        check_count(len(values), MAX_VALUES, f"--grid {key}", "list fewer values")
     if not values:
         raise InputError(f"--grid {key}: empty list of values")
     _check_unique(key, values)
@@ -219,12 +227,12 @@ def parse_grid_item(text: str) -> tuple[str, tuple[Any, ...]]:
 
 
 def _check_unique(key: str, values: Sequence[Any]) -> None:
-    seen: list[str] = []
+    seen: set[str] = set()  # a set: a list made this quadratic in the number of values
     for v in values:
         canon = json.dumps(v, sort_keys=True, default=str)
         if canon in seen:
             raise InputError(f"grid {key}: value {v!r} is listed twice (cells would repeat)")
-        seen.append(canon)
+        seen.add(canon)
 
 
 def parse_grid(items: Iterable[str]) -> dict[str, tuple[Any, ...]]:
@@ -279,6 +287,7 @@ def merge_grid(
             }
         else:
             grid[k] = tuple(v)
+    check_grid_cells(grid)
     return grid
 
 

@@ -29,6 +29,14 @@ from typing import Any
 from mavsim._yaml import Located, parse
 from mavsim._yaml import Path as TreePath
 from mavsim.errors import InputError, Problem, ScenarioError
+from mavsim.limits import (
+    MAX_GRID_CELLS,
+    MAX_REPLICATIONS,
+    MAX_SEED,
+    MAX_SWARM_SIZE,
+    MAX_VALUES,
+    check_memory,
+)
 
 
 def _f(
@@ -158,7 +166,7 @@ class MissionSpec:
 class SwarmSpec:
     """The swarm."""
 
-    size: int = _f(5, "Number of MAVs m.", lo=1)
+    size: int = _f(5, "Number of MAVs m.", lo=1, hi=MAX_SWARM_SIZE)
     speed_mps: float = _f(5.0, "Cruise speed (m/s).", lo=0, lo_open=True)
     formation_spacing_m: float = _f(
         2.0, "Distance between neighbouring MAVs flying in formation (m).", lo=0
@@ -283,8 +291,13 @@ class FaultsSpec:
 class RunSpec:
     """How many replications, from which seed, on which engine."""
 
-    replications: int = _f(100, "Number of replications.", lo=1, hi=1_000_000_000)
-    seed: int = _f(12345, "Root seed; with the replication index it determines everything.", lo=0)
+    replications: int = _f(100, "Number of replications.", lo=1, hi=MAX_REPLICATIONS)
+    seed: int = _f(
+        12345,
+        "Root seed; with the replication index it determines everything.",
+        lo=0,
+        hi=MAX_SEED,
+    )
     engine: str = _f(
         "auto",
         "des: the SimPy model; fast: the vectorised engine; auto: fast where it applies.",
@@ -463,6 +476,8 @@ def _show(value: Any) -> str:
 
 
 def _fmt_num(x: float) -> str:
+    if isinstance(x, int) and x == 2**63 - 1:
+        return "2**63 - 1"  # the seed bound reads better so than as 19 digits
     if float(x).is_integer() and abs(x) < 1e16:
         return str(int(x))
     return f"{x:g}"
@@ -848,6 +863,22 @@ def _collect_sweep(
             grid[key] = checked
     where["sweep"] = ctx.location(("sweep",))
     explicit["sweep"] = grid
+    _check_sweep_cells(grid, ctx, ("sweep",), "sweep")
+
+
+def _check_sweep_cells(
+    grid: Mapping[str, Sequence[Any]], ctx: _Ctx, path: TreePath, key: str
+) -> None:
+    """A sweep of more than ``MAX_GRID_CELLS`` cells is a problem of the file."""
+    cells = math.prod(len(v) for v in grid.values())
+    if cells > MAX_GRID_CELLS:
+        shape = " x ".join(f"{len(v)} {k}" for k, v in grid.items())
+        ctx.add(
+            path,
+            key,
+            f"the grid ({shape}) has {cells:,} cells; at most {MAX_GRID_CELLS:,}; sweep "
+            "fewer values per key",
+        )
 
 
 def _flatten_sweep(
@@ -894,6 +925,13 @@ def _check_sweep_entry(key: str, values: Any, ctx: _Ctx, path: TreePath) -> tupl
             "e.g. [1, 3, 5] or '1-21:2'",
         )
         return None
+    if len(values) > MAX_VALUES:
+        ctx.add(
+            path,
+            dotted,
+            f"{len(values):,} values; at most {MAX_VALUES:,} per key; list fewer values",
+        )
+        return None
     info = keys[key]
     out = []
     ok = True
@@ -934,6 +972,17 @@ def _apply_overrides(
                 grid = dict(explicit.get("sweep", {}))
                 grid[key[len("sweep.") :]] = checked
                 explicit["sweep"] = grid
+                _check_sweep_cells(grid, ctx, (), key)
+            continue
+        if key in SECTIONS or key == "sweep":
+            # `--set 'swarm={size: 3}'`: the key is a whole section
+            ctx.add(
+                (),
+                key,
+                f"{key} is a section: --set takes one dotted key, not a mapping of keys; "
+                f"e.g. --set {key}.{_section_fields(key)[0] if key in SECTIONS else 'swarm.size'}"
+                "=VALUE",
+            )
             continue
         if key not in keys:
             section, _, leaf = key.rpartition(".")
@@ -991,6 +1040,11 @@ def infer_terrain_spec(path: str | os.PathLike[str]) -> dict[str, Any]:
         what = str(exc)
     if what == "missing":
         raise InputError(f"--terrain {path}: no such file or folder")
+    if what == "other":
+        raise InputError(
+            f"--terrain {path}: not a regular file (a device, FIFO or socket); give a terrain "
+            "file or folder"
+        )
     if what not in ("dir", "file"):
         raise InputError(f"--terrain {path}: cannot read it ({what})")
     if what == "dir":
@@ -1051,6 +1105,48 @@ def _resolve_terrain_file(
 
 
 # ------------------------------------------------------------------ building
+
+
+#: Bytes per grid node of the street graph itself (networkx dicts, positions, edges).
+_NODE_BYTES = 1500
+
+
+def check_grid_memory(values: Mapping[str, Any]) -> None:
+    """Refuse a grid terrain whose landmark tables would not fit in memory.
+
+    The landmark graph and the street distances between landmarks take one row of
+    8-byte distances per landmark over every street node (docs/model.md 3.1): about
+    ``8 L N`` bytes for ``L`` landmarks on ``N`` nodes, plus the graph itself.
+
+    Parameters
+    ----------
+    values : mapping
+        Resolved dotted keys (``terrain.rows``, ``terrain.cols``, ``landmarks.*``).
+
+    Raises
+    ------
+    InputError
+        With the estimate, the limit and what to lower.
+    """
+    rows, cols = int(values["terrain.rows"]), int(values["terrain.cols"])
+    nodes = rows * cols
+    select = values["landmarks.select"]
+    if select == "random":
+        marks = math.ceil(float(values["landmarks.fraction"]) * nodes)
+        which = f"{float(values['landmarks.fraction']):.0%} of the nodes as landmarks"
+    elif select == "ids":
+        marks = min(len(values["landmarks.ids"]), nodes)
+        which = f"{marks} landmarks"
+    else:
+        marks = nodes
+        which = f"{select} landmarks" if select != "all" else "all nodes as landmarks"
+    needed = 8.0 * marks * nodes + _NODE_BYTES * nodes
+    check_memory(
+        needed,
+        f"a {rows} x {cols} grid with {which}",
+        "lower terrain.rows or terrain.cols, or select fewer landmarks "
+        "(landmarks.select: random with a small landmarks.fraction)",
+    )
 
 
 def _legacy_marks_landmarks(folder: Any) -> bool:
@@ -1220,10 +1316,21 @@ def _cross_checks(
                     at("terrain.file", f"the folder {file} has no {', '.join(missing)}")
         elif what == "dir":
             at("terrain.file", f"{file} is a folder; a {kind} terrain needs a file")
+        elif what == "other":
+            at(
+                "terrain.file",
+                f"{file} is not a regular file (a device, FIFO or socket); give a {kind} file",
+            )
         elif what != "file":
             at("terrain.file", f"no such file: {file}")
         elif not os.access(p, os.R_OK):
             at("terrain.file", f"cannot read {file} (permission denied)")
+
+    if kind == "grid" and sound("terrain.rows", "terrain.cols", "landmarks"):
+        try:
+            check_grid_memory(values)
+        except InputError as exc:
+            at("terrain.rows", str(exc), "terrain.cols", "terrain")
 
     select = values["landmarks.select"]
     if select == "ids" and not values["landmarks.ids"] and sound("landmarks.ids"):
@@ -1366,9 +1473,13 @@ def _read_text(path: Path, shown: str) -> tuple[str | None, Problem | None]:
     def problem(message: str, line: int | None = None, col: int | None = None) -> Problem:
         return Problem(shown, line, col, "", message)
 
+    kind = _stat_kind(path)
+    if kind == "dir":
+        return None, problem("is a folder, not a scenario file; give a .yaml file")
+    if kind == "other":
+        # opening a FIFO would block until a writer comes, a device may never end
+        return None, problem("not a regular file (a device, FIFO or socket); give a .yaml file")
     try:
-        if path.is_dir():
-            return None, problem("is a folder, not a scenario file; give a .yaml file")
         with path.open("rb") as fh:
             raw = fh.read(MAX_FILE_BYTES + 1)
     except FileNotFoundError:

@@ -7,8 +7,11 @@ function that adds its parser and sets ``func`` to a callable ``(args) -> int``.
 from __future__ import annotations
 
 import argparse
+import errno
 import importlib
+import os
 import sys
+import traceback
 from collections.abc import Sequence
 
 from mavsim import __version__
@@ -47,14 +50,91 @@ def build_parser() -> argparse.ArgumentParser:
         "Exit codes: 0 ok, 2 bad input, 1 other errors.",
     )
     parser.add_argument("--version", action="version", version=f"mavsim {__version__}")
+    parser.add_argument(
+        "--debug",
+        action="store_true",
+        help="print the traceback of an error (also: MAVSIM_DEBUG=1)",
+    )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     for name in COMMANDS:
         importlib.import_module(f"mavsim.cli.{name}").register(sub)
     return parser
 
 
+#: errno values that are a fault of the machine, not of the input: exit 1.
+_ENVIRONMENT_ERRNOS = frozenset(
+    getattr(errno, name)
+    for name in ("ENOSPC", "EDQUOT", "EIO", "ENOMEM", "EMFILE", "ENFILE", "EROFS")
+    if hasattr(errno, name)
+)
+
+
+def _one_line(text: str) -> str:
+    """Library messages may span lines; the error path prints one."""
+    return " ".join(str(text).split())
+
+
+def _os_error(exc: OSError) -> tuple[str, int]:
+    """An ``OSError`` in the user's words, naming the file; exit 1 if the machine is at fault."""
+    where = exc.filename if exc.filename is not None else None
+    what = exc.strerror or _one_line(str(exc)) or type(exc).__name__
+    message = f"{where}: {what}" if where is not None else what
+    if exc.filename2 is not None:
+        message += f" ({exc.filename2})"
+    code = 1 if exc.errno in _ENVIRONMENT_ERRNOS else 2
+    return message, code
+
+
+def describe_error(exc: BaseException) -> tuple[str, int]:
+    """The one-line message and the exit code of an exception that reached the CLI.
+
+    Parameters
+    ----------
+    exc : BaseException
+        What a command raised.
+
+    Returns
+    -------
+    (str, int)
+        The message (without the ``mavsim COMMAND: error:`` prefix) and the exit code: the
+        error's own code for a :class:`MavsimError`; 1 for a fault of the environment (a
+        full disk, an I/O error); 2 for anything that the input caused (an unreadable file,
+        a value a library refuses, a request too big for memory); 1 for anything else,
+        which is a bug (``--debug`` shows the traceback).
+    """
+    if isinstance(exc, MavsimError):
+        return str(exc), exc.exit_code
+    if isinstance(exc, MemoryError):
+        return (
+            "out of memory: the request is too big for this machine; lower the sizes "
+            "(swarm.size, terrain.rows/cols, replications, grid values)",
+            2,
+        )
+    if isinstance(exc, OSError):
+        return _os_error(exc)
+    if isinstance(exc, (ValueError, ArithmeticError, LookupError, TypeError)):
+        return f"{type(exc).__name__}: {_one_line(str(exc))}", 2
+    return (
+        f"internal error ({type(exc).__name__}: {_one_line(str(exc))}); "
+        "rerun with --debug for the traceback",
+        1,
+    )
+
+
+def _debug_wanted(args: argparse.Namespace) -> bool:
+    return bool(getattr(args, "debug", False)) or os.environ.get("MAVSIM_DEBUG", "") not in (
+        "",
+        "0",
+    )
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line; return the exit code."""
+    """Run the command line; return the exit code.
+
+    Every error a command raises ends here as one line on stderr, ``mavsim COMMAND:
+    error: ...``, and exit code 2 (bad input) or 1 (a fault of the environment, or a bug).
+    ``--debug`` or ``MAVSIM_DEBUG=1`` adds the traceback.
+    """
     parser = build_parser()
     args = parser.parse_args(argv)
     if getattr(args, "func", None) is None:
@@ -62,11 +142,17 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     try:
         return int(args.func(args) or 0)
-    except MavsimError as exc:
-        print(f"mavsim {args.command}: error: {exc}", file=sys.stderr)
-        return exc.exit_code
     except KeyboardInterrupt:
         print("mavsim: interrupted", file=sys.stderr)
         return 130
     except BrokenPipeError:
         return 0
+    except Exception as exc:
+        if _debug_wanted(args):
+            traceback.print_exc()
+        message, code = describe_error(exc)
+        # a ScenarioError lists one problem a line; anything else is one line
+        if not isinstance(exc, MavsimError):
+            message = _one_line(message)
+        print(f"mavsim {args.command}: error: {message}", file=sys.stderr)
+        return code

@@ -3,20 +3,29 @@
 from __future__ import annotations
 
 import csv
+import errno
 import io
 import json
 import math
+import os
+import shutil
+import tempfile
 from collections.abc import Iterable, Mapping, Sequence
+from pathlib import Path
 from typing import Any
 
 from mavsim.errors import InputError
+from mavsim.limits import MAX_VALUES, check_count
 
 
-def parse_number_list(text: str, *, integer: bool, what: str) -> list[Any]:
+def parse_number_list(
+    text: str, *, integer: bool, what: str, max_values: int = MAX_VALUES
+) -> list[Any]:
     """Parse ``"1,3,5"``, ``"2-21"`` or ``"1-21:2"`` (and mixes of them).
 
-    Ranges are inclusive, ``a-b:step`` (step 1 by default). Raises :class:`InputError`
-    naming ``what``.
+    Ranges are inclusive, ``a-b:step`` (step 1 by default). Numbers must be finite and a
+    list may hold at most ``max_values`` values, counted before any is built. Raises
+    :class:`InputError` naming ``what``.
 
     Examples
     --------
@@ -39,19 +48,38 @@ def parse_number_list(text: str, *, integer: bool, what: str) -> list[Any]:
             if dash < 0:
                 if step_text:
                     raise ValueError(part)
-                values.append(conv(span))
+                value = conv(span)
+                if not math.isfinite(value):
+                    raise ValueError(part)
+                values.append(value)
+                check_count(
+                    len(values), max_values, f"{what} {text.strip()!r}", "list fewer values"
+                )
                 continue
             lo, hi = conv(span[:dash]), conv(span[dash + 1 :])
             step = conv(step_text) if step_text else conv(1)
-            if step <= 0:
+            if step <= 0 or not all(math.isfinite(v) for v in (lo, hi, step)):
                 raise ValueError(part)
-        except ValueError:
-            kind = "integers" if integer else "numbers"
+        except (ValueError, OverflowError):
+            kind = "integers" if integer else "finite numbers"
             raise InputError(
                 f"{what}: cannot read {part!r}; give {kind} as a list or range, "
                 f"e.g. 1,3,5 or 2-21 or 1-21:2"
             ) from None
-        count = math.floor((hi - lo) / step + 1e-9) + 1
+        # count in floats first: (hi - lo) / step may be astronomically large
+        try:
+            span_steps = (hi - lo) / step
+        except OverflowError:
+            span_steps = math.inf
+        if not math.isfinite(span_steps):
+            span_steps = math.inf
+        count = 0 if span_steps < 0 else math.floor(min(span_steps, 1e18) + 1e-9) + 1
+        check_count(
+            len(values) + count,
+            max_values,
+            f"{what} {text.strip()!r}",
+            "use a coarser step or a shorter range",
+        )
         # rounding keeps 0.1-0.3:0.1 at 0.1, 0.2, 0.3 rather than 0.30000000000000004
         values.extend(lo + i * step if integer else round(lo + i * step, 12) for i in range(count))
     if not values:
@@ -133,3 +161,54 @@ def add_format_argument(parser: Any, choices: Iterable[str] = ("text", "csv", "j
     parser.add_argument(
         "--format", choices=tuple(choices), default="text", help="output format (default: text)"
     )
+
+
+def check_seed(seed: int | None, option: str = "--seed") -> None:
+    """Refuse a root seed outside ``0 <= seed < 2**63`` (seeds are 63-bit)."""
+    from mavsim.limits import MAX_SEED
+
+    if seed is not None and not 0 <= seed <= MAX_SEED:
+        raise InputError(f"{option} {seed}: give a whole number with 0 <= seed < 2**63")
+
+
+def check_output_path(path: str | os.PathLike[str], option: str, *, folder: bool) -> None:
+    """Refuse an output path that cannot be written, before any work is done.
+
+    Parameters
+    ----------
+    path : path
+        The ``--out`` value: a folder to create (``folder=True``) or a file to write.
+    option : str
+        The option's name in messages, e.g. ``"--out"``.
+    folder : bool
+        Whether the path is a folder (it may exist) or a file (it must not be a folder).
+
+    Raises
+    ------
+    InputError
+        Naming the option and the path: under a file, not creatable, not writable.
+    """
+    shown = os.fspath(path)
+    p = Path(shown).expanduser()
+    if "\0" in shown or not shown.strip():
+        raise InputError(f"{option} {shown!r}: not a usable path")
+    if p.exists():
+        if folder and not p.is_dir():
+            raise InputError(f"{option} {shown}: exists and is not a folder")
+        if not folder and p.is_dir():
+            raise InputError(f"{option} {shown}: is a folder; give a file name")
+    # the nearest existing ancestor must be a folder in which we can create something
+    probe = p if folder and p.is_dir() else p.parent
+    while not probe.exists() and probe != probe.parent:
+        probe = probe.parent
+    if not probe.is_dir():
+        raise InputError(f"{option} {shown}: {probe} is a file, not a folder")
+    try:
+        # a real creation, removed at once: os.access says yes for root even on /proc
+        made = tempfile.mkdtemp(prefix=".mavsim-probe-", dir=probe)
+    except OSError as exc:
+        reason = exc.strerror or str(exc)
+        if exc.errno in (errno.ENOSPC, errno.EDQUOT):
+            raise  # a fault of the environment: the entry point exits 1
+        raise InputError(f"{option} {shown}: cannot write in {probe} ({reason})") from None
+    shutil.rmtree(made, ignore_errors=True)

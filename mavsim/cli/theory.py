@@ -9,6 +9,10 @@ from typing import Any
 
 from mavsim.cli._common import add_format_argument, parse_number_list, render_rows
 from mavsim.errors import InputError
+from mavsim.limits import MAX_GRID_CELLS, check_count
+
+#: Largest swarm size of a closed form: they sum over m + 1 binomial terms.
+MAX_THEORY_M = 1_000_000
 
 TABLES = ("errors", "optimum", "clt")
 
@@ -94,10 +98,19 @@ def _probabilities(text: str, what: str) -> list[float]:
 
 def _sizes(text: str) -> list[int]:
     values = [int(v) for v in parse_number_list(text, integer=True, what="--m")]
-    bad = [v for v in values if v < 1]
+    bad = [v for v in values if not 1 <= v <= MAX_THEORY_M]
     if bad:
-        raise InputError(f"--m: {bad[0]} is not a swarm size; give whole numbers >= 1")
+        raise InputError(
+            f"--m: {bad[0]} is not a swarm size here; give whole numbers from 1 to "
+            f"{MAX_THEORY_M:,}"
+        )
     return values
+
+
+def _check_rows(*counts: int) -> None:
+    """Refuse a table of more than :data:`MAX_GRID_CELLS` rows before computing any."""
+    rows = math.prod(counts)
+    check_count(rows, MAX_GRID_CELLS, "the table (--m x --p x --q)", "give shorter lists", "rows")
 
 
 def _finite(x: float) -> float | None:
@@ -124,6 +137,7 @@ def build_rows(args: argparse.Namespace) -> tuple[list[dict[str, Any]], list[str
         return rows, ["m", "p_opt", "gain_opt", "majority_error_at_opt"]
 
     ps = _probabilities(args.p, "--p")
+    _check_rows(len(ms), len(ps))
     if args.table == "clt":
         if args.tie != "optimistic":
             raise InputError(
@@ -153,6 +167,7 @@ def build_rows(args: argparse.Namespace) -> tuple[list[dict[str, Any]], list[str
     qs: list[float | None] = [None]
     if args.q is not None:
         qs = list(_probabilities(args.q, "--q"))
+        _check_rows(len(ms), len(ps), len(qs))
     columns = ["m", "p"] + (["q"] if args.q is not None else [])
     columns += ["majority_error", "fractional_gain"]
     if args.k is not None:

@@ -45,7 +45,7 @@ def test_problems_one_per_line_and_exit_2(capsys, tmp_path):
     assert code == 2
     assert lines == [
         f"{good}: OK",
-        f"{bad}:2:9: swarm.size: 0 is out of range; allowed: an integer >= 1",
+        f"{bad}:2:9: swarm.size: 0 is out of range; allowed: an integer in [1, 100000]",
         f"{bad}:3:3: swarm.sise: unknown key 'sise'; did you mean swarm.size?",
         f"{bad}:4:23: errors.recognition: 2 is out of range; allowed: a number in [0, 1]",
     ]
@@ -66,7 +66,8 @@ def test_set_applies_to_every_file(capsys):
     files = [str(SCENARIOS / "grid10.yaml"), str(SCENARIOS / "grid25.yaml")]
     code, lines, _ = run(capsys, *files, "--set", "swarm.size=0")
     assert code == 2
-    assert lines == ["--set: swarm.size: 0 is out of range; allowed: an integer >= 1"] * 2
+    want = "--set: swarm.size: 0 is out of range; allowed: an integer in [1, 100000]"
+    assert lines == [want] * 2
     code, lines, _ = run(capsys, *files, "--set", "swarm.size=9", "--set", "errors.advice=0.3")
     assert code == 0
 
@@ -154,7 +155,9 @@ def test_subprocess_entry_point(tmp_path):
         timeout=120,
     )
     assert res.returncode == 2
-    assert res.stdout == f"{bad}:1:15: swarm.size: -1 is out of range; allowed: an integer >= 1\n"
+    assert res.stdout == (
+        f"{bad}:1:15: swarm.size: -1 is out of range; allowed: an integer in [1, 100000]\n"
+    )
     assert "Traceback" not in res.stderr
 
 

@@ -181,13 +181,13 @@ def test_yaml_anchors_and_merge_keys(tmp_path):
 @pytest.mark.parametrize(
     ("text", "key", "col", "allowed"),
     [
-        ("swarm:\n  size: 5.5\n", "swarm.size", 9, "allowed: an integer >= 1"),
-        ("swarm:\n  size: five\n", "swarm.size", 9, "allowed: an integer >= 1"),
-        ("swarm:\n  size: true\n", "swarm.size", 9, "allowed: an integer >= 1"),
+        ("swarm:\n  size: 5.5\n", "swarm.size", 9, "allowed: an integer in [1, 100000]"),
+        ("swarm:\n  size: five\n", "swarm.size", 9, "allowed: an integer in [1, 100000]"),
+        ("swarm:\n  size: true\n", "swarm.size", 9, "allowed: an integer in [1, 100000]"),
         ("errors:\n  advice: yes\n", "errors.advice", 11, "allowed: a number in [0, 1]"),
         ("errors:\n  advice: '0.1'\n", "errors.advice", 11, "allowed: a number in [0, 1]"),
         ("mission:\n  per_replication: 1\n", "mission.per_replication", 20, "true or false"),
-        ("swarm:\n  size: null\n", "swarm.size", 9, "allowed: an integer >= 1"),
+        ("swarm:\n  size: null\n", "swarm.size", 9, "allowed: an integer in [1, 100000]"),
         ("name:\n  [1, 2]\n", "name", 3, "allowed: a string"),
         ("terrain:\n  bbox: 3\n", "terrain.bbox", 9, "a list of 4 numbers or null"),
         ("landmarks:\n  ids: n1n\n", "landmarks.ids", 8, "a list of strings"),
@@ -232,7 +232,7 @@ def test_wrong_item_in_a_list_points_at_the_item(tmp_path):
     [
         ("errors:\n  recognition: 1.5\n", "errors.recognition", 16, "in [0, 1]"),
         ("errors:\n  advice: -0.1\n", "errors.advice", 11, "in [0, 1]"),
-        ("swarm:\n  size: 0\n", "swarm.size", 9, ">= 1"),
+        ("swarm:\n  size: 0\n", "swarm.size", 9, "in [1, 100000]"),
         ("swarm:\n  speed_mps: 0\n", "swarm.speed_mps", 14, "> 0"),
         ("swarm:\n  battery_j: -1\n", "swarm.battery_j", 14, "> 0"),
         ("landmarks:\n  fraction: 0\n", "landmarks.fraction", 13, "in (0, 1]"),
@@ -504,7 +504,9 @@ def test_every_problem_is_reported_at_once(tmp_path):
         "run.seed",
     ]
     assert [p.line for p in probs] == [2, 3, 5, 6, 8, 10]
-    assert str(probs[0]) == f"{path}:2:9: swarm.size: 0 is out of range; allowed: an integer >= 1"
+    assert str(probs[0]) == (
+        f"{path}:2:9: swarm.size: 0 is out of range; allowed: an integer in [1, 100000]"
+    )
 
 
 def test_scenario_error_is_an_input_error(tmp_path):
@@ -792,15 +794,15 @@ def test_later_override_wins(tmp_path):
 @pytest.mark.parametrize(
     ("override", "key", "message"),
     [
-        ("swarm.size=0", "swarm.size", "allowed: an integer >= 1"),
-        ("swarm.size=seven", "swarm.size", "allowed: an integer >= 1"),
+        ("swarm.size=0", "swarm.size", "allowed: an integer in [1, 100000]"),
+        ("swarm.size=seven", "swarm.size", "allowed: an integer in [1, 100000]"),
         ("swarm.sise=3", "swarm.sise", "did you mean swarm.size?"),
         ("size=3", "size", "did you mean swarm.size?"),
         ("swarm.size", "swarm.size", "expected KEY=VALUE"),
         ("swarm.size=[1", "swarm.size", "YAML syntax error"),
         ("swarm.size=!!python/name:os.system", "swarm.size", "unsafe YAML tag"),
         ("radio.model=wifi", "radio.model", "allowed: ideal, disk, log_distance"),
-        ("sweep.swarm.size=[0]", "sweep.swarm.size[0]", ">= 1"),
+        ("sweep.swarm.size=[0]", "sweep.swarm.size[0]", "in [1, 100000]"),
     ],
 )
 def test_bad_override(tmp_path, override, key, message):
@@ -937,7 +939,8 @@ def test_replace_dotted():
     assert t.terrain == s.terrain
     with pytest.raises(ScenarioError) as info:
         replace_dotted(s, {"swarm.size": 0})
-    assert one(info.value.problems, "swarm.size").message.endswith("allowed: an integer >= 1")
+    message = one(info.value.problems, "swarm.size").message
+    assert message.endswith("allowed: an integer in [1, 100000]")
     with pytest.raises(ScenarioError) as info:
         replace_dotted(s, {"swarm.sise": 3})
     assert "did you mean swarm.size?" in info.value.problems[0].message
