@@ -915,7 +915,11 @@ def _check_sweep_entry(key: str, values: Any, ctx: _Ctx, path: TreePath) -> tupl
         try:
             values = list(parse_grid_item(f"{key}={values}")[1])
         except InputError as exc:
-            ctx.add(path, dotted, f"{exc}; e.g. [1, 3, 5] or '1-21:2'")
+            # parse_grid_item speaks of --grid; here the culprit is the file's key
+            text = str(exc)
+            for prefix in (f"--grid {key}: ", f"--grid {key} ", f"grid {key}: "):
+                text = text.removeprefix(prefix)
+            ctx.add(path, dotted, f"{text}; e.g. [1, 3, 5] or '1-21:2'")
             return None
     if not isinstance(values, list) or not values:
         ctx.add(

@@ -212,3 +212,63 @@ def check_output_path(path: str | os.PathLike[str], option: str, *, folder: bool
             raise  # a fault of the environment: the entry point exits 1
         raise InputError(f"{option} {shown}: cannot write in {probe} ({reason})") from None
     shutil.rmtree(made, ignore_errors=True)
+
+
+def check_int_option(value: int | None, option: str, lo: int, hi: int) -> None:
+    """Refuse a whole-number option outside ``[lo, hi]``, naming the option as typed."""
+    if value is not None and not lo <= value <= hi:
+        raise InputError(f"{option} {value}: give a whole number from {lo:,} to {hi:,}")
+
+
+def check_replications(value: int | None, option: str = "--replications") -> None:
+    """The one replication cap of ``run``, ``sweep`` and scenario files (``run.replications``)."""
+    from mavsim.limits import MAX_REPLICATIONS
+
+    check_int_option(value, option, 1, MAX_REPLICATIONS)
+
+
+#: Schemes of a Dask scheduler address (``distributed.comm`` backends).
+_DASK_SCHEMES = ("tcp", "tls", "ucx", "inproc", "ws", "wss")
+
+
+def check_dask_address(address: str | None) -> None:
+    """Refuse a ``--dask`` value that is neither ``local`` nor ``[SCHEME://]HOST:PORT``."""
+    from urllib.parse import urlsplit
+
+    if address is None or address == "local":
+        return
+    text = address.strip()
+    scheme, sep, rest = text.partition("://")
+    if not sep:
+        scheme, rest = "tcp", text
+    hint = "give tcp://HOST:PORT of the scheduler (e.g. tcp://10.0.0.5:8786) or 'local'"
+    if scheme not in _DASK_SCHEMES:
+        extra = " (that is the dashboard's web address)" if scheme in ("http", "https") else ""
+        raise InputError(f"--dask {address}: {scheme}:// is not a Dask scheduler{extra}; {hint}")
+    try:
+        parts = urlsplit(f"{scheme}://{rest}")
+        port = parts.port
+    except ValueError:
+        port = None
+        parts = None
+    if parts is None or not parts.hostname or port is None or parts.path not in ("", "/"):
+        raise InputError(f"--dask {address}: not a scheduler address; {hint}")
+
+
+def check_sweep_options(args: Any) -> None:
+    """Bounds of the ``sweep`` options, checked before the scenario is even read.
+
+    ``--workers`` and ``--dask-workers`` are named as the user typed them.
+    """
+    from mavsim.limits import MAX_REPLICATIONS
+
+    most = max(os.cpu_count() or 1, 1) * 64
+    check_replications(args.replications, "--replications")
+    check_replications(args.max_replications, "--max-replications")
+    check_int_option(args.chunk_size, "--chunk-size", 1, MAX_REPLICATIONS)
+    check_int_option(args.workers, "--workers", 1, most)
+    check_int_option(args.dask_workers, "--dask-workers", 1, most)
+    check_dask_address(args.dask)
+    w = args.target_ci
+    if w is not None and not (math.isfinite(w) and 0 < w < 1):
+        raise InputError(f"--target-ci {w}: give a half-width in (0, 1), e.g. 0.01")

@@ -9,6 +9,8 @@ from typing import TYPE_CHECKING, Any
 from mavsim.cli._common import (
     add_format_argument,
     add_scenario_options,
+    check_int_option,
+    check_replications,
     dumps_json,
     format_value,
     render_rows,
@@ -21,6 +23,8 @@ if TYPE_CHECKING:
 
 #: mavsim.plan.OBJECTIVES, spelt out so that building the parser imports no scipy.
 OBJECTIVES = ("min-m", "min-energy")
+#: Largest --max-m: the planner evaluates every swarm size up to it.
+MAX_PLAN_M = 10_000
 
 EPILOG = """\
 For every m = 1..--max-m the theory gives the mission success ((1-p_m)(1-q_m))^k, the
@@ -318,8 +322,9 @@ def run(args: argparse.Namespace) -> int:
     _check_probability(args.q, "--q")
     if args.k is not None and args.k < 1:
         raise InputError(f"--k: {args.k} segments; give a whole number >= 1")
-    if args.verify is not None and args.verify < 1:
-        raise InputError(f"--verify: {args.verify} replications; give a whole number >= 1")
+    # the same cap as run.replications, named as the option (not as the scenario file)
+    check_replications(args.verify, "--verify")
+    check_int_option(args.max_m, "--max-m", 1, MAX_PLAN_M)
     if not (math.isfinite(args.target) and 0.0 < args.target < 1.0):
         raise InputError(
             f"--target: {args.target:g}; give a success probability strictly "

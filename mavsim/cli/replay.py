@@ -3,10 +3,17 @@
 from __future__ import annotations
 
 import argparse
+import math
 from pathlib import Path
 from typing import Any
 
-from mavsim.cli._common import add_scenario_options
+from mavsim.cli._common import (
+    add_scenario_options,
+    check_int_option,
+    check_output_path,
+    check_seed,
+)
+from mavsim.limits import MAX_DPI, MAX_FRAMES, MAX_REPLICATIONS, check_memory
 
 EPILOG = """\
 The replication is simulated on the discrete-event engine and drawn as a time-lapse:
@@ -69,11 +76,23 @@ def run(args: argparse.Namespace) -> int:
     from mavsim.replay import replay
     from mavsim.scenario import load_scenario
 
-    if not Path(args.scenario).is_file():
-        raise InputError(f"{args.scenario}: no such scenario file")
+    check_seed(args.seed)
+    check_int_option(args.replication, "--replication", 0, MAX_REPLICATIONS - 1)
+    check_int_option(args.max_frames, "--max-frames", 2, MAX_FRAMES)
+    check_int_option(args.dpi, "--dpi", 10, MAX_DPI)
+    # GIF and HTML frames are kept as RGBA images of 7.2 x 4.8 inches until written
+    frame_bytes = 4 * (7.2 * args.dpi) * (4.8 * args.dpi)
+    check_memory(
+        args.max_frames * frame_bytes,
+        f"{args.max_frames} frames at {args.dpi} dpi",
+        "lower --max-frames or --dpi",
+    )
+    if not (math.isfinite(args.fps) and 0 < args.fps <= 1000):
+        raise InputError(f"--fps {args.fps:g}: give frames per second in (0, 1000]")
     overrides = list(args.overrides) + ([f"run.seed={args.seed}"] if args.seed is not None else [])
     scenario = load_scenario(args.scenario, overrides, terrain=args.terrain)
     out = Path(args.out) if args.out else Path(f"{scenario.name}.gif")
+    check_output_path(out, "--out", folder=False)
     path, flight = replay(
         scenario,
         out,

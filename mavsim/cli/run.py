@@ -10,7 +10,13 @@ from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
-from mavsim.cli._common import add_scenario_options, dumps_json
+from mavsim.cli._common import (
+    add_scenario_options,
+    check_output_path,
+    check_replications,
+    check_seed,
+    dumps_json,
+)
 
 EPILOG = """\
 output folder (--out, default runs/<scenario>-<UTC time>/):
@@ -188,22 +194,21 @@ def render_text(summary: Mapping[str, Any], out: Path | None) -> str:
 def run(args: argparse.Namespace) -> int:
     """Run the scenario; print the summary; write the run folder."""
     from mavsim.analysis import summarize
-    from mavsim.errors import InputError
     from mavsim.records import write_run
     from mavsim.scenario import load_scenario
     from mavsim.sim import simulate
     from mavsim.sim.prepare import prepare
 
     overrides = list(args.set)
+    check_seed(args.seed)
+    check_replications(args.replications)
     if args.seed is not None:
-        if args.seed < 0:
-            raise InputError(f"--seed must be a non-negative integer, got {args.seed}")
         overrides.append(f"run.seed={args.seed}")
     if args.replications is not None:
-        if args.replications < 1:
-            raise InputError(f"--replications must be at least 1, got {args.replications}")
         overrides.append(f"run.replications={args.replications}")
     scenario = load_scenario(args.scenario, overrides, terrain=args.terrain)
+    if args.out:  # refuse an unwritable folder now, not after the simulation
+        check_output_path(args.out, "--out", folder=True)
     engine = args.engine  # auto falls back to des for --trace (fast keeps no decisions)
 
     prepared = prepare(scenario)

@@ -6,7 +6,12 @@ import argparse
 import sys
 from typing import Any
 
-from mavsim.cli._common import add_format_argument, add_scenario_options
+from mavsim.cli._common import (
+    add_format_argument,
+    add_scenario_options,
+    check_output_path,
+    check_sweep_options,
+)
 from mavsim.cli.report import render_summary
 
 EPILOG = """\
@@ -157,10 +162,12 @@ def run(args: argparse.Namespace) -> int:
 
     if args.dask_workers is not None and args.dask != "local":
         raise InputError("--dask-workers applies only with --dask local")
+    check_sweep_options(args)
     cli_grid = parse_grid(args.grid)
     scenario = load_scenario(args.scenario, overrides=args.set, terrain=args.terrain)
     grid = merge_grid(scenario.sweep, cli_grid)
     out = args.out or _default_out(scenario.name)
+    check_output_path(out, "--out", folder=True)
     interactive = not args.quiet and sys.stderr.isatty()
     try:
         result = run_sweep(

@@ -20,12 +20,14 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import os
+import stat
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 import networkx as nx
 
-from mavsim.errors import TerrainError
+from mavsim.errors import MavsimError, TerrainError
 
 if TYPE_CHECKING:
     from pathlib import Path
@@ -34,7 +36,9 @@ if TYPE_CHECKING:
 
 __all__ = [
     "Terrain",
+    "check_terrain",
     "load_terrain",
+    "regular_file",
     "save_graphml",
     "terrain_hash",
 ]
@@ -85,8 +89,84 @@ class Terrain:
         return math.hypot(float(a["x"]) - float(b["x"]), float(a["y"]) - float(b["y"]))
 
 
+def regular_file(path: str | os.PathLike[str], what: str) -> None:
+    """Refuse a path that is missing or not a regular file (a FIFO blocks, a device never
+    ends), naming it.
+
+    Parameters
+    ----------
+    path : path
+    what : str
+        The file's role in messages, e.g. ``"GraphML file"``.
+
+    Raises
+    ------
+    TerrainError
+    """
+    try:
+        mode = os.stat(path).st_mode
+    except FileNotFoundError:
+        raise TerrainError(f"terrain.file: {what} {path} not found") from None
+    except (OSError, ValueError) as exc:
+        reason = getattr(exc, "strerror", None) or str(exc)
+        raise TerrainError(f"terrain.file: cannot read {what} {path} ({reason})") from None
+    if stat.S_ISDIR(mode):
+        raise TerrainError(f"terrain.file: {path} is a folder; give a {what}")
+    if not stat.S_ISREG(mode):
+        raise TerrainError(
+            f"terrain.file: {path} is not a regular file (a device, FIFO or socket); give a {what}"
+        )
+
+
+def _finite(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+#: Largest coordinate accepted (m from the terrain's origin): beyond the Earth's girth a
+#: position is a unit error, and squared distances would overflow further on.
+MAX_COORDINATE_M = 1e8
+
+
+def check_terrain(terrain: Terrain) -> Terrain:
+    """Check what a loader read: finite positions within range, positive finite lengths.
+
+    Every loader's result goes through this, so that ``validate`` (which loads local
+    terrains) accepts exactly what ``run`` can use.
+
+    Raises
+    ------
+    TerrainError
+        Naming the source, the node or edge and the bad value.
+    """
+    g = terrain.graph
+    src = terrain.source or terrain.name
+    if g.number_of_nodes() < 2:
+        raise TerrainError(f"{src}: the terrain has {g.number_of_nodes()} node(s); at least 2")
+    for n, d in g.nodes(data=True):
+        x, y = d.get("x"), d.get("y")
+        if not (_finite(x) and _finite(y)):
+            raise TerrainError(
+                f"{src}: node {n!r} has position ({x!r}, {y!r}); positions must be finite numbers"
+            )
+        if abs(x) > MAX_COORDINATE_M or abs(y) > MAX_COORDINATE_M:
+            raise TerrainError(
+                f"{src}: node {n!r} is at ({x:g}, {y:g}) m, farther than "
+                f"{MAX_COORDINATE_M:g} m from the origin; coordinates must be in metres"
+            )
+    for u, v, d in g.edges(data=True):
+        length = d.get("length_m")
+        if not (_finite(length) and length > 0):
+            raise TerrainError(
+                f"{src}: edge {u!r}-{v!r} has length_m {length!r}; lengths must be positive "
+                "finite metres"
+            )
+    if g.number_of_edges() == 0:
+        raise TerrainError(f"{src}: the terrain has no edges")
+    return terrain
+
+
 def load_terrain(spec: TerrainSpec) -> Terrain:
-    """Build the terrain that ``spec`` describes.
+    """Build the terrain that ``spec`` describes, and check it (:func:`check_terrain`).
 
     Parameters
     ----------
@@ -100,8 +180,22 @@ def load_terrain(spec: TerrainSpec) -> Terrain:
     Raises
     ------
     TerrainError
-        The source cannot be read, is empty, or (for downloads) the network failed.
+        The source cannot be read, is empty, holds bad values, or (for downloads) the
+        network failed. A library error while reading a file is one of these too.
     """
+    try:
+        terrain = _load(spec)
+    except MavsimError:
+        raise
+    except (ValueError, TypeError, KeyError, IndexError, ArithmeticError, AttributeError) as exc:
+        # a malformed file makes networkx, osmnx or pandas raise anything
+        where = f"terrain.file {spec.file}" if spec.file else f"terrain ({spec.kind})"
+        detail = " ".join(str(exc).split())[:200]
+        raise TerrainError(f"{where}: cannot use it ({type(exc).__name__}: {detail})") from None
+    return check_terrain(terrain)
+
+
+def _load(spec: TerrainSpec) -> Terrain:
     kind = spec.kind
     if kind == "grid":
         from mavsim.terrain.grid import grid_terrain

@@ -13,6 +13,7 @@ An osmnx file (``osmnx.save_graphml``) is read with ``osmnx.load_graphml``; an u
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 from typing import Any
 from xml.etree.ElementTree import ParseError
@@ -20,7 +21,7 @@ from xml.etree.ElementTree import ParseError
 import networkx as nx
 
 from mavsim.errors import TerrainError
-from mavsim.terrain import Terrain
+from mavsim.terrain import Terrain, regular_file
 
 __all__ = ["load_graphml", "save_graphml"]
 
@@ -64,28 +65,68 @@ def save_graphml(terrain: Terrain, path: str | Path) -> None:
         raise TerrainError(f"cannot write {target}: {exc.strerror or exc}") from None
 
 
+def _json_attr(text: Any, path: Path, what: str, kind: type) -> Any:
+    """A JSON-encoded attribute of the expected ``kind`` (dict or list), or a clear error."""
+    try:
+        value = json.loads(text)
+    except (TypeError, ValueError):
+        value = None
+    if not isinstance(value, kind):
+        shown = str(text)[:60]
+        raise TerrainError(
+            f"terrain.file: {path}: {what} is not a JSON {kind.__name__}: {shown!r}"
+        )
+    return value
+
+
+def _number(value: Any, path: Path, what: str) -> float:
+    try:
+        out = float(value)
+    except (TypeError, ValueError, OverflowError):
+        raise TerrainError(f"terrain.file: {path}: {what} is not a number: {value!r}") from None
+    if not math.isfinite(out):
+        raise TerrainError(f"terrain.file: {path}: {what} is {value!r}; give a finite number")
+    return out
+
+
 def _from_mavsim(g: nx.Graph, path: Path) -> Terrain:
     t = nx.Graph()
     if g.graph.get("crs"):
         t.graph["crs"] = g.graph["crs"]
     for n, d in g.nodes(data=True):
-        try:
-            attrs: dict[str, Any] = {"x": float(d["x"]), "y": float(d["y"])}
-        except KeyError:
-            raise TerrainError(f"{path}: node {n!r} has no x/y position") from None
-        attrs["tags"] = json.loads(d["tags"]) if d.get("tags") else {}
+        if "x" not in d or "y" not in d:
+            raise TerrainError(f"terrain.file: {path}: node {n!r} has no x/y position")
+        attrs: dict[str, Any] = {
+            "x": _number(d["x"], path, f"node {n!r} x"),
+            "y": _number(d["y"], path, f"node {n!r} y"),
+        }
+        tags = d.get("tags")
+        attrs["tags"] = _json_attr(tags, path, f"node {n!r} tags", dict) if tags else {}
         if "line" in d:
-            attrs["line"] = int(d["line"])
+            line = _number(d["line"], path, f"node {n!r} line")
+            if not (line >= 0 and line.is_integer()):
+                raise TerrainError(f"terrain.file: {path}: node {n!r} line must be >= 0")
+            attrs["line"] = int(line)
         t.add_node(str(n), **attrs)
     for u, v, d in g.edges(data=True):
         if "length_m" not in d:
-            raise TerrainError(f"{path}: edge {u!r}-{v!r} has no length_m")
-        t.add_edge(str(u), str(v), length_m=float(d["length_m"]))
-    notes = (*tuple(json.loads(g.graph.get("notes", "[]"))), f"read mavsim GraphML {path}")
+            raise TerrainError(f"terrain.file: {path}: edge {u!r}-{v!r} has no length_m")
+        length = _number(d["length_m"], path, f"edge {u!r}-{v!r} length_m")
+        if not length > 0:
+            raise TerrainError(
+                f"terrain.file: {path}: edge {u!r}-{v!r} has length_m {length:g}; lengths "
+                "must be positive metres"
+            )
+        t.add_edge(str(u), str(v), length_m=length)
+    notes = (
+        *tuple(str(x) for x in _json_attr(g.graph.get("notes", "[]"), path, "notes", list)),
+        f"read mavsim GraphML {path}",
+    )
+    flags = _json_attr(g.graph.get("landmark_flags", "[]"), path, "landmark_flags", list)
     return Terrain(
         name=str(g.graph.get("name") or path.stem),
         graph=t,
-        landmark_flags=frozenset(json.loads(g.graph.get("landmark_flags", "[]"))),
+        landmark_flags=frozenset(str(f) for f in flags),
         source=str(g.graph.get("source") or path),
         notes=notes,
     )
@@ -98,12 +139,32 @@ def _from_osmnx(path: Path) -> Terrain:
 
     try:
         g = ox.load_graphml(path)
-    except (ValueError, KeyError, TypeError) as exc:
+    except (ValueError, KeyError, TypeError, SyntaxError) as exc:
         raise TerrainError(
             f"{path}: not a GraphML file written by osmnx or mavsim ({type(exc).__name__}: {exc})"
         ) from None
     notes = [f"read osmnx GraphML {path.name}"]
-    if not ox.projection.is_projected(g.graph.get("crs", "epsg:4326")):
+    for n, d in g.nodes(data=True):
+        if "x" not in d or "y" not in d:
+            raise TerrainError(f"terrain.file: {path}: node {n!r} has no x/y position")
+        _number(d["x"], path, f"node {n!r} x")
+        _number(d["y"], path, f"node {n!r} y")
+    for u, v, d in g.edges(data=True):
+        if "length" in d and not _number(d["length"], path, f"edge {u!r}-{v!r} length") > 0:
+            raise TerrainError(
+                f"terrain.file: {path}: edge {u!r}-{v!r} has length {d['length']!r}; lengths "
+                "must be positive metres"
+            )
+    try:
+        projected = ox.projection.is_projected(g.graph.get("crs", "epsg:4326"))
+    except Exception as exc:  # pyproj's CRSError: an unknown crs string
+        raise TerrainError(
+            f"terrain.file: {path}: unknown crs {g.graph.get('crs')!r} ({type(exc).__name__})"
+        ) from None
+    if not projected:
+        from mavsim.terrain.osm import check_lat_lon
+
+        check_lat_lon(g, str(path))
         g = ox.project_graph(g)
         notes.append(f"projected to {g.graph['crs']}")
     comps = sorted(nx.weakly_connected_components(g), key=len, reverse=True)
@@ -124,8 +185,7 @@ def load_graphml(path: str | Path) -> Terrain:
         Missing or malformed file, or a graph from another tool.
     """
     p = Path(path)
-    if not p.is_file():
-        raise TerrainError(f"terrain.file: GraphML file {p} not found")
+    regular_file(p, "GraphML file")
     try:
         g = nx.read_graphml(p)
     except (ParseError, nx.NetworkXError, OSError, ValueError, KeyError) as exc:

@@ -21,7 +21,7 @@ import networkx as nx
 import numpy as np
 
 from mavsim.errors import TerrainError
-from mavsim.terrain import Terrain
+from mavsim.terrain import Terrain, regular_file
 
 __all__ = ["fit_axis_scales", "load_legacy"]
 
@@ -82,11 +82,12 @@ def load_legacy(folder: str | Path) -> Terrain:
     root = Path(folder)
     vpath, epath = root / "vertices.txt", root / "edges.txt"
     for p in (vpath, epath):
-        if not p.is_file():
+        if not p.exists():
             raise TerrainError(
                 f"legacy terrain: {p} not found (a legacy terrain is a folder "
                 "with vertices.txt and edges.txt)"
             )
+        regular_file(p, "legacy text file")
     g = nx.Graph()
     flags: set[str] = set()
     raw: dict[str, tuple[float, float]] = {}
@@ -103,6 +104,11 @@ def load_legacy(folder: str | Path) -> Terrain:
             raise TerrainError(
                 f"{vpath}:{line_no}: coordinates are not numbers: {' '.join(parts[1:])!r}"
             ) from None
+        if not all(math.isfinite(c) for c in raw[name]):
+            raise TerrainError(
+                f"{vpath}:{line_no}: coordinates must be finite numbers, got "
+                f"{' '.join(parts[1:])!r}"
+            )
         if name in g:
             raise TerrainError(f"{vpath}:{line_no}: vertex {name!r} listed twice")
         g.add_node(name, line=len(g))

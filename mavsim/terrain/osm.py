@@ -14,10 +14,12 @@ ids (the smallest one for a consolidated cluster) as strings; node ``tags`` keep
 ``highway``, ``junction``, ``railway`` and ``ref`` values (a list after a merge).
 
 Downloads go through osmnx's cache in ``$MAVSIM_CACHE_DIR`` (default: the user cache
-folder, ``~/.cache/mavsim/osmnx``), so a second run works offline. Requests time out after
-``$MAVSIM_OSM_TIMEOUT_S`` seconds (default 6), osmnx's rate-limit pause and its 55 s
-retries are disabled, so that no network means a :class:`~mavsim.errors.TerrainError`
-within 10 s. ``$MAVSIM_OVERPASS_URL`` and ``$MAVSIM_NOMINATIM_URL`` replace the endpoints.
+folder, ``~/.cache/mavsim/osmnx``), so a second run works offline. A whole download has a
+deadline of ``$MAVSIM_OSM_TIMEOUT_S`` seconds (default 60), and each read a timeout of 6 s
+(or the deadline, if shorter): a server that trickles one byte every few seconds is cut at
+the deadline, and no network means a :class:`~mavsim.errors.TerrainError` within 10 s.
+osmnx's rate-limit pause and its 55 s retries are disabled. On a terminal the wait is
+shown. ``$MAVSIM_OVERPASS_URL`` and ``$MAVSIM_NOMINATIM_URL`` replace the endpoints.
 """
 
 from __future__ import annotations
@@ -29,7 +31,7 @@ import re
 import socket
 import threading
 import time
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 from urllib.parse import urlsplit
@@ -37,7 +39,7 @@ from urllib.parse import urlsplit
 import networkx as nx
 
 from mavsim.errors import TerrainError
-from mavsim.terrain import Terrain
+from mavsim.terrain import Terrain, regular_file
 
 if TYPE_CHECKING:
     from mavsim.scenario import TerrainSpec
@@ -46,7 +48,10 @@ __all__ = ["cache_dir", "graph_to_terrain", "osm_terrain"]
 
 #: Node tags kept in ``Terrain`` node ``tags`` (osmnx's ``useful_tags_node``).
 NODE_TAGS = ("highway", "junction", "railway", "ref")
-DEFAULT_TIMEOUT_S = 6.0
+#: Deadline of a whole download (s), unless $MAVSIM_OSM_TIMEOUT_S.
+DEFAULT_TIMEOUT_S = 60.0
+#: Timeout of one read (s): a silent server fails fast.
+READ_TIMEOUT_S = 6.0
 
 
 def cache_dir() -> Path:
@@ -89,7 +94,7 @@ def _osmnx_settings(way_tags: Sequence[str] = ()) -> Iterator[Any]:
     import osmnx as ox
 
     s = ox.settings
-    timeout = _timeout_s()
+    timeout = min(_timeout_s(), READ_TIMEOUT_S)
     wanted: dict[str, Any] = {
         "useful_tags_way": list(dict.fromkeys([*s.useful_tags_way, *way_tags])),
         "cache_folder": str(cache_dir()),
@@ -177,18 +182,22 @@ def _download(spec: TerrainSpec, way_tags: Sequence[str] = ()) -> tuple[Any, str
             "simplify": False,
             "retain_all": True,
         }
-        try:
+        deadline_s = _timeout_s()
+
+        def fetch() -> Any:
             if spec.place:
                 _resolve(ox.settings.nominatim_url, 3.0)
             _resolve(ox.settings.overpass_url, 3.0)
             if spec.place:
-                g = ox.graph_from_place(spec.place, **kw)
-            elif spec.bbox:
-                g = ox.graph_from_bbox(tuple(float(v) for v in spec.bbox), **kw)
-            else:
-                assert spec.point is not None  # checked above
-                lat, lon = (float(v) for v in spec.point)
-                g = ox.graph_from_point((lat, lon), float(spec.dist_m), **kw)
+                return ox.graph_from_place(spec.place, **kw)
+            if spec.bbox:
+                return ox.graph_from_bbox(tuple(float(v) for v in spec.bbox), **kw)
+            assert spec.point is not None  # checked above
+            lat, lon = (float(v) for v in spec.point)
+            return ox.graph_from_point((lat, lon), float(spec.dist_m), **kw)
+
+        try:
+            g = _within_deadline(fetch, deadline_s, f"downloading {what}")
         except (InsufficientResponseError, TypeError, KeyError) as exc:
             # the servers answered, but with no streets or no polygon for the place
             raise TerrainError(
@@ -205,7 +214,69 @@ def _download(spec: TerrainSpec, way_tags: Sequence[str] = ()) -> tuple[Any, str
                 f"downloads are cached in {cache_dir()} (MAVSIM_CACHE_DIR), and "
                 "MAVSIM_OSM_TIMEOUT_S sets how long to wait"
             ) from None
+    check_lat_lon(g, what)
     return g, what
+
+
+def _within_deadline(work: Callable[[], Any], deadline_s: float, label: str) -> Any:
+    """Run ``work`` in a thread and wait at most ``deadline_s`` for it (progress on a tty).
+
+    A per-read timeout does not bound a server that sends a byte every few seconds; the
+    thread is a daemon, so a download cut at the deadline does not keep the process alive.
+
+    Raises
+    ------
+    TimeoutError
+        When the deadline passes (an ``OSError``: reported like a network failure).
+    """
+    from mavsim.progress import Progress
+
+    outcome: list[tuple[bool, Any]] = []
+
+    def run() -> None:
+        try:
+            outcome.append((True, work()))
+        except BaseException as exc:  # handed to the caller's thread
+            outcome.append((False, exc))
+
+    worker = threading.Thread(target=run, daemon=True, name="mavsim-osm-download")
+    started = time.monotonic()
+    worker.start()
+    bar = Progress(max(round(deadline_s), 1), "s", stream=None)
+    bar.info = label
+    try:
+        while worker.is_alive():
+            left = deadline_s - (time.monotonic() - started)
+            if left <= 0:
+                raise TimeoutError(f"no complete answer within the deadline of {deadline_s:g} s")
+            worker.join(min(0.5, left))
+            bar.update(round(time.monotonic() - started) - bar.done)
+    finally:
+        bar.close()
+    ok, value = outcome[0]
+    if not ok:
+        raise value
+    return value
+
+
+def check_lat_lon(g: Any, source: str) -> None:
+    """Refuse an unprojected graph with a node outside lat [-90, 90], lon [-180, 180].
+
+    osmnx projects such a node to infinity (an extent of "inf m", NaN energies).
+    """
+    for n, d in g.nodes(data=True):
+        lon, lat = d.get("x"), d.get("y")
+        try:
+            lon_f, lat_f = float(lon), float(lat)
+        except (TypeError, ValueError):
+            raise TerrainError(
+                f"{source}: node {n} has lat={lat!r}, lon={lon!r}; not numbers"
+            ) from None
+        if not (-90.0 <= lat_f <= 90.0 and -180.0 <= lon_f <= 180.0):
+            raise TerrainError(
+                f"{source}: node {n} has lat={lat!r}, lon={lon!r}; allowed: lat in "
+                "[-90, 90] and lon in [-180, 180] degrees"
+            )
 
 
 _CLAUSE = re.compile(r'\["([^"]+)"(?:(!?~)"([^"]*)")?\]')
@@ -250,15 +321,16 @@ def _read_xml(path: str, way_tags: Sequence[str] = ()) -> Any:
     from xml.etree.ElementTree import ParseError
 
     p = Path(path)
-    if not p.is_file():
-        raise TerrainError(f"terrain.file: OSM file {p} not found")
+    regular_file(p, "OSM XML file")
     with _osmnx_settings(way_tags) as ox:
         try:
-            return ox.graph_from_xml(p, simplify=False, retain_all=True)
-        except (ParseError, OSError, EOFError, ValueError, KeyError) as exc:
+            g = ox.graph_from_xml(p, simplify=False, retain_all=True)
+        except (ParseError, OSError, EOFError, ValueError, KeyError, TypeError) as exc:
             raise TerrainError(
                 f"terrain.file: cannot read OSM XML {p}: {type(exc).__name__}: {exc}"
             ) from None
+    check_lat_lon(g, f"terrain.file: {p}")
+    return g
 
 
 def _highway_only(g: Any, notes: list[str], network_type: str) -> Any:
