@@ -64,7 +64,7 @@ def build_parser() -> argparse.ArgumentParser:
 #: errno values that are a fault of the machine, not of the input: exit 1.
 _ENVIRONMENT_ERRNOS = frozenset(
     getattr(errno, name)
-    for name in ("ENOSPC", "EDQUOT", "EIO", "ENOMEM", "EMFILE", "ENFILE", "EROFS")
+    for name in ("ENOSPC", "EDQUOT", "EFBIG", "EIO", "ENOMEM", "EMFILE", "ENFILE", "EROFS")
     if hasattr(errno, name)
 )
 
@@ -78,6 +78,8 @@ def _os_error(exc: OSError) -> tuple[str, int]:
     """An ``OSError`` in the user's words, naming the file; exit 1 if the machine is at fault."""
     where = exc.filename if exc.filename is not None else None
     what = exc.strerror or _one_line(str(exc)) or type(exc).__name__
+    if where is None and exc.errno in _ENVIRONMENT_ERRNOS:
+        where = "cannot write the output"  # print() on a full disk names no file
     message = f"{where}: {what}" if where is not None else what
     if exc.filename2 is not None:
         message += f" ({exc.filename2})"
@@ -121,6 +123,16 @@ def describe_error(exc: BaseException) -> tuple[str, int]:
     )
 
 
+def _silence_stdout() -> None:
+    """Point stdout at /dev/null so that the interpreter's last flush cannot fail again."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+    except (OSError, ValueError, AttributeError):
+        pass
+
+
 def _debug_wanted(args: argparse.Namespace) -> bool:
     return bool(getattr(args, "debug", False)) or os.environ.get("MAVSIM_DEBUG", "") not in (
         "",
@@ -141,15 +153,26 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help(sys.stderr)
         return 2
     try:
-        return int(args.func(args) or 0)
+        code = int(args.func(args) or 0)
+        try:
+            sys.stdout.flush()  # a full disk under stdout fails here, not at exit
+        except OSError as exc:
+            _silence_stdout()
+            if isinstance(exc, BrokenPipeError):
+                raise
+            raise OSError(exc.errno, exc.strerror, "<stdout>") from None
+        return code
     except KeyboardInterrupt:
         print("mavsim: interrupted", file=sys.stderr)
         return 130
     except BrokenPipeError:
+        _silence_stdout()
         return 0
     except Exception as exc:
         if _debug_wanted(args):
             traceback.print_exc()
+        if isinstance(exc, OSError) and exc.errno in _ENVIRONMENT_ERRNOS:
+            _silence_stdout()
         message, code = describe_error(exc)
         # a ScenarioError lists one problem a line; anything else is one line
         if not isinstance(exc, MavsimError):

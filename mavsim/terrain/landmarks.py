@@ -25,6 +25,7 @@ import networkx as nx
 import numpy as np
 
 from mavsim.errors import InputError
+from mavsim.limits import check_memory
 from mavsim.terrain import Terrain
 
 if TYPE_CHECKING:
@@ -270,6 +271,7 @@ def _landmark_street_matrix(
     from scipy.sparse.csgraph import dijkstra
 
     nodes = list(terrain.graph.nodes)
+    _check_table_memory(terrain, 8.0 * len(landmarks) * len(nodes), len(landmarks))
     pos = {n: i for i, n in enumerate(nodes)}
     matrix = nx.to_scipy_sparse_array(
         terrain.graph, nodelist=nodes, weight="length_m", format="csr"
@@ -277,6 +279,30 @@ def _landmark_street_matrix(
     dist = dijkstra(matrix, directed=False, indices=[pos[n] for n in landmarks])
     cols = [pos[n] for n in landmarks]
     return {n: i for i, n in enumerate(landmarks)}, np.asarray(dist[:, cols])
+
+
+def _check_table_memory(terrain: Terrain, needed_bytes: float, marks: int) -> None:
+    """Refuse a landmark table bigger than the memory limit, before allocating it."""
+    check_memory(
+        needed_bytes,
+        f"the landmark tables of terrain {terrain.name!r} ({terrain.graph.number_of_nodes():,} "
+        f"nodes, {marks:,} landmarks)",
+        "select fewer landmarks (landmarks.select: random with a small landmarks.fraction) "
+        "or use a smaller terrain",
+    )
+
+
+def _build_progress(terrain: Terrain, marks: int, batch: int) -> Any:
+    """A progress bar for a landmark graph of several batches, on a terminal, in the main
+    process only (sweep workers share the terminal)."""
+    import multiprocessing
+
+    from mavsim.progress import Progress
+
+    enabled = marks > 2 * batch and multiprocessing.parent_process() is None
+    bar = Progress(marks, "landmarks", enabled=None if enabled else False)
+    bar.info = f"building the landmark graph of {terrain.name}"
+    return bar
 
 
 def _landmark_adjacency(
@@ -291,7 +317,6 @@ def _landmark_adjacency(
     of the shortest landmark-free path to every landmark it reaches.
     """
     from scipy.sparse import csr_array
-    from scipy.sparse.csgraph import dijkstra
 
     g = terrain.graph
     nodes = list(g.nodes)
@@ -308,10 +333,32 @@ def _landmark_adjacency(
             cols.append(index[b])
             vals.append(float(w))
     size = len(nodes) + len(marks)
+    # two dense batches of distances (restricted and free) of `batch` rows over every node
+    _check_table_memory(terrain, 2 * 8.0 * min(batch, len(marks)) * size, len(marks))
     matrix = csr_array((vals, (rows, cols)), shape=(size, size))
     matrix.sum_duplicates()  # parallel edges cannot occur in nx.Graph; kept for safety
     mark_cols = np.array([index[m] for m in marks])
     free = csr_array(nx.to_scipy_sparse_array(g, nodelist=nodes, weight="length_m", format="csr"))
+    bar = _build_progress(terrain, len(marks), batch)
+    try:
+        yield from _adjacent_pairs(matrix, free, marks, copy, index, mark_cols, batch, bar)
+    finally:
+        bar.close()
+
+
+def _adjacent_pairs(
+    matrix: Any,
+    free: Any,
+    marks: Sequence[str],
+    copy: dict[str, int],
+    index: dict[str, int],
+    mark_cols: np.ndarray,
+    batch: int,
+    bar: Any,
+) -> Iterator[tuple[str, str, float]]:
+    """The batched searches of :func:`_landmark_adjacency`."""
+    from scipy.sparse.csgraph import dijkstra
+
     for lo in range(0, len(marks), batch):
         part = marks[lo : lo + batch]
         dist = dijkstra(matrix, directed=True, indices=[copy[m] for m in part], min_only=False)
@@ -328,6 +375,7 @@ def _landmark_adjacency(
                 t = marks[int(j)]
                 if t > s:
                     yield s, t, float(reach[i, j])
+        bar.update(len(part))
 
 
 def build_landmark_graph(
