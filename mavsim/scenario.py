@@ -1052,6 +1052,12 @@ def infer_terrain_spec(path: str | os.PathLike[str]) -> dict[str, Any]:
     if what not in ("dir", "file"):
         raise InputError(f"--terrain {path}: cannot read it ({what})")
     if what == "dir":
+        odd = [n for n in ("vertices.txt", "edges.txt") if _stat_kind(p / n) == "other"]
+        if odd:
+            raise InputError(
+                f"--terrain {path}: {', '.join(odd)} is not a regular file (a device, FIFO "
+                "or socket)"
+            )
         missing = [n for n in ("vertices.txt", "edges.txt") if _stat_kind(p / n) != "file"]
         if missing:
             raise InputError(

@@ -9,7 +9,7 @@ from collections import Counter
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from mavsim.cli._common import add_scenario_options, dumps_json
+from mavsim.cli._common import add_scenario_options, check_output_path, dumps_json
 from mavsim.errors import InputError
 
 if TYPE_CHECKING:
@@ -214,6 +214,7 @@ def run(args: argparse.Namespace) -> int:
                 f"--plot {args.plot}: cannot tell the image format from its extension; "
                 f"use one of {', '.join(FORMATS)}"
             )
+        check_output_path(args.plot, "--plot", folder=False)
     scenario = load_scenario(args.scenario, args.overrides, args.terrain)
     terrain = load_terrain(scenario.terrain)
     landmarks, lgraph, mission = plan_replication(scenario, terrain, 0)

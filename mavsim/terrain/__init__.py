@@ -189,7 +189,7 @@ def load_terrain(spec: TerrainSpec) -> Terrain:
         raise
     except (ValueError, TypeError, KeyError, IndexError, ArithmeticError, AttributeError) as exc:
         # a malformed file makes networkx, osmnx or pandas raise anything
-        where = f"terrain.file {spec.file}" if spec.file else f"terrain ({spec.kind})"
+        where = f"terrain.file: {spec.file}" if spec.file else f"terrain.kind: {spec.kind}"
         detail = " ".join(str(exc).split())[:200]
         raise TerrainError(f"{where}: cannot use it ({type(exc).__name__}: {detail})") from None
     return check_terrain(terrain)
