@@ -1,10 +1,10 @@
 """Bounds on every size that user input controls, checked before anything is allocated.
 
 A few characters of input (``swarm.size: 1-100000000``, ``--grid p=0-1:1e-9``) must not
-turn into gigabytes. Every bound here is documented in docs/model.md 7 and in the messages
-that refuse a request. Where the bound is memory, the request's memory is estimated and
-compared with :func:`memory_limit_bytes`, which ``$MAVSIM_MEMORY_LIMIT_GB`` raises on a big
-machine.
+turn into gigabytes. Every bound here is documented in docs/architecture.md ("Limits and
+the error path") and in the messages that refuse a request. Where the bound is memory, the
+request's memory is estimated and compared with :func:`memory_limit_bytes`, which
+``$MAVSIM_MEMORY_LIMIT_GB`` raises on a big machine.
 """
 
 from __future__ import annotations
