@@ -202,7 +202,7 @@ def check_output_path(path: str | os.PathLike[str], option: str, *, folder: bool
     while not probe.exists() and probe != probe.parent:
         probe = probe.parent
     if not probe.is_dir():
-        raise InputError(f"{option} {shown}: {probe} is a file, not a folder")
+        raise InputError(f"{option} {shown}: cannot write it ({probe} is a file, not a folder)")
     try:
         # a real creation, removed at once: os.access says yes for root even on /proc
         made = tempfile.mkdtemp(prefix=".mavsim-probe-", dir=probe)
