@@ -181,10 +181,26 @@ _TERRAINS = [
     ("fifo.osm", "not a regular file"),
 ]
 
-#: Files that osmnx reads (its import alone takes seconds): their ``validate`` twins are in
-#: the slow tier, except for a few that keep the fast tier honest.
+#: Files that osmnx reads (its import alone takes seconds): the fast tier keeps a few of
+#: them under run and validate, the rest are in the slow tier.
 _OSMNX = ("osm/", "graphml/osmnx_")
-_OSMNX_FAST = ("osm/lat_1000.osm", "graphml/osmnx_lat_1000.graphml")
+_OSMNX_FAST_RUN = (
+    "osm/lat_1000.osm",
+    "osm/lon_500.osm",
+    "osm/lat_nan.osm",
+    "osm/not_xml.osm",
+    "osm/garbage.osm.bz2",
+    "graphml/osmnx_lat_1000.graphml",
+    "graphml/osmnx_no_xy.graphml",
+    "graphml/osmnx_bad_crs.graphml",
+)
+_OSMNX_FAST_VALIDATE = ("osm/lat_1000.osm", "graphml/osmnx_lat_1000.graphml")
+
+
+def _slow_terrain(cmd: str, path: str) -> bool:
+    fast = _OSMNX_FAST_RUN if cmd == "run" else _OSMNX_FAST_VALIDATE
+    return path.startswith(_OSMNX) and path not in fast
+
 
 #: Terrain files of every kind through ``--terrain``, under run and validate.
 TERRAIN_CASES = [
@@ -192,7 +208,7 @@ TERRAIN_CASES = [
         f"{cmd}-terrain-{path.replace('/', '-')}",
         f"{cmd} {{in}}/good.yaml --terrain {{in}}/{path}",
         culprit,
-        slow=cmd == "validate" and path.startswith(_OSMNX) and path not in _OSMNX_FAST,
+        slow=_slow_terrain(cmd, path),
     )
     for path, culprit in _TERRAINS
     for cmd in ("run", "validate")
