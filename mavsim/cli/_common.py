@@ -6,17 +6,23 @@ import csv
 import io
 import json
 import math
+import os
 from collections.abc import Iterable, Mapping, Sequence
+from pathlib import Path
 from typing import Any
 
 from mavsim.errors import InputError
+from mavsim.limits import MAX_VALUES, check_count
 
 
-def parse_number_list(text: str, *, integer: bool, what: str) -> list[Any]:
+def parse_number_list(
+    text: str, *, integer: bool, what: str, max_values: int = MAX_VALUES
+) -> list[Any]:
     """Parse ``"1,3,5"``, ``"2-21"`` or ``"1-21:2"`` (and mixes of them).
 
-    Ranges are inclusive, ``a-b:step`` (step 1 by default). Raises :class:`InputError`
-    naming ``what``.
+    Ranges are inclusive, ``a-b:step`` (step 1 by default). Numbers must be finite and a
+    list may hold at most ``max_values`` values, counted before any is built. Raises
+    :class:`InputError` naming ``what``.
 
     Examples
     --------
@@ -39,19 +45,38 @@ def parse_number_list(text: str, *, integer: bool, what: str) -> list[Any]:
             if dash < 0:
                 if step_text:
                     raise ValueError(part)
-                values.append(conv(span))
+                value = conv(span)
+                if not math.isfinite(value):
+                    raise ValueError(part)
+                values.append(value)
+                check_count(
+                    len(values), max_values, f"{what} {text.strip()!r}", "list fewer values"
+                )
                 continue
             lo, hi = conv(span[:dash]), conv(span[dash + 1 :])
             step = conv(step_text) if step_text else conv(1)
-            if step <= 0:
+            if step <= 0 or not all(math.isfinite(v) for v in (lo, hi, step)):
                 raise ValueError(part)
-        except ValueError:
-            kind = "integers" if integer else "numbers"
+        except (ValueError, OverflowError):
+            kind = "integers" if integer else "finite numbers"
             raise InputError(
                 f"{what}: cannot read {part!r}; give {kind} as a list or range, "
                 f"e.g. 1,3,5 or 2-21 or 1-21:2"
             ) from None
-        count = math.floor((hi - lo) / step + 1e-9) + 1
+        # count in floats first: (hi - lo) / step may be astronomically large
+        try:
+            span_steps = (hi - lo) / step
+        except OverflowError:
+            span_steps = math.inf
+        if not math.isfinite(span_steps):
+            span_steps = math.inf
+        count = 0 if span_steps < 0 else math.floor(min(span_steps, 1e18) + 1e-9) + 1
+        check_count(
+            len(values) + count,
+            max_values,
+            f"{what} {text.strip()!r}",
+            "use a coarser step or a shorter range",
+        )
         # rounding keeps 0.1-0.3:0.1 at 0.1, 0.2, 0.3 rather than 0.30000000000000004
         values.extend(lo + i * step if integer else round(lo + i * step, 12) for i in range(count))
     if not values:
@@ -133,3 +158,102 @@ def add_format_argument(parser: Any, choices: Iterable[str] = ("text", "csv", "j
     parser.add_argument(
         "--format", choices=tuple(choices), default="text", help="output format (default: text)"
     )
+
+
+def check_seed(seed: int | None, option: str = "--seed") -> None:
+    """Refuse a root seed outside ``0 <= seed < 2**63`` (seeds are 63-bit)."""
+    from mavsim.limits import MAX_SEED
+
+    if seed is not None and not 0 <= seed <= MAX_SEED:
+        raise InputError(f"{option} {seed}: give a whole number with 0 <= seed < 2**63")
+
+
+def check_output_path(path: str | os.PathLike[str], option: str, *, folder: bool) -> None:
+    """Refuse an output path that cannot be written, before any work is done.
+
+    Parameters
+    ----------
+    path : path
+        The ``--out`` value: a folder to create (``folder=True``) or a file to write.
+    option : str
+        The option's name in messages, e.g. ``"--out"``.
+    folder : bool
+        Whether the path is a folder (it may exist) or a file (it must not be a folder).
+
+    Raises
+    ------
+    InputError
+        Naming the option and the path: under a file, not creatable, not writable.
+    """
+    from mavsim._atomic import check_writable
+
+    shown = os.fspath(path)
+    if "\0" in shown or not shown.strip():
+        raise InputError(f"{option} {shown!r}: not a usable path")
+    p = Path(shown).expanduser()
+    if folder:
+        check_writable(p, option)
+    elif p.is_dir():
+        raise InputError(f"{option} {shown}: is a folder; give a file name")
+    else:
+        check_writable(p.parent, option)
+
+
+def check_int_option(value: int | None, option: str, lo: int, hi: int) -> None:
+    """Refuse a whole-number option outside ``[lo, hi]``, naming the option as typed."""
+    if value is not None and not lo <= value <= hi:
+        raise InputError(f"{option} {value}: give a whole number from {lo:,} to {hi:,}")
+
+
+def check_replications(value: int | None, option: str = "--replications") -> None:
+    """The one replication cap of ``run``, ``sweep`` and scenario files (``run.replications``)."""
+    from mavsim.limits import MAX_REPLICATIONS
+
+    check_int_option(value, option, 1, MAX_REPLICATIONS)
+
+
+#: Schemes of a Dask scheduler address (``distributed.comm`` backends).
+_DASK_SCHEMES = ("tcp", "tls", "ucx", "inproc", "ws", "wss")
+
+
+def check_dask_address(address: str | None) -> None:
+    """Refuse a ``--dask`` value that is neither ``local`` nor ``[SCHEME://]HOST:PORT``."""
+    from urllib.parse import urlsplit
+
+    if address is None or address == "local":
+        return
+    text = address.strip()
+    scheme, sep, rest = text.partition("://")
+    if not sep:
+        scheme, rest = "tcp", text
+    hint = "give tcp://HOST:PORT of the scheduler (e.g. tcp://10.0.0.5:8786) or 'local'"
+    if scheme not in _DASK_SCHEMES:
+        extra = " (that is the dashboard's web address)" if scheme in ("http", "https") else ""
+        raise InputError(f"--dask {address}: {scheme}:// is not a Dask scheduler{extra}; {hint}")
+    try:
+        parts = urlsplit(f"{scheme}://{rest}")
+        port = parts.port
+    except ValueError:
+        port = None
+        parts = None
+    if parts is None or not parts.hostname or port is None or parts.path not in ("", "/"):
+        raise InputError(f"--dask {address}: not a scheduler address; {hint}")
+
+
+def check_sweep_options(args: Any) -> None:
+    """Bounds of the ``sweep`` options, checked before the scenario is even read.
+
+    ``--workers`` and ``--dask-workers`` are named as the user typed them.
+    """
+    from mavsim.limits import MAX_REPLICATIONS
+
+    most = max(os.cpu_count() or 1, 1) * 64
+    check_replications(args.replications, "--replications")
+    check_replications(args.max_replications, "--max-replications")
+    check_int_option(args.chunk_size, "--chunk-size", 1, MAX_REPLICATIONS)
+    check_int_option(args.workers, "--workers", 1, most)
+    check_int_option(args.dask_workers, "--dask-workers", 1, most)
+    check_dask_address(args.dask)
+    w = args.target_ci
+    if w is not None and not (math.isfinite(w) and 0 < w < 1):
+        raise InputError(f"--target-ci {w}: give a half-width in (0, 1), e.g. 0.01")
