@@ -196,6 +196,13 @@ def check_output_path(path: str | os.PathLike[str], option: str, *, folder: bool
     elif p.is_dir():
         raise InputError(f"{option} {shown}: is a folder; give a file name")
     else:
+        ancestor = p.parent
+        while not ancestor.exists() and ancestor != ancestor.parent:
+            ancestor = ancestor.parent
+        if not ancestor.is_dir():
+            raise InputError(
+                f"{option} {shown}: cannot write it ({ancestor} is a file, not a folder)"
+            )
         check_writable(p.parent, option)
 
 
