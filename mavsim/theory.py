@@ -142,7 +142,9 @@ def _tails(m: np.ndarray, p: np.ndarray, tie: str) -> tuple[np.ndarray, np.ndarr
     return np.clip(error, 0.0, 1.0), np.clip(success, 0.0, 1.0)
 
 
-def majority_error(m: Any, p: Any, tie: str = "optimistic") -> float | np.ndarray:
+def majority_error(
+    m: Any, p: Any, tie: str = "optimistic", *, rho: Any = None
+) -> float | np.ndarray:
     """Probability ``p_m`` that a majority vote of ``m`` MAVs is wrong.
 
     Parameters
@@ -153,6 +155,9 @@ def majority_error(m: Any, p: Any, tie: str = "optimistic") -> float | np.ndarra
         Error probability of one MAV's reading, in [0, 1].
     tie : {"optimistic", "random", "pessimistic"}
         How an exact tie (even ``m``) is settled; ``optimistic`` is the paper's formula.
+    rho : float or array_like, optional
+        Intra-class correlation of the MAVs' errors, in [0, 1]; when given, the
+        beta-binomial error of :func:`mavsim.theory_beyond.correlated_majority_error`.
 
     Returns
     -------
@@ -166,6 +171,11 @@ def majority_error(m: Any, p: Any, tie: str = "optimistic") -> float | np.ndarra
     >>> majority_error(4, 0.5, tie="random") == majority_error(3, 0.5)
     True
     """
+    if rho is not None:
+        # imported here: mavsim.theory_beyond builds on this module
+        from mavsim.theory_beyond import correlated_majority_error
+
+        return correlated_majority_error(m, p, rho, tie)
     _check_tie(tie)
     return _out(_tails(_as_m(m), _as_prob(p, "p"), tie)[0])
 
