@@ -584,7 +584,9 @@ def weighted_vote_error(p: Any, tie: str = "random") -> float | np.ndarray:
     Returns
     -------
     float or ndarray, shape (...)
-        The error probability. Equal ``p_i`` give :func:`mavsim.theory.majority_error`.
+        The error probability. Equal ``p_i < 1/2`` give
+        :func:`mavsim.theory.majority_error`; equal ``p_i > 1/2`` give it at ``1 - p_i``
+        (every vote inverted); ``p_i = 1/2`` for all MAVs makes every score a tie.
 
     Notes
     -----
