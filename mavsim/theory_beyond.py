@@ -40,6 +40,7 @@ from mavsim.errors import InputError
 from mavsim.theory import (
     _as_m,
     _as_prob,
+    _binom_pmf,
     _check_tie,
     _out,
     _tails,
@@ -109,38 +110,45 @@ def _beta_binomial_logpmf(
                    / prod_{j<m} (1 + j r),
 
     which is smooth at ``rho = 0`` (``r = 0``: the binomial) and has no ``Beta(a, b)`` of
-    huge arguments to cancel. ``p = 0`` or ``1`` give ``log 0 = -inf`` factors, which is
-    the exact degenerate law. ``rho = 1`` (``r = inf``) is left to the caller.
+    huge arguments to cancel. Each factor is split as ``(1 + j r)`` times
+    ``1 + (p - 1)/(1 + j r)`` (resp. ``1 - p/(1 + j r)``), summed as ``log1p``; the
+    ``p``-free part ``E(w) = log[C(m, w) R(w) R(m - w) / R(m)]`` with
+    ``R(n) = prod_{j<n} (1 + j r)`` is built from ``E(0) = 0`` by the ratios
+    ``E(w+1) - E(w) = log[(m - w)(1 + w r) / ((w + 1)(1 + (m - w - 1) r))]`` for
+    ``w < m/2`` and by ``E(w) = E(m - w)`` beyond, so no sum of large logarithms cancels
+    (for ``rho`` near 1, ``log R(m)`` is thousands). ``p = 0`` or ``1`` give
+    ``log 0 = -inf`` factors, the exact degenerate law. ``rho = 1`` (``r = inf``) is left
+    to the caller.
 
     ``drop_first_right`` omits the ``j = 0`` factor ``1 - p`` of the second product, which
     every ``w < m`` carries: the result is then ``log(P[W = w] / (1 - p))`` for ``w < m``
     (and meaningless at ``w = m``), finite at ``p = 1``.
     """
     size = int(m.max())
-    j = np.arange(size, dtype=float)
-    r = rho / (1.0 - rho)
+    j = np.arange(size, dtype=float)[None, :]
+    r = (rho / (1.0 - rho))[:, None]
+    pp = p[:, None]
+    denom = 1.0 + j * r
     with np.errstate(divide="ignore"):
-        log_a = np.log(p[:, None] + j[None, :] * r[:, None])
-        log_b = np.log((1.0 - p)[:, None] + j[None, :] * r[:, None])
+        log_a = np.log1p((pp - 1.0) / denom)
+        log_b = np.log1p(-pp / denom)
     if drop_first_right:
         log_b[:, 0] = 0.0
-    log_d = np.log1p(j[None, :] * r[:, None])
     zero = np.zeros((m.size, 1))
     cum_a = np.concatenate([zero, np.cumsum(log_a, axis=1)], axis=1)  # index w
     cum_b = np.concatenate([zero, np.cumsum(log_b, axis=1)], axis=1)  # index m - w
-    cum_d = np.concatenate([zero, np.cumsum(log_d, axis=1)], axis=1)
-    w = np.arange(size + 1)[None, :]
     mm = m[:, None]
+    step_ok = j < mm  # increments w -> w + 1 for w < m
+    left = np.where(step_ok, mm - j, 1.0)
+    ratio = left * (1.0 + j * r) / ((j + 1.0) * (1.0 + (left - 1.0) * r))
+    cum_e = np.concatenate([zero, np.cumsum(np.where(step_ok, np.log(ratio), 0.0), axis=1)], 1)
+    w = np.arange(size + 1)[None, :]
     inside = w <= mm
     k = np.where(inside, mm - w, 0)
-    log_c = special.gammaln(mm + 1) - special.gammaln(w + 1) - special.gammaln(k + 1)
-    # -inf + inf cannot occur: cum_* are finite or -inf, never +inf
-    logpmf = (
-        log_c
-        + cum_a
-        + np.take_along_axis(cum_b, k, axis=1)
-        - np.take_along_axis(cum_d, m[:, None], axis=1)
-    )
+    # E(w) = E(m - w): take the shorter sum, which makes E(m) = E(0) = 0 exactly
+    log_e = np.take_along_axis(cum_e, np.minimum(w, k), axis=1)
+    # -inf + inf cannot occur: every term is finite or -inf, never +inf
+    logpmf = log_e + cum_a + np.take_along_axis(cum_b, k, axis=1)
     return np.where(inside, logpmf, -np.inf)
 
 
@@ -656,7 +664,7 @@ def _byzantine_tails(
     tie_w = m_arr // 2 - f_arr
     tie_mass = np.where(
         even & (tie_w >= 0) & (tie_w <= n),
-        stats.binom.pmf(np.clip(tie_w, 0, None), n, p_arr),
+        _binom_pmf(np.clip(tie_w, 0, None), n, p_arr),
         0.0,
     )
     error = sure_wrong + (1.0 - t) * tie_mass
