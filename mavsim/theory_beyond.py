@@ -54,6 +54,7 @@ __all__ = [
     "byzantine_majority_error",
     "byzantine_majority_success",
     "byzantine_plan_success",
+    "correlated_error_floor",
     "correlated_gain",
     "correlated_majority_error",
     "correlated_majority_success",
@@ -296,6 +297,45 @@ def correlated_gain(m: Any, p: Any, rho: Any, tie: str = "optimistic") -> float 
         right = np.where(w < mm[:, None], right, 0.0)  # w = m is never right for m >= 1
         gain[mid] = _weighted_tail(logpmf, right)
     return _out(gain.reshape(shape))
+
+
+def correlated_error_floor(p: Any, rho: Any) -> float | np.ndarray:
+    """The limit of the correlated majority error as the swarm grows, ``m -> inf``.
+
+    Given the common draw ``pi``, the fraction of wrong votes tends to ``pi``, so the
+    majority is wrong iff ``pi > 1/2``: the error tends to ``P[pi > 1/2]``, the upper tail
+    of ``Beta(a, b)`` at 1/2 (``scipy.stats.beta.sf``), for every tie policy. No swarm,
+    however large, errs less than this floor: with ``rho > 0`` amplification saturates.
+
+    Parameters
+    ----------
+    p : float or array_like
+        Mean error probability of one MAV, in [0, 1].
+    rho : float or array_like
+        Intra-class correlation, in [0, 1].
+
+    Returns
+    -------
+    float or ndarray
+        The floor: ``rho = 0`` gives 0, 1/2 or 1 for ``p`` below, at or above 1/2;
+        ``rho = 1`` gives ``p``.
+
+    Examples
+    --------
+    >>> round(correlated_error_floor(0.1, 0.1), 6)  # 51 MAVs err 0.0048, 10001 MAVs 0.0029
+    0.00292
+    """
+    p_arr, rho_arr = np.broadcast_arrays(_as_prob(p, "p"), _as_rho(rho))
+    t = np.divide(1.0 - rho_arr, rho_arr, out=np.full(rho_arr.shape, np.inf), where=rho_arr > 0)
+    inner = (rho_arr > 0) & (rho_arr < 1) & (p_arr > 0) & (p_arr < 1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        tail = stats.beta.sf(
+            0.5, np.where(inner, p_arr * t, 1.0), np.where(inner, (1 - p_arr) * t, 1.0)
+        )
+    independent = np.select([p_arr < 0.5, p_arr > 0.5], [0.0, 1.0], default=0.5)
+    floor = np.where(rho_arr == 1.0, p_arr, np.where(rho_arr == 0.0, independent, tail))
+    floor = np.where((p_arr == 0.0) | (p_arr == 1.0), p_arr, floor)
+    return _out(floor)
 
 
 @dataclass(frozen=True)

@@ -16,6 +16,7 @@ from mavsim.theory_beyond import (
     byzantine_majority_error,
     byzantine_majority_success,
     byzantine_plan_success,
+    correlated_error_floor,
     correlated_gain,
     correlated_majority_error,
     correlated_majority_success,
@@ -109,12 +110,19 @@ def mp_correlated_error(m: int, p: float, rho: float, dps: int = 60) -> mpmath.m
 
 @pytest.mark.parametrize(
     ("m", "p", "rho"),
-    [(1001, 0.1, 1e-9), (1001, 0.1, 1e-3), (201, 0.3, 0.5), (51, 0.05, 0.999), (3001, 0.2, 0.01)],
+    [
+        (1001, 0.1, 1e-9),
+        (1001, 0.1, 1e-3),
+        (201, 0.3, 0.5),
+        (51, 0.05, 0.999),
+        (3001, 0.2, 0.01),
+        (101, 0.3, 0.9999),
+    ],
 )
 def test_correlated_error_matches_mpmath(m: int, p: float, rho: float) -> None:
     want = mp_correlated_error(m, p, rho)
     got = correlated_majority_error(m, p, rho)
-    assert got == pytest.approx(float(want), rel=1e-10)
+    assert got == pytest.approx(float(want), rel=1e-12)
 
 
 def test_correlated_limits_are_exact() -> None:
@@ -184,6 +192,28 @@ def test_correlation_erodes_the_gain() -> None:
         gain = correlated_gain(m, 0.1, rho)
         assert np.all(np.diff(gain) < 0)
         assert np.all(gain > 1.0)
+
+
+def test_large_swarms_approach_the_error_floor() -> None:
+    # the floor P[pi > 1/2] from scipy's Beta tail, independently of the beta-binomial sum
+    for p, rho in [(0.1, 0.1), (0.3, 0.05), (0.45, 0.5)]:
+        floor = correlated_error_floor(p, rho)
+        t = 1.0 / rho - 1.0
+        assert floor == pytest.approx(float(mpmath.betainc(p * t, (1 - p) * t, 0.5, 1, True)))
+        gaps = [abs(correlated_majority_error(m, p, rho) - floor) for m in (101, 1001, 10001)]
+        assert gaps[0] > gaps[1] > gaps[2]
+        assert gaps[2] < 0.02 * floor
+        assert correlated_majority_error(10001, p, rho) > floor  # no swarm beats the floor
+
+
+def test_error_floor_limits() -> None:
+    np.testing.assert_array_equal(
+        correlated_error_floor([0.0, 0.2, 0.5, 0.8, 1.0], 0.0), [0.0, 0.0, 0.5, 1.0, 1.0]
+    )
+    np.testing.assert_array_equal(
+        correlated_error_floor([0.0, 0.2, 0.8, 1.0], 1.0), [0, 0.2, 0.8, 1]
+    )
+    np.testing.assert_array_equal(correlated_error_floor([0.0, 1.0], 0.4), [0.0, 1.0])
 
 
 def test_correlated_plan_success() -> None:
