@@ -5,6 +5,7 @@ from __future__ import annotations
 import itertools
 import math
 from fractions import Fraction
+from pathlib import Path
 
 import mpmath
 import numpy as np
@@ -587,3 +588,60 @@ def test_radio_energy_per_decision() -> None:
         radio_energy_per_decision_j(3, 1e-4, -1.0)
     with pytest.raises(InputError, match="send_j"):
         radio_energy_per_decision_j(3, "x", 1.0)
+
+
+# ============================================================ the tables of docs/theory.md
+def doc_table(heading: str) -> list[list[str]]:
+    """Rows (cells as strings) of the first markdown table after a line starting heading."""
+    lines = (Path(__file__).parents[2] / "docs" / "theory.md").read_text().splitlines()
+    start = next(i for i, line in enumerate(lines) if line.startswith(heading))
+    rows: list[list[str]] = []
+    for line in lines[start + 1 :]:
+        if not line.startswith("|"):
+            if rows:
+                break
+            continue
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if not set("".join(cells)) <= set("-"):
+            rows.append(cells)
+    return rows
+
+
+@pytest.mark.parametrize("p", [0.1, 0.3])
+def test_documented_gain_table_matches_the_code(p: float) -> None:
+    heading = f"| p = {p} | ρ = 0 |"
+    rows = doc_table(heading)  # the heading is the table's own header row
+    rhos = [0.0, 0.01, 0.05, 0.1, 0.2, 0.3, 0.5, 0.7, 0.9]
+    assert (
+        f"{heading} 0.01 | 0.05 | 0.1 | 0.2 | 0.3 | 0.5 | 0.7 | 0.9 |"
+        in (Path(__file__).parents[2] / "docs" / "theory.md").read_text()
+    )
+    assert len(rows) >= 4
+    for row in rows:
+        m = int(row[0].removeprefix("m = "))
+        np.testing.assert_allclose(
+            [float(c) for c in row[1:]], correlated_gain(m, p, np.array(rhos)), atol=5e-5
+        )
+
+
+def test_documented_rho_max_table_matches_the_code() -> None:
+    header, *rows = doc_table("`rho_max` with pessimistic ties")
+    ps = [0.05, 0.1, 0.2, 0.3]
+    assert header[1:] == ["p = 0.05", "0.1", "0.2", "0.3"]
+    for row in rows:
+        for p, cell in zip(ps, row[1:], strict=True):
+            result = max_correlation(int(row[0]), p, "pessimistic")
+            if cell == "never":
+                assert result.status == "never"
+            else:
+                assert result.status == "below"
+                assert result.rho_max == pytest.approx(float(cell), abs=5e-5)
+
+
+def test_documented_byzantine_table_matches_the_code() -> None:
+    _, *rows = doc_table("Largest tolerated f")
+    columns = [(0.1, 0.1), (0.1, 0.01), (0.1, 0.001), (0.2, 0.1), (0.2, 0.01), (0.2, 0.001)]
+    assert len(rows) == 10
+    for row in rows:
+        m = int(row[0])
+        assert [int(c) for c in row[1:]] == [max_byzantine(m, p, t) for p, t in columns]
