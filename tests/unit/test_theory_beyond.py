@@ -358,6 +358,20 @@ def test_equal_probabilities_give_the_binomial() -> None:
             )
 
 
+def test_poisson_binomial_matches_mpmath_for_a_large_swarm() -> None:
+    # 200 MAVs of spread accuracies: a tail of about 3e-33, by a 50-digit dynamic programme
+    p = np.linspace(0.01, 0.3, 200)
+    with mpmath.workdps(50):
+        pmf = [mpmath.mpf(1)] + [mpmath.mpf(0)] * 200
+        for pi in p:
+            q = mpmath.mpf(float(pi))
+            pmf = [(1 - q) * pmf[0]] + [(1 - q) * pmf[w] + q * pmf[w - 1] for w in range(1, 201)]
+        want = mpmath.fsum(pmf[101:])
+    got = poisson_binomial_majority_error(p)
+    assert 1e-60 < got < 1e-20
+    assert got == pytest.approx(float(want), rel=1e-12)
+
+
 def test_poisson_binomial_is_vectorised_over_leading_axes() -> None:
     p = np.array([[[0.1, 0.2, 0.3], [0.1, 0.1, 0.1]]])
     got = poisson_binomial_majority_error(p)
