@@ -511,6 +511,7 @@ def poisson_binomial_pmf(p: Any) -> np.ndarray:
 
 
 def _poisson_binomial_tails(p: Any, tie: str) -> tuple[np.ndarray, np.ndarray]:
+    """(error, success) of the plain majority of unequal MAVs, per leading index."""
     _check_tie(tie)
     pmf = poisson_binomial_pmf(p)
     m = pmf.shape[-1] - 1
@@ -601,6 +602,7 @@ def _weighted_row(p: np.ndarray, tie: str) -> tuple[float, float]:
 
 
 def _weighted_tails(p: Any, tie: str) -> tuple[np.ndarray, np.ndarray]:
+    """(error, success) of the log-odds weighted vote, one row of ``p_i`` at a time."""
     _check_tie(tie)
     arr = _as_prob_vector(p)
     rows = arr.reshape(-1, arr.shape[-1])
