@@ -63,8 +63,10 @@ def register(subparsers: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Reproduce the paper and print the report's path."""
+    from mavsim.cli._common import check_output_path
     from mavsim.paper import reproduce
 
+    check_output_path(args.out, "--out", folder=True)  # before minutes of sweeps
     maps = [m.strip() for m in args.maps.split(",") if m.strip()] if args.maps else None
     result = reproduce(
         args.out,

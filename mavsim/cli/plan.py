@@ -10,6 +10,7 @@ from mavsim.cli._common import (
     add_format_argument,
     add_scenario_options,
     check_int_option,
+    check_output_path,
     check_replications,
     dumps_json,
     format_value,
@@ -338,6 +339,7 @@ def run(args: argparse.Namespace) -> int:
 
         if not args.plot.lower().endswith(tuple(FORMATS)):
             raise InputError(f"--plot {args.plot}: use one of {', '.join(FORMATS)}")
+        check_output_path(args.plot, "--plot", folder=False)  # before --verify simulates
     scenario = _scenario(args)
     inputs = _inputs(args, scenario)
     result = planner.plan(inputs, args.target, args.max_m, args.objective)

@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from mavsim.cli._common import add_scenario_options, parse_number_list
+from mavsim.cli._common import add_scenario_options, check_output_path, parse_number_list
 
 #: The kinds and metrics of :mod:`mavsim.plot`, repeated here so that building the parser
 #: does not import matplotlib (a test keeps them equal).
@@ -95,6 +95,7 @@ def run(args: argparse.Namespace) -> int:
         [int(m) for m in parse_number_list(args.m, integer=True, what="--m")] if args.m else None
     )
     out = Path(args.out) if args.out else Path(f"{args.kind}.png")
+    check_output_path(out, "--out", folder=False)
     written = plot_results(
         args.results,
         args.kind,

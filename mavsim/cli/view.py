@@ -60,6 +60,7 @@ def register(subparsers: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Write the page and print a one-line summary."""
+    from mavsim.cli._common import check_output_path
     from mavsim.errors import InputError
     from mavsim.viewer.sweep import write_sweep_html
 
@@ -67,6 +68,7 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"{args.out}: mavsim view writes .html")
     if not Path(args.folder).is_dir():
         raise InputError(f"{args.folder}: no such folder")
+    check_output_path(args.out, "--out", folder=False)
     reps = _replications(args.replication)
     path = write_sweep_html(args.folder, args.out, replications=reps, cell=args.cell)
     print(f"{path}: {args.folder}, replications {args.replication} per cell")

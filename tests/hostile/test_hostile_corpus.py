@@ -362,6 +362,16 @@ OPTION_CASES = [
     c("report-missing", "report {in}/nowhere", "nowhere"),
     c("report-file", "report {in}/file", "file"),
     c("plot-missing", "plot --kind error-vs-m {in}/nowhere", "nowhere"),
+    # output paths refused before any work (paper would sweep for minutes first)
+    c("paper-out-under-file", "paper --quick --out {in}/file/sub", "--out"),
+    c("paper-out-proc", "paper --quick --out /proc/mavsim-paper", "--out"),
+    c("plot-out-under-file", "plot --kind gain -o {in}/file/gain.png", "--out"),
+    c(
+        "plan-plot-under-file",
+        "plan {in}/good.yaml --target 0.9 --verify 200 --plot {in}/file/plan.png",
+        "--plot",
+    ),
+    c("view-out-under-file", "view {in} -o {in}/file/view.html", "--out"),
     c("unknown-command", "fly-to-the-moon", "invalid choice"),
 ]
 
