@@ -37,6 +37,7 @@ from mavsim.limits import (
     MAX_VALUES,
     check_memory,
 )
+from mavsim.names import DECISION_RULES, POWER_MODELS, RADIO_MODELS, TIE_POLICIES
 
 
 def _f(
@@ -209,7 +210,7 @@ class DecisionSpec:
         "majority",
         "majority: adopt a value with at least ceil(m/2) votes, "
         "else follow one's own reading; plurality: adopt the most voted value.",
-        choices=("majority", "plurality"),
+        choices=DECISION_RULES,
     )
     tie_break: str = _f(
         "optimistic",
@@ -217,7 +218,7 @@ class DecisionSpec:
         "value (the paper's formula); random: a shared fair coin; "
         "lowest_id; own: each MAV keeps its reading; legacy_hash: the "
         "original tool's HashMap order.",
-        choices=("optimistic", "random", "lowest_id", "own", "legacy_hash"),
+        choices=TIE_POLICIES,
     )
     on_error: str = _f(
         "abort",
@@ -242,7 +243,7 @@ class RadioSpec:
         "ideal",
         "ideal: everyone hears everyone; disk: range_m; "
         "log_distance: ns-3 log-distance path loss.",
-        choices=("ideal", "disk", "log_distance"),
+        choices=RADIO_MODELS,
     )
     range_m: float = _f(100.0, "disk: communication range (m).", lo=0, lo_open=True)
     loss: float = _f(
@@ -265,7 +266,7 @@ class EnergySpec:
     model: str = _f(
         "difranco2016",
         "Power model P(s).",
-        choices=("difranco2016", "zeng2019", "legacy_quadratic"),
+        choices=POWER_MODELS,
     )
 
 

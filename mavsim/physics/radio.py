@@ -19,6 +19,10 @@ After propagation, every model loses a message independently with probability ``
 During a scheduled blackout ``[start_s, end_s)`` nothing is delivered. Every message
 counts as sent and then as delivered or lost.
 
+Each propagation model is one :class:`Propagation` subclass in the registry of this module
+(its keys are ``radio.model``'s allowed names, :data:`mavsim.names.RADIO_MODELS`), with its
+scalar decision and its array decision side by side; a name without a class is refused.
+
 Randomness comes only from the generator given to :func:`make_radio` (the ``radio``
 stream). Each message consumes a fixed number of uniform draws whatever its fate (one for
 shadowing if sigma > 0, then one for loss if loss > 0; none for an ideal, lossless
@@ -31,17 +35,16 @@ not shift the draws of later messages.
 from __future__ import annotations
 
 import math
+from abc import ABC, abstractmethod
 from collections.abc import Iterable, Sequence
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
 from scipy.special import ndtri
 
+from mavsim.names import RADIO_MODELS as _NAMES
 from mavsim.scenario import BlackoutSpec, RadioSpec
-
-#: Radio model names (``radio.model``).
-RADIO_MODELS: tuple[str, ...] = ("ideal", "disk", "log_distance")
 
 
 def log_distance_rx_dbm(
@@ -90,6 +93,145 @@ def log_distance_range_m(
     return reference_m * 10.0 ** (margin_db / (10.0 * exponent))
 
 
+class Propagation(ABC):
+    """Whether a message crosses a distance: one propagation model (``radio.model``).
+
+    Attributes
+    ----------
+    name : str
+        The name used in scenarios.
+    needs_distance : bool
+        False for a model that delivers whatever the distance (the engines then skip the
+        geometry).
+    """
+
+    name: ClassVar[str]
+    needs_distance: ClassVar[bool] = True
+
+    def shadowed(self, spec: RadioSpec) -> bool:
+        """Whether each message draws one shadowing uniform under `spec`."""
+        return False
+
+    @abstractmethod
+    def range_m(self, spec: RadioSpec) -> float:
+        """Largest distance at which a message can be delivered (m)."""
+
+    @abstractmethod
+    def propagates(self, distance_m: float, spec: RadioSpec, u_shadow: float | None) -> bool:
+        """Whether one message crosses `distance_m` (scalar; `u_shadow` if shadowed)."""
+
+    @abstractmethod
+    def propagates_many(
+        self, distance_m: NDArray[np.float64], spec: RadioSpec, u_shadow: NDArray[Any] | None
+    ) -> NDArray[np.bool_]:
+        """Whether each message crosses its distance (array form of :meth:`propagates`)."""
+
+
+class Ideal(Propagation):
+    """Everyone hears everyone."""
+
+    name = "ideal"
+    needs_distance = False
+
+    def range_m(self, spec: RadioSpec) -> float:
+        return math.inf
+
+    def propagates(self, distance_m: float, spec: RadioSpec, u_shadow: float | None) -> bool:
+        return True
+
+    def propagates_many(
+        self, distance_m: NDArray[np.float64], spec: RadioSpec, u_shadow: NDArray[Any] | None
+    ) -> NDArray[np.bool_]:
+        return np.ones(distance_m.shape, dtype=bool)
+
+
+class Disk(Propagation):
+    """Delivered iff the distance is at most ``range_m`` (ns-3 RangePropagationLossModel)."""
+
+    name = "disk"
+
+    def range_m(self, spec: RadioSpec) -> float:
+        return float(spec.range_m)
+
+    def propagates(self, distance_m: float, spec: RadioSpec, u_shadow: float | None) -> bool:
+        return bool(distance_m <= spec.range_m)
+
+    def propagates_many(
+        self, distance_m: NDArray[np.float64], spec: RadioSpec, u_shadow: NDArray[Any] | None
+    ) -> NDArray[np.bool_]:
+        return np.asarray(distance_m <= spec.range_m)
+
+
+class LogDistance(Propagation):
+    """ns-3 LogDistancePropagationLossModel with optional log-normal shadowing."""
+
+    name = "log_distance"
+
+    def shadowed(self, spec: RadioSpec) -> bool:
+        return spec.shadowing_sigma_db > 0
+
+    def range_m(self, spec: RadioSpec) -> float:
+        return log_distance_range_m(
+            tx_power_dbm=spec.tx_power_dbm,
+            rx_sensitivity_dbm=spec.rx_sensitivity_dbm,
+            exponent=spec.exponent,
+            reference_m=spec.reference_m,
+            reference_loss_db=spec.reference_loss_db,
+        )
+
+    def propagates(self, distance_m: float, spec: RadioSpec, u_shadow: float | None) -> bool:
+        # plain math rather than numpy: engines call this once per message
+        rx = spec.tx_power_dbm - (
+            spec.reference_loss_db
+            + 10.0
+            * spec.exponent
+            * math.log10(max(distance_m, spec.reference_m) / spec.reference_m)
+        )
+        if u_shadow is not None:
+            rx -= spec.shadowing_sigma_db * float(ndtri(u_shadow))
+        return bool(rx >= spec.rx_sensitivity_dbm)
+
+    def propagates_many(
+        self, distance_m: NDArray[np.float64], spec: RadioSpec, u_shadow: NDArray[Any] | None
+    ) -> NDArray[np.bool_]:
+        rx = np.asarray(
+            log_distance_rx_dbm(
+                distance_m,
+                tx_power_dbm=spec.tx_power_dbm,
+                exponent=spec.exponent,
+                reference_m=spec.reference_m,
+                reference_loss_db=spec.reference_loss_db,
+            )
+        )
+        if u_shadow is not None:
+            rx = rx - spec.shadowing_sigma_db * ndtri(u_shadow)
+        return np.asarray(rx >= spec.rx_sensitivity_dbm)
+
+
+_MODELS: dict[str, Propagation] = {m.name: m for m in (Ideal(), Disk(), LogDistance())}
+if tuple(_MODELS) != _NAMES:  # the schema allows exactly the registered names
+    raise RuntimeError(f"radio registry {tuple(_MODELS)} differs from mavsim.names {_NAMES}")
+
+#: Radio model names (``radio.model``): the registry's keys.
+RADIO_MODELS: tuple[str, ...] = tuple(_MODELS)
+
+
+def get_propagation(name: str) -> Propagation:
+    """The propagation model called `name` (models are stateless and shared).
+
+    Raises
+    ------
+    ValueError
+        For a name that is not registered, listing the registered ones.
+    """
+    try:
+        return _MODELS[name]
+    except KeyError:
+        raise ValueError(
+            f"radio.model: unknown model {name!r}; allowed: {', '.join(_MODELS)}"
+        ) from None
+
+
 def _blackout_windows(
     blackouts: Iterable[BlackoutSpec | tuple[float, float] | Sequence[float]],
 ) -> tuple[tuple[float, float], ...]:
@@ -117,6 +259,7 @@ class Radio:
     __slots__ = (
         "_draws",
         "_lossy",
+        "_prop",
         "_shadow",
         "_windows",
         "blacked_out",
@@ -134,14 +277,11 @@ class Radio:
         rng: np.random.Generator | None,
         blackouts: Iterable[BlackoutSpec | tuple[float, float] | Sequence[float]] = (),
     ) -> None:
-        if spec.model not in RADIO_MODELS:
-            raise ValueError(
-                f"radio.model: unknown model {spec.model!r}; allowed: {', '.join(RADIO_MODELS)}"
-            )
+        self._prop = get_propagation(spec.model)
         self.spec = spec
         self.model = spec.model
         self._windows = _blackout_windows(blackouts)
-        self._shadow = spec.model == "log_distance" and spec.shadowing_sigma_db > 0
+        self._shadow = self._prop.shadowed(spec)
         self._lossy = spec.loss > 0
         self._draws = int(self._shadow) + int(self._lossy)
         if self._draws and rng is None:
@@ -171,18 +311,7 @@ class Radio:
         ``inf`` for ``ideal``, ``range_m`` for ``disk``, the no-shadowing range for
         ``log_distance`` (with shadowing, the distance at which half the messages pass).
         """
-        if self.model == "ideal":
-            return math.inf
-        if self.model == "disk":
-            return float(self.spec.range_m)
-        s = self.spec
-        return log_distance_range_m(
-            tx_power_dbm=s.tx_power_dbm,
-            rx_sensitivity_dbm=s.rx_sensitivity_dbm,
-            exponent=s.exponent,
-            reference_m=s.reference_m,
-            reference_loss_db=s.reference_loss_db,
-        )
+        return self._prop.range_m(self.spec)
 
     @property
     def blackouts(self) -> tuple[tuple[float, float], ...]:
@@ -194,25 +323,6 @@ class Radio:
         return any(start <= time_s < end for start, end in self._windows)
 
     # -- delivery ----------------------------------------------------------------------
-
-    def _propagates(self, distance_m: NDArray[np.float64], u_shadow: Any) -> NDArray[np.bool_]:
-        if self.model == "ideal":
-            return np.ones(distance_m.shape, dtype=bool)
-        if self.model == "disk":
-            return np.asarray(distance_m <= self.spec.range_m)
-        s = self.spec
-        rx = np.asarray(
-            log_distance_rx_dbm(
-                distance_m,
-                tx_power_dbm=s.tx_power_dbm,
-                exponent=s.exponent,
-                reference_m=s.reference_m,
-                reference_loss_db=s.reference_loss_db,
-            )
-        )
-        if u_shadow is not None:
-            rx = rx - s.shadowing_sigma_db * ndtri(u_shadow)
-        return np.asarray(rx >= s.rx_sensitivity_dbm)
 
     def deliver_many(
         self,
@@ -243,12 +353,13 @@ class Radio:
         if self.in_blackout(time_s):
             ok = np.zeros(n, dtype=bool)
             self.blacked_out += n
-        elif self.model == "ideal" and u is None:
+        elif not self._prop.needs_distance and u is None:
             ok = np.ones(n, dtype=bool)
         else:
             sxy = np.asarray(sender_xy, dtype=np.float64)
             dist = np.hypot(rxy[:, 0] - sxy[0], rxy[:, 1] - sxy[1])
-            ok = self._propagates(dist, u[:, 0] if self._shadow and u is not None else None)
+            shadow = u[:, 0] if self._shadow and u is not None else None
+            ok = self._prop.propagates_many(dist, self.spec, shadow)
             if self._lossy and u is not None:
                 ok &= u[:, -1] >= self.spec.loss
         delivered = int(np.count_nonzero(ok))
@@ -282,22 +393,12 @@ class Radio:
             self.blacked_out += 1
             return False
         ok = True
-        if self.model != "ideal":
+        if self._prop.needs_distance:
             d = math.hypot(
                 float(receiver_xy[0]) - float(sender_xy[0]),
                 float(receiver_xy[1]) - float(sender_xy[1]),
             )
-            if self.model == "disk":
-                ok = d <= self.spec.range_m
-            else:
-                sp = self.spec
-                rx = sp.tx_power_dbm - (
-                    sp.reference_loss_db
-                    + 10.0 * sp.exponent * math.log10(max(d, sp.reference_m) / sp.reference_m)
-                )
-                if u_shadow is not None:
-                    rx -= sp.shadowing_sigma_db * float(ndtri(u_shadow))
-                ok = rx >= sp.rx_sensitivity_dbm
+            ok = self._prop.propagates(d, self.spec, u_shadow)
         if ok and u_loss is not None:
             ok = u_loss >= self.spec.loss
         if ok:
@@ -344,7 +445,12 @@ def make_radio(
 
 __all__ = [
     "RADIO_MODELS",
+    "Disk",
+    "Ideal",
+    "LogDistance",
+    "Propagation",
     "Radio",
+    "get_propagation",
     "log_distance_range_m",
     "log_distance_rx_dbm",
     "make_radio",

@@ -67,9 +67,11 @@ from typing import TYPE_CHECKING, Any
 import simpy
 from simpy.core import EmptySchedule
 
+from mavsim.errors import EngineError
 from mavsim.physics.radio import make_radio
 from mavsim.records import DecisionRecord, ReplicationRecord, encode_votes
 from mavsim.sim.mav import FATE_ACTIVE, FATE_DONE, FATE_LOST, Mav, mav_process
+from mavsim.sim.rules import engine_problems, model_problems
 from mavsim.sim.streams import streams_for
 from mavsim.sim.voting import decide, group_correct, majority_threshold
 
@@ -439,6 +441,11 @@ class Replication:
         self.quorum_planned = s.decision.quorum == "planned"
         self.rule = s.decision.rule
         self.tie_break = s.decision.tie_break
+        # refuse a rule or policy this engine cannot run before anything is flown
+        problems = engine_problems(self.rule, self.tie_break, vectorised=False)
+        problems += model_problems("paper", self.rule, self.tie_break)
+        if problems:
+            raise EngineError("; ".join(problems))
         self.on_error = s.decision.on_error
         self.max_retries = int(s.decision.max_retries)
         self.p = float(s.errors.recognition)

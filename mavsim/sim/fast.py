@@ -55,6 +55,16 @@ from numpy.typing import NDArray
 
 from mavsim.errors import EngineError, InputError
 from mavsim.sim.java import plurality_theory
+from mavsim.sim.rules import (
+    TieGroups,
+    TiePolicy,
+    engine_problems,
+    get_rule,
+    get_tie_policy,
+    model_problems,
+    require,
+    tie_policies_for,
+)
 from mavsim.sim.streams import Streams, plan_seed_of, plan_stream, streams_for
 
 if TYPE_CHECKING:
@@ -68,6 +78,7 @@ __all__ = [
     "choose_values",
     "fast_applicable",
     "run_fast",
+    "settle_groups",
     "vote_counts",
 ]
 
@@ -75,9 +86,9 @@ IntArray = NDArray[np.int64]
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
 
-#: Tie policies the fast engine implements in both models (``legacy_hash``, the original's
-#: HashMap order, only in the mavsim-java model: it needs a legacy map's vertex lines).
-FAST_TIE_POLICIES: tuple[str, ...] = ("optimistic", "random", "lowest_id", "own")
+#: Tie policies of the paper model that the fast engine implements (the registry,
+#: :mod:`mavsim.sim.rules`, is the one list; ``legacy_hash`` is the mavsim-java model's).
+FAST_TIE_POLICIES: tuple[str, ...] = tie_policies_for("paper", vectorised=True)
 
 #: Landmark rounds of uniforms drawn per replication at a time (mavsim-java model).
 _JAVA_BLOCK = 64
@@ -114,14 +125,9 @@ def fast_applicable(scenario: Scenario, trace: bool = False) -> tuple[bool, str]
             f"faults.failure_rate_per_s is {faults.failure_rate_per_s:g} (fast needs 0)"
         )
     dec = scenario.decision
-    java_hash = scenario.model == "mavsim-java" and dec.tie_break == "legacy_hash"
-    if dec.tie_break not in FAST_TIE_POLICIES and not java_hash:
-        reasons.append(
-            f"decision.tie_break is {dec.tie_break!r} (fast implements "
-            + ", ".join(FAST_TIE_POLICIES)
-            + ")"
-        )
+    reasons.extend(engine_problems(dec.rule, dec.tie_break, vectorised=True))
     if scenario.model == "paper":
+        reasons.extend(model_problems("paper", dec.rule, dec.tie_break))
         if scenario.swarm.battery_j is not None:
             reasons.append(
                 "swarm.battery_j is set (fast needs no battery limit in the paper model)"
@@ -142,12 +148,6 @@ def fast_applicable(scenario: Scenario, trace: bool = False) -> tuple[bool, str]
             check_java_scenario(scenario)
         except EngineError as exc:
             reasons.append(str(exc))
-        if dec.rule != "plurality":
-            reasons.append(
-                f"decision.rule is {dec.rule!r} (the mavsim-java model votes by plurality)"
-            )
-        if dec.tie_break == "own":
-            reasons.append("decision.tie_break is 'own' (a mavsim-java swarm never splits)")
         if scenario.mission.kind != "tour":
             reasons.append(f"mission.kind is {scenario.mission.kind!r} (fast needs 'tour')")
     else:
@@ -189,12 +189,6 @@ def _small_counts(values: NDArray[Any], n_values: int, mask: BoolArray) -> IntAr
     if n_values > 4:
         return vote_counts(values.astype(np.int64), n_values, mask)
     return np.stack([((values == v) & mask).sum(axis=1) for v in range(n_values)], axis=1)
-
-
-def _kth_true(mask: BoolArray, k: IntArray) -> IntArray:
-    """Column of the ``k[g]``-th (0-based) True of each row of `mask`."""
-    csum = np.cumsum(mask, axis=1)
-    return np.argmax(mask & (csum == (k + 1)[:, None]), axis=1).astype(np.int64)
 
 
 def choose_values(
@@ -240,11 +234,38 @@ def choose_values(
         under the majority rule when none qualifies; the tied values of an ``own`` tie).
         A MAV ends on ``v if keep_own[g, v] else chosen[g]``.
     """
-    if threshold is None:
-        top = counts.max(axis=1)
-        qualify = (counts == top[:, None]) & (top[:, None] > 0)
-    else:
-        qualify = (counts >= threshold[:, None]) & (counts > 0)
+    qualify = (
+        get_rule("plurality").qualify_many(counts, counts.sum(axis=1))
+        if threshold is None
+        else (counts >= threshold[:, None]) & (counts > 0)
+    )
+    return settle_groups(qualify, counts, get_tie_policy(tie), tie_draw, correct, order)
+
+
+def settle_groups(
+    qualify: BoolArray,
+    counts: IntArray,
+    policy: TiePolicy,
+    tie_draw: Callable[[IntArray], FloatArray],
+    correct: IntArray,
+    order: IntArray | None = None,
+) -> tuple[IntArray, BoolArray]:
+    """What each group decides once its rule has said which values qualify.
+
+    Parameters
+    ----------
+    qualify : ndarray of bool, shape (G, D)
+        The qualifying values (:meth:`mavsim.sim.rules.DecisionRule.qualify_many`).
+    counts, tie_draw, correct, order
+        As in :func:`choose_values`.
+    policy : TiePolicy
+        Settles the groups where several values qualify (its vectorised form).
+
+    Returns
+    -------
+    chosen, keep_own
+        As in :func:`choose_values`.
+    """
     n_q = qualify.sum(axis=1)
     chosen = np.where(n_q >= 1, np.argmax(qualify, axis=1), -1).astype(np.int64)
     keep_own = np.zeros(counts.shape, dtype=bool)
@@ -252,33 +273,22 @@ def choose_values(
     ti = np.flatnonzero(n_q >= 2)
     if ti.size == 0:
         return chosen, keep_own
-    q_t = qualify[ti]
-    if tie == "lowest_id":
-        rank = (
-            np.broadcast_to(np.arange(counts.shape[1]), q_t.shape) if order is None else order[ti]
+    if not policy.vectorised:
+        raise EngineError(
+            f"decision.tie_break {policy.name} has no vectorised implementation (fast needs one)"
         )
-        chosen[ti] = np.argmin(np.where(q_t, rank, np.iinfo(np.int64).max), axis=1)
-        return chosen, keep_own
-    if tie not in ("random", "optimistic", "own"):
-        raise EngineError(f"the fast engine has no tie policy {tie!r}")
-    c = correct[ti]
-    pick = c.copy()
-    if tie == "optimistic":
-        need = np.flatnonzero(~q_t[np.arange(ti.size), c])
-    elif tie == "own":
-        keep_own[ti] = q_t
-        # the coin is only read when some voter's reading is outside the tie
-        outside = (counts[ti] > 0) & ~q_t
-        need = np.flatnonzero(outside.any(axis=1))
-        pick[:] = -1
-    else:
-        need = np.arange(ti.size)
-    if need.size:
-        u = np.asarray(tie_draw(ti[need]), dtype=np.float64)
-        n_tied = n_q[ti[need]]
-        k = np.minimum((u * n_tied).astype(np.int64), n_tied - 1)
-        pick[need] = _kth_true(q_t[need], k)
+    ties = TieGroups(
+        qualify=qualify[ti],
+        n_tied=n_q[ti],
+        counts=counts[ti],
+        correct=correct[ti],
+        draw=lambda rows: tie_draw(ti[rows]),
+        order=None if order is None else order[ti],
+    )
+    pick, keep_t = policy.settle_many(ties)
     chosen[ti] = pick
+    if keep_t is not None:
+        keep_own[ti] = keep_t
     return chosen, keep_own
 
 
@@ -818,6 +828,8 @@ def _java_walk(
     d_max = int(st.degree.max())
     adv = _BlockDraws([s.get("advice") for s in streams], (m,), _JAVA_BLOCK)
     ties = _BlockDraws([s.get("ties") for s in streams], (), _JAVA_BLOCK)
+    # the mavsim-java swarm moves by plurality (check_java_scenario)
+    plurality, policy = require("plurality", tie, vectorised=True)
     # single-vote accuracy by degree - 1 (mavsim.theory.single_vote_accuracy); 1 at d = 1
     dm1_all = np.arange(d_max, dtype=np.float64)
     acc_by_dm1 = np.where(dm1_all > 0, (1 - p) * (1 - q) + p * q / np.maximum(dm1_all, 1), 1.0)
@@ -932,13 +944,13 @@ def _java_walk(
             vote = np.where(right, nhl[:, None], j + (j >= nhl[:, None]))
             counts = vote_counts(vote, d_max)
             tie_fn = functools.partial(_take_rows, ties, reps)
-            if tie == "legacy_hash":
+            order = None
+            if policy.needs_legacy_terrain:
                 if hash_rank is None:
                     raise EngineError("legacy_hash ties need the vertex lines of a legacy map")
                 order = _legacy_hash_order(st, cv, vote, hash_rank, d_max)
-                chosen, _ = choose_values(counts, None, "lowest_id", tie_fn, nhl, order)
-            else:
-                chosen, _ = choose_values(counts, None, tie, tie_fn, nhl)
+            qualify = plurality.qualify_many(counts, counts.sum(axis=1))
+            chosen, _ = settle_groups(qualify, counts, policy, tie_fn, nhl, order)
             move[li] = chosen
             ok = chosen == nhl
             lm_rounds[reps] += 1  # reps are distinct
@@ -1081,7 +1093,7 @@ def _java_outcome(
     m = int(scenario.swarm.size)
     err = scenario.errors
     hash_rank = None
-    if scenario.decision.tie_break == "legacy_hash":
+    if get_tie_policy(scenario.decision.tie_break).needs_legacy_terrain:
         graph = ctx.terrain.graph
         try:
             hash_rank = np.array([int(graph.nodes[n]["line"]) % 16 for n in st.nodes])
@@ -1437,6 +1449,7 @@ def _paper_kernel(
             np.stack([pl.n_rec for pl in plans]),
         )
     err, dec = scenario.errors, scenario.decision
+    rule, policy = require(dec.rule, dec.tie_break, vectorised=True)
     p, q = float(err.recognition), float(err.advice)
     shared = err.advice_scope == "shared"
     speed = float(scenario.swarm.speed_mps)
@@ -1451,13 +1464,13 @@ def _paper_kernel(
     ranks: dict[str, IntArray] = {}
     # every uniform of a replication, drawn in one block from its own streams; with
     # lowest_id ties on binary alternatives one more column picks each wrong option
-    extra = 1 if dec.tie_break == "lowest_id" and binary else 0
+    extra = 1 if policy.ordered and binary else 0
     bulk = _BulkStreams(scenario.run.seed, reps)
     adv_cols = 1 if shared else m
     u_adv_all = bulk.uniforms("advice", (k, adv_cols + extra))
     u_rec_all = bulk.uniforms("recognition", (k, m + extra))
     u_adv, u_rec = u_adv_all[:, :, :adv_cols], u_rec_all[:, :, :m]
-    if dec.tie_break == "lowest_id":
+    if policy.ordered:
         ranks["advice"] = np.stack(
             [
                 _value_ranks(pl.adv_values, width, u_adv_all[j, :, -1] if extra else None)
@@ -1476,7 +1489,6 @@ def _paper_kernel(
     def tie_draw(rows: IntArray, live: IntArray) -> FloatArray:
         return ties.draw(live[rows])
 
-    half_m = (m + 1) // 2
     on = np.ones((n_rep, m), dtype=bool)
     zeros = np.zeros(n_rep, dtype=np.int64)
     decisions = {"advice": zeros.copy(), "recognition": zeros.copy()}
@@ -1496,7 +1508,7 @@ def _paper_kernel(
 
     all_rows = np.arange(n_rep)
     zero_correct = np.zeros(n_rep, np.int64)
-    planned_thr = np.full(n_rep, half_m)
+    planned_n = np.full(n_rep, m)
 
     def decide(kind: str, i: int, u: FloatArray, prob: float, n_alt: IntArray) -> None:
         # rows whose group is gone take part with no voter: every update below is zero
@@ -1522,13 +1534,10 @@ def _paper_kernel(
             counts = np.stack([n - n_wrong, n_wrong], axis=1)
         else:
             counts = _small_counts(value, width, o)
-        if dec.rule == "majority":
-            thr = planned_thr if dec.quorum == "planned" else (n + 1) // 2
-        else:
-            thr = None
+        qualify = rule.qualify_many(counts, planned_n if dec.quorum == "planned" else n)
         order = ranks[kind][:, i] if kind in ranks else None
-        chosen, keep = choose_values(
-            counts, thr, dec.tie_break, lambda rows: tie_draw(rows, all_rows), zero_correct, order
+        chosen, keep = settle_groups(
+            qualify, counts, policy, lambda rows: tie_draw(rows, all_rows), zero_correct, order
         )
         if width == 2:
             # where the MAVs holding value 0 and value 1 end up

@@ -50,6 +50,7 @@ import simpy
 from mavsim.errors import EngineError
 from mavsim.records import DecisionRecord, ReplicationRecord, encode_votes
 from mavsim.sim.engine import Uniforms, run_until_empty
+from mavsim.sim.rules import model_problems, require, tie_policies_for
 from mavsim.sim.streams import streams_for
 from mavsim.sim.voting import majority_threshold
 
@@ -66,8 +67,8 @@ __all__ = [
     "run_replication",
 ]
 
-#: Tie policies of the ``mavsim-java`` model.
-JAVA_TIE_BREAKS: tuple[str, ...] = ("random", "optimistic", "lowest_id", "legacy_hash")
+#: Tie policies of the ``mavsim-java`` model (from the registry, :mod:`mavsim.sim.rules`).
+JAVA_TIE_BREAKS: tuple[str, ...] = tie_policies_for("mavsim-java")
 
 
 def check_java_scenario(scenario: Scenario) -> None:
@@ -75,14 +76,12 @@ def check_java_scenario(scenario: Scenario) -> None:
     s = scenario
     problems = []
     if s.decision.rule != "plurality":
+        # the one rule this model's process code implements
         problems.append(
             f"decision.rule is {s.decision.rule}; the swarm never splits, so it moves by "
             "plurality (allowed: plurality)"
         )
-    if s.decision.tie_break not in JAVA_TIE_BREAKS:
-        problems.append(
-            f"decision.tie_break is {s.decision.tie_break}; allowed: {', '.join(JAVA_TIE_BREAKS)}"
-        )
+    problems.extend(model_problems("mavsim-java", "plurality", s.decision.tie_break))
     r = s.radio
     if r.model != "ideal" or r.loss > 0 or r.latency_s > 0 or s.faults.blackouts:
         problems.append(
@@ -126,8 +125,9 @@ class JavaReplication:
         self.energy_per_m = float(prepared.power.flight_energy_j(1.0, self.speed_mps))
         self.battery_j = math.inf if s.swarm.battery_j is None else float(s.swarm.battery_j)
         self.tie_break = s.decision.tie_break
+        _, self.tie_policy = require("plurality", self.tie_break, vectorised=False)
         self.line_mod16: list[int] | None = None
-        if self.tie_break == "legacy_hash":
+        if self.tie_policy.needs_legacy_terrain:
             g = prepared.terrain.graph
             try:
                 self.line_mod16 = [int(g.nodes[n]["line"]) % 16 for n in st.ids]
@@ -219,17 +219,16 @@ class JavaReplication:
         tied = [v for v, c in counts.items() if c == top]
         if len(tied) == 1:
             return tied[0]
-        rule = self.tie_break
-        if rule == "optimistic" and hop in tied:
-            return hop
-        if rule == "lowest_id":
-            return min(tied)  # node indices follow the sorted ids
-        if rule == "legacy_hash" and self.line_mod16 is not None:
-            lines = self.line_mod16
-            # dict order is first-voter order; min() keeps the first of equal keys
-            return min(tied, key=lambda v: lines[v])
-        tied.sort()
-        return tied[min(int(self.u_ties() * len(tied)), len(tied) - 1)]
+        # node indices follow the sorted ids, so index order is id order; dict order is
+        # first-voter order (legacy_hash keeps the first of equal ranks)
+        lines = self.line_mod16
+        return self.tie_policy.settle(
+            tied,
+            own=None,
+            correct=hop,
+            coin=self.u_ties,
+            rank=None if lines is None else lines.__getitem__,
+        )
 
     def coordinator(self) -> Generator[Any, Any, None]:
         """Drive the synchronous rounds along the tour."""

@@ -25,12 +25,18 @@ Tie policies (``decision.tie_break``):
     the MAV keeps its own reading (if its reading is not among the tied values, the shared
     coin decides among them).
 
-The functions never draw random numbers: the caller passes the coin.
+The functions never draw random numbers: the caller passes the coin. The rules and the
+policies themselves live in the registry :mod:`mavsim.sim.rules`, next to their vectorised
+forms; this module is their scalar face for the paper model's engine.
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterable, Mapping, Sequence
+
+from mavsim.errors import InputError
+from mavsim.names import DECISION_RULES
+from mavsim.sim.rules import get_rule, get_tie_policy, majority_threshold, tie_policies_for
 
 __all__ = [
     "RULES",
@@ -43,29 +49,11 @@ __all__ = [
 ]
 
 #: Decision rules understood by :func:`decide`.
-RULES: tuple[str, ...] = ("majority", "plurality")
+RULES: tuple[str, ...] = DECISION_RULES
 
-#: Tie policies understood by :func:`break_tie` (``legacy_hash`` is specific to the
-#: ``mavsim-java`` model and handled in :mod:`mavsim.sim.java`).
-TIE_BREAKS: tuple[str, ...] = ("optimistic", "random", "lowest_id", "own")
-
-
-def majority_threshold(n: int) -> int:
-    """Votes needed to adopt a value under the majority rule: ``ceil(n/2)``.
-
-    Parameters
-    ----------
-    n : int
-        The quorum base (planned swarm size or MAVs alive), >= 1.
-
-    Examples
-    --------
-    >>> [majority_threshold(n) for n in (1, 2, 3, 4, 5)]
-    [1, 1, 2, 2, 3]
-    """
-    if n < 1:
-        raise ValueError(f"quorum base must be >= 1, got {n}")
-    return (n + 1) // 2
+#: Tie policies understood by :func:`break_tie`: those of the paper model
+#: (``legacy_hash`` belongs to the ``mavsim-java`` model, :mod:`mavsim.sim.java`).
+TIE_BREAKS: tuple[str, ...] = tie_policies_for("paper")
 
 
 def tally(readings: Iterable[str]) -> dict[str, int]:
@@ -106,18 +94,13 @@ def break_tie(
     str
         The chosen value.
     """
-    ordered = sorted(tied)
-    if tie_break == "optimistic":
-        if correct is not None and correct in ordered:
-            return correct
-    elif tie_break == "lowest_id":
-        return ordered[0]
-    elif tie_break == "own":
-        if own in ordered:
-            return own
-    elif tie_break != "random":
-        raise ValueError(f"unknown tie policy {tie_break!r}; allowed: {', '.join(TIE_BREAKS)}")
-    return ordered[min(int(coin * len(ordered)), len(ordered) - 1)]
+    try:
+        policy = get_tie_policy(tie_break)
+    except InputError:
+        raise ValueError(
+            f"unknown tie policy {tie_break!r}; allowed: {', '.join(TIE_BREAKS)}"
+        ) from None
+    return policy.settle(tied, own=own, correct=correct, coin=lambda: coin)
 
 
 def decide(
@@ -163,16 +146,13 @@ def decide(
     >>> decide({"N": 2, "S": 2}, "S", 4, correct="N")  # optimistic tie
     'N'
     """
-    if rule == "majority":
-        need = majority_threshold(n)
-        winners = [v for v, c in counts.items() if c >= need]
-        if not winners:
-            return own
-    elif rule == "plurality":
-        top = max(counts.values())
-        winners = [v for v, c in counts.items() if c == top]
-    else:
-        raise ValueError(f"unknown decision rule {rule!r}; allowed: {', '.join(RULES)}")
+    try:
+        decision_rule = get_rule(rule)
+    except InputError:
+        raise ValueError(f"unknown decision rule {rule!r}; allowed: {', '.join(RULES)}") from None
+    winners = decision_rule.winners(counts, n)
+    if not winners:
+        return own
     if len(winners) == 1:
         return winners[0]
     return break_tie(winners, tie_break=tie_break, own=own, correct=correct, coin=coin)

@@ -1,0 +1,26 @@
+"""The names of the pluggable components: the keys of their registries.
+
+A leaf module (no imports) so that the scenario schema can list the allowed values of
+``decision.rule``, ``decision.tie_break``, ``radio.model`` and ``energy.model`` without
+loading numpy or the engines. Each registry (:mod:`mavsim.sim.rules`,
+:mod:`mavsim.physics.radio`, :mod:`mavsim.physics.energy`) checks at import time that its
+keys are exactly these names, in this order, so a name can be listed here only together
+with its implementation.
+"""
+
+from __future__ import annotations
+
+__all__ = ["DECISION_RULES", "POWER_MODELS", "RADIO_MODELS", "TIE_POLICIES"]
+
+#: ``decision.rule``: :class:`mavsim.sim.rules.DecisionRule` subclasses.
+DECISION_RULES: tuple[str, ...] = ("majority", "plurality")
+
+#: ``decision.tie_break``: :class:`mavsim.sim.rules.TiePolicy` subclasses
+#: (``legacy_hash`` belongs to the ``mavsim-java`` model and needs a legacy terrain).
+TIE_POLICIES: tuple[str, ...] = ("optimistic", "random", "lowest_id", "own", "legacy_hash")
+
+#: ``radio.model``: :class:`mavsim.physics.radio.Propagation` subclasses.
+RADIO_MODELS: tuple[str, ...] = ("ideal", "disk", "log_distance")
+
+#: ``energy.model``: :class:`mavsim.physics.energy.PowerModel` subclasses.
+POWER_MODELS: tuple[str, ...] = ("difranco2016", "zeng2019", "legacy_quadratic")
