@@ -2,10 +2,10 @@
 
 A leaf module (no imports) so that the scenario schema can list the allowed values of
 ``decision.rule``, ``decision.tie_break``, ``radio.model`` and ``energy.model`` without
-loading numpy or the engines. Each registry (:mod:`mavsim.sim.rules`,
-:mod:`mavsim.physics.radio`, :mod:`mavsim.physics.energy`) checks at import time that its
-keys are exactly these names, in this order, so a name can be listed here only together
-with its implementation.
+loading numpy or the engines. The registries of :mod:`mavsim.sim.rules` and
+:mod:`mavsim.physics.radio` check at import time that their keys are exactly these names,
+in this order, so a name can be listed here only together with its implementation; the
+test suite checks the same of :mod:`mavsim.physics.energy` and of the schema.
 """
 
 from __future__ import annotations
