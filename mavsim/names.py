@@ -1,16 +1,20 @@
 """The names of the pluggable components: the keys of their registries.
 
 A leaf module (no imports) so that the scenario schema can list the allowed values of
-``decision.rule``, ``decision.tie_break``, ``radio.model`` and ``energy.model`` without
-loading numpy or the engines. The registries of :mod:`mavsim.sim.rules` and
-:mod:`mavsim.physics.radio` check at import time that their keys are exactly these names,
-in this order, so a name can be listed here only together with its implementation; the
-test suite checks the same of :mod:`mavsim.physics.energy` and of the schema.
+``model``, ``decision.rule``, ``decision.tie_break``, ``radio.model`` and ``energy.model``
+without loading numpy or the engines. The registries of :mod:`mavsim.sim.models`,
+:mod:`mavsim.sim.rules` and :mod:`mavsim.physics.radio` check at import time that their
+keys are exactly these names, in this order, so a name can be listed here only together
+with its implementation; the test suite checks the same of :mod:`mavsim.physics.energy`
+and of the schema.
 """
 
 from __future__ import annotations
 
-__all__ = ["DECISION_RULES", "POWER_MODELS", "RADIO_MODELS", "TIE_POLICIES"]
+__all__ = ["DECISION_RULES", "MODELS", "POWER_MODELS", "RADIO_MODELS", "TIE_POLICIES"]
+
+#: ``model``: :class:`mavsim.sim.models.SimModel` entries.
+MODELS: tuple[str, ...] = ("paper", "mavsim-java")
 
 #: ``decision.rule``: :class:`mavsim.sim.rules.DecisionRule` subclasses.
 DECISION_RULES: tuple[str, ...] = ("majority", "plurality")

@@ -37,7 +37,7 @@ from mavsim.limits import (
     MAX_VALUES,
     check_memory,
 )
-from mavsim.names import DECISION_RULES, POWER_MODELS, RADIO_MODELS, TIE_POLICIES
+from mavsim.names import DECISION_RULES, MODELS, POWER_MODELS, RADIO_MODELS, TIE_POLICIES
 
 
 def _f(
@@ -324,7 +324,7 @@ class Scenario:
         "paper: the published model (docs/model.md 3.3); mavsim-java: "
         "the original program's semantics (3.4), which also changes the "
         "defaults of other sections.",
-        choices=("paper", "mavsim-java"),
+        choices=MODELS,
     )
     terrain: TerrainSpec = _f(None, "Terrain.", factory=TerrainSpec)  # noqa: RUF009
     landmarks: LandmarkSpec = _f(None, "Landmarks.", factory=LandmarkSpec)  # noqa: RUF009

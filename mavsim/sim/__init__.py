@@ -154,10 +154,9 @@ def simulate(
             if name == "fast":
                 raise EngineError(f"--engine fast cannot simulate this scenario: {reason}")
 
-    if scenario.model == "mavsim-java":
-        from mavsim.sim.java import run_replication
-    else:
-        from mavsim.sim.engine import run_replication
+    from mavsim.sim.models import get_model
+
+    run_replication = get_model(scenario.model).des_runner()
 
     result = RunResult(engine="des")
     total = len(reps)

@@ -54,7 +54,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from mavsim.errors import EngineError, InputError
-from mavsim.sim.java import plurality_theory
+from mavsim.sim.java import check_java_scenario, plurality_theory
+from mavsim.sim.models import get_model
 from mavsim.sim.rules import (
     TieGroups,
     TiePolicy,
@@ -77,6 +78,8 @@ __all__ = [
     "FAST_TIE_POLICIES",
     "choose_values",
     "fast_applicable",
+    "java_fast_problems",
+    "paper_fast_problems",
     "run_fast",
     "settle_groups",
     "vote_counts",
@@ -126,35 +129,43 @@ def fast_applicable(scenario: Scenario, trace: bool = False) -> tuple[bool, str]
         )
     dec = scenario.decision
     reasons.extend(engine_problems(dec.rule, dec.tie_break, vectorised=True))
-    if scenario.model == "paper":
-        reasons.extend(model_problems("paper", dec.rule, dec.tie_break))
-        if scenario.swarm.battery_j is not None:
-            reasons.append(
-                "swarm.battery_j is set (fast needs no battery limit in the paper model)"
-            )
-        if radio.latency_s > radio.vote_window_s:
-            reasons.append("radio.latency_s exceeds radio.vote_window_s (votes arrive too late)")
-        if dec.on_error != "abort":
-            reasons.append(f"decision.on_error is {dec.on_error!r} (fast needs 'abort')")
-        if scenario.mission.kind not in ("path", "explicit"):
-            reasons.append(
-                f"mission.kind is {scenario.mission.kind!r} (fast flies 'path' or 'explicit' "
-                "plans in the paper model)"
-            )
-    elif scenario.model == "mavsim-java":
-        from mavsim.sim.java import check_java_scenario  # the DES's own limits
-
-        try:
-            check_java_scenario(scenario)
-        except EngineError as exc:
-            reasons.append(str(exc))
-        if scenario.mission.kind != "tour":
-            reasons.append(f"mission.kind is {scenario.mission.kind!r} (fast needs 'tour')")
-    else:
-        reasons.append(f"model {scenario.model!r} is not known to the fast engine")
+    try:
+        reasons.extend(get_model(scenario.model).fast_problems(scenario))
+    except EngineError as exc:
+        reasons.append(str(exc))
     if reasons:
         return False, "; ".join(reasons)
     return True, ""
+
+
+def paper_fast_problems(scenario: Scenario) -> list[str]:
+    """What the paper model's vectorised code does not cover in `scenario`."""
+    radio, dec = scenario.radio, scenario.decision
+    reasons = model_problems("paper", dec.rule, dec.tie_break)
+    if scenario.swarm.battery_j is not None:
+        reasons.append("swarm.battery_j is set (fast needs no battery limit in the paper model)")
+    if radio.latency_s > radio.vote_window_s:
+        reasons.append("radio.latency_s exceeds radio.vote_window_s (votes arrive too late)")
+    if dec.on_error != "abort":
+        reasons.append(f"decision.on_error is {dec.on_error!r} (fast needs 'abort')")
+    if scenario.mission.kind not in ("path", "explicit"):
+        reasons.append(
+            f"mission.kind is {scenario.mission.kind!r} (fast flies 'path' or 'explicit' "
+            "plans in the paper model)"
+        )
+    return reasons
+
+
+def java_fast_problems(scenario: Scenario) -> list[str]:
+    """What the mavsim-java model's vectorised code does not cover in `scenario`."""
+    reasons = []
+    try:
+        check_java_scenario(scenario)  # the DES's own limits
+    except EngineError as exc:
+        reasons.append(str(exc))
+    if scenario.mission.kind != "tour":
+        reasons.append(f"mission.kind is {scenario.mission.kind!r} (fast needs 'tour')")
+    return reasons
 
 
 # ------------------------------------------------------------------- vote kernels
@@ -1734,10 +1745,8 @@ def run_fast(
     ctx = _context(prepared, scenario)
     if not reps:
         records: list[Any] = []
-    elif scenario.model == "mavsim-java":
-        records = _run_java(ctx, scenario, reps)
     else:
-        records = _run_paper(ctx, scenario, reps)
+        records = get_model(scenario.model).fast_runner()(ctx, scenario, reps)
     events = int(sum(r.events for r in records))
     return RunResult(
         records=records,

@@ -24,7 +24,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from mavsim.errors import EngineError, InputError
-from mavsim.names import DECISION_RULES, TIE_POLICIES
+from mavsim.names import DECISION_RULES, MODELS, TIE_POLICIES
 
 __all__ = [
     "MODELS",
@@ -44,9 +44,6 @@ IntArray = NDArray[np.int64]
 BoolArray = NDArray[np.bool_]
 FloatArray = NDArray[np.float64]
 V = TypeVar("V", bound=Hashable)
-
-#: The models a rule or a policy can belong to (``model`` in a scenario).
-MODELS: tuple[str, ...] = ("paper", "mavsim-java")
 
 
 def majority_threshold(n: int) -> int:

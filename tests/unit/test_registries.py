@@ -18,7 +18,7 @@ from mavsim import names
 from mavsim.errors import EngineError
 from mavsim.physics import energy, radio
 from mavsim.scenario import RadioSpec, Scenario, scenario_from_dict, schema
-from mavsim.sim import rules, simulate, voting
+from mavsim.sim import models, rules, simulate, voting
 from mavsim.sim.fast import fast_applicable, settle_groups
 
 
@@ -46,6 +46,7 @@ def with_rule(s: Scenario, rule: str) -> Scenario:
 @pytest.mark.parametrize(
     ("key", "registered"),
     [
+        ("model", names.MODELS),
         ("decision.rule", names.DECISION_RULES),
         ("decision.tie_break", names.TIE_POLICIES),
         ("radio.model", names.RADIO_MODELS),
@@ -70,6 +71,25 @@ def test_every_name_has_one_implementation_and_every_implementation_a_name() -> 
     assert [rules.get_tie_policy(n).name for n in names.TIE_POLICIES] == list(names.TIE_POLICIES)
     assert [radio.get_propagation(n).name for n in names.RADIO_MODELS] == list(names.RADIO_MODELS)
     assert energy.POWER_MODELS == names.POWER_MODELS
+    assert [models.get_model(n).name for n in names.MODELS] == list(names.MODELS)
+
+
+@pytest.mark.parametrize("name", names.MODELS)
+def test_every_model_has_its_engines(name: str) -> None:
+    """The model registry's references resolve (a typo would only show at run time)."""
+    entry = models.get_model(name)
+    assert callable(entry.des_runner())
+    assert callable(entry.fast_runner())
+    assert isinstance(entry.fast_problems(paper()), list)
+
+
+def test_an_unknown_model_is_refused_by_both_engines() -> None:
+    s = dataclasses.replace(paper(), model="swarm2030")
+    ok, why = fast_applicable(s)
+    assert not ok
+    assert "model: unknown model 'swarm2030'" in why
+    with pytest.raises(EngineError, match="unknown model 'swarm2030'"):
+        simulate(s, engine="auto")
 
 
 def test_policy_lists_derive_from_the_registry() -> None:

@@ -1,0 +1,111 @@
+"""The simulation models and the code that runs each: one registry, no ``model ==`` chains.
+
+Each entry names, as ``"module:function"`` references loaded on first use (the engines
+import numpy and SimPy, and the fast engine imports the mavsim-java DES for its theory),
+
+- the DES runner: ``run_replication(prepared, scenario, replication, *, trace)``;
+- the fast runner (or None): ``runner(context, scenario, replications) -> records``;
+- the fast engine's model checks (or None): ``checks(scenario) -> list of reasons``, what
+  the vectorised code of this model does not cover.
+
+Adding a model is one entry here plus its name in :data:`mavsim.names.MODELS`.
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+from mavsim.errors import EngineError
+from mavsim.names import MODELS
+
+__all__ = ["SimModel", "get_model"]
+
+
+def _load(ref: str) -> Callable[..., Any]:
+    module, _, attr = ref.partition(":")
+    fn: Callable[..., Any] = getattr(importlib.import_module(module), attr)
+    return fn
+
+
+@dataclass(frozen=True)
+class SimModel:
+    """One simulation model (``model`` in a scenario) and its engines.
+
+    Attributes
+    ----------
+    name : str
+        The scenario's ``model``.
+    des : str
+        ``"module:function"`` of the DES runner of one replication.
+    fast : str or None
+        ``"module:function"`` of the vectorised runner; None if the model has none.
+    fast_checks : str or None
+        ``"module:function"`` listing what the vectorised runner does not cover.
+    """
+
+    name: str
+    des: str
+    fast: str | None = None
+    fast_checks: str | None = None
+
+    def des_runner(self) -> Callable[..., Any]:
+        """The DES runner of one replication."""
+        return _load(self.des)
+
+    def fast_runner(self) -> Callable[..., Any]:
+        """The vectorised runner.
+
+        Raises
+        ------
+        EngineError
+            If the model has no vectorised code.
+        """
+        if self.fast is None:
+            raise EngineError(f"model {self.name} has no fast engine (run.engine: des)")
+        return _load(self.fast)
+
+    def fast_problems(self, scenario: Any) -> list[str]:
+        """Why the vectorised runner cannot simulate `scenario` (empty: it can)."""
+        if self.fast is None or self.fast_checks is None:
+            return [f"model {self.name} has no fast engine"]
+        problems: list[str] = _load(self.fast_checks)(scenario)
+        return problems
+
+
+_MODELS: dict[str, SimModel] = {
+    m.name: m
+    for m in (
+        SimModel(
+            "paper",
+            des="mavsim.sim.engine:run_replication",
+            fast="mavsim.sim.fast:_run_paper",
+            fast_checks="mavsim.sim.fast:paper_fast_problems",
+        ),
+        SimModel(
+            "mavsim-java",
+            des="mavsim.sim.java:run_replication",
+            fast="mavsim.sim.fast:_run_java",
+            fast_checks="mavsim.sim.fast:java_fast_problems",
+        ),
+    )
+}
+if tuple(_MODELS) != MODELS:  # the schema allows exactly the registered models
+    raise RuntimeError(f"model registry {tuple(_MODELS)} differs from mavsim.names {MODELS}")
+
+
+def get_model(name: str) -> SimModel:
+    """The model called `name`.
+
+    Raises
+    ------
+    EngineError
+        For a name that is not registered, listing the registered ones.
+    """
+    try:
+        return _MODELS[name]
+    except KeyError:
+        allowed = ", ".join(_MODELS)
+        raise EngineError(f"model: unknown model {name!r}; allowed: {allowed}") from None
