@@ -541,7 +541,7 @@ def _context(prepared: Any, scenario: Scenario) -> _RunContext:
         power=power,
         streets=getattr(prepared, "streets", None),
         terrain_hash=getattr(prepared, "terrain_hash", None)
-        if scenario.model != "paper"
+        if get_model(scenario.model).street_tables
         else None,
     )
 

@@ -44,12 +44,15 @@ class SimModel:
         ``"module:function"`` of the vectorised runner; None if the model has none.
     fast_checks : str or None
         ``"module:function"`` listing what the vectorised runner does not cover.
+    street_tables : bool
+        The vectorised runner walks the street graph's tables (cached by terrain hash).
     """
 
     name: str
     des: str
     fast: str | None = None
     fast_checks: str | None = None
+    street_tables: bool = False
 
     def des_runner(self) -> Callable[..., Any]:
         """The DES runner of one replication."""
@@ -89,6 +92,7 @@ _MODELS: dict[str, SimModel] = {
             des="mavsim.sim.java:run_replication",
             fast="mavsim.sim.fast:_run_java",
             fast_checks="mavsim.sim.fast:java_fast_problems",
+            street_tables=True,
         ),
     )
 }
