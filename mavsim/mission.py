@@ -219,12 +219,9 @@ def plan_replication(
 ) -> tuple[tuple[str, ...], LandmarkGraph, Mission]:
     """Landmarks, landmark graph and mission of one replication of ``scenario``.
 
-    The same draws as the simulator (:func:`mavsim.sim.prepare.prepare`): a random
-    landmark set comes from the replication's ``landmarks`` stream when
-    ``landmarks.per_replication`` is true, else from the replication-independent
-    ``plan_stream(seed, "landmarks")``; the mission is shared (``plan_stream(seed,
-    "mission")``) when ``mission.per_replication`` is false and the landmark set is fixed,
-    else it comes from the replication's ``mission`` stream.
+    A shorthand for ``prepare(scenario, terrain=terrain).plan(replication)``
+    (:meth:`mavsim.sim.prepare.Prepared.plan`, the one owner of what a replication flies);
+    callers that plan many replications should keep the :class:`Prepared` instead.
 
     Parameters
     ----------
@@ -233,8 +230,8 @@ def plan_replication(
         ``load_terrain(scenario.terrain)``.
     replication : int
     lgraph : LandmarkGraph, optional
-        A landmark graph to reuse (only when the landmark set does not change per
-        replication).
+        Ignored (kept for callers of the earlier signature): the fixed landmark graph is
+        built once per :class:`Prepared`.
 
     Returns
     -------
@@ -242,22 +239,8 @@ def plan_replication(
     lgraph : LandmarkGraph
     mission : Mission
     """
-    from mavsim.sim.streams import plan_seed_of, plan_stream, streams_for
-    from mavsim.terrain.landmarks import build_landmark_graph, select_landmarks
+    from mavsim.sim.prepare import prepare
 
-    seed = plan_seed_of(scenario)  # the plan streams' root (common random plans)
-    streams = streams_for(scenario, replication)
-    spec = scenario.landmarks
-    fixed_set = not (spec.select == "random" and spec.per_replication)
-    rng = plan_stream(seed, "landmarks") if fixed_set else streams.get("landmarks")
-    landmarks = select_landmarks(terrain, spec, rng)
-    if lgraph is None or set(lgraph.landmarks) | set(lgraph.dropped) != set(landmarks):
-        lgraph = build_landmark_graph(terrain, landmarks, scenario.mission.flight)
-    shared = fixed_set and not scenario.mission.per_replication
-    mission = make_mission(
-        terrain,
-        lgraph,
-        scenario.mission,
-        plan_stream(seed, "mission") if shared else streams.get("mission"),
-    )
-    return landmarks, lgraph, mission
+    del lgraph
+    plan = prepare(scenario, terrain=terrain, draw_mission=False).plan(replication)
+    return plan.landmarks, plan.lgraph, plan.mission

@@ -420,23 +420,11 @@ def plan(
 # --------------------------------------------------------------------- from a scenario
 def _mission_plans(scenario: Scenario, count: int) -> list[Any]:
     """The flight plans of the first ``count`` replications (one if shared)."""
-    from mavsim.mission import plan_replication
-    from mavsim.terrain import load_terrain
+    from mavsim.sim.prepare import mission_shared, prepare
 
-    terrain = load_terrain(scenario.terrain)
-    shared = not scenario.mission.per_replication and not (
-        scenario.landmarks.select == "random" and scenario.landmarks.per_replication
-    )
-    n = 1 if shared else count
-    lgraph = None
-    reuse = not (scenario.landmarks.select == "random" and scenario.landmarks.per_replication)
-    plans = []
-    for rep in range(n):
-        _, lg, mission = plan_replication(scenario, terrain, rep, lgraph=lgraph)
-        if reuse:
-            lgraph = lg
-        plans.append(mission)
-    return plans
+    prepared = prepare(scenario)
+    n = 1 if mission_shared(scenario) else count
+    return [p.mission for p in prepared.plans(range(n))]
 
 
 def inputs_from_scenario(

@@ -274,16 +274,13 @@ def reconstruct(scenario: Scenario, replication: int = 0, *, simulate: bool = Tr
     Flight
     """
     from mavsim.sim.prepare import prepare
-    from mavsim.sim.streams import streams_for
 
     if replication < 0:
         raise InputError(f"replication must be >= 0, got {replication}")
     prepared = prepare(scenario)
     if not simulate:
-        streams = streams_for(scenario, replication)
-        lgraph = prepared.landmark_graph(streams)
-        mission = prepared.mission_for(streams, lgraph)
-        return Flight(scenario, replication, prepared.terrain, lgraph, mission)
+        plan = prepared.plan(replication)
+        return Flight(scenario, replication, prepared.terrain, plan.lgraph, plan.mission)
     if scenario.model == "mavsim-java":
         return _reconstruct_java(prepared, scenario, replication)
     if scenario.model != "paper":
@@ -331,7 +328,6 @@ def _reconstruct_java(prepared: Any, scenario: Scenario, replication: int) -> Fl
     against the record (rounds, distance); the swarm never splits (one group).
     """
     from mavsim.sim.java import JavaReplication
-    from mavsim.sim.streams import streams_for
 
     rep = JavaReplication(prepared, scenario, replication, trace=True)
     record = rep.run()
@@ -382,7 +378,7 @@ def _reconstruct_java(prepared: Any, scenario: Scenario, replication: int) -> Fl
         scenario=scenario,
         replication=replication,
         terrain=prepared.terrain,
-        lgraph=prepared.landmark_graph(streams_for(scenario, replication)),
+        lgraph=prepared.plan(replication).lgraph,
         mission=rep.mission,
         record=record,
         decisions=trace,

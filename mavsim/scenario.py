@@ -1702,7 +1702,7 @@ def is_local_terrain(spec: TerrainSpec) -> bool:
 
 
 def check_mission_feasible(scenario: Scenario) -> list[Problem]:
-    """Build the terrain, landmarks and mission of replication 0 and report failures.
+    """Draw the landmarks and mission of replication 0 as a run does, and report failures.
 
     Only local terrains are checked (grids and files); a terrain that would be downloaded
     is skipped, so validation never touches the network.
@@ -1719,14 +1719,13 @@ def check_mission_feasible(scenario: Scenario) -> list[Problem]:
     """
     if not is_local_terrain(scenario.terrain):
         return []
-    # heavy imports (networkx, osmnx) only when a terrain is really built
+    # heavy imports (networkx, osmnx) only when a terrain is really built; the plan is
+    # drawn by the run's own owner (Prepared.plan), with the run's streams
     from mavsim.errors import MavsimError
-    from mavsim.mission import make_mission
-    from mavsim.sim.streams import Streams
+    from mavsim.sim.prepare import prepare
+    from mavsim.sim.streams import streams_for
     from mavsim.terrain import load_terrain
-    from mavsim.terrain.landmarks import build_landmark_graph, select_landmarks
 
-    streams = Streams(scenario.run.seed, 0)
     try:
         terrain = load_terrain(scenario.terrain)
     except MavsimError as exc:
@@ -1735,13 +1734,14 @@ def check_mission_feasible(scenario: Scenario) -> list[Problem]:
                 scenario, exc, "terrain.file" if scenario.terrain.file else "terrain.kind"
             )
         ]
+    streams = streams_for(scenario, 0)
     try:
-        landmarks = select_landmarks(terrain, scenario.landmarks, streams.get("landmarks"))
-        lgraph = build_landmark_graph(terrain, landmarks, scenario.mission.flight)
+        prepared = prepare(scenario, terrain=terrain, draw_mission=False)
+        lgraph = prepared.landmark_graph(streams)
     except MavsimError as exc:
         return [_problem_for(scenario, exc, "landmarks.select")]
     try:
-        make_mission(terrain, lgraph, scenario.mission, streams.get("mission"))
+        prepared.mission_for(streams, lgraph)
     except MavsimError as exc:
         key = "mission.landmarks" if scenario.mission.kind == "explicit" else "mission.segments"
         return [_problem_for(scenario, exc, key)]

@@ -202,9 +202,8 @@ def plot_plan(
 
 def run(args: argparse.Namespace) -> int:
     """Load, describe and optionally draw the scenario."""
-    from mavsim.mission import plan_replication
     from mavsim.scenario import load_scenario
-    from mavsim.terrain import load_terrain
+    from mavsim.sim.prepare import prepare
 
     if args.plot:
         from mavsim.plot import FORMATS
@@ -216,8 +215,10 @@ def run(args: argparse.Namespace) -> int:
             )
         check_output_path(args.plot, "--plot", folder=False)
     scenario = load_scenario(args.scenario, args.overrides, args.terrain)
-    terrain = load_terrain(scenario.terrain)
-    landmarks, lgraph, mission = plan_replication(scenario, terrain, 0)
+    prepared = prepare(scenario)
+    terrain = prepared.terrain
+    plan = prepared.plan(0)  # what replication 0 flies, as the run draws it
+    landmarks, lgraph, mission = plan.landmarks, plan.lgraph, plan.mission
     facts = describe(scenario, terrain, landmarks, lgraph, mission)
     if args.plot:
         plot_plan(args.plot, scenario, terrain, lgraph, mission)

@@ -414,8 +414,9 @@ class Replication:
         self.scenario = s
         self.prepared = prepared
         self.streams = streams = streams_for(s, replication)
-        self.lgraph: LandmarkGraph = prepared.landmark_graph(streams)
-        self.mission: Mission = prepared.mission_for(streams, self.lgraph, s)
+        plan = prepared.plan(replication, s)  # the one owner of what replication r flies
+        self.lgraph: LandmarkGraph = plan.lgraph
+        self.mission: Mission = plan.mission
         self.target = self.mission.waypoints[-1]
         # The plan the swarm flies, one landmark-graph hop per segment. Path and explicit
         # missions are hops already; a tour's consecutive landmarks need not be adjacent,

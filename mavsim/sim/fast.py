@@ -55,11 +55,12 @@ from numpy.typing import NDArray
 
 from mavsim.errors import EngineError, InputError
 from mavsim.sim.java import plurality_theory
-from mavsim.sim.streams import Streams, plan_seed_of, plan_stream, streams_for
+from mavsim.sim.streams import Streams, plan_seed_of, streams_for
 
 if TYPE_CHECKING:
     from mavsim.physics.energy import PowerModel
     from mavsim.scenario import Scenario
+    from mavsim.sim.prepare import Prepared
     from mavsim.terrain import Terrain
     from mavsim.terrain.landmarks import LandmarkGraph
 
@@ -490,6 +491,7 @@ class _BulkStreams:
 class _RunContext:
     """What the fast engine takes from a prepared scenario."""
 
+    prepared: Prepared  # the one owner of each replication's landmarks and mission
     terrain: Terrain
     lgraph: LandmarkGraph | None
     power: PowerModel
@@ -497,49 +499,28 @@ class _RunContext:
     terrain_hash: str | None = None
 
 
-def _context(prepared: Any, scenario: Scenario) -> _RunContext:
+def _context(prepared: Prepared | None, scenario: Scenario) -> _RunContext:
     """Terrain, landmark graph and power model, from `prepared` or built here."""
-    from mavsim.physics.energy import get_power_model
+    from mavsim.sim.prepare import prepare
 
-    terrain = getattr(prepared, "terrain", None)
-    if terrain is None:
-        from mavsim.terrain import load_terrain
-
-        terrain = load_terrain(scenario.terrain)
-    lgraph = None
-    for name in ("lgraph", "landmark_graph"):
-        lgraph = getattr(prepared, name, None)
-        if lgraph is not None:
-            break
-    power = getattr(prepared, "power", None) or getattr(prepared, "power_model", None)
-    if power is None:
-        power = get_power_model(scenario.energy.model)
+    if prepared is None or not prepared.compatible(scenario):
+        prepared = prepare(scenario)
     return _RunContext(
-        terrain=terrain,
-        lgraph=lgraph,
-        power=power,
-        streets=getattr(prepared, "streets", None),
-        terrain_hash=getattr(prepared, "terrain_hash", None)
-        if scenario.model != "paper"
-        else None,
+        prepared=prepared,
+        terrain=prepared.terrain,
+        lgraph=prepared.lgraph,
+        power=prepared.power,
+        streets=prepared.streets,
+        terrain_hash=prepared.terrain_hash if scenario.model != "paper" else None,
     )
 
 
-def _fixed_lgraph(ctx: _RunContext, scenario: Scenario) -> LandmarkGraph:
+def _fixed_lgraph(ctx: _RunContext) -> LandmarkGraph:
     """The landmark graph shared by all replications (landmarks not per replication)."""
-    if ctx.lgraph is not None:
-        return ctx.lgraph
-    from mavsim.terrain.landmarks import build_landmark_graph, select_landmarks
-
-    rng = plan_stream(plan_seed_of(scenario), "landmarks")
-    marks = select_landmarks(ctx.terrain, scenario.landmarks, rng)
-    ctx.lgraph = build_landmark_graph(ctx.terrain, marks, scenario.mission.flight)
-    return ctx.lgraph
-
-
-def _landmarks_per_replication(scenario: Scenario) -> bool:
-    spec = scenario.landmarks
-    return spec.select == "random" and spec.per_replication
+    lgraph = ctx.prepared.lgraph
+    if lgraph is None:
+        raise EngineError("the landmark set is drawn per replication: no fixed landmark graph")
+    return lgraph
 
 
 def _records(columns: dict[str, Any], n: int) -> list[Any]:
@@ -1025,49 +1006,27 @@ def _legacy_hash_order(
 def _java_tours(
     ctx: _RunContext, scenario: Scenario, st: _StreetTables, streams: list[Streams]
 ) -> tuple[IntArray, BoolArray]:
-    """Each replication's tour (node indices) and landmark mask, as the DES draws them.
+    """Each replication's tour (node indices) and landmark mask, as the DES flies them.
 
-    The tour is ``mission.segments`` landmarks (all when null) in the order of
-    ``rng.permutation`` of the sorted landmark list, from the ``mission`` stream (or the
-    shared plan stream when ``mission.per_replication`` is false): the same draw as
-    :func:`mavsim.mission.make_mission`. Random landmark sets drawn per replication use
-    :func:`mavsim.terrain.landmarks.select_landmarks` with the ``landmarks`` stream; a
-    connected street graph keeps every landmark in the landmark graph, so no landmark
-    graph is built for them.
+    Landmark sets and tours come from :meth:`mavsim.sim.prepare.Prepared.plans`, the
+    owner the DES asks too; `streams` name the replications.
     """
-    from mavsim.terrain.landmarks import select_landmarks
-
     n_rep = len(streams)
     v = len(st.nodes)
-    per_rep_marks = _landmarks_per_replication(scenario)
-    fixed: tuple[str, ...] = ()
-    if not per_rep_marks:
-        fixed = _fixed_lgraph(ctx, scenario).landmarks
-    spec = scenario.mission
     tours: list[IntArray] = []
     masks = np.zeros((n_rep, v), dtype=bool)
-    shared_order: IntArray | None = None
-    for i, s in enumerate(streams):
-        marks = (
-            select_landmarks(ctx.terrain, scenario.landmarks, s.get("landmarks"))
-            if per_rep_marks
-            else fixed
-        )
+    plans = ctx.prepared.plans([s.replication for s in streams], scenario)
+    for i, plan in enumerate(plans):
+        marks = plan.lgraph.landmarks
         idx = np.fromiter((st.index[n] for n in marks), dtype=np.int64, count=len(marks))
         masks[i, idx] = True
-        count = len(marks) if spec.segments is None else int(spec.segments)
-        if count < 2 or count > len(marks):
-            raise InputError(
-                f"mission.segments: a tour visits between 2 and {len(marks)} landmarks on "
-                f"this terrain; got {count}"
+        tours.append(
+            np.fromiter(
+                (st.index[w] for w in plan.mission.waypoints),
+                dtype=np.int64,
+                count=len(plan.mission.waypoints),
             )
-        if spec.per_replication:
-            picks = s.get("mission").permutation(len(marks))[:count]
-        else:
-            if shared_order is None:
-                shared_order = s.shared("mission").permutation(len(marks))[:count]
-            picks = shared_order
-        tours.append(idx[picks])
+        )
     return np.stack(tours), masks
 
 
@@ -1102,7 +1061,7 @@ def _java_outcome(
         ctx.streets,
         float(ctx.power.flight_energy_j(1.0, float(scenario.swarm.speed_mps))),
         scenario.swarm.battery_j,
-        not _landmarks_per_replication(scenario),
+        ctx.prepared.landmarks is not None,  # a fixed landmark set
         hash_rank,
     )
     return out, tours
@@ -1340,25 +1299,21 @@ def _paper_plans(
 ) -> tuple[list[_Plan], tuple[FloatArray, IntArray, IntArray] | None]:
     """The flight plan of each replication, and their stacked arrays when at hand."""
     from mavsim.mission import make_mission
+    from mavsim.sim.prepare import landmarks_per_replication
 
     spec = scenario.mission
-    if _landmarks_per_replication(scenario):
-        from mavsim.terrain.landmarks import build_landmark_graph, select_landmarks
-
+    if landmarks_per_replication(scenario) or spec.kind != "path" or not spec.per_replication:
+        # the DES's own plans (Prepared.plans); k-hop plans per replication over a fixed
+        # landmark set are drawn by the sampler below instead
+        made: dict[tuple[int, tuple[str, ...]], _Plan] = {}  # one per distinct plan
         plans = []
-        for r in reps:
-            s = streams_for(scenario, r)
-            marks = select_landmarks(ctx.terrain, scenario.landmarks, s.get("landmarks"))
-            lg = build_landmark_graph(ctx.terrain, marks, spec.flight)
-            mission = make_mission(ctx.terrain, lg, spec, s.get("mission"))
-            plans.append(_make_plan(lg, mission.waypoints))
+        for p in ctx.prepared.plans(reps, scenario):
+            key = (id(p.lgraph), p.mission.waypoints)
+            if key not in made:
+                made[key] = _make_plan(p.lgraph, p.mission.waypoints)
+            plans.append(made[key])
         return plans, None
-    lgraph = _fixed_lgraph(ctx, scenario)
-    if spec.kind != "path" or not spec.per_replication:
-        rng = plan_stream(plan_seed_of(scenario), "mission")
-        mission = make_mission(ctx.terrain, lgraph, spec, rng)
-        plan = _make_plan(lgraph, mission.waypoints)
-        return [plan] * len(reps), None
+    lgraph = _fixed_lgraph(ctx)
     if len(lgraph.landmarks) > _SAMPLER_MAX_LANDMARKS:
         return [
             _make_plan(lgraph, make_mission(ctx.terrain, lgraph, spec, gen).waypoints)

@@ -107,8 +107,9 @@ class JavaReplication:
         self.scenario = s
         self.replication = replication
         streams = streams_for(s, replication)
-        lgraph = prepared.landmark_graph(streams)
-        self.mission = prepared.mission_for(streams, lgraph, s)
+        plan = prepared.plan(replication, s)  # the one owner of what replication r flies
+        lgraph = plan.lgraph
+        self.mission = plan.mission
         st = prepared.streets
         self.streets = st
         self.neighbours = st.neighbours

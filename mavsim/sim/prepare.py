@@ -20,6 +20,11 @@ target: the designated next hop of ``v`` is its predecessor in the shortest-path
 rooted at the target. Any shortest path is equally valid (docs/model.md 3.4); with fair vote
 ties the round accuracy does not depend on the choice.
 
+:meth:`Prepared.plan` is the one owner of what replication ``r`` flies (its landmark set,
+landmark graph and mission): both engines, ``validate``, ``show``, ``plan`` and
+``replay`` ask it, so they cannot draw different plans from different streams.
+:meth:`Prepared.plans` is its bulk variant for the vectorised engine.
+
 A :class:`Prepared` is picklable (the caches are dropped and rebuilt lazily in the worker),
 so sweeps can ship it to worker processes, or rebuild it there with :func:`prepare`.
 """
@@ -27,13 +32,14 @@ so sweeps can ship it to worker processes, or rebuild it there with :func:`prepa
 from __future__ import annotations
 
 from array import array
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from mavsim.errors import InputError
-from mavsim.sim.streams import plan_seed_of
+from mavsim.sim.streams import plan_seed_of, plan_stream, streams_for
 
 if TYPE_CHECKING:
     from mavsim.mission import Mission
@@ -43,7 +49,7 @@ if TYPE_CHECKING:
     from mavsim.terrain import Terrain
     from mavsim.terrain.landmarks import LandmarkGraph
 
-__all__ = ["Prepared", "StreetIndex", "prepare"]
+__all__ = ["Prepared", "ReplicationPlan", "StreetIndex", "prepare"]
 
 
 @dataclass(eq=False)
@@ -129,6 +135,41 @@ class StreetIndex:
         state["_csr"] = None
         state["_next"] = {}
         return state
+
+
+@dataclass(frozen=True, eq=False)
+class ReplicationPlan:
+    """What one replication flies.
+
+    Attributes
+    ----------
+    landmarks : tuple of str
+        The selected landmark set (sorted ids), before the landmark graph drops any.
+    lgraph : LandmarkGraph
+        The landmark graph over it.
+    mission : Mission
+        The flight plan.
+    """
+
+    landmarks: tuple[str, ...]
+    lgraph: LandmarkGraph
+    mission: Mission
+
+
+def landmarks_per_replication(scenario: Scenario) -> bool:
+    """Whether each replication draws its own landmark set (``landmarks.per_replication``)."""
+    spec = scenario.landmarks
+    return spec.select == "random" and bool(spec.per_replication)
+
+
+def mission_shared(scenario: Scenario) -> bool:
+    """Whether one mission serves every replication.
+
+    ``mission.per_replication: false`` shares the plan drawn from the plan seed, but only
+    over a fixed landmark set: a landmark set drawn per replication gets a mission drawn
+    from that replication's ``mission`` stream.
+    """
+    return not scenario.mission.per_replication and not landmarks_per_replication(scenario)
 
 
 @dataclass(eq=False)
@@ -222,18 +263,29 @@ class Prepared:
             self._terrain_hash = terrain_hash(self.terrain)
         return self._terrain_hash
 
-    def landmark_graph(self, streams: Streams) -> LandmarkGraph:
+    def landmark_set(self, streams: Streams) -> tuple[str, ...]:
+        """The landmark set of one replication: the fixed one, or one drawn from the
+        replication's ``landmarks`` stream (``landmarks.per_replication``)."""
+        if self.landmarks is not None:
+            return self.landmarks
+        from mavsim.terrain.landmarks import select_landmarks
+
+        return select_landmarks(self.terrain, self.scenario.landmarks, streams.get("landmarks"))
+
+    def landmark_graph(
+        self, streams: Streams, landmarks: tuple[str, ...] | None = None
+    ) -> LandmarkGraph:
         """The landmark graph of one replication.
 
-        The fixed one, or (``landmarks.per_replication``) a new selection drawn from the
-        replication's ``landmarks`` stream.
+        The fixed one, or (``landmarks.per_replication``) one over `landmarks` (default:
+        :meth:`landmark_set` of `streams`).
         """
         if self.lgraph is not None:
             return self.lgraph
-        from mavsim.terrain.landmarks import build_landmark_graph, select_landmarks
+        from mavsim.terrain.landmarks import build_landmark_graph
 
         s = self.scenario
-        marks = select_landmarks(self.terrain, s.landmarks, streams.get("landmarks"))
+        marks = self.landmark_set(streams) if landmarks is None else landmarks
         # The mavsim-java model walks the street graph: its tours need the landmark set
         # and street distances only, not the adjacency that paper-model advice follows.
         bare = s.model == "mavsim-java" and s.mission.kind == "tour"
@@ -242,17 +294,61 @@ class Prepared:
     def mission_for(
         self, streams: Streams, lgraph: LandmarkGraph, scenario: Scenario | None = None
     ) -> Mission:
-        """The flight plan of one replication (from its ``mission`` stream).
+        """The flight plan of one replication.
 
-        `scenario` (default: the prepared one) gives the mission section, so that one
-        :class:`Prepared` serves scenarios that differ in ``mission.segments``.
+        The shared plan (:func:`mission_shared`: drawn once from the plan seed), else one
+        drawn from the replication's ``mission`` stream. `scenario` (default: the
+        prepared one) gives the mission section, so that one :class:`Prepared` serves
+        scenarios that differ in ``mission.segments``.
         """
         if self.mission is not None:
             return self.mission
         from mavsim.mission import make_mission
 
-        spec = (scenario or self.scenario).mission
-        return make_mission(self.terrain, lgraph, spec, streams.get("mission"))
+        scn = scenario or self.scenario
+        rng = (
+            plan_stream(plan_seed_of(scn), "mission")
+            if mission_shared(scn)
+            else streams.get("mission")
+        )
+        return make_mission(self.terrain, lgraph, scn.mission, rng)
+
+    def plan(self, replication: int, scenario: Scenario | None = None) -> ReplicationPlan:
+        """What replication `replication` flies: landmark set, landmark graph and mission.
+
+        Parameters
+        ----------
+        replication : int
+        scenario : Scenario, optional
+            A scenario this :class:`Prepared` is :meth:`compatible` with (default: the
+            prepared one); its run seed and plan seed name the streams.
+
+        Returns
+        -------
+        ReplicationPlan
+
+        Raises
+        ------
+        InputError
+            The landmark set or the mission cannot be drawn (too few landmarks, no path
+            of ``mission.segments`` hops, ...).
+        """
+        scn = scenario or self.scenario
+        streams = streams_for(scn, replication)
+        marks = self.landmark_set(streams)
+        lgraph = self.landmark_graph(streams, marks)
+        return ReplicationPlan(marks, lgraph, self.mission_for(streams, lgraph, scn))
+
+    def plans(
+        self, replications: Sequence[int], scenario: Scenario | None = None
+    ) -> list[ReplicationPlan]:
+        """:meth:`plan` of many replications, drawing the shared parts once."""
+        scn = scenario or self.scenario
+        fixed_plan = mission_shared(scn) or scn.mission.kind == "explicit"  # draws nothing
+        if self.lgraph is not None and fixed_plan:
+            one = self.plan(0, scn)  # the same for every replication
+            return [one] * len(replications)
+        return [self.plan(int(r), scn) for r in replications]
 
     def compatible(self, scenario: Scenario) -> bool:
         """Whether this :class:`Prepared` can serve `scenario` (same terrain, landmarks,
@@ -285,13 +381,21 @@ def _next_hop_tree(lgraph: LandmarkGraph, target: str) -> dict[str, str]:
     return {v: min(p) for v, p in pred.items() if p}
 
 
-def prepare(scenario: Scenario) -> Prepared:
+def prepare(
+    scenario: Scenario, *, terrain: Terrain | None = None, draw_mission: bool = True
+) -> Prepared:
     """Load the terrain and build what the replications of `scenario` share.
 
     Parameters
     ----------
     scenario : Scenario
         A validated scenario.
+    terrain : Terrain, optional
+        ``load_terrain(scenario.terrain)`` when the caller has it already.
+    draw_mission : bool
+        Draw the shared mission now (default). False leaves it to :meth:`Prepared.plan`,
+        which draws the same plan, so a caller can tell a landmark failure from a mission
+        failure.
 
     Returns
     -------
@@ -303,35 +407,31 @@ def prepare(scenario: Scenario) -> Prepared:
         The terrain cannot be loaded, too few landmarks, no mission of the asked length.
     """
     from mavsim.physics.energy import get_power_model
-    from mavsim.sim.streams import plan_stream
     from mavsim.terrain import load_terrain
     from mavsim.terrain.landmarks import build_landmark_graph, select_landmarks
 
-    terrain = load_terrain(scenario.terrain)
+    if terrain is None:
+        terrain = load_terrain(scenario.terrain)
     if terrain.graph.number_of_nodes() < 2:
         raise InputError(f"terrain {terrain.name!r} has fewer than 2 nodes")
     power = get_power_model(scenario.energy.model)
     spec = scenario.landmarks
     landmarks: tuple[str, ...] | None = None
     lgraph = None
-    if not (spec.select == "random" and spec.per_replication):
-        # A random set that is not per replication comes from the root seed alone.
+    if not landmarks_per_replication(scenario):
+        # A random set that is not per replication comes from the plan seed alone.
         rng = plan_stream(plan_seed_of(scenario), "landmarks") if spec.select == "random" else None
         landmarks = select_landmarks(terrain, spec, rng)
         lgraph = build_landmark_graph(terrain, landmarks, scenario.mission.flight)
-    mission = None
-    if lgraph is not None and not scenario.mission.per_replication:
-        from mavsim.mission import make_mission
-
-        mission = make_mission(
-            terrain, lgraph, scenario.mission, plan_stream(plan_seed_of(scenario), "mission")
-        )
-    return Prepared(
+    prepared = Prepared(
         scenario=scenario,
         terrain=terrain,
         power=power,
         landmarks=landmarks,
         lgraph=lgraph,
-        mission=mission,
+        mission=None,
         streets=StreetIndex.from_terrain(terrain),
     )
+    if draw_mission and lgraph is not None and mission_shared(scenario):
+        prepared.mission = prepared.plan(0).mission
+    return prepared
