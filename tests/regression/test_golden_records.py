@@ -106,6 +106,38 @@ CASES: dict[str, tuple[dict[str, Any], dict[str, dict[str, Any]], str, int]] = {
         "des",
         3,
     ),
+    "paper-random-planseed-des": (
+        _PAPER,
+        {
+            "landmarks": {"select": "random", "fraction": 0.6, "per_replication": False},
+            "run": {"seed": 20210714, "plan_seed": 99},
+        },
+        "des",
+        4,
+    ),
+    "paper-random-planseed-fast": (
+        _PAPER,
+        {
+            "landmarks": {"select": "random", "fraction": 0.6, "per_replication": False},
+            "run": {"seed": 20210714, "plan_seed": 99},
+        },
+        "fast",
+        20,
+    ),
+    # a landmark set per replication, each with its own tour (mission.per_replication
+    # false cannot share one plan over different sets); written after Prepared.plan
+    "java-perrep-marks-shared-mission-des": (
+        _JAVA,
+        {"mission": {"per_replication": False}},
+        "des",
+        3,
+    ),
+    "java-perrep-marks-shared-mission-fast": (
+        _JAVA,
+        {"mission": {"per_replication": False}},
+        "fast",
+        20,
+    ),
     "java-grid-des": (_JAVA, {}, "des", 3),
     "java-grid-fast": (_JAVA, {}, "fast", 20),
     "java-fixed-des": (
