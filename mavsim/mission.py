@@ -214,8 +214,6 @@ def plan_replication(
     scenario: Any,
     terrain: Terrain,
     replication: int = 0,
-    *,
-    lgraph: LandmarkGraph | None = None,
 ) -> tuple[tuple[str, ...], LandmarkGraph, Mission]:
     """Landmarks, landmark graph and mission of one replication of ``scenario``.
 
@@ -229,9 +227,6 @@ def plan_replication(
     terrain : Terrain
         ``load_terrain(scenario.terrain)``.
     replication : int
-    lgraph : LandmarkGraph, optional
-        Ignored (kept for callers of the earlier signature): the fixed landmark graph is
-        built once per :class:`Prepared`.
 
     Returns
     -------
@@ -241,6 +236,5 @@ def plan_replication(
     """
     from mavsim.sim.prepare import prepare
 
-    del lgraph
     plan = prepare(scenario, terrain=terrain, draw_mission=False).plan(replication)
     return plan.landmarks, plan.lgraph, plan.mission

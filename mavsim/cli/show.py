@@ -219,6 +219,12 @@ def run(args: argparse.Namespace) -> int:
     terrain = prepared.terrain
     plan = prepared.plan(0)  # what replication 0 flies, as the run draws it
     landmarks, lgraph, mission = plan.landmarks, plan.lgraph, plan.mission
+    if lgraph.graph.number_of_edges() == 0 and len(lgraph.landmarks) > 1:
+        # a mavsim-java tour flies the streets and needs no landmark adjacency; show
+        # still describes (and draws) the landmark graph over the same landmarks
+        from mavsim.terrain.landmarks import build_landmark_graph
+
+        lgraph = build_landmark_graph(terrain, landmarks, scenario.mission.flight)
     facts = describe(scenario, terrain, landmarks, lgraph, mission)
     if args.plot:
         plot_plan(args.plot, scenario, terrain, lgraph, mission)
