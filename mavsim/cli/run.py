@@ -216,10 +216,8 @@ def _lost_by(lost_by: Mapping[str, int]) -> str:
 def run(args: argparse.Namespace) -> int:
     """Run the scenario; print the summary; write the run folder."""
     from mavsim._atomic import check_writable
-    from mavsim.analysis import summarize
-    from mavsim.records import tie_break_origin, write_run
+    from mavsim.api import simulate_scenario
     from mavsim.scenario import load_scenario
-    from mavsim.sim import simulate
     from mavsim.sim.prepare import prepare
 
     overrides = list(args.set)
@@ -241,24 +239,16 @@ def run(args: argparse.Namespace) -> int:
     total = scenario.run.replications
     progress, bar = _make_progress(total, enabled=not args.quiet)
     try:
-        result = simulate(
+        # the function behind mavsim.run: the same records and summary as from Python
+        output = simulate_scenario(
             scenario, engine=engine, trace=args.trace, prepared=prepared, progress=progress
         )
     finally:
         if bar is not None:
             bar.close()
 
-    summary = dict(summarize(result.records, scenario))
-    summary.update(
-        engine=result.engine,
-        events=int(result.events),
-        events_per_s=result.events / result.wall_s if result.wall_s > 0 else None,
-        wall_s=result.wall_s,
-        seed=scenario.run.seed,
-        tie_break=scenario.decision.tie_break,
-        tie_break_origin=tie_break_origin(scenario),
-    )
-    write_run(out, result, scenario, summary, trace=args.trace, terrain_hash=prepared.terrain_hash)
+    summary = output.summary
+    output.write(out)
     if args.json:
         print(dumps_json(summary))
         if not args.quiet:
