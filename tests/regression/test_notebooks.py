@@ -1,7 +1,9 @@
-"""The notebooks execute without error, quickly, and are stored without outputs."""
+"""The notebooks execute without error, quickly, and are stored without outputs; they use
+only the public API (``mavsim`` and the names of ``mavsim.__all__``)."""
 
 from __future__ import annotations
 
+import ast
 import json
 import sys
 import time
@@ -11,6 +13,8 @@ import nbformat
 import pytest
 from conftest import REPO
 from nbclient import NotebookClient
+
+import mavsim
 
 NOTEBOOKS = sorted((REPO / "notebooks").glob("*.ipynb"))
 KERNEL = "mavsim-test-kernel"
@@ -46,9 +50,41 @@ def test_outputs_are_stripped(path: Path) -> None:
             assert cell.execution_count is None, f"{path.name}: execution count kept"
 
 
+def _mavsim_uses(source: str) -> list[str]:
+    """Every mavsim name a cell's code reaches: imports and ``mavsim.X`` attributes."""
+    used = []
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.Import):
+            used += [a.name for a in node.names if a.name.split(".")[0] == "mavsim"]
+        elif isinstance(node, ast.ImportFrom) and (node.module or "").split(".")[0] == "mavsim":
+            used += [f"{node.module}.{a.name}" for a in node.names]
+        elif (
+            isinstance(node, ast.Attribute)
+            and isinstance(node.value, ast.Name)
+            and node.value.id == "mavsim"
+        ):
+            used.append(f"mavsim.{node.attr}")
+    return used
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
+def test_notebook_uses_only_the_public_api(path: Path) -> None:
+    book = nbformat.read(path, as_version=4)
+    public = {"mavsim", *(f"mavsim.{name}" for name in mavsim.__all__)}
+    used = [
+        name
+        for cell in book.cells
+        if cell.cell_type == "code"
+        for name in _mavsim_uses(cell.source)
+    ]
+    assert "mavsim.scenario_path" in used, f"{path.name}: scenarios not found through mavsim"
+    internal = sorted(set(used) - public)
+    assert not internal, f"{path.name} reaches past the public API: {internal}"
+
+
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
 def test_notebook_executes(
-    path: Path, jupyter_path: Path, monkeypatch: pytest.MonkeyPatch
+    path: Path, jupyter_path: Path, monkeypatch: pytest.MonkeyPatch, tmp_path: Path
 ) -> None:
     monkeypatch.setenv("JUPYTER_PATH", str(jupyter_path))
     monkeypatch.setenv("MPLBACKEND", "Agg")
@@ -57,7 +93,9 @@ def test_notebook_executes(
         book,
         kernel_name=KERNEL,
         timeout=120,
-        resources={"metadata": {"path": str(path.parent)}},
+        # a working folder outside the repository: the notebooks find their scenarios
+        # through the package, not through ../scenarios
+        resources={"metadata": {"path": str(tmp_path)}},
     )
     t0 = time.perf_counter()
     client.execute()  # raises CellExecutionError on the first failing cell
