@@ -43,6 +43,7 @@ __all__ = [
     "power_model",
     "report",
     "run",
+    "run_summary",
     "scenario_path",
     "simulate_scenario",
     "sweep",
@@ -51,9 +52,6 @@ __all__ = [
 #: Dotted overrides: ``"KEY=VALUE"`` strings (as ``--set``) or a mapping key -> value.
 Overrides: TypeAlias = Sequence[str] | Mapping[str, Any] | None
 ScenarioLike: TypeAlias = Scenario | str | os.PathLike[str]
-
-#: Summary keys that describe the run rather than its results (they differ run to run).
-TIMING_KEYS: tuple[str, ...] = ("wall_s", "events_per_s")
 
 
 # ------------------------------------------------------------------ bundled scenarios
