@@ -8,11 +8,14 @@ replication. From that log a :class:`Flight` answers where every MAV is at any t
 group (lineage: a new group id at every split) it flies with, and how much energy the
 swarm has spent so far. The decision records (``trace``) give the votes.
 
-:func:`animate` draws the static map once (terrain, landmarks, the plan) and, per frame,
-only the moving artists (MAVs coloured by group, group sizes, decision markers, clock,
-energy counter, the latest votes), then writes a GIF through Pillow (an adaptive palette
-shared by all frames keeps it small) or an MP4 through ffmpeg; ``.html`` goes to the
-interactive browser viewer (:mod:`mavsim.viewer`).
+:func:`animate` draws the static map (terrain, landmarks, the plan) and, per frame, the
+moving artists (MAVs coloured by group, group sizes, decision markers, clock, energy
+counter, the latest votes), then writes a GIF through Pillow (an adaptive palette shared
+by all frames keeps it small) or an MP4 through ffmpeg; ``.html`` goes to the interactive
+browser viewer (:mod:`mavsim.viewer`). Its default camera follows the swarm
+(:mod:`mavsim.camera`), with an overview of the whole plan in a corner, and draws each
+frame whole; ``camera="fixed"`` keeps one view, rasterises the map once and redraws
+only the moving artists.
 :func:`draw_static_map` and :func:`draw_routes` also serve the ``map`` plot kind.
 """
 
@@ -415,7 +418,14 @@ def flight_view_m(flight: Flight) -> tuple[tuple[float, float], tuple[float, flo
     return (float(cx - half), float(cx + half)), (float(cy - half), float(cy + half))
 
 
-def draw_static_map(ax: Axes, flight: Flight, *, zoom: bool = False) -> None:
+def draw_static_map(
+    ax: Axes,
+    flight: Flight,
+    *,
+    zoom: bool = False,
+    within: tuple[np.ndarray, np.ndarray] | None = None,
+    small: bool = False,
+) -> None:
     """Terrain streets, landmarks and the flight plan (what does not move).
 
     Parameters
@@ -424,25 +434,38 @@ def draw_static_map(ax: Axes, flight: Flight, *, zoom: bool = False) -> None:
     flight : Flight
     zoom : bool
         Limit the view to the plan and the routes flown (with a margin), not the terrain.
+    within : tuple of numpy.ndarray, optional
+        Lower and upper corners (m): draw only the streets and landmarks that reach into
+        this box (a film's camera never looks beyond it; fewer lines draw faster).
+    small : bool
+        An overview: thin streets, no landmarks, small markers.
     """
     from matplotlib.collections import LineCollection
 
     pos = flight.terrain.positions()
     g = flight.terrain.graph
-    segs = [(pos[u], pos[v]) for u, v in g.edges()]
-    ax.add_collection(LineCollection(segs, colors="0.82", linewidths=0.5, zorder=1))
+    segs = np.array([(pos[u], pos[v]) for u, v in g.edges()], dtype=float).reshape(-1, 2, 2)
     lm = np.array([pos[n] for n in flight.lgraph.landmarks]).reshape(-1, 2)
-    size = 6 if len(lm) > 300 else 10
-    ax.scatter(
-        lm[:, 0],
-        lm[:, 1],
-        s=size,
-        c="0.55",
-        marker="s",
-        lw=0,
-        zorder=2,
-        label=f"landmarks ({len(lm)})",
+    n_landmarks = len(lm)
+    if within is not None:
+        lo, hi = within
+        keep = (segs.max(axis=1) >= lo).all(axis=1) & (segs.min(axis=1) <= hi).all(axis=1)
+        segs = segs[keep]
+        lm = lm[((lm >= lo) & (lm <= hi)).all(axis=1)]
+    ax.add_collection(
+        LineCollection(list(segs), colors="0.82", linewidths=0.3 if small else 0.5, zorder=1)
     )
+    if not small:
+        ax.scatter(
+            lm[:, 0],
+            lm[:, 1],
+            s=6 if n_landmarks > 300 else 10,
+            c="0.55",
+            marker="s",
+            lw=0,
+            zorder=2,
+            label=f"landmarks ({n_landmarks})",
+        )
     wp = np.array([pos[n] for n in flight.mission.waypoints])
     long_tour = flight.mission.kind == "tour" and flight.mission.segments > 30
     if long_tour:
@@ -454,7 +477,7 @@ def draw_static_map(ax: Axes, flight: Flight, *, zoom: bool = False) -> None:
             wp[:, 1],
             "-",
             color="0.15",
-            lw=1.4,
+            lw=0.8 if small else 1.4,
             alpha=0.55,
             zorder=3,
             label=(
@@ -463,9 +486,10 @@ def draw_static_map(ax: Axes, flight: Flight, *, zoom: bool = False) -> None:
                 else f"flight plan (k = {flight.mission.segments})"
             ),
         )
-    ax.plot(wp[:, 0], wp[:, 1], "o", color="0.15", ms=3, zorder=3)
-    ax.plot(*wp[0], marker="^", color="0.1", ms=8, ls="none", zorder=6, label="start s")
-    ax.plot(*wp[-1], marker="*", color="0.1", ms=11, ls="none", zorder=6, label="target t")
+    ms = 0.5 if small else 1.0
+    ax.plot(wp[:, 0], wp[:, 1], "o", color="0.15", ms=3 * ms, zorder=3)
+    ax.plot(*wp[0], marker="^", color="0.1", ms=8 * ms, ls="none", zorder=6, label="start s")
+    ax.plot(*wp[-1], marker="*", color="0.1", ms=11 * ms, ls="none", zorder=6, label="target t")
     ax.set_aspect("equal")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
@@ -627,6 +651,13 @@ def _spread(xy: np.ndarray, order: Sequence[Any], sep_m: float) -> np.ndarray:
     return out
 
 
+#: Camera modes of :func:`animate`: a view that follows the swarm, or one fixed view.
+CAMERAS: tuple[str, ...] = ("follow", "fixed")
+
+#: Area of a flying MAV's marker (pt²).
+_DOT_PT2 = 22.0
+
+
 def animate(
     flight: Flight,
     out: str | os.PathLike[str],
@@ -634,6 +665,7 @@ def animate(
     fps: float = 10.0,
     max_frames: int = 150,
     dpi: int = 100,
+    camera: str = "follow",
 ) -> Path:
     """Write an animation of `flight` to `out` (.gif, .mp4 or .html).
 
@@ -650,6 +682,9 @@ def animate(
         (the last frame is held for a second).
     dpi : int
         Resolution (the figure is 7.2 x 4.8 inches).
+    camera : {"follow", "fixed"}
+        ``follow``: the view follows the swarm (:mod:`mavsim.camera`), with an overview
+        of the whole plan in a corner; ``fixed``: one view of the plan and the routes.
 
     Returns
     -------
@@ -658,7 +693,7 @@ def animate(
     """
     from matplotlib import animation
 
-    from mavsim.plot import new_figure, plot_style
+    from mavsim.plot import plot_style
 
     path = Path(out)
     ext = path.suffix.lower()
@@ -667,6 +702,8 @@ def animate(
             f"{path}: unknown animation format {ext or '(none)'!r}; use one of "
             f"{', '.join(ANIMATION_FORMATS)}"
         )
+    if camera not in CAMERAS:
+        raise InputError(f"--camera {camera!r}: use one of {', '.join(CAMERAS)}")
     if ext == ".mp4" and not animation.writers.is_available("ffmpeg"):
         raise InputError(
             f"{path}: writing MP4 needs ffmpeg on the PATH; it is not "
@@ -683,46 +720,175 @@ def animate(
     if max_frames < 2:
         raise InputError(f"--max-frames must be >= 2, got {max_frames}")
     n = int(max_frames)
-    total = max(flight.duration_s, 1e-9)
-    times = np.linspace(0.0, total, n)
-    step = total / (n - 1)
-    # enough decimals that consecutive clocks differ (identical GIF frames get merged)
-    decimals = max(0, min(6, math.ceil(-math.log10(step)) + 1)) if step < 1 else 0
-    tfmt = f".{decimals}f"
-    energy = np.asarray(flight.energy_j(times))
-    m = flight.swarm_size
-    pos = flight.terrain.positions()
-    fade_s = max(3.0 * step, 1e-9)
-
     with plot_style():
-        fig = new_figure(7.2, 4.8)
-        fig.set_layout_engine("none")
-        ax = fig.add_axes((0.1, 0.09, 0.53, 0.84))
-        info = fig.add_axes((0.65, 0.02, 0.34, 0.96))
-        info.axis("off")
-        draw_static_map(ax, flight, zoom=True)
-        scn = flight.scenario
-        ax.set_title(
-            f"{scn.name}: replication {flight.replication} (seed {scn.run.seed})", fontsize=10
-        )
-        ax.tick_params(labelsize=8)
-        ax.xaxis.label.set_fontsize(8)
-        ax.yaxis.label.set_fontsize(8)
-        ax.legend(loc="lower left", fontsize=7.5, framealpha=0.8, frameon=True)
+        film = _Film(flight, n, camera)
+        with atomic_path(path, suffix=ext) as tmp:
+            if ext == ".gif":
+                frames = _render_frames(film.fig, film.update, n, dpi, blit=camera == "fixed")
+                _write_gif(frames, fps, tmp)
+            else:
+                writer = animation.FFMpegWriter(fps=max(1, round(fps)))
+                with writer.saving(film.fig, str(tmp), dpi):
+                    for i in range(n):
+                        film.update(i)
+                        writer.grab_frame()
+    return path
+
+
+class _Film:
+    """The figure of a film and what changes from frame to frame.
+
+    The static map (streets, landmarks, plan) and the panel's fixed lines are drawn
+    once; :meth:`update` moves the MAVs, the markers of decisions and ends, the counters
+    and, with the follow camera, the view, its rectangle in the overview and the scale.
+    """
+
+    def __init__(self, flight: Flight, n: int, camera: str) -> None:
+        from mavsim.plot import new_figure
         from mavsim.viewer.export import flight_events, landmark_names
 
-        names = landmark_names(flight)
-        # markers of one group drawn at least a marker apart (MAVs fly 3 m apart)
-        px_per_m = ax.get_window_extent().width / float(np.ptp(ax.get_xlim()))
-        sep_m = 1.15 * math.sqrt(22.0) * fig.dpi / 72.0 / px_per_m
-        # moving artists
-        dots = ax.scatter(
-            np.zeros(m), np.zeros(m), s=22, zorder=9, edgecolors="black", linewidths=0.4
+        self.flight = flight
+        self.follow = camera == "follow"
+        total = max(flight.duration_s, 1e-9)
+        self.total = total
+        self.times = np.linspace(0.0, total, n)
+        step = total / (n - 1)
+        # enough decimals that consecutive clocks differ (identical GIF frames get merged)
+        decimals = max(0, min(6, math.ceil(-math.log10(step)) + 1)) if step < 1 else 0
+        self.tfmt = f".{decimals}f"
+        self.energy = np.asarray(flight.energy_j(self.times))
+        self.m = flight.swarm_size
+        self.fade_s = max(3.0 * step, 1e-9)
+        self.trail_s = 6.0 * step
+        self.names = landmark_names(flight)
+        self.losses = [
+            e
+            for e in flight_events(flight, self.names)
+            if e["kind"] in ("lost", "failed", "wrong_landmark")
+        ]
+        fig = new_figure(7.2, 4.8)
+        fig.set_layout_engine("none")
+        self.fig = fig
+        scn = flight.scenario
+        title = f"{scn.name}: replication {flight.replication} (seed {scn.run.seed})"
+        if self.follow:
+            self.ax = fig.add_axes((0.01, 0.1, 0.62, 0.83))
+            self._draw_follow_map(title)
+        else:
+            self.ax = ax = fig.add_axes((0.1, 0.09, 0.53, 0.84))
+            draw_static_map(ax, flight, zoom=True)
+            ax.set_title(title, fontsize=10)
+            ax.tick_params(labelsize=8)
+            ax.xaxis.label.set_fontsize(8)
+            ax.yaxis.label.set_fontsize(8)
+            ax.legend(loc="lower left", fontsize=7.5, framealpha=0.8, frameon=True)
+            self.views = np.tile([*ax.get_xlim(), *ax.get_ylim()], (n, 1))
+        self._add_moving_artists()
+        self._add_panel()
+
+    # ------------------------------------------------------------------ the map
+    def _draw_follow_map(self, title: str) -> None:
+        """The map for the follow camera: the views planned, the overview, the scale."""
+        from matplotlib.lines import Line2D
+        from matplotlib.patches import Rectangle
+
+        from mavsim.camera import CameraSpec, camera_views, follow_points
+
+        flight, ax, fig = self.flight, self.ax, self.fig
+        box = ax.get_window_extent()
+        self.ax_width_px = float(box.width)
+        inset_w = 0.25  # of the map's width; square on screen
+        inset_h = inset_w * box.width / box.height
+        spacing_m = max(float(flight.scenario.swarm.formation_spacing_m), 1e-3)
+        # closest zoom: MAVs of a formation a marker and a half apart, no spreading needed
+        dot_px = math.sqrt(_DOT_PT2) * fig.dpi / 72.0
+        min_width_m = spacing_m * box.width / (1.5 * dot_px)
+        spec = CameraSpec(
+            aspect=float(box.width / box.height),
+            min_height_m=max(min_width_m * box.height / box.width, 60.0),
+            top_free_frac=inset_h + 0.02,
         )
-        ends = ax.scatter([], [], s=34, zorder=8, marker="X", linewidths=0.4, edgecolors="white")
-        rings = ax.scatter([], [], s=160, zorder=7, facecolors="none", linewidths=1.8)
+        recent_s = 4.0 * self.total / max(len(self.times) - 1, 1)
+        points = [follow_points(flight, float(t), recent_s) for t in self.times]
+        self.views = camera_views(points, spec)
+        lo = self.views[:, [0, 2]].min(axis=0)
+        hi = self.views[:, [1, 3]].max(axis=0)
+        draw_static_map(ax, flight, zoom=True, within=(lo, hi))
+        ax.set_aspect("auto")  # the views have the axes' aspect already: keep them exact
+        ax.set_xticks([])
+        ax.set_yticks([])
+        ax.set_xlabel("")
+        ax.set_ylabel("")
+        ax.set_title(title, fontsize=10)
+        handles, labels = ax.get_legend_handles_labels()
+        fig.legend(
+            handles,
+            labels,
+            loc="lower left",
+            bbox_to_anchor=(0.005, 0.0),
+            ncol=min(len(handles), 4),
+            fontsize=7.5,
+            frameon=False,
+            handlelength=1.5,
+            columnspacing=1.0,
+        )
+        # the overview: the whole plan and routes, the current view as a rectangle
+        ov = ax.inset_axes((1 - inset_w - 0.005, 1 - inset_h - 0.005, inset_w, inset_h))
+        ov.set_label("overview")
+        draw_static_map(ov, flight, zoom=True, small=True)
+        # a square holding the plan, the routes and every view of the film
+        (px0, px1), (py0, py1) = flight_view_m(flight)
+        lo = np.minimum(lo, [px0, py0])
+        hi = np.maximum(hi, [px1, py1])
+        half = 0.52 * float((hi - lo).max())
+        cx, cy = (lo + hi) / 2
+        ov.set_xlim(cx - half, cx + half)
+        ov.set_ylim(cy - half, cy + half)
+        ov.set_xticks([])
+        ov.set_yticks([])
+        ov.set_xlabel("")
+        ov.set_ylabel("")
+        ov.patch.set_alpha(0.92)
+        self.overview = ov
+        x0, x1, y0, y1 = self.views[0]
+        self.view_box = Rectangle(
+            (x0, y0), x1 - x0, y1 - y0, fill=False, ec=_BAD, lw=1.2, zorder=10
+        )
+        ov.add_patch(self.view_box)
+        self.ov_dots = ov.scatter([], [], s=4, c="black", lw=0, zorder=9)
+        # a scale bar replaces the ticks, which would change every frame
+        self.scale_line = Line2D(
+            [0.03, 0.2], [0.035, 0.035], transform=ax.transAxes, color="0.1", lw=2, zorder=11
+        )
+        ax.add_line(self.scale_line)
+        self.scale_text = ax.text(
+            0.03, 0.05, "", transform=ax.transAxes, fontsize=7.5, va="bottom", zorder=11
+        )
+
+    def _set_view(self, i: int) -> list[Any]:
+        """Move the follow camera to frame `i`'s view; the artists that change with it."""
+        from mavsim.camera import nice_length_m
+
+        x0, x1, y0, y1 = (float(v) for v in self.views[i])
+        self.ax.set_xlim(x0, x1)
+        self.ax.set_ylim(y0, y1)
+        self.view_box.set_bounds(x0, y0, x1 - x0, y1 - y0)
+        bar_m = nice_length_m(0.25 * (x1 - x0))
+        self.scale_line.set_xdata([0.03, 0.03 + bar_m / (x1 - x0)])
+        self.scale_text.set_text(f"{bar_m:g} m")
+        return [self.view_box, self.scale_line, self.scale_text]
+
+    def _add_moving_artists(self) -> None:
+        ax, flight, m = self.ax, self.flight, self.m
+        self.dots = ax.scatter(
+            np.zeros(m), np.zeros(m), s=_DOT_PT2, zorder=9, edgecolors="black", linewidths=0.4
+        )
+        self.end_dots = ax.scatter(
+            [], [], s=34, zorder=8, marker="X", linewidths=0.4, edgecolors="white"
+        )
+        self.rings = ax.scatter([], [], s=160, zorder=7, facecolors="none", linewidths=1.8)
         n_bad = sum(not d.correct for d in flight.decisions)
-        wrong = ax.scatter(
+        self.wrong = ax.scatter(
             [],
             [],
             s=70 if n_bad < 40 else 25,
@@ -731,165 +897,153 @@ def animate(
             c=_BAD,
             linewidths=2.0 if n_bad < 40 else 1.2,
         )
-        labels = [
+        self.labels = [
             ax.text(0, 0, "", fontsize=8, zorder=10, fontweight="bold", visible=False)
             for _ in range(m)
         ]
         # a short trail behind every group shows where it comes from
-        trail_s = 6.0 * step
-        trails = [ax.plot([], [], "-", lw=1.6, alpha=0.7, zorder=8)[0] for _ in range(m)]
-        header = info.text(
-            0.0,
-            0.99,
-            "",
-            va="top",
-            ha="left",
-            fontsize=8.5,
-            family="monospace",
-            transform=info.transAxes,
-        )
-        # static: rasterised once with the map, not redrawn per frame
-        info.text(
-            0.0,
-            0.79,
-            _setup_text(flight),
-            va="top",
-            ha="left",
-            fontsize=8.5,
-            family="monospace",
-            transform=info.transAxes,
-        )
-        log = info.text(
-            0.0,
-            0.63,
-            "",
-            va="top",
-            ha="left",
-            fontsize=7.5,
-            family="monospace",
-            transform=info.transAxes,
-        )
-        # the legend of the groups flying: a coloured line per group with its size
-        legend_rows = [
-            info.text(
+        self.trails = [ax.plot([], [], "-", lw=1.6, alpha=0.7, zorder=8)[0] for _ in range(m)]
+        pos = flight.terrain.positions()
+        self.dec_t = np.array([d.time_s for d in flight.decisions])
+        self.dec_xy = np.array([pos[d.landmark] for d in flight.decisions]).reshape(-1, 2)
+        self.dec_ok = np.array([d.correct for d in flight.decisions], dtype=bool)
+
+    def _sep_m(self) -> float:
+        """Markers of one group drawn at least a marker apart (MAVs fly 3 m apart)."""
+        ax = self.ax
+        px_per_m = ax.get_window_extent().width / float(np.ptp(ax.get_xlim()))
+        return 1.15 * math.sqrt(_DOT_PT2) * self.fig.dpi / 72.0 / px_per_m
+
+    # ------------------------------------------------------------------ the panel
+    def _add_panel(self) -> None:
+        info = self.fig.add_axes((0.65, 0.02, 0.34, 0.96))
+        info.axis("off")
+
+        def text(y: float, s: str = "", size: float = 8.5, **kw: Any) -> Any:
+            return info.text(
                 0.0,
-                0.36 - 0.05 * r,
-                "",
-                va="top",
+                y,
+                s,
                 ha="left",
-                fontsize=8.5,
-                fontweight="bold",
+                fontsize=size,
                 family="monospace",
                 transform=info.transAxes,
+                **{"va": "top", **kw},
             )
-            for r in range(5)
-        ]
-        why = info.text(
-            0.0,
-            0.0,
-            "",
-            va="bottom",
-            ha="left",
-            fontsize=7.5,
-            family="monospace",
-            color=_BAD,
-            transform=info.transAxes,
-        )
-        losses = [
-            e
-            for e in flight_events(flight, names)
-            if e["kind"] in ("lost", "failed", "wrong_landmark")
-        ]
-        dec_t = np.array([d.time_s for d in flight.decisions])
-        dec_xy = np.array([pos[d.landmark] for d in flight.decisions]).reshape(-1, 2)
-        dec_ok = np.array([d.correct for d in flight.decisions], dtype=bool)
-        end_colour = {"lost": _LOST, "failed": _LOST, "success": _OK, "wrong": _BAD}
-        record = flight.record
-        assert record is not None
+
+        self.header = text(0.99)
+        text(0.79, _setup_text(self.flight))  # static: rasterised once with the map
+        self.log = text(0.63, size=7.5)
+        # the legend of the groups flying: a coloured line per group with its size
+        self.legend_rows = [text(0.36 - 0.05 * r, fontweight="bold") for r in range(5)]
+        self.why = text(0.0, size=7.5, va="bottom", color=_BAD)
+        scn = self.flight.scenario
         # the original's d P(s), without / s
-        energy_unit = "kW·m" if scn.energy.model == "legacy_quadratic" else "kJ"
+        self.energy_unit = "kW·m" if scn.energy.model == "legacy_quadratic" else "kJ"
 
-        def update(i: int) -> list[Any]:
-            t = float(times[i])
-            xy = flight.positions(t)
-            gids = flight.groups(t)
-            kinds = [flight.end_kind(j, t) for j in range(m)]
-            active = np.array([k == "active" for k in kinds])
-            order = [(k != "active", int(g)) for k, g in zip(kinds, gids, strict=True)]
-            shown = _spread(xy, order, sep_m)
-            dots.set_offsets(shown[active] if active.any() else np.zeros((0, 2)))
-            dots.set_facecolor([_group_colour(int(g)) for g in gids[active]])
-            done = ~active
-            ends.set_offsets(shown[done] if done.any() else np.zeros((0, 2)))
-            ends.set_facecolor([end_colour[k] for k in kinds if k != "active"])
-            recent = (dec_t <= t) & (dec_t > t - fade_s)
-            recent[: max(0, int(np.searchsorted(dec_t, t, side="right")) - 4)] = False
-            rings.set_offsets(dec_xy[recent] if recent.any() else np.zeros((0, 2)))
-            rings.set_edgecolor([_OK if ok else _BAD for ok in dec_ok[recent]])
-            past_bad = (dec_t <= t) & ~dec_ok
-            wrong.set_offsets(dec_xy[past_bad] if past_bad.any() else np.zeros((0, 2)))
-            groups_now: dict[int, list[int]] = {}
-            for j in np.flatnonzero(active):
-                groups_now.setdefault(int(gids[j]), []).append(int(j))
-            for lab, trail in zip(labels, trails, strict=True):
-                lab.set_visible(False)
-                trail.set_visible(False)
-            for lab, trail, (gid, members) in zip(
-                labels, trails, sorted(groups_now.items()), strict=False
-            ):
-                cx, cy = xy[members].mean(axis=0)
-                lab.set_position((cx, cy))
-                lab.set_text(f"  {len(members)}")
-                lab.set_color(_group_colour(gid))
-                lab.set_visible(True)
-                key = flight.keys[members[0]]
-                sel = (key[:, 0] > t - trail_s) & (key[:, 0] < t)
-                pts = np.vstack([key[sel, 1:3], xy[members[0]]])
-                trail.set_data(pts[:, 0], pts[:, 1])
-                trail.set_color(_group_colour(gid))
-                trail.set_visible(True)
-            past = flight.decisions[: int(np.searchsorted(dec_t, t, side="right"))]
-            header.set_text(
-                _header_text(flight, t, total, tfmt, f"{energy[i] / 1e3:.2f} {energy_unit}")
-            )
-            log.set_text(
-                "latest votes:\n" + "\n".join(_vote_text(d, tfmt, names) for d in past[-4:])
-            )
-            ranked = sorted(groups_now.items(), key=lambda kv: (-len(kv[1]), kv[0]))
-            for r, row in enumerate(legend_rows):
-                if r < len(ranked) and (r < 4 or len(ranked) == 5):
-                    gid, members = ranked[r]
-                    row.set_text(f"● group {gid}: {len(members)} MAV(s)")
-                    row.set_color(_group_colour(gid))
-                elif r == 4 and len(ranked) > 5:
-                    row.set_text(f"  + {len(ranked) - 4} more groups")
-                    row.set_color("0.3")
-                else:
-                    row.set_text("no group flying" if r == 0 and not ranked else "")
-                    row.set_color("0.3")
-            # why the latest MAVs were lost, in three lines
-            gone = [e for e in losses if e["t"] <= t]
-            why.set_text(
-                ""
-                if not gone
-                else _fit(f"{gone[-1]['t']:{tfmt}} s: {gone[-1]['text']}")
-                + "\n"
-                + "\n".join(
-                    _fit(line) for line in textwrap.wrap(gone[-1]["reason"], _PANEL_CHARS)[:3]
-                )
-            )
-            return [dots, ends, rings, wrong, header, log, why, *labels, *trails, *legend_rows]
+    # ------------------------------------------------------------------ a frame
+    def update(self, i: int) -> list[Any]:
+        """Draw frame `i`; return the artists that changed."""
+        flight, m = self.flight, self.m
+        t = float(self.times[i])
+        changed = self._set_view(i) if self.follow else []
+        xy = flight.positions(t)
+        gids = flight.groups(t)
+        kinds = [flight.end_kind(j, t) for j in range(m)]
+        active = np.array([k == "active" for k in kinds])
+        order = [(k != "active", int(g)) for k, g in zip(kinds, gids, strict=True)]
+        shown = _spread(xy, order, self._sep_m())
+        self.dots.set_offsets(shown[active] if active.any() else np.zeros((0, 2)))
+        self.dots.set_facecolor([_group_colour(int(g)) for g in gids[active]])
+        done = ~active
+        self.end_dots.set_offsets(shown[done] if done.any() else np.zeros((0, 2)))
+        self.end_dots.set_facecolor([_END_COLOUR[k] for k in kinds if k != "active"])
+        if self.follow:
+            self.ov_dots.set_offsets(xy[active] if active.any() else np.zeros((0, 2)))
+            changed.append(self.ov_dots)
+        dec_t = self.dec_t
+        recent = (dec_t <= t) & (dec_t > t - self.fade_s)
+        recent[: max(0, int(np.searchsorted(dec_t, t, side="right")) - 4)] = False
+        self.rings.set_offsets(self.dec_xy[recent] if recent.any() else np.zeros((0, 2)))
+        self.rings.set_edgecolor([_OK if ok else _BAD for ok in self.dec_ok[recent]])
+        past_bad = (dec_t <= t) & ~self.dec_ok
+        self.wrong.set_offsets(self.dec_xy[past_bad] if past_bad.any() else np.zeros((0, 2)))
+        groups_now: dict[int, list[int]] = {}
+        for j in np.flatnonzero(active):
+            groups_now.setdefault(int(gids[j]), []).append(int(j))
+        self._update_groups(t, xy, groups_now)
+        self._update_panel(i, t, groups_now)
+        return [
+            self.dots,
+            self.end_dots,
+            self.rings,
+            self.wrong,
+            self.header,
+            self.log,
+            self.why,
+            *self.labels,
+            *self.trails,
+            *self.legend_rows,
+            *changed,
+        ]
 
-        with atomic_path(path, suffix=ext) as tmp:
-            if ext == ".gif":
-                _write_gif(_render_frames(fig, update, n, dpi), fps, tmp)
+    def _update_groups(self, t: float, xy: np.ndarray, groups_now: dict[int, list[int]]) -> None:
+        """The size beside every flying group and its trail."""
+        for lab, trail in zip(self.labels, self.trails, strict=True):
+            lab.set_visible(False)
+            trail.set_visible(False)
+        for lab, trail, (gid, members) in zip(
+            self.labels, self.trails, sorted(groups_now.items()), strict=False
+        ):
+            cx, cy = xy[members].mean(axis=0)
+            lab.set_position((cx, cy))
+            lab.set_text(f"  {len(members)}")
+            lab.set_color(_group_colour(gid))
+            lab.set_visible(True)
+            key = self.flight.keys[members[0]]
+            sel = (key[:, 0] > t - self.trail_s) & (key[:, 0] < t)
+            pts = np.vstack([key[sel, 1:3], xy[members[0]]])
+            trail.set_data(pts[:, 0], pts[:, 1])
+            trail.set_color(_group_colour(gid))
+            trail.set_visible(True)
+
+    def _update_panel(self, i: int, t: float, groups_now: dict[int, list[int]]) -> None:
+        """Counters, the latest votes, the groups' legend and why MAVs were lost."""
+        flight, tfmt = self.flight, self.tfmt
+        past = flight.decisions[: int(np.searchsorted(self.dec_t, t, side="right"))]
+        self.header.set_text(
+            _header_text(
+                flight, t, self.total, tfmt, f"{self.energy[i] / 1e3:.2f} {self.energy_unit}"
+            )
+        )
+        self.log.set_text(
+            "latest votes:\n" + "\n".join(_vote_text(d, tfmt, self.names) for d in past[-4:])
+        )
+        ranked = sorted(groups_now.items(), key=lambda kv: (-len(kv[1]), kv[0]))
+        for r, row in enumerate(self.legend_rows):
+            if r < len(ranked) and (r < 4 or len(ranked) == 5):
+                gid, members = ranked[r]
+                row.set_text(f"● group {gid}: {len(members)} MAV(s)")
+                row.set_color(_group_colour(gid))
+            elif r == 4 and len(ranked) > 5:
+                row.set_text(f"  + {len(ranked) - 4} more groups")
+                row.set_color("0.3")
             else:
-                writer = animation.FFMpegWriter(fps=max(1, round(fps)))
-                with writer.saving(fig, str(tmp), dpi):
-                    for i in range(n):
-                        update(i)
-                        writer.grab_frame()
-    return path
+                row.set_text("no group flying" if r == 0 and not ranked else "")
+                row.set_color("0.3")
+        # why the latest MAVs were lost, in three lines
+        gone = [e for e in self.losses if e["t"] <= t]
+        self.why.set_text(
+            ""
+            if not gone
+            else _fit(f"{gone[-1]['t']:{tfmt}} s: {gone[-1]['text']}")
+            + "\n"
+            + "\n".join(_fit(line) for line in textwrap.wrap(gone[-1]["reason"], _PANEL_CHARS)[:3])
+        )
+
+
+#: Marker colour of a MAV by how its flight ended.
+_END_COLOUR = {"lost": _LOST, "failed": _LOST, "success": _OK, "wrong": _BAD}
 
 
 def _header_text(flight: Flight, t: float, total: float, tfmt: str, energy: str) -> str:
@@ -917,28 +1071,34 @@ def _setup_text(flight: Flight) -> str:
     return "\n".join(_fit(line) for line in lines)
 
 
-def _render_frames(fig: Any, update: Any, n: int, dpi: int) -> list[Any]:
-    """Render `n` frames with blitting, as palette images sharing one palette.
+def _render_frames(fig: Any, update: Any, n: int, dpi: int, *, blit: bool = True) -> list[Any]:
+    """Render `n` frames as palette images sharing one palette.
 
-    The static map is rasterised once; each frame restores it and redraws only the
-    artists that `update` returns.
+    With `blit`, the static map is rasterised once and each frame restores it and redraws
+    only the artists that `update` returns; without (a camera that moves the view, which
+    moves the map), each frame is drawn whole.
     """
     from PIL import Image
 
     fig.set_dpi(dpi)
     canvas = fig.canvas
-    artists = sorted(update(0), key=lambda a: a.get_zorder())
-    for a in artists:
-        a.set_animated(True)
-    canvas.draw()
-    background = canvas.copy_from_bbox(fig.bbox)
+    background: Any = None
+    if blit:
+        artists = sorted(update(0), key=lambda a: a.get_zorder())
+        for a in artists:
+            a.set_animated(True)
+        canvas.draw()
+        background = canvas.copy_from_bbox(fig.bbox)
     frames: list[Any] = []
     palette: Any = None
     for i in range(n):
         artists = sorted(update(i), key=lambda a: a.get_zorder())
-        canvas.restore_region(background)
-        for a in artists:
-            a.axes.draw_artist(a)
+        if blit:
+            canvas.restore_region(background)
+            for a in artists:
+                a.axes.draw_artist(a)
+        else:
+            canvas.draw()
         rgba = np.asarray(canvas.buffer_rgba())
         img = Image.fromarray(rgba[..., :3].copy())
         if palette is None:
@@ -996,7 +1156,8 @@ def replay(
     fps: float = 10.0,
     max_frames: int = 150,
     dpi: int = 100,
+    camera: str = "follow",
 ) -> tuple[Path, Flight]:
     """Reconstruct replication `replication` of `scenario` and animate it into `out`."""
     flight = reconstruct(scenario, replication)
-    return animate(flight, out, fps=fps, max_frames=max_frames, dpi=dpi), flight
+    return animate(flight, out, fps=fps, max_frames=max_frames, dpi=dpi, camera=camera), flight

@@ -22,6 +22,13 @@ MAVs coloured by group (a split starts new colours, with the group sizes beside 
 every swarm decision ringed where it is taken (green correct, orange wrong; wrong ones
 stay marked with a cross), a clock, the swarm's energy so far and the latest votes.
 
+--camera follow (default) moves the view with the swarm: the MAVs flying (and those just
+lost) stay in view, apart from each other, the view easing from frame to frame and
+zooming out ahead of a split; an overview in the corner shows the whole plan with the
+current view as a rectangle, and a scale bar gives the distances. --camera fixed keeps
+one view of the plan and the routes for the whole film, with axes in metres. The camera
+applies to .gif and .mp4 (the .html viewer has its own, with pan and zoom).
+
 formats (by extension): .gif (Pillow, default), .mp4 (needs ffmpeg on the PATH),
 .html (an interactive viewer in one self-contained file: pan and zoom, play at 0.25x to
 64x, step decision by decision, the votes, splits and losses with their reasons)
@@ -71,6 +78,12 @@ def register(subparsers: Any) -> None:
         type=int,
         default=150,
         help="number of frames of the time-lapse (default: 150)",
+    )
+    parser.add_argument(
+        "--camera",
+        choices=("follow", "fixed"),
+        default="follow",
+        help="follow the swarm, or one fixed view of the plan (default: follow)",
     )
     parser.add_argument(
         "--dpi",
@@ -123,6 +136,7 @@ def run(args: argparse.Namespace) -> int:
             fps=args.fps,
             max_frames=args.max_frames,
             dpi=args.dpi,
+            camera=args.camera,
         )
     rec = flight.record
     assert rec is not None
