@@ -616,12 +616,15 @@ def frame_counters(flight: Flight, time_s: float) -> dict[str, int]:
     }
 
 
-def _spread(xy: np.ndarray, order: Sequence[Any], sep_m: float) -> np.ndarray:
+def _spread(
+    xy: np.ndarray, order: Sequence[Any], sep_m: float, *, exact_when_apart: bool = False
+) -> np.ndarray:
     """Drawn positions that keep MAVs apart on screen.
 
     MAVs within a few marker widths of each other (a group in formation, MAVs lost where
     it voted) are laid out on hexagonal rings `sep_m` apart around their centre, in the
-    order of `order` (flying groups first), unless they already stand apart.
+    order of `order` (flying groups first), unless they already stand apart: spread wide,
+    or (`exact_when_apart`, the follow camera's close views) every two `sep_m` apart.
     """
     out = xy.copy()
     clusters: list[tuple[np.ndarray, list[int]]] = []  # greedy: join the first near seed
@@ -640,6 +643,11 @@ def _spread(xy: np.ndarray, order: Sequence[Any], sep_m: float) -> np.ndarray:
         spread = float(np.max(np.hypot(*(xy[members] - centre).T)))
         if spread >= sep_m * len(members) / 2:
             continue  # far enough apart on screen already
+        if exact_when_apart:
+            d = xy[members][:, None, :] - xy[members][None, :, :]
+            gaps = np.hypot(d[..., 0], d[..., 1])[np.triu_indices(len(members), 1)]
+            if gaps.min() >= sep_m:
+                continue  # a formation seen close enough to tell its MAVs apart
         ring, slot = 0, 0
         for j in members:
             n = max(1, 6 * ring)
@@ -724,7 +732,8 @@ def animate(
         film = _Film(flight, n, camera)
         with atomic_path(path, suffix=ext) as tmp:
             if ext == ".gif":
-                frames = _render_frames(film.fig, film.update, n, dpi, blit=camera == "fixed")
+                whole = [film.ax] if film.follow else []
+                frames = _render_frames(film.fig, film.update, n, dpi, whole=whole)
                 _write_gif(frames, fps, tmp)
             else:
                 writer = animation.FFMpegWriter(fps=max(1, round(fps)))
@@ -952,7 +961,7 @@ class _Film:
         kinds = [flight.end_kind(j, t) for j in range(m)]
         active = np.array([k == "active" for k in kinds])
         order = [(k != "active", int(g)) for k, g in zip(kinds, gids, strict=True)]
-        shown = _spread(xy, order, self._sep_m())
+        shown = _spread(xy, order, self._sep_m(), exact_when_apart=self.follow)
         self.dots.set_offsets(shown[active] if active.any() else np.zeros((0, 2)))
         self.dots.set_facecolor([_group_colour(int(g)) for g in gids[active]])
         done = ~active
@@ -1071,34 +1080,39 @@ def _setup_text(flight: Flight) -> str:
     return "\n".join(_fit(line) for line in lines)
 
 
-def _render_frames(fig: Any, update: Any, n: int, dpi: int, *, blit: bool = True) -> list[Any]:
-    """Render `n` frames as palette images sharing one palette.
+def _render_frames(
+    fig: Any, update: Any, n: int, dpi: int, *, whole: Sequence[Any] = ()
+) -> list[Any]:
+    """Render `n` frames with blitting, as palette images sharing one palette.
 
-    With `blit`, the static map is rasterised once and each frame restores it and redraws
-    only the artists that `update` returns; without (a camera that moves the view, which
-    moves the map), each frame is drawn whole.
+    What does not change is rasterised once; each frame restores it and redraws the
+    artists that `update` returns, and the axes of `whole` in full (a camera that moves
+    the view moves the whole map, not only its markers).
     """
     from PIL import Image
 
     fig.set_dpi(dpi)
     canvas = fig.canvas
-    background: Any = None
-    if blit:
-        artists = sorted(update(0), key=lambda a: a.get_zorder())
-        for a in artists:
-            a.set_animated(True)
-        canvas.draw()
-        background = canvas.copy_from_bbox(fig.bbox)
+    redrawn = {*whole, *(c for ax in whole for c in ax.child_axes)}
+
+    def blitted(artists: list[Any]) -> list[Any]:
+        # the artists of an axes redrawn whole are drawn with it
+        keep = [a for a in artists if a.axes not in redrawn]
+        return sorted(keep, key=lambda a: a.get_zorder())
+
+    for a in [*blitted(update(0)), *whole]:
+        a.set_animated(True)
+    canvas.draw()
+    background = canvas.copy_from_bbox(fig.bbox)
     frames: list[Any] = []
     palette: Any = None
     for i in range(n):
-        artists = sorted(update(i), key=lambda a: a.get_zorder())
-        if blit:
-            canvas.restore_region(background)
-            for a in artists:
-                a.axes.draw_artist(a)
-        else:
-            canvas.draw()
+        artists = blitted(update(i))
+        canvas.restore_region(background)
+        for ax in whole:
+            fig.draw_artist(ax)
+        for a in artists:
+            a.axes.draw_artist(a)
         rgba = np.asarray(canvas.buffer_rgba())
         img = Image.fromarray(rgba[..., :3].copy())
         if palette is None:
