@@ -20,7 +20,6 @@ from conftest import SCENARIOS
 from PIL import Image
 
 from mavsim import replay
-from mavsim.camera import CameraSpec, camera_views, nice_length_m
 from mavsim.cli import main
 from mavsim.scenario import load_scenario
 
@@ -68,13 +67,15 @@ def _overview(fig: Any) -> Any:
     return found[0] if found else None
 
 
-def _film(flight: replay.Flight, out: Path, **kw: Any) -> Film:
-    """Render `flight` to `out` with `animate`, recording every frame's map state."""
+def _film(flight: replay.Flight, out: Path, n: int = N_FRAMES, **kw: Any) -> Film:
+    """Render `flight` to `out` in `n` frames with `animate`, recording every frame."""
     with pytest.MonkeyPatch.context() as monkeypatch:
-        return _record(monkeypatch, flight, out, **kw)
+        return _record(monkeypatch, flight, out, n, **kw)
 
 
-def _record(monkeypatch: pytest.MonkeyPatch, flight: replay.Flight, out: Path, **kw: Any) -> Film:
+def _record(
+    monkeypatch: pytest.MonkeyPatch, flight: replay.Flight, out: Path, n: int, **kw: Any
+) -> Film:
     from matplotlib.patches import Rectangle
 
     seen = Film(path=out)
@@ -97,8 +98,8 @@ def _record(monkeypatch: pytest.MonkeyPatch, flight: replay.Flight, out: Path, *
         return real(fig, recorded, n, dpi, **opts)
 
     monkeypatch.setattr(replay, "_render_frames", recording)
-    assert replay.animate(flight, out, max_frames=N_FRAMES, **kw) == out
-    assert sorted(seen.views) == list(range(N_FRAMES))
+    assert replay.animate(flight, out, max_frames=n, **kw) == out
+    assert sorted(seen.views) == list(range(n))
     return seen
 
 
@@ -190,6 +191,8 @@ def test_no_flying_mav_is_clipped_or_hidden(
 def test_the_view_eases(follow_film: Film) -> None:
     """The view's size changes by a bounded ratio per frame, its centre by a fraction of
     its size; its aspect is the axes' (equal scales in x and y)."""
+    from mavsim.camera import CameraSpec
+
     film = follow_film
     v = np.array([film.views[i] for i in range(N_FRAMES)])
     w, h = v[:, 1] - v[:, 0], v[:, 3] - v[:, 2]
@@ -263,6 +266,8 @@ def test_legend_and_overview_fit_the_frame(follow_film: Film) -> None:
 def test_camera_plan_holds_a_fast_split() -> None:
     """Two MAVs that fly apart fast: every frame holds both below the free band, the
     zoom ratio stays bounded, and the view zooms out before they need it."""
+    from mavsim.camera import CameraSpec, camera_views
+
     n = 80
     t = np.arange(n, dtype=float)
     a = np.column_stack([40.0 * t, np.zeros(n)])
@@ -284,6 +289,8 @@ def test_camera_plan_holds_a_fast_split() -> None:
     ("max_m", "bar_m"), [(42.0, 20.0), (100.0, 100.0), (99.0, 50.0), (0.7, 0.5)]
 )
 def test_scale_bar_lengths(max_m: float, bar_m: float) -> None:
+    from mavsim.camera import nice_length_m
+
     assert nice_length_m(max_m) == bar_m
 
 
@@ -302,3 +309,29 @@ def test_cli_camera_option(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -
     assert len(err) == 1
     assert all(word in err[0] for word in ("--camera", "follow", "fixed"))
     assert not bad.exists()
+
+
+@pytest.mark.slow
+def test_carleton_film_keeps_its_split_groups_in_view(shared_data: Path, tmp_path: Path) -> None:
+    """Replication 1 on the original tool's carleton map (six splits, six MAVs lost), the
+    full default film: every flying MAV in every frame's view, below the overview."""
+    scn = load_scenario(
+        SCENARIOS / "carleton.yaml", terrain=str(shared_data / "mavsim-java" / "carleton")
+    )
+    flight = replay.reconstruct(scn, 1)
+    assert flight.record is not None
+    assert flight.record.splits == 6
+    film = _film(flight, tmp_path / "c.gif", 150)
+    from mavsim.camera import CameraSpec
+
+    band = 1 - (_overview(film.fig).get_position().y0 - film.fig.axes[0].get_position().y0) / (
+        film.fig.axes[0].get_position().height
+    )
+    assert band < 0.4
+    for i, t in enumerate(np.linspace(0.0, flight.duration_s, 150)):
+        x0, x1, y0, y1 = film.view(i)
+        free = np.array([x0, x1, y0, y1 - band * (y1 - y0)])
+        assert _inside(_flying(flight, float(t)), free), f"frame {i}"
+        assert _inside(film.dots[i], free), f"frame {i}"
+    h = np.array([film.view(i)[3] - film.view(i)[2] for i in range(150)])
+    assert np.exp(np.abs(np.diff(np.log(h)))).max() <= CameraSpec().max_zoom_ratio + 1e-9
