@@ -879,7 +879,13 @@ class _DaskExecutor(_Executor):
         self._cluster: Any = None
         # The client logs every dropped connection with a traceback; a lost scheduler or
         # worker is reported by this module in one line instead (see lost()).
-        self._log_levels = _quiet_loggers("distributed")
+        # tornado and asyncio log the futures a lost connection cancels ("Exception in
+        # callback ... FutureCancelledError"), which would add lines to the one we print.
+        self._log_levels = {
+            name: level
+            for prefix in ("distributed", "tornado", "asyncio")
+            for name, level in _quiet_loggers(prefix).items()
+        }
         self._was_lost = False
         try:
             if address == "local":

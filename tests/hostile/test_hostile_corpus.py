@@ -514,12 +514,14 @@ def slow_outcomes(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Outcome
     return _run_all(SLOW, tmp_path_factory.mktemp("hostile-slow"))
 
 
+@pytest.mark.xdist_group("hostile-fast")  # the module fixture runs every case: once
 @pytest.mark.parametrize("case", FAST, ids=[k.id for k in FAST])
 def test_hostile_input(case: Case, fast_outcomes: dict[str, Outcome]) -> None:
     check(case, fast_outcomes[case.id])
 
 
 @pytest.mark.slow
+@pytest.mark.xdist_group("hostile-slow")
 @pytest.mark.parametrize("case", SLOW, ids=[k.id for k in SLOW])
 def test_hostile_input_slow(case: Case, slow_outcomes: dict[str, Outcome]) -> None:
     check(case, slow_outcomes[case.id])
