@@ -106,7 +106,7 @@ class DecisionRule(ABC):
         n : ndarray of int, shape (G,)
             The quorum base of each group.
         """
-        raise NotImplementedError(f"decision rule {self.name} has no vectorised form")
+        raise EngineError(f"decision.rule {self.name}: has no vectorised form")
 
     @property
     def vectorised(self) -> bool:
@@ -255,7 +255,7 @@ class TiePolicy(ABC):
         keep_own : ndarray of bool, shape (T, D), or None
             The values whose MAVs keep their own reading (None: nobody does).
         """
-        raise NotImplementedError(f"tie policy {self.name} has no vectorised form")
+        raise EngineError(f"decision.tie_break {self.name}: has no vectorised form")
 
     @property
     def vectorised(self) -> bool:
