@@ -38,7 +38,7 @@ def register(subparsers: Any) -> None:
         "run",
         help="simulate a scenario: mission success, decision errors, energy, with theory",
         description="Simulate the replications of one scenario and print mission success, "
-        "the recognition and advice decision error rates with 95%% Wilson intervals beside "
+        "the recognition and advice decision error rates with 95% intervals beside "
         "their closed-form values, energy, distance, flight time, messages and speed. "
         "Writes the records, manifest and summary to a run folder.",
         epilog=EPILOG,

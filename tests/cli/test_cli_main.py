@@ -78,3 +78,13 @@ def test_plan_cli_objectives_are_the_planners() -> None:
     from mavsim.cli import plan as plan_cli
 
     assert plan_cli.OBJECTIVES == plan.OBJECTIVES
+
+
+def test_no_help_text_shows_a_doubled_percent(capsys: pytest.CaptureFixture[str]) -> None:
+    """``%%`` is argparse's escape in ``help=``; in a ``description`` it would print as is."""
+    from mavsim.cli import COMMANDS, main
+
+    for name in COMMANDS:
+        with pytest.raises(SystemExit):
+            main([name, "--help"])
+        assert "%%" not in capsys.readouterr().out, name
