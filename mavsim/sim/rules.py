@@ -65,7 +65,7 @@ def majority_threshold(n: int) -> int:
 
 
 def _overrides(obj: object, base: type, method: str) -> bool:
-    """Whether `obj`'s class replaces `base`'s placeholder `method`."""
+    """Whether `obj`'s class overrides `base`'s default `method`."""
     return getattr(type(obj), method) is not getattr(base, method)
 
 

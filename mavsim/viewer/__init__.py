@@ -47,7 +47,7 @@ def page_with(data: dict[str, Any], extra: str = "") -> str:
         "EXTRA": extra,
         "SCRIPT": _asset("viewer.js"),
     }
-    # one pass over the template: text inside the data is never taken for a placeholder
+    # one pass over the template: text inside the data is never taken for a template slot
     return re.sub(r"\{\{([A-Z]+)\}\}", lambda m: parts[m.group(1)], _asset("page.html"))
 
 

@@ -55,9 +55,9 @@ def _mount_tmpfs(where: Path, options: str) -> Iterator[Path]:
             text=True,
         )
     except FileNotFoundError:
-        pytest.skip("no mount command: cannot make a small disk for this test")
+        pytest.skip(reason="no mount command: cannot make a small disk for this test")
     if done.returncode != 0:
-        pytest.skip(f"mounting a tmpfs is not permitted here: {done.stderr.strip()}")
+        pytest.skip(reason=f"mounting a tmpfs is not permitted here: {done.stderr.strip()}")
     try:
         yield where
     finally:
