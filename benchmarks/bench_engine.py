@@ -99,7 +99,7 @@ def run(quick: bool) -> list[Section]:
     ]
     s2.ratios = [Ratio("2", "fast / des replications per s", fast_rps / des_rps, 100.0)]
     # where the fast engine's time goes: the per-replication named streams alone
-    from mavsim.sim.fast import _BulkStreams
+    from mavsim.sim.bulk import _BulkStreams
 
     def seed_and_draw() -> None:
         bulk = _BulkStreams(sc.run.seed, range(n_fast))

@@ -791,7 +791,7 @@ _PRELOAD = (
     "mavsim.analysis",
     "mavsim.sim",
     "mavsim.sim.prepare",
-    "mavsim.sim.engine",
+    "mavsim.models.paper.des",
     "mavsim.sim.fast",
 )
 

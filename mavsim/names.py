@@ -2,7 +2,7 @@
 
 A leaf module (no imports) so that the scenario schema can list the allowed values of
 ``model``, ``decision.rule``, ``decision.tie_break``, ``radio.model`` and ``energy.model``
-without loading numpy or the engines. The registries of :mod:`mavsim.sim.models`,
+without loading numpy or the engines. The registries of :mod:`mavsim.models.registry`,
 :mod:`mavsim.sim.rules` and :mod:`mavsim.physics.radio` check at import time that their
 keys are exactly these names, in this order, so a name can be listed here only together
 with its implementation; the test suite checks the same of :mod:`mavsim.physics.energy`
@@ -13,7 +13,7 @@ from __future__ import annotations
 
 __all__ = ["DECISION_RULES", "MODELS", "POWER_MODELS", "RADIO_MODELS", "TIE_POLICIES"]
 
-#: ``model``: :class:`mavsim.sim.models.SimModel` entries.
+#: ``model``: :class:`mavsim.models.registry.SimModel` entries.
 MODELS: tuple[str, ...] = ("paper", "mavsim-java")
 
 #: ``decision.rule``: :class:`mavsim.sim.rules.DecisionRule` subclasses.

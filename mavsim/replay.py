@@ -1,7 +1,7 @@
 """Replays: one replication (``paper`` or ``mavsim-java`` model), reconstructed and animated.
 
 :func:`reconstruct` runs one replication on the discrete-event engine
-(:class:`mavsim.sim.engine.Replication`) with a thin observer subclass that logs every leg
+(:class:`mavsim.models.paper.des.Replication`) with a thin observer subclass that logs every leg
 flown, every hover window and every MAV lost or arrived, without changing a single draw
 or event of the model: the record it returns is the one ``mavsim run`` gives for that
 replication. From that log a :class:`Flight` answers where every MAV is at any time, which
@@ -189,8 +189,8 @@ class Flight:
 
 
 def _observed_replication(prepared: Any, scenario: Scenario, replication: int) -> Any:
-    """A :class:`~mavsim.sim.engine.Replication` that logs legs, hovers and ends."""
-    from mavsim.sim.engine import Replication
+    """A :class:`~mavsim.models.paper.des.Replication` that logs legs, hovers and ends."""
+    from mavsim.models.paper.des import Replication
 
     class Observed(Replication):
         # Every override calls the model first and only reads its state afterwards, so
@@ -330,7 +330,7 @@ def _reconstruct_java(prepared: Any, scenario: Scenario, replication: int) -> Fl
     prepared next-hop tables give, exactly as the engine does. The rebuilt walk is checked
     against the record (rounds, distance); the swarm never splits (one group).
     """
-    from mavsim.sim.java import JavaReplication
+    from mavsim.models.java.des import JavaReplication
 
     rep = JavaReplication(prepared, scenario, replication, trace=True)
     record = rep.run()

@@ -4,8 +4,8 @@
 :class:`RunResult`:
 
 ``des``
-    the discrete-event model on SimPy (:mod:`mavsim.sim.engine` for the ``paper`` model,
-    :mod:`mavsim.sim.java` for ``mavsim-java``), one process per MAV;
+    the discrete-event model on SimPy (:mod:`mavsim.models.paper.des` for the ``paper``
+    model, :mod:`mavsim.models.java.des` for ``mavsim-java``), one process per MAV;
 ``fast``
     the vectorised engine (:mod:`mavsim.sim.fast`) for the configurations that need no
     geometry;
@@ -154,7 +154,7 @@ def simulate(
             if name == "fast":
                 raise EngineError(f"--engine fast cannot simulate this scenario: {reason}")
 
-    from mavsim.sim.models import get_model
+    from mavsim.models.registry import get_model
 
     run_replication = get_model(scenario.model).des_runner()
 

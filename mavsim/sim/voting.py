@@ -52,7 +52,7 @@ __all__ = [
 RULES: tuple[str, ...] = DECISION_RULES
 
 #: Tie policies understood by :func:`break_tie`: those of the paper model
-#: (``legacy_hash`` belongs to the ``mavsim-java`` model, :mod:`mavsim.sim.java`).
+#: (``legacy_hash`` belongs to the ``mavsim-java`` model, :mod:`mavsim.models.java.des`).
 TIE_BREAKS: tuple[str, ...] = tie_policies_for("paper")
 
 

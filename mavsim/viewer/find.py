@@ -73,9 +73,9 @@ def find_replication(
     if what not in FIND_KINDS:
         raise InputError(f"--find: unknown kind {what!r}; allowed: {', '.join(FIND_KINDS)}")
     if scenario.model == "mavsim-java":
-        from mavsim.sim.java import run_replication
+        from mavsim.models.java.des import run_replication
     elif scenario.model == "paper":
-        from mavsim.sim.engine import run_replication
+        from mavsim.models.paper.des import run_replication
     else:
         raise InputError(f"replay: model {scenario.model!r} is not supported")
     prepared = prepare(scenario)

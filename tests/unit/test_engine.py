@@ -16,12 +16,12 @@ import pytest
 from conftest import SCENARIOS
 
 from mavsim.errors import EngineError
+from mavsim.models.java.des import JavaReplication
+from mavsim.models.paper.des import Replication
+from mavsim.models.paper.mav import Mav
 from mavsim.physics.energy import get_power_model
 from mavsim.scenario import Scenario, replace_dotted, scenario_from_dict
 from mavsim.sim import RunResult, simulate
-from mavsim.sim.engine import Replication
-from mavsim.sim.java import JavaReplication
-from mavsim.sim.mav import Mav
 from mavsim.sim.prepare import prepare
 from mavsim.sim.streams import Streams
 

@@ -1,4 +1,4 @@
-"""Unit tests of the vectorised engine (mavsim.sim.fast) against voting.py and the theory.
+"""Unit tests of the vectorised engines (sim.fast and the models) against voting.py and theory.
 
 Statistical checks use fixed seeds and tolerances of 4 binomial standard errors around the
 exact closed forms of mavsim.theory, so a correct engine fails them with probability below
@@ -19,6 +19,8 @@ from scipy import stats
 
 from mavsim import theory
 from mavsim.errors import EngineError
+from mavsim.models.java import fast as java_fast
+from mavsim.models.paper import fast as paper_fast
 from mavsim.scenario import (
     DecisionSpec,
     EnergySpec,
@@ -31,7 +33,8 @@ from mavsim.scenario import (
     SwarmSpec,
     TerrainSpec,
 )
-from mavsim.sim import fast, simulate, voting
+from mavsim.sim import bulk as bulk_streams
+from mavsim.sim import context, fast, simulate, vector, voting
 from mavsim.sim.prepare import prepare
 
 Z = 4.0  # standard errors allowed around the exact value
@@ -85,10 +88,10 @@ def test_vote_counts_equal_per_row_bincount() -> None:
     rng = np.random.default_rng(1)
     values = rng.integers(0, 5, size=(50, 9))
     mask = rng.random((50, 9)) < 0.7
-    counts = fast.vote_counts(values, 5, mask)
+    counts = vector.vote_counts(values, 5, mask)
     for g in range(50):
         assert counts[g].tolist() == np.bincount(values[g][mask[g]], minlength=5).tolist()
-    assert fast.vote_counts(values, 5).sum() == values.size
+    assert vector.vote_counts(values, 5).sum() == values.size
 
 
 @pytest.mark.parametrize("rule", ["majority", "plurality"])
@@ -105,12 +108,12 @@ def test_choose_values_agrees_with_voting_decide(rule: str, tie: str) -> None:
     values = rng.integers(0, width, size=(n_groups, m))
     mask = rng.random((n_groups, m)) < 0.9
     mask[:, 0] = True
-    counts = fast.vote_counts(values, width, mask)
+    counts = vector.vote_counts(values, width, mask)
     coins = rng.random(n_groups)
     correct = rng.integers(0, width, size=n_groups)
     n_alive = mask.sum(axis=1)
     thr = np.full(n_groups, (m + 1) // 2) if rule == "majority" else None
-    chosen, keep = fast.choose_values(counts, thr, tie, lambda rows: coins[rows], correct)
+    chosen, keep = vector.choose_values(counts, thr, tie, lambda rows: coins[rows], correct)
     for g in range(n_groups):
         tally = {ids[v]: int(c) for v, c in enumerate(counts[g]) if c}
         for j in np.flatnonzero(mask[g]):
@@ -136,7 +139,7 @@ def test_choose_values_draws_coins_only_for_ties() -> None:
         asked.append(rows.tolist())
         return np.full(rows.size, 0.99)
 
-    chosen, _ = fast.choose_values(counts, None, "random", draw, np.zeros(3, np.int64))
+    chosen, _ = vector.choose_values(counts, None, "random", draw, np.zeros(3, np.int64))
     assert asked == [[1, 2]]
     assert chosen.tolist() == [0, 1, 1]
 
@@ -208,8 +211,8 @@ def test_paper_own_ties_split_the_swarm() -> None:
 # ------------------------------------------------------------ mavsim-java model
 def test_java_landmark_accuracy_matches_plurality_theory() -> None:
     sc = java(5, p=0.2, q=0.2)
-    ctx = fast._context(prepare(sc), sc)
-    out, _ = fast._java_outcome(ctx, sc, range(150))
+    ctx = context._context(prepare(sc), sc)
+    out, _ = java_fast._java_outcome(ctx, sc, range(150))
     checked = 0
     for d in range(1, out.by_degree_rounds.size):
         n = int(out.by_degree_rounds[d])
@@ -281,7 +284,7 @@ def test_bulk_streams_are_bit_identical_to_streams(seed: int) -> None:
     from mavsim.sim.streams import MAX_REPLICATION, STREAM_ID, Streams
 
     reps = [0, 1, 7, 123_456, MAX_REPLICATION]
-    bulk = fast._BulkStreams(seed, reps)
+    bulk = bulk_streams._BulkStreams(seed, reps)
     for name in STREAM_ID:
         block = bulk.uniforms(name, (3, 4))
         for i, r in enumerate(reps):
@@ -290,7 +293,7 @@ def test_bulk_streams_are_bit_identical_to_streams(seed: int) -> None:
     assert ints == [int(Streams(seed, r).get("mission").integers(1000)) for r in reps]
     # the in-place state write was verified; the dict interface gives the same draws
     assert bulk._words is not None
-    by_dict = fast._BulkStreams(seed, reps)
+    by_dict = bulk_streams._BulkStreams(seed, reps)
     by_dict._words = None
     assert np.array_equal(by_dict.uniforms("ties", (5,)), bulk.uniforms("ties", (5,)))
 
@@ -309,7 +312,7 @@ def test_path_sampler_plans_equal_make_mission(select: str, k: int) -> None:
     )
     pr = prepare(sc)
     lg = pr.lgraph
-    sampler = fast._PathSampler.build(lg, k)
+    sampler = paper_fast._PathSampler.build(lg, k)
     index = {n: i for i, n in enumerate(lg.landmarks)}
     for r in range(60):
         mission = make_mission(pr.terrain, lg, sc.mission, Streams(sc.run.seed, r).get("mission"))
@@ -345,15 +348,15 @@ def test_java_jumps_between_stops_change_nothing() -> None:
         landmarks=LandmarkSpec(select="random", fraction=0.2, per_replication=False),
     )
     pr = prepare(sc)
-    ctx = fast._context(pr, sc)
-    st = fast._street_tables(ctx.terrain)
+    ctx = context._context(pr, sc)
+    st = java_fast._street_tables(ctx.terrain)
     reps = range(30)
     outs = []
     for jumps in (False, True):
         streams = [Streams(sc.run.seed, r) for r in reps]
-        tours, masks = fast._java_tours(ctx, sc, st, streams)
+        tours, masks = java_fast._java_tours(ctx, sc, st, streams)
         outs.append(
-            fast._java_walk(
+            java_fast._java_walk(
                 st, tours, masks, 4, 0.3, 0.3, "random", streams, pr.streets, 1.0, None, jumps
             )
         )

@@ -16,11 +16,12 @@ import pytest
 
 from mavsim import records
 from mavsim.cli import main
+from mavsim.models.java.des import JavaReplication
 from mavsim.scenario import load_scenario, scenario_from_dict
 from mavsim.sim import simulate
-from mavsim.sim.fast import choose_values, fast_applicable, vote_counts
-from mavsim.sim.java import JavaReplication
+from mavsim.sim.fast import fast_applicable
 from mavsim.sim.prepare import prepare
+from mavsim.sim.vector import choose_values, vote_counts
 
 #: 8 columns: a node's neighbours above and below are 16 lines apart, in one HashMap bucket.
 SIDE = 8
@@ -123,7 +124,7 @@ def test_fast_hash_order_decides_every_vote_as_the_des(tmp_path: Path, m: int) -
     n9n's neighbours n1n and n17n share bucket 1 (lines 1 and 17), so both keys of the
     order (bucket, then first voter) are exercised.
     """
-    from mavsim.sim.fast import _legacy_hash_order, _street_tables
+    from mavsim.models.java.fast import _legacy_hash_order, _street_tables
 
     s = java_on(write_legacy(tmp_path / "map"), swarm={"size": m})
     prepared = prepare(s)

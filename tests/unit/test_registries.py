@@ -16,10 +16,12 @@ import pytest
 
 from mavsim import names
 from mavsim.errors import EngineError
+from mavsim.models import registry as models
 from mavsim.physics import energy, radio
 from mavsim.scenario import RadioSpec, Scenario, scenario_from_dict, schema
-from mavsim.sim import models, rules, simulate, voting
-from mavsim.sim.fast import fast_applicable, settle_groups
+from mavsim.sim import rules, simulate, voting
+from mavsim.sim.fast import fast_applicable
+from mavsim.sim.vector import settle_groups
 
 
 def paper(**decision: Any) -> Scenario:
@@ -94,8 +96,8 @@ def test_an_unknown_model_is_refused_by_both_engines() -> None:
 
 def test_policy_lists_derive_from_the_registry() -> None:
     """The per-model lists that modules used to spell out are the registry's."""
+    from mavsim.models.java.des import JAVA_TIE_BREAKS
     from mavsim.sim.fast import FAST_TIE_POLICIES
-    from mavsim.sim.java import JAVA_TIE_BREAKS
 
     assert voting.TIE_BREAKS == ("optimistic", "random", "lowest_id", "own")
     assert FAST_TIE_POLICIES == voting.TIE_BREAKS

@@ -8,7 +8,7 @@ decision costs a handful of events whatever the swarm size; a MAV that fails or 
 of battery during a window or a leg waits on its own timeout and drops out.
 
 The group-level bookkeeping (who is in which group, splits, the consequences of a
-decision) lives in :mod:`mavsim.sim.engine`.
+decision) lives in :mod:`mavsim.models.paper.des`.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ from collections.abc import Generator
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from mavsim.sim.engine import Group, Replication
+    from mavsim.models.paper.des import Group, Replication
 
 __all__ = ["FATE_ACTIVE", "FATE_DONE", "FATE_LOST", "Mav", "mav_process"]
 

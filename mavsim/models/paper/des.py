@@ -3,7 +3,7 @@
 The swarm starts at the plan's first landmark v0 as one group. The plan is flown one
 landmark-graph hop per segment: a tour's consecutive stops are joined by shortest landmark
 paths, and the record's ``segments`` counts those hops. Every decision point of a
-group runs the same steps, each MAV in its own process (:func:`mavsim.sim.mav.mav_process`):
+group runs the same steps, each MAV in its own process (:func:`mavsim.models.paper.mav.mav_process`):
 
 1. reading: advice at a landmark (which candidate leads on toward the next waypoint), or
    recognition on arrival (which landmark this is);
@@ -65,12 +65,12 @@ import math
 from typing import TYPE_CHECKING, Any
 
 import simpy
-from simpy.core import EmptySchedule
 
 from mavsim.errors import EngineError
 from mavsim.physics.radio import make_radio
 from mavsim.records import DecisionRecord, ReplicationRecord, encode_votes
-from mavsim.sim.mav import FATE_ACTIVE, FATE_DONE, FATE_LOST, Mav, mav_process
+from mavsim.models.paper.mav import FATE_ACTIVE, FATE_DONE, FATE_LOST, Mav, mav_process
+from mavsim.sim.des import Uniforms, run_until_empty
 from mavsim.sim.rules import engine_problems, model_problems
 from mavsim.sim.streams import streams_for
 from mavsim.sim.voting import decide, group_correct, majority_threshold
@@ -83,47 +83,11 @@ if TYPE_CHECKING:
     from mavsim.sim.prepare import Prepared
     from mavsim.terrain.landmarks import LandmarkGraph
 
-__all__ = ["Group", "Replication", "run_replication", "run_until_empty"]
+__all__ = ["Group", "Replication", "run_replication"]
 
 ADVICE = 0
 RECOGNITION = 1
 _KIND = ("advice", "recognition")
-
-
-def run_until_empty(env: simpy.Environment) -> int:
-    """Process every scheduled event of `env`; return how many were processed."""
-    step = env.step
-    n = 0
-    try:
-        while True:
-            step()
-            n += 1
-    except EmptySchedule:
-        return n
-
-
-class Uniforms:
-    """Uniform draws in [0, 1) from a generator, in blocks (a scalar numpy draw is slow).
-
-    The sequence is the generator's ``random()`` stream, so it depends only on the stream.
-    """
-
-    __slots__ = ("_buf", "_i", "_rng")
-
-    _BLOCK = 256
-
-    def __init__(self, rng: np.random.Generator) -> None:
-        self._rng = rng
-        self._buf: list[float] = []
-        self._i = 0
-
-    def __call__(self) -> float:
-        i = self._i
-        if i >= len(self._buf):
-            self._buf = self._rng.random(self._BLOCK).tolist()
-            i = 0
-        self._i = i + 1
-        return self._buf[i]
 
 
 class Group:

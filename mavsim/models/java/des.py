@@ -49,7 +49,7 @@ import simpy
 
 from mavsim.errors import EngineError
 from mavsim.records import DecisionRecord, ReplicationRecord, encode_votes
-from mavsim.sim.engine import Uniforms, run_until_empty
+from mavsim.sim.des import Uniforms, run_until_empty
 from mavsim.sim.rules import model_problems, require, tie_policies_for
 from mavsim.sim.streams import streams_for
 from mavsim.sim.voting import majority_threshold

@@ -83,15 +83,15 @@ _MODELS: dict[str, SimModel] = {
     for m in (
         SimModel(
             "paper",
-            des="mavsim.sim.engine:run_replication",
-            fast="mavsim.sim.fast:_run_paper",
-            fast_checks="mavsim.sim.fast:paper_fast_problems",
+            des="mavsim.models.paper.des:run_replication",
+            fast="mavsim.models.paper.fast:_run_paper",
+            fast_checks="mavsim.models.paper.fast:paper_fast_problems",
         ),
         SimModel(
             "mavsim-java",
-            des="mavsim.sim.java:run_replication",
-            fast="mavsim.sim.fast:_run_java",
-            fast_checks="mavsim.sim.fast:java_fast_problems",
+            des="mavsim.models.java.des:run_replication",
+            fast="mavsim.models.java.fast:_run_java",
+            fast_checks="mavsim.models.java.fast:java_fast_problems",
             street_tables=True,
         ),
     )

@@ -1,0 +1,632 @@
+"""The ``mavsim-java`` model's vectorised code (docs/model.md 3.4).
+
+Lockstep walks on the street graph. At a landmark the ``m`` votes of every replication
+there are drawn and counted with one ``bincount``; the vote-free stretches between
+landmarks are flown in one step each (pointer-jumping tables per target), exactly as
+round by round; every tie policy of the DES, ``legacy_hash`` included (the original's
+HashMap order on legacy maps). Next hops toward each target are the Prepared's (one
+Dijkstra tree per target, never a V x V matrix), reused across replications. The tours
+and landmark sets are the DES's own.
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import math
+import weakref
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from mavsim.errors import EngineError
+from mavsim.models.java.des import check_java_scenario, plurality_theory
+from mavsim.sim.context import _records, _RunContext
+from mavsim.sim.rules import get_tie_policy, require
+from mavsim.sim.streams import Streams, streams_for
+from mavsim.sim.vector import settle_groups, vote_counts
+
+if TYPE_CHECKING:
+    from mavsim.scenario import Scenario
+    from mavsim.terrain import Terrain
+
+__all__ = ["java_fast_problems"]
+
+IntArray = NDArray[np.int64]
+FloatArray = NDArray[np.float64]
+BoolArray = NDArray[np.bool_]
+
+#: Landmark rounds of uniforms drawn per replication at a time (mavsim-java model).
+_JAVA_BLOCK = 64
+
+
+def java_fast_problems(scenario: Scenario) -> list[str]:
+    """What the mavsim-java model's vectorised code does not cover in `scenario`."""
+    reasons = []
+    try:
+        check_java_scenario(scenario)  # the DES's own limits
+    except EngineError as exc:
+        reasons.append(str(exc))
+    if scenario.mission.kind != "tour":
+        reasons.append(f"mission.kind is {scenario.mission.kind!r} (fast needs 'tour')")
+    return reasons
+
+
+# ----------------------------------------------------------- street graph (java)
+@dataclass(eq=False)
+class _StreetTables:
+    """The street graph as CSR arrays, nodes in sorted-id order."""
+
+    nodes: tuple[str, ...]
+    index: dict[str, int]
+    indptr: IntArray
+    indices: IntArray
+    length_m: FloatArray
+    degree: IntArray
+    keys: IntArray  # row * V + column of every CSR entry, sorted
+    _nhl: dict[int, NDArray[np.int16]]
+    _jumps: dict[str, dict[int, tuple[IntArray, IntArray, FloatArray]]]
+
+    @classmethod
+    def build(cls, terrain: Terrain) -> _StreetTables:
+        import networkx as nx
+
+        nodes = tuple(sorted(terrain.graph.nodes))
+        mat = nx.to_scipy_sparse_array(
+            terrain.graph, nodelist=list(nodes), weight="length_m", format="csr"
+        )
+        mat.sort_indices()
+        indptr = mat.indptr.astype(np.int64)
+        indices = mat.indices.astype(np.int64)
+        v = len(nodes)
+        rows = np.repeat(np.arange(v, dtype=np.int64), np.diff(indptr))
+        return cls(
+            nodes=nodes,
+            index={n: i for i, n in enumerate(nodes)},
+            indptr=indptr,
+            indices=indices,
+            length_m=np.asarray(mat.data, dtype=np.float64),
+            degree=np.diff(indptr),
+            keys=rows * v + indices,
+            _nhl={},
+            _jumps={},
+        )
+
+    def next_hop_local(self, targets: IntArray, streets: Any = None) -> NDArray[np.int16]:
+        """Rows: for each target, the local index (in v's neighbour list) of v's next hop.
+
+        The next hop of v toward t is v's predecessor in a shortest-path tree rooted at t
+        (undirected graph): from ``streets.next_hops`` (the Prepared's cached tables, the
+        same designated hops as the DES) when given, else one Dijkstra tree per target
+        here. Rows are cached per target; -1 at the target itself.
+        """
+        v = len(self.nodes)
+        missing = [int(t) for t in np.unique(targets) if int(t) not in self._nhl]
+        if missing:
+            if streets is not None and list(streets.ids) == list(self.nodes):
+                preds = [np.asarray(streets.next_hops(t), dtype=np.int64) for t in missing]
+            else:
+                from scipy.sparse import csr_array
+                from scipy.sparse.csgraph import dijkstra
+
+                mat = csr_array((self.length_m, self.indices, self.indptr), shape=(v, v))
+                _, pred = dijkstra(mat, directed=False, indices=missing, return_predecessors=True)
+                preds = [row.astype(np.int64) for row in pred]
+            cols = np.arange(v, dtype=np.int64)
+            for t, row in zip(missing, preds, strict=True):
+                local = np.full(v, -1, dtype=np.int16)
+                ok = (row >= 0) & (cols != t)
+                pos = np.searchsorted(self.keys, cols[ok] * v + row[ok])
+                local[ok] = (pos - self.indptr[cols[ok]]).astype(np.int16)
+                self._nhl[t] = local
+        return np.stack([self._nhl[int(t)] for t in targets])
+
+    def jumps(
+        self, targets: IntArray, nhl: NDArray[np.int16], stops: BoolArray
+    ) -> tuple[IntArray, IntArray, FloatArray]:
+        """Where the deterministic next-hop walk from each node toward each target stops.
+
+        From a node that is not a stop (a landmark, or the target itself) the swarm
+        moves along exact next hops without a vote, so those rounds can be taken in one
+        step. Returns ``(node, hops, length_m)`` arrays of shape (T, V): the first stop
+        reached from each node, after how many edges and metres (0 at a stop). Built by
+        pointer jumping (O(log depth) passes) and cached per landmark set and target.
+
+        Parameters
+        ----------
+        targets : ndarray of int, shape (T,)
+            Target nodes; `nhl` holds their rows of :meth:`next_hop_local`.
+        nhl : ndarray of int16, shape (T, V)
+        stops : ndarray of bool, shape (V,)
+            The landmarks.
+        """
+        key = hashlib.sha1(np.packbits(stops).tobytes()).hexdigest()
+        cache = self._jumps.setdefault(key, {})
+        missing = [i for i, t in enumerate(targets.tolist()) if t not in cache]
+        if missing:
+            v = len(self.nodes)
+            rows = np.asarray(missing)
+            tg = targets[rows]
+            local = nhl[rows].astype(np.int64)
+            nodes = np.arange(v, dtype=np.int64)
+            at_stop = stops[None, :] | (nodes[None, :] == tg[:, None])
+            edge = self.indptr[None, :-1] + np.maximum(local, 0)
+            base = (np.arange(rows.size, dtype=np.int64) * v)[:, None]
+            jump = np.where(at_stop, nodes[None, :], self.indices[edge]) + base
+            hops = np.where(at_stop, 0, 1).astype(np.int64)
+            length = np.where(at_stop, 0.0, self.length_m[edge])
+            jump, hops, length = jump.ravel(), hops.ravel(), length.ravel()
+            stop_flat = at_stop.ravel()
+            while True:
+                going = ~stop_flat[jump]
+                if not going.any():
+                    break
+                hops = np.where(going, hops + hops[jump], hops)
+                length = np.where(going, length + length[jump], length)
+                jump = np.where(going, jump[jump], jump)
+            jump = jump.reshape(rows.size, v) - base
+            hops = hops.reshape(rows.size, v)
+            length = length.reshape(rows.size, v)
+            for j, t in enumerate(tg.tolist()):
+                cache[t] = (jump[j], hops[j], length[j])
+        got = [cache[t] for t in targets.tolist()]
+        return (
+            np.stack([g[0] for g in got]),
+            np.stack([g[1] for g in got]),
+            np.stack([g[2] for g in got]),
+        )
+
+
+_STREET_CACHE: weakref.WeakKeyDictionary[Any, _StreetTables] = weakref.WeakKeyDictionary()
+#: Tables by terrain content hash: a sweep prepares each cell anew (a new terrain object
+#: with the same streets), and the next-hop and jump tables take about a second to build
+#: on a map like carleton, so a worker keeps the tables of its last few terrains.
+_STREET_BY_HASH: dict[str, _StreetTables] = {}
+_STREET_BY_HASH_MAX = 4
+
+
+def _street_tables(terrain: Terrain, terrain_hash: str | None = None) -> _StreetTables:
+    """CSR tables of the terrain's street graph, cached per graph object and content."""
+    tables = _STREET_CACHE.get(terrain.graph)
+    if tables is None and terrain_hash is not None:
+        tables = _STREET_BY_HASH.get(terrain_hash)
+    if tables is None:
+        tables = _StreetTables.build(terrain)
+    _STREET_CACHE[terrain.graph] = tables
+    if terrain_hash is not None and terrain_hash not in _STREET_BY_HASH:
+        while len(_STREET_BY_HASH) >= _STREET_BY_HASH_MAX:
+            _STREET_BY_HASH.pop(next(iter(_STREET_BY_HASH)))
+        _STREET_BY_HASH[terrain_hash] = tables
+    return tables
+
+
+# --------------------------------------------------------------- java: the walk
+@dataclass
+class _JavaOutcome:
+    rounds: IntArray
+    rounds_correct: IntArray
+    landmark_rounds: IntArray
+    landmark_wrong: IntArray
+    readings: IntArray
+    votes_off_hop: IntArray
+    battery_out: BoolArray
+    distance_m: FloatArray
+    legs_done: IntArray
+    legs_correct: IntArray
+    finished: BoolArray
+    steps: int
+    #: Landmark rounds and wrong moves at landmarks of each degree, summed over the batch.
+    by_degree_rounds: IntArray
+    by_degree_wrong: IntArray
+    #: Expected wrong landmark rounds per replication (``round_accuracy_theory``).
+    theory_miss: FloatArray
+
+
+class _BlockDraws:
+    """Per-replication uniforms drawn in fixed blocks from that replication's stream."""
+
+    def __init__(self, gens: list[np.random.Generator], shape: tuple[int, ...], block: int):
+        self.gens = gens
+        self.shape = shape
+        self.block = block
+        self.buf = np.empty((len(gens), block, *shape), dtype=np.float64)
+        self.ptr = np.full(len(gens), block, dtype=np.int64)
+
+    def take(self, rows: IntArray) -> FloatArray:
+        """The next draw of each replication in `rows` (each row at most once)."""
+        empty = rows[self.ptr[rows] >= self.block]
+        for r in empty.tolist():
+            self.buf[r] = self.gens[r].random((self.block, *self.shape))
+            self.ptr[r] = 0
+        out = self.buf[rows, self.ptr[rows]]
+        self.ptr[rows] += 1
+        return out
+
+
+def _take_rows(draws: _BlockDraws, reps: IntArray, rows: IntArray) -> FloatArray:
+    return draws.take(reps[rows])
+
+
+def _java_walk(
+    st: _StreetTables,
+    tours: IntArray,
+    is_landmark: BoolArray,
+    m: int,
+    p: float,
+    q: float,
+    tie: str,
+    streams: list[Streams],
+    streets: Any = None,
+    energy_per_m: float = 1.0,
+    battery_j: float | None = None,
+    fixed_landmarks: bool = False,
+    hash_rank: IntArray | None = None,
+) -> _JavaOutcome:
+    """Lockstep walks of ``R`` swarms along their tours (docs/model.md 3.4).
+
+    Parameters
+    ----------
+    st : _StreetTables
+    tours : ndarray of int, shape (R, n)
+        Node indices of each replication's tour; the swarm starts at ``tours[r, 0]``.
+    is_landmark : ndarray of bool, shape (R, V)
+        The landmarks of each replication.
+    m, p, q, tie
+        Swarm size, recognition and advice error, tie policy.
+    streams : list of Streams
+        One per replication.
+    streets : StreetIndex, optional
+        The Prepared's street index, whose cached next-hop tables are reused.
+    energy_per_m, battery_j : float
+        Flight energy per metre of every MAV, and its battery (None: unlimited).
+    fixed_landmarks : bool
+        Every replication has the same landmarks (``is_landmark`` rows equal): the
+        vote-free stretches are then flown in one step each (:meth:`_StreetTables.jumps`).
+    hash_rank : ndarray of int, shape (V,), optional
+        ``legacy_hash`` ties: each node's bucket in the original's HashMap (its
+        ``vertices.txt`` line mod 16), see :func:`_legacy_hash_order`.
+    """
+    n_rep, n_stop = tours.shape
+    targets = np.unique(tours[:, 1:])
+    row_of = np.full(len(st.nodes), -1, dtype=np.int64)
+    row_of[targets] = np.arange(targets.size)
+    nhl_table = st.next_hop_local(targets, streets)  # (T, V) int16
+    d_max = int(st.degree.max())
+    adv = _BlockDraws([s.get("advice") for s in streams], (m,), _JAVA_BLOCK)
+    ties = _BlockDraws([s.get("ties") for s in streams], (), _JAVA_BLOCK)
+    # the mavsim-java swarm moves by plurality (check_java_scenario)
+    plurality, policy = require("plurality", tie, vectorised=True)
+    # single-vote accuracy by degree - 1 (mavsim.theory.single_vote_accuracy); 1 at d = 1
+    dm1_all = np.arange(d_max, dtype=np.float64)
+    acc_by_dm1 = np.where(dm1_all > 0, (1 - p) * (1 - q) + p * q / np.maximum(dm1_all, 1), 1.0)
+    # the swarm's exact plurality accuracy by degree - 1 (NaN without a closed form)
+    miss_by_dm1 = np.array([1.0 - plurality_theory(m, d + 1, p, q, tie) for d in range(d_max)])
+    theory_miss = np.zeros(n_rep, dtype=np.float64)
+
+    cur = tours[:, 0].copy()
+    stop = np.ones(n_rep, dtype=np.int64)
+    tgt = tours[:, 1].copy()
+    zeros_i = np.zeros(n_rep, dtype=np.int64)
+    rounds, rounds_ok = zeros_i.copy(), zeros_i.copy()
+    lm_rounds, lm_wrong = zeros_i.copy(), zeros_i.copy()
+    readings = zeros_i.copy()
+    off_hop = zeros_i.copy()
+    legs_ok = zeros_i.copy()
+    clean = np.ones(n_rep, dtype=bool)  # no wrong move since the start of the tour
+    dist = np.zeros(n_rep, dtype=np.float64)
+    finished = np.zeros(n_rep, dtype=bool)
+    battery_out = np.zeros(n_rep, dtype=bool)
+    # the distance after which the (equal) battery of every MAV is spent
+    range_m = math.inf if battery_j is None else battery_j / energy_per_m
+    active = np.arange(n_rep, dtype=np.int64)
+    # the DES's bound: a tour that needs more rounds than this is abandoned
+    cap = 1000 * len(st.nodes) + 100 * n_stop
+    deg_rounds = np.zeros(d_max + 1, dtype=np.int64)
+    deg_wrong = np.zeros(d_max + 1, dtype=np.int64)
+    # one landmark set for all: the vote-free stretches between stops are taken at once
+    fixed_marks = fixed_landmarks and n_rep > 0
+    if fixed_marks:
+        j_node, j_hops, j_len = st.jumps(targets, nhl_table, is_landmark[0])
+
+    def arrive(ar: IntArray) -> None:
+        nonlocal active
+        legs_ok[ar] += clean[ar]
+        stop[ar] += 1
+        done = stop[ar] >= n_stop
+        finished[ar[done]] = True
+        going = ar[~done]
+        tgt[going] = tours[going, stop[going]]
+        active = active[~finished[active]]
+
+    steps = 0
+    while active.size:
+        active = active[rounds[active] < cap]
+        if not active.size:
+            break
+        if fixed_marks:
+            # off a landmark (after a vote): fly the exact next hops to the next stop,
+            # unless the round cap or the battery would end the flight on the way
+            off = active[~is_landmark[active, cur[active]]]
+            if off.size:
+                tr = row_of[tgt[off]]
+                h = j_hops[tr, cur[off]]
+                ln = j_len[tr, cur[off]]
+                ok_j = (rounds[off] + h <= cap) & (dist[off] + ln <= range_m)
+                off, tr, h, ln = off[ok_j], tr[ok_j], h[ok_j], ln[ok_j]
+                rounds[off] += h
+                rounds_ok[off] += h
+                dist[off] += ln
+                cur[off] = j_node[tr, cur[off]]
+                reached = off[cur[off] == tgt[off]]
+                if reached.size:
+                    arrive(reached)
+                if not active.size:
+                    break
+        else:
+            # landmarks differ per replication: step the vote-free rounds in a lean inner
+            # loop (targets are landmarks, so every walk stops at one)
+            off = active[~is_landmark[active, cur[active]]]
+            while off.size:
+                c = cur[off]
+                edge = st.indptr[c] + nhl_table[row_of[tgt[off]], c]
+                nd = dist[off] + st.length_m[edge]
+                ok_s = (nd <= range_m) & (rounds[off] < cap)
+                if not ok_s.all():  # left to the main loop, which ends them exactly
+                    off, edge, nd = off[ok_s], edge[ok_s], nd[ok_s]
+                nxt = st.indices[edge]
+                rounds[off] += 1
+                rounds_ok[off] += 1
+                dist[off] = nd
+                cur[off] = nxt
+                reached = off[nxt == tgt[off]]
+                if reached.size:
+                    arrive(reached)
+                off = off[~is_landmark[off, nxt]]
+        # a stretch may have used up the round cap: the DES stops at exactly the cap
+        active = active[rounds[active] < cap]
+        if not active.size:
+            break
+        steps += 1
+        c = cur[active]
+        t = tgt[active]
+        nh = nhl_table[row_of[t], c].astype(np.int64)
+        move = nh.copy()
+        lmk = is_landmark[active, c]
+        li = np.flatnonzero(lmk)
+        if li.size:
+            reps = active[li]
+            cv = c[li]
+            nhl = nh[li]
+            dm1 = (st.degree[cv] - 1)[:, None]
+            # A vote is the designated hop with probability a = (1-p)(1-q) + pq/(d-1)
+            # and each other neighbour with (1-a)/(d-1) (DES: advice read with error q,
+            # then followed or not with error p); the DES records only the votes, so
+            # one uniform per MAV draws the vote itself from that distribution.
+            u = adv.take(reps)
+            acc = acc_by_dm1[dm1]  # (n, 1)
+            right = u < acc
+            frac = (u - acc) / np.maximum(1.0 - acc, 1e-300)  # uniform on [0, 1) if wrong
+            j = np.minimum((frac * dm1).astype(np.int64), dm1 - 1)
+            vote = np.where(right, nhl[:, None], j + (j >= nhl[:, None]))
+            counts = vote_counts(vote, d_max)
+            tie_fn = functools.partial(_take_rows, ties, reps)
+            order = None
+            if policy.needs_legacy_terrain:
+                if hash_rank is None:
+                    raise EngineError("legacy_hash ties need the vertex lines of a legacy map")
+                order = _legacy_hash_order(st, cv, vote, hash_rank, d_max)
+            qualify = plurality.qualify_many(counts, counts.sum(axis=1))
+            chosen, _ = settle_groups(qualify, counts, policy, tie_fn, nhl, order)
+            move[li] = chosen
+            ok = chosen == nhl
+            lm_rounds[reps] += 1  # reps are distinct
+            theory_miss[reps] += miss_by_dm1[dm1[:, 0]]
+            lm_wrong[reps] += ~ok
+            off_hop[reps] += m - counts[np.arange(reps.size), nhl]
+            readings[reps] += m
+            clean[reps] &= ok
+            deg_rounds += np.bincount(dm1[:, 0] + 1, minlength=d_max + 1)
+            deg_wrong += np.bincount(dm1[:, 0] + 1, weights=~ok, minlength=d_max + 1).astype(
+                np.int64
+            )
+        edge = st.indptr[c] + move
+        nxt = st.indices[edge]
+        rounds[active] += 1
+        rounds_ok[active] += move == nh
+        new_dist = dist[active] + st.length_m[edge]
+        dry = new_dist > range_m
+        if dry.any():  # every MAV runs dry on this edge at the same moment
+            out_r = active[dry]
+            battery_out[out_r] = True
+            dist[out_r] = range_m
+            keep = ~dry
+            active, nxt, t, new_dist = active[keep], nxt[keep], t[keep], new_dist[keep]
+        dist[active] = new_dist
+        cur[active] = nxt
+        arrived = nxt == t
+        if arrived.any():
+            arrive(active[arrived])
+    return _JavaOutcome(
+        rounds=rounds,
+        rounds_correct=rounds_ok,
+        landmark_rounds=lm_rounds,
+        landmark_wrong=lm_wrong,
+        readings=readings,
+        votes_off_hop=off_hop,
+        battery_out=battery_out,
+        distance_m=dist,
+        legs_done=stop - 1,
+        legs_correct=legs_ok,
+        finished=finished,
+        steps=steps,
+        by_degree_rounds=deg_rounds,
+        by_degree_wrong=deg_wrong,
+        theory_miss=theory_miss,
+    )
+
+
+def _legacy_hash_order(
+    st: _StreetTables, nodes: IntArray, vote: IntArray, hash_rank: IntArray, d_max: int
+) -> IntArray:
+    """The rank of each neighbour in the original's vote HashMap (``legacy_hash`` ties).
+
+    The DES (:mod:`mavsim.models.java.des`) takes, among the tied vertices, the smallest
+    ``line mod 16`` (the HashMap bucket), then the first voted (insertion order within a
+    bucket); MAV ``i``'s vote is column ``i`` here, as voters vote in id order there.
+
+    Parameters
+    ----------
+    st : _StreetTables
+    nodes : ndarray of int, shape (n,)
+        The landmark each row votes at.
+    vote : ndarray of int, shape (n, m)
+        Local neighbour index of every vote.
+    hash_rank : ndarray of int, shape (V,)
+        Bucket of every node.
+    d_max : int
+        Columns of the result (the largest degree).
+
+    Returns
+    -------
+    ndarray of int, shape (n, d_max)
+        ``bucket * (m + 1) + first voter`` of each local neighbour (columns beyond a
+        node's degree get no votes, so their rank is never read).
+    """
+    n, m = vote.shape
+    slots = st.indptr[nodes][:, None] + np.arange(d_max)
+    nbr = st.indices[np.minimum(slots, st.indices.size - 1)]
+    first = np.full((n, d_max), m, dtype=np.int64)
+    np.minimum.at(first, (np.repeat(np.arange(n), m), vote.ravel()), np.tile(np.arange(m), n))
+    return np.asarray(hash_rank[nbr] * (m + 1) + first, dtype=np.int64)
+
+
+def _java_tours(
+    ctx: _RunContext, scenario: Scenario, st: _StreetTables, streams: list[Streams]
+) -> tuple[IntArray, BoolArray]:
+    """Each replication's tour (node indices) and landmark mask, as the DES flies them.
+
+    Landmark sets and tours come from :meth:`mavsim.sim.prepare.Prepared.plans`, the
+    owner the DES asks too; `streams` name the replications.
+    """
+    n_rep = len(streams)
+    v = len(st.nodes)
+    tours: list[IntArray] = []
+    masks = np.zeros((n_rep, v), dtype=bool)
+    plans = ctx.prepared.plans([s.replication for s in streams], scenario)
+    for i, plan in enumerate(plans):
+        marks = plan.lgraph.landmarks
+        idx = np.fromiter((st.index[n] for n in marks), dtype=np.int64, count=len(marks))
+        masks[i, idx] = True
+        tours.append(
+            np.fromiter(
+                (st.index[w] for w in plan.mission.waypoints),
+                dtype=np.int64,
+                count=len(plan.mission.waypoints),
+            )
+        )
+    return np.stack(tours), masks
+
+
+def _java_outcome(
+    ctx: _RunContext, scenario: Scenario, reps: Sequence[int]
+) -> tuple[_JavaOutcome, IntArray]:
+    """Walk the replications `reps`; return the outcome and the tours."""
+    st = _street_tables(ctx.terrain, ctx.terrain_hash)
+    streams = [streams_for(scenario, int(r)) for r in reps]
+    tours, masks = _java_tours(ctx, scenario, st, streams)
+    m = int(scenario.swarm.size)
+    err = scenario.errors
+    hash_rank = None
+    if get_tie_policy(scenario.decision.tie_break).needs_legacy_terrain:
+        graph = ctx.terrain.graph
+        try:
+            hash_rank = np.array([int(graph.nodes[n]["line"]) % 16 for n in st.nodes])
+        except KeyError:
+            raise EngineError(
+                "decision.tie_break legacy_hash needs a legacy map (vertices.txt line "
+                "numbers); use tie_break: random on other terrains"
+            ) from None
+    out = _java_walk(
+        st,
+        tours,
+        masks,
+        m,
+        float(err.recognition),
+        float(err.advice),
+        scenario.decision.tie_break,
+        streams,
+        ctx.streets,
+        float(ctx.power.flight_energy_j(1.0, float(scenario.swarm.speed_mps))),
+        scenario.swarm.battery_j,
+        ctx.prepared.landmarks is not None,  # a fixed landmark set
+        hash_rank,
+    )
+    return out, tours
+
+
+def _run_java(ctx: _RunContext, scenario: Scenario, reps: Sequence[int]) -> list[Any]:
+    out, tours = _java_outcome(ctx, scenario, reps)
+    m = int(scenario.swarm.size)
+    speed = float(scenario.swarm.speed_mps)
+    # no vote windows and no hover energy in the original: only the edges flown cost
+    per_mav = np.asarray(ctx.power.flight_energy_j(out.distance_m, speed), dtype=np.float64)
+    n_lm = out.landmark_rounds
+    ok = out.finished
+    rounds = out.rounds
+    with np.errstate(invalid="ignore", divide="ignore"):
+        accuracy = np.where(rounds > 0, out.rounds_correct / np.maximum(rounds, 1), math.nan)
+        theory_acc = np.where(rounds > 0, 1.0 - out.theory_miss / np.maximum(rounds, 1), math.nan)
+    pairs = n_lm * m * (m - 1)  # every voter broadcasts to the others at each landmark
+    cols: dict[str, Any] = {
+        "replication": [int(r) for r in reps],
+        "seed": int(scenario.run.seed),
+        "swarm_size": m,
+        "segments": int(tours.shape[1] - 1),
+        "segments_correct": out.legs_correct,
+        "success_all": ok,
+        "success_any": ok,
+        "success_majority": ok,
+        # the DES counts each landmark vote once, as an advice decision (mavsim.models.java.des)
+        "recognition_decisions": 0,
+        "recognition_wrong": 0,
+        "advice_decisions": n_lm,
+        "advice_wrong": out.landmark_wrong,
+        "group_decisions": n_lm,
+        "advice_group_decisions": n_lm,
+        "recognition_group_decisions": 0,
+        "segment_pairs": 0,
+        "segment_pairs_wrong": 0,
+        "segment_groups": 0,
+        "recognition_readings": 0,
+        "recognition_readings_wrong": 0,
+        "advice_readings": out.readings,
+        "advice_readings_wrong": out.votes_off_hop,
+        "rounds": rounds,
+        "rounds_correct": out.rounds_correct,
+        "round_accuracy": accuracy,
+        "round_accuracy_theory": theory_acc,
+        # the original's d (0.95 s^2 - 20.4 s + 130) is W·m, not joules
+        "energy_j_per_mav": math.nan,
+        "energy_j_per_mav_theory": math.nan,
+        "energy_j_swarm": math.nan,
+        "energy_wm_per_mav": per_mav,
+        "distance_m": out.distance_m,
+        "flight_time_s": out.distance_m / speed,
+        "messages_sent": pairs,
+        "messages_delivered": pairs,
+        "messages_lost": 0,
+        "splits": 0,
+        "mavs_lost": np.where(ok, 0, m),
+        "mavs_failed": 0,
+        "mavs_battery_out": np.where(out.battery_out, m, 0),
+        "mavs_lost_wrong": 0,
+        "mavs_lost_retries": 0,
+        "mavs_lost_legs": np.where(ok | out.battery_out, 0, m),
+        "mavs_lost_separated": 0,
+        "events": rounds,
+        "engine": "fast",
+    }
+    return _records(cols, len(reps))

@@ -1,0 +1,228 @@
+"""Seeding the named random streams of many replications in bulk.
+
+:class:`_BulkStreams` yields, replication by replication, a generator whose draws are
+bit-identical to ``Streams(seed, rep).get(name)`` (:mod:`mavsim.sim.streams`), at a
+fraction of the cost of building one generator per replication; :class:`_LazyTies`
+creates a replication's ``ties`` stream only at its first tie.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from mavsim.sim.streams import STREAM_ID, Streams
+
+__all__: list[str] = []
+
+IntArray = NDArray[np.int64]
+FloatArray = NDArray[np.float64]
+
+
+_M32 = 0xFFFFFFFF
+_M128 = (1 << 128) - 1
+# SeedSequence's hash constants (numpy.random.bit_generator) and PCG64's multiplier
+_INIT_A, _MULT_A, _INIT_B, _MULT_B = 0x43B0D7E5, 0x931E8875, 0x8B51F9DD, 0x58F38DED
+_MIX_L, _MIX_R = 0xCA01F9DD, 0x4973F715
+_PCG_MULT = (2549297995355413924 << 64) + 4865540595714422341
+
+
+def _uint32_words(x: int) -> list[int]:
+    words = []
+    while x:
+        words.append(x & _M32)
+        x >>= 32
+    return words or [0]
+
+
+def _pcg64_state_words_of(
+    seed: int, reps: Sequence[int], stream_id: int
+) -> tuple[NDArray[np.uint64], NDArray[np.uint64], NDArray[np.uint64], NDArray[np.uint64]]:
+    """PCG64 state of ``SeedSequence(seed, spawn_key=(rep, stream_id))`` for every rep.
+
+    Returns the low and high 64-bit words of the 128-bit state and increment.
+
+    A vectorised transcription of numpy's SeedSequence pool mixing and
+    ``generate_state(4, uint64)`` over all replications at once, then PCG64's seeding
+    (``pcg_setseq_128_srandom_r``). Building one generator per replication and stream
+    costs about 15 us in numpy; this costs about 2 us, and the draws are bit-identical
+    (tests/unit/test_fast.py checks them against :class:`Streams`).
+    """
+    r = np.asarray(reps, dtype=np.uint64)
+    n = r.size
+    run = _uint32_words(int(seed))
+    run += [0] * (4 - len(run))  # a spawn key pads the entropy to the pool size
+    entropy = [np.full(n, w, dtype=np.uint64) for w in run]
+    entropy += [r & np.uint64(_M32), np.full(n, stream_id, dtype=np.uint64)]
+    mask = np.uint64(_M32)
+    shift = np.uint64(16)
+    hash_const = _INIT_A
+
+    def hashmix(v: NDArray[np.uint64]) -> NDArray[np.uint64]:
+        nonlocal hash_const
+        v = (v ^ np.uint64(hash_const)) & mask
+        hash_const = (hash_const * _MULT_A) & _M32
+        v = (v * np.uint64(hash_const)) & mask
+        return v ^ (v >> shift)
+
+    def mix(x: NDArray[np.uint64], y: NDArray[np.uint64]) -> NDArray[np.uint64]:
+        v = (np.uint64(_MIX_L) * x - np.uint64(_MIX_R) * y) & mask
+        return v ^ (v >> shift)
+
+    pool = [hashmix(entropy[i]) for i in range(4)]
+    for src in range(4):
+        for dst in range(4):
+            if src != dst:
+                pool[dst] = mix(pool[dst], hashmix(pool[src]))
+    for src in range(4, len(entropy)):
+        for dst in range(4):
+            pool[dst] = mix(pool[dst], hashmix(entropy[src]))
+    hash_b = _INIT_B
+    words = []
+    for i in range(8):
+        v = pool[i % 4] ^ np.uint64(hash_b)
+        hash_b = (hash_b * _MULT_B) & _M32
+        v = (v * np.uint64(hash_b)) & mask
+        words.append(v ^ (v >> shift))
+    a, b, c, d = (words[2 * j] | (words[2 * j + 1] << np.uint64(32)) for j in range(4))
+    # pcg_setseq_128_srandom_r: inc = (seq << 1) | 1; state = (inc + seed) * MULT + inc
+    one = np.uint64(1)
+    inc_hi = (c << one) | (d >> np.uint64(63))
+    inc_lo = (d << one) | one
+    s_lo = inc_lo + b
+    s_hi = inc_hi + a + (s_lo < inc_lo).astype(np.uint64)
+    m_lo, m_hi = np.uint64(_PCG_MULT & _M64), np.uint64(_PCG_MULT >> 64)
+    p_lo = s_lo * m_lo
+    p_hi = _mulhi64(s_lo, m_lo) + s_hi * m_lo + s_lo * m_hi
+    st_lo = p_lo + inc_lo
+    st_hi = p_hi + inc_hi + (st_lo < p_lo).astype(np.uint64)
+    return st_lo, st_hi, inc_lo, inc_hi
+
+
+def _mulhi64(x: NDArray[np.uint64], y: np.uint64) -> NDArray[np.uint64]:
+    """High 64 bits of the 128-bit products ``x * y`` (uint64, elementwise)."""
+    m32, s32 = np.uint64(_M32), np.uint64(32)
+    x0, x1 = x & m32, x >> s32
+    y0, y1 = y & m32, y >> s32
+    p00, p01, p10, p11 = x0 * y0, x0 * y1, x1 * y0, x1 * y1
+    mid = (p00 >> s32) + (p01 & m32) + (p10 & m32)
+    return p11 + (p01 >> s32) + (p10 >> s32) + (mid >> s32)
+
+
+def _pcg64_states(seed: int, reps: Sequence[int], stream_id: int) -> list[tuple[int, int]]:
+    """``(state, inc)`` as Python ints (see :func:`_pcg64_state_words_of`)."""
+    lo, hi, ilo, ihi = (w.tolist() for w in _pcg64_state_words_of(seed, reps, stream_id))
+    return [
+        ((h << 64) | low, (ih << 64) | il) for low, h, il, ih in zip(lo, hi, ilo, ihi, strict=True)
+    ]
+
+
+_M64 = (1 << 64) - 1
+
+
+def _pcg64_state_words(bits: np.random.PCG64) -> tuple[Any, Any] | None:
+    """Writable views of a PCG64's 128-bit state and increment, if the layout is known.
+
+    Setting ``bits.state`` through its dict costs about 2 us; writing the four 64-bit
+    words in place costs a fraction of that. The layout (``pcg64_state`` pointing to two
+    little-endian ``__uint128_t``, then ``has_uint32`` and ``uinteger``) is checked here
+    against the dict interface on a test state; on any mismatch None is returned and the
+    dict is used.
+    """
+    import ctypes
+
+    try:
+        addr = bits.ctypes.state_address
+        ptr = ctypes.c_void_p.from_address(addr).value
+        if not ptr:
+            return None
+        words = (ctypes.c_uint64 * 4).from_address(ptr)
+        flags = (ctypes.c_uint32 * 2).from_address(addr + ctypes.sizeof(ctypes.c_void_p))
+        state, inc = (0x0123456789ABCDEF << 64) | 0x0FEDCBA987654321, (7 << 64) | 0xABC | 1
+        words[0], words[1], words[2], words[3] = state & _M64, state >> 64, inc & _M64, inc >> 64
+        flags[0] = flags[1] = 0
+        got = bits.state
+        ok = got["state"] == {"state": state, "inc": inc} and got["has_uint32"] == 0
+    except (AttributeError, TypeError, ValueError, KeyError):
+        return None
+    return (words, flags) if ok else None
+
+
+class _BulkStreams:
+    """The named streams of many replications, through one reusable generator.
+
+    :meth:`each` yields, for every replication in turn, a generator whose draws are
+    exactly those of ``Streams(seed, rep).get(name)`` from its start; it is the same
+    object re-seeded, so use it before asking for the next.
+    """
+
+    def __init__(self, seed: int, reps: Sequence[int]) -> None:
+        self.seed = int(seed)
+        self.reps = [int(r) for r in reps]
+        self._bits = np.random.PCG64(0)
+        self._gen = np.random.Generator(self._bits)
+        self._words = _pcg64_state_words(self._bits)
+
+    def _set(self, state: int, inc: int) -> None:
+        words = self._words
+        if words is None:
+            self._bits.state = {
+                "bit_generator": "PCG64",
+                "state": {"state": state, "inc": inc},
+                "has_uint32": 0,
+                "uinteger": 0,
+            }
+            return
+        state_words, flags = words
+        state_words[0] = state & _M64
+        state_words[1] = state >> 64
+        state_words[2] = inc & _M64
+        state_words[3] = inc >> 64
+        flags[0] = 0  # has_uint32
+        flags[1] = 0  # uinteger
+
+    def each(self, name: str) -> Any:
+        gen = self._gen
+        for state, inc in _pcg64_states(self.seed, self.reps, STREAM_ID[name]):
+            self._set(state, inc)
+            yield gen
+
+    def uniforms(self, name: str, shape: tuple[int, ...]) -> FloatArray:
+        """``Streams(seed, rep).get(name).random(shape)`` for every replication, stacked."""
+        out = np.empty((len(self.reps), *shape), dtype=np.float64)
+        draw = self._gen.random
+        if self._words is None:
+            for i, (state, inc) in enumerate(_pcg64_states(self.seed, self.reps, STREAM_ID[name])):
+                self._set(state, inc)
+                draw(out=out[i])
+            return out
+        words, flags = self._words
+        lo, hi, ilo, ihi = (
+            w.tolist() for w in _pcg64_state_words_of(self.seed, self.reps, STREAM_ID[name])
+        )
+        for row, w0, w1, w2, w3 in zip(out, lo, hi, ilo, ihi, strict=True):  # _set, inlined
+            words[0], words[1], words[2], words[3] = w0, w1, w2, w3
+            flags[0] = flags[1] = 0
+            draw(out=row)
+        return out
+
+
+class _LazyTies:
+    """The ``ties`` stream of each replication, created on its first tie only."""
+
+    def __init__(self, seed: int, reps: Sequence[int]) -> None:
+        self.seed = int(seed)
+        self.reps = [int(r) for r in reps]
+        self._gens: dict[int, np.random.Generator] = {}
+
+    def draw(self, rows: IntArray) -> FloatArray:
+        out = np.empty(len(rows), dtype=np.float64)
+        for j, i in enumerate(rows.tolist()):
+            gen = self._gens.get(i)
+            if gen is None:
+                gen = self._gens[i] = Streams(self.seed, self.reps[i]).get("ties")
+            out[j] = gen.random()
+        return out
