@@ -44,6 +44,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
+from mavsim.models.paper.theory import THEORY_TIES
+from mavsim.models.registry import get_model
 from mavsim.records import (
     HEADLINE_SUCCESS,
     REPLICATION_FIELDS,
@@ -77,9 +79,6 @@ MEAN_METRICS: tuple[str, ...] = (
 )
 #: Every metric of a sweep summary row (docs/architecture.md "Sweep output").
 METRICS: tuple[str, ...] = RATE_METRICS + MEAN_METRICS
-
-#: Tie policies under which the closed forms hold (passed on to mavsim.theory).
-THEORY_TIES: tuple[str, ...] = ("optimistic", "random")
 
 
 def wilson_interval(k: float, n: float, z: float = Z95) -> tuple[float, float]:
@@ -201,38 +200,11 @@ def mean_ci(values: Iterable[float] | NDArray[Any], z: float = Z95) -> tuple[flo
 def theory_conditions(scenario: Scenario) -> list[str]:
     """Why the closed forms of :mod:`mavsim.theory` do not apply (empty if they do).
 
-    They hold for the ``paper`` model with an ideal lossless radio without blackouts, no
-    failures, no battery limit, binary alternatives, majority rule, ``abort`` on error
-    and an ``optimistic`` or ``random`` tie policy. Advice errors must be per MAV for the
-    advice vote's q_m; with ``advice_scope: shared`` the advice error stays q (see
-    :func:`theory_for`), which is not listed here.
+    The model decides (:meth:`mavsim.models.registry.SimModel.theory_problems`): for the
+    ``paper`` model, :func:`mavsim.models.paper.theory.theory_conditions`; a model without
+    those closed forms gets one reason naming it.
     """
-    s = scenario
-    reasons = []
-    if s.model != "paper":
-        reasons.append(f"model is {s.model}, not paper")
-    if s.radio.model != "ideal":
-        reasons.append(f"radio.model is {s.radio.model}, not ideal")
-    if s.radio.loss > 0:
-        reasons.append("radio.loss > 0")
-    # a vote arriving exactly at the window's end counts (docs/model.md 3.7)
-    if s.radio.latency_s > s.radio.vote_window_s:
-        reasons.append("radio.latency_s > radio.vote_window_s: votes arrive too late")
-    if any(b.end_s > b.start_s for b in s.faults.blackouts):
-        reasons.append("radio blackouts")
-    if s.faults.failure_rate_per_s > 0:
-        reasons.append("faults.failure_rate_per_s > 0")
-    if s.swarm.battery_j is not None:
-        reasons.append("swarm.battery_j is set")
-    if s.errors.alternatives != "binary":
-        reasons.append(f"errors.alternatives is {s.errors.alternatives}, not binary")
-    if s.decision.rule != "majority":
-        reasons.append(f"decision.rule is {s.decision.rule}, not majority")
-    if s.decision.on_error != "abort":
-        reasons.append(f"decision.on_error is {s.decision.on_error}, not abort")
-    if s.decision.tie_break not in THEORY_TIES:
-        reasons.append(f"decision.tie_break is {s.decision.tie_break}")
-    return reasons
+    return get_model(scenario.model).theory_problems(scenario)
 
 
 def _planned_segments(scenario: Scenario) -> int | None:
@@ -268,8 +240,9 @@ def energy_theory_conditions(scenario: Scenario) -> list[str]:
     without errors at all (p = q = 0) and without failures or a battery limit.
     """
     s = scenario
-    if s.model != "paper":
-        return [f"model is {s.model}, not paper"]
+    model = get_model(s.model)
+    if not model.closed_forms:
+        return model.theory_problems(s)
     if not theory_conditions(s):
         return []
     if s.errors.recognition == 0 and s.errors.advice == 0:
@@ -531,7 +504,7 @@ def summarize(
         theory["energy_j_per_mav"] = float(e_theory.mean())
         theory["energy_j_swarm"] = float(e_theory.mean()) * scenario.swarm.size
 
-    java = scenario.model == "mavsim-java"
+    counts_rounds = get_model(scenario.model).rounds
     out: dict[str, Any] = {
         "scenario": scenario.name,
         "model": scenario.model,
@@ -560,7 +533,7 @@ def summarize(
                 "lost": _sum(c["messages_lost"]),
             },
             "decisions": _sum(c["group_decisions"]),
-            "rounds": _sum(c["rounds"]) if java else None,
+            "rounds": _sum(c["rounds"]) if counts_rounds else None,
             "splits": _sum(c["splits"]),
             "mavs_lost": _sum(c["mavs_lost"]),
             "mavs_lost_by": {key: _sum(c[col]) for key, col in LOSS_COLUMNS.items()},

@@ -33,6 +33,7 @@ import numpy as np
 
 from mavsim import theory
 from mavsim.errors import InputError, MavsimError
+from mavsim.models.registry import get_model
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -448,7 +449,7 @@ def inputs_from_scenario(
         majority closed form), or a tie policy without one (unless ``tie`` is given).
     """
     s = scenario
-    if s.model != "paper":
+    if not get_model(s.model).closed_forms:
         raise InputError(
             f"model: {s.model!r}; the planner's closed forms are those of the paper model "
             "(majority votes); use a paper scenario"

@@ -34,6 +34,7 @@ import pyarrow.parquet as pq
 
 from mavsim._atomic import atomic_path
 from mavsim.errors import InputError
+from mavsim.models.registry import get_model
 
 if TYPE_CHECKING:
     from mavsim.scenario import Scenario
@@ -373,9 +374,9 @@ def tie_break_origin(scenario: Scenario) -> str:
     """
     if "decision.tie_break" in scenario.locations:
         return "scenario"
-    if scenario.model == "mavsim-java":
+    if get_model(scenario.model).preset:
         legacy = scenario.terrain.kind == "legacy"
-        return "mavsim-java preset, legacy map" if legacy else "mavsim-java preset"
+        return f"{scenario.model} preset, legacy map" if legacy else f"{scenario.model} preset"
     return "default"
 
 

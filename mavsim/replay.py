@@ -26,7 +26,7 @@ import json
 import math
 import os
 import textwrap
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -35,6 +35,7 @@ import numpy as np
 
 from mavsim._atomic import atomic_path
 from mavsim.errors import InputError
+from mavsim.models.registry import get_model
 from mavsim.records import HEADLINE_SUCCESS
 
 if TYPE_CHECKING:
@@ -284,10 +285,14 @@ def reconstruct(scenario: Scenario, replication: int = 0, *, simulate: bool = Tr
     if not simulate:
         plan = prepared.plan(replication)
         return Flight(scenario, replication, prepared.terrain, plan.lgraph, plan.mission)
-    if scenario.model == "mavsim-java":
-        return _reconstruct_java(prepared, scenario, replication)
-    if scenario.model != "paper":
+    kind = get_model(scenario.model).replay
+    if kind not in _RECONSTRUCT:
         raise InputError(f"replay: model {scenario.model!r} is not supported")
+    return _RECONSTRUCT[kind](prepared, scenario, replication)
+
+
+def _reconstruct_groups(prepared: Any, scenario: Scenario, replication: int) -> Flight:
+    """A ``paper`` flight: per-MAV keyframes, ends, energy and splits from the DES."""
     rep = _observed_replication(prepared, scenario, replication)
     record = rep.run()
     keys = []
@@ -322,7 +327,7 @@ def reconstruct(scenario: Scenario, replication: int = 0, *, simulate: bool = Tr
     )
 
 
-def _reconstruct_java(prepared: Any, scenario: Scenario, replication: int) -> Flight:
+def _reconstruct_rounds(prepared: Any, scenario: Scenario, replication: int) -> Flight:
     """The ``mavsim-java`` tour, rebuilt round by round from its trace.
 
     The swarm moves as one along street edges. A landmark round is traced with the vertex
@@ -394,6 +399,13 @@ def _reconstruct_java(prepared: Any, scenario: Scenario, replication: int) -> Fl
 
 
 # ------------------------------------------------------------------------------ drawing
+#: How a flight is rebuilt, by the model's ``replay`` (:class:`mavsim.models.registry.SimModel`).
+_RECONSTRUCT: dict[str, Callable[[Any, Scenario, int], Flight]] = {
+    "groups": _reconstruct_groups,
+    "rounds": _reconstruct_rounds,
+}
+
+
 def _group_colour(gid: int) -> str:
     from mavsim.plot import PALETTE
 

@@ -39,6 +39,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from mavsim.errors import InputError
+from mavsim.models.registry import get_model
 from mavsim.sim.streams import plan_seed_of, plan_stream, streams_for
 
 if TYPE_CHECKING:
@@ -286,10 +287,10 @@ class Prepared:
 
         s = self.scenario
         marks = self.landmark_set(streams) if landmarks is None else landmarks
-        # The mavsim-java model walks the street graph: its tours need the landmark set
-        # and street distances only, not the adjacency that paper-model advice follows.
-        bare = s.model == "mavsim-java" and s.mission.kind == "tour"
-        return build_landmark_graph(self.terrain, marks, s.mission.flight, adjacency=not bare)
+        # a model whose tours walk the street graph needs the landmark set and street
+        # distances only, not the adjacency that paper-model advice follows
+        adjacency = get_model(s.model).needs_adjacency(s.mission.kind)
+        return build_landmark_graph(self.terrain, marks, s.mission.flight, adjacency=adjacency)
 
     def mission_for(
         self, streams: Streams, lgraph: LandmarkGraph, scenario: Scenario | None = None

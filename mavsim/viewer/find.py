@@ -10,6 +10,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 from mavsim.errors import InputError
+from mavsim.models.registry import get_model
 
 if TYPE_CHECKING:
     from mavsim.records import DecisionRecord, ReplicationRecord
@@ -72,12 +73,10 @@ def find_replication(
 
     if what not in FIND_KINDS:
         raise InputError(f"--find: unknown kind {what!r}; allowed: {', '.join(FIND_KINDS)}")
-    if scenario.model == "mavsim-java":
-        from mavsim.models.java.des import run_replication
-    elif scenario.model == "paper":
-        from mavsim.models.paper.des import run_replication
-    else:
+    model = get_model(scenario.model)
+    if model.replay is None:
         raise InputError(f"replay: model {scenario.model!r} is not supported")
+    run_replication = model.des_runner()
     prepared = prepare(scenario)
     for r in range(start, start + limit):
         record, decisions = run_replication(prepared, scenario, r, trace=what == "wrong")

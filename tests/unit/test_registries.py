@@ -96,7 +96,7 @@ def test_an_unknown_model_is_refused_by_both_engines() -> None:
 
 def test_policy_lists_derive_from_the_registry() -> None:
     """The per-model lists that modules used to spell out are the registry's."""
-    from mavsim.models.java.des import JAVA_TIE_BREAKS
+    from mavsim.models.java.checks import JAVA_TIE_BREAKS
     from mavsim.sim.fast import FAST_TIE_POLICIES
 
     assert voting.TIE_BREAKS == ("optimistic", "random", "lowest_id", "own")

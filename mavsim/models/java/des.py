@@ -40,7 +40,6 @@ broadcasts its vote to the others at each landmark round, over a perfect radio.
 
 from __future__ import annotations
 
-import functools
 import math
 from collections.abc import Generator
 from typing import TYPE_CHECKING, Any
@@ -48,9 +47,11 @@ from typing import TYPE_CHECKING, Any
 import simpy
 
 from mavsim.errors import EngineError
+from mavsim.models.java.checks import check_java_scenario
+from mavsim.models.java.theory import plurality_theory
 from mavsim.records import DecisionRecord, ReplicationRecord, encode_votes
 from mavsim.sim.des import Uniforms, run_until_empty
-from mavsim.sim.rules import model_problems, require, tie_policies_for
+from mavsim.sim.rules import require
 from mavsim.sim.streams import streams_for
 from mavsim.sim.voting import majority_threshold
 
@@ -58,40 +59,7 @@ if TYPE_CHECKING:
     from mavsim.scenario import Scenario
     from mavsim.sim.prepare import Prepared
 
-__all__ = [
-    "JAVA_TIE_BREAKS",
-    "THEORY_TIES",
-    "JavaReplication",
-    "check_java_scenario",
-    "plurality_theory",
-    "run_replication",
-]
-
-#: Tie policies of the ``mavsim-java`` model (from the registry, :mod:`mavsim.sim.rules`).
-JAVA_TIE_BREAKS: tuple[str, ...] = tie_policies_for("mavsim-java")
-
-
-def check_java_scenario(scenario: Scenario) -> None:
-    """Raise :class:`EngineError` for settings the ``mavsim-java`` model does not have."""
-    s = scenario
-    problems = []
-    if s.decision.rule != "plurality":
-        # the one rule this model's process code implements
-        problems.append(
-            f"decision.rule is {s.decision.rule}; the swarm never splits, so it moves by "
-            "plurality (allowed: plurality)"
-        )
-    problems.extend(model_problems("mavsim-java", "plurality", s.decision.tie_break))
-    r = s.radio
-    if r.model != "ideal" or r.loss > 0 or r.latency_s > 0 or s.faults.blackouts:
-        problems.append(
-            "the original's radio is perfect: radio.model must be ideal with loss 0, "
-            "latency_s 0 and no faults.blackouts (use model: paper for radio studies)"
-        )
-    if s.mission.kind == "path":
-        problems.append("mission.kind path is not a tour; allowed: tour, explicit")
-    if problems:
-        raise EngineError("mavsim-java model: " + "; ".join(problems))
+__all__ = ["JavaReplication", "run_replication"]
 
 
 class JavaReplication:
@@ -401,38 +369,6 @@ class JavaReplication:
             events=events,
             engine="des",
         )
-
-
-#: Tie policies of the model with an exact plurality accuracy (mavsim.theory).
-THEORY_TIES: tuple[str, ...] = ("random", "optimistic")
-
-
-@functools.lru_cache(maxsize=4096)
-def plurality_theory(m: int, degree: int, p: float, q: float, tie: str) -> float:
-    """The exact accuracy of one landmark round (``mavsim.theory.plurality_accuracy``).
-
-    Parameters
-    ----------
-    m : int
-        Voting MAVs.
-    degree : int
-        Degree of the landmark (candidate next hops).
-    p, q : float
-        Recognition and advice error.
-    tie : str
-        The scenario's tie policy.
-
-    Returns
-    -------
-    float
-        The accuracy; NaN for tie policies without a closed form (``lowest_id``,
-        ``legacy_hash``), 1 at degree 1.
-    """
-    if tie not in THEORY_TIES:
-        return math.nan
-    from mavsim.theory import plurality_accuracy
-
-    return float(plurality_accuracy(m, degree, p, q, tie))
 
 
 def run_replication(

@@ -23,7 +23,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from mavsim.errors import EngineError
-from mavsim.models.java.des import check_java_scenario, plurality_theory
+from mavsim.models.java.checks import check_java_scenario
+from mavsim.models.java.theory import plurality_theory
 from mavsim.sim.context import _records, _RunContext
 from mavsim.sim.rules import get_tie_policy, require
 from mavsim.sim.streams import Streams, streams_for
