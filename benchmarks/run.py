@@ -7,7 +7,8 @@ and on what else runs on it: the load average before and after is recorded.
 
 Items: 1 DES overhead over raw SimPy; 2 fast vs des (paper); 3 the carleton tour vs the
 original Java MAVSIM (time per round, peak memory); 4 the full paper sweep; 5 scaling with
-m and map size; P the DES profile; and the sweep engineer's ``bench_batch`` when present.
+m and map size; P the DES profile; S bulk seeding, public against ctypes; and the sweep
+engineer's ``bench_batch`` when present.
 """
 
 from __future__ import annotations
@@ -35,6 +36,7 @@ ITEMS: dict[str, str] = {
     "sweep": "bench_sweep",  # item 4
     "scaling": "bench_scaling",  # item 5
     "profile": "bench_profile",
+    "seeding": "bench_seeding",  # item S: the ctypes seeding path against the public one
     "batch": "bench_batch",  # the sweep engineer's, when present
 }
 

@@ -4,19 +4,46 @@
 bit-identical to ``Streams(seed, rep).get(name)`` (:mod:`mavsim.sim.streams`), at a
 fraction of the cost of building one generator per replication; :class:`_LazyTies`
 creates a replication's ``ties`` stream only at its first tie.
+
+The PCG64 states of all replications are computed at once by a vectorised transcription
+of numpy's ``SeedSequence`` (checked once per process against ``SeedSequence`` itself;
+on a mismatch every state comes from ``SeedSequence``). They reach the one reusable
+generator by one of two paths (``MAVSIM_SEEDING``):
+
+``public`` (the default)
+    numpy's public ``bit_generator.state = {...}`` setter.
+``ctypes``
+    the four 64-bit words written in place into the PCG64 state, a few times faster per
+    replication (benchmarks/RESULTS.md, "Bulk seeding"). It relies on numpy's private
+    ``pcg64_state`` layout, so it is used only on numpy versions in
+    :data:`CTYPES_NUMPY` whose layout also passes a write-and-read check against the
+    public interface; otherwise the public path runs, with a warning.
 """
 
 from __future__ import annotations
 
+import functools
+import os
+import warnings
 from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
+from mavsim.errors import InputError
 from mavsim.sim.streams import STREAM_ID, Streams
 
-__all__: list[str] = []
+__all__ = ["CTYPES_NUMPY", "SEEDING_ENV", "SEEDING_PATHS", "seeding_path"]
+
+#: Environment variable that picks how bulk states reach the generator.
+SEEDING_ENV = "MAVSIM_SEEDING"
+#: Its values; the first is the default.
+SEEDING_PATHS: tuple[str, ...] = ("public", "ctypes")
+#: numpy versions ``[first, last)`` (major, minor) whose ``pcg64_state`` layout (a pointer
+#: to the 128-bit state and increment, then ``has_uint32``, ``uinteger``) the ctypes path
+#: knows: unchanged from 1.17, which introduced PCG64, through the 2.x series.
+CTYPES_NUMPY: tuple[tuple[int, int], tuple[int, int]] = ((1, 17), (3, 0))
 
 IntArray = NDArray[np.int64]
 FloatArray = NDArray[np.float64]
@@ -151,20 +178,106 @@ def _pcg64_state_words(bits: np.random.PCG64) -> tuple[Any, Any] | None:
     return (words, flags) if ok else None
 
 
+def _numpy_version() -> tuple[int, int]:
+    major, minor = np.__version__.split(".")[:2]
+    return int(major), int("".join(c for c in minor if c.isdigit()) or 0)
+
+
+def seeding_path(requested: str | None = None) -> str:
+    """The seeding path that runs: ``"public"`` or ``"ctypes"``.
+
+    Parameters
+    ----------
+    requested : str, optional
+        ``"public"`` or ``"ctypes"``; default the ``MAVSIM_SEEDING`` environment variable,
+        else ``"public"``.
+
+    Returns
+    -------
+    str
+        `requested`, except ``"public"`` when ``"ctypes"`` is asked for on a numpy outside
+        :data:`CTYPES_NUMPY` (with a warning saying so).
+
+    Raises
+    ------
+    InputError
+        For a value that is not one of :data:`SEEDING_PATHS`.
+    """
+    name = os.environ.get(SEEDING_ENV, SEEDING_PATHS[0]) if requested is None else requested
+    if name not in SEEDING_PATHS:
+        raise InputError(
+            f"{SEEDING_ENV}: unknown seeding path {name!r}; allowed: {', '.join(SEEDING_PATHS)}"
+        )
+    if name == "ctypes":
+        first, last = CTYPES_NUMPY
+        if not first <= _numpy_version() < last:
+            warnings.warn(
+                f"{SEEDING_ENV}=ctypes: numpy {np.__version__} is outside the versions whose "
+                "PCG64 layout it knows; seeding through the public state setter",
+                RuntimeWarning,
+                stacklevel=2,
+            )
+            return "public"
+    return name
+
+
+@functools.cache
+def _transcription_ok() -> bool:
+    """Whether :func:`_pcg64_states` reproduces this numpy's ``SeedSequence`` + PCG64."""
+    seed, reps, stream = 2**70 + 11, [0, 1, 2**31 - 1], 5
+    want = []
+    for r in reps:
+        st = np.random.PCG64(np.random.SeedSequence(seed, spawn_key=(r, stream))).state
+        want.append((st["state"]["state"], st["state"]["inc"]))
+    return _pcg64_states(seed, reps, stream) == want
+
+
+def _states(seed: int, reps: Sequence[int], stream_id: int) -> list[tuple[int, int]]:
+    """``(state, inc)`` of ``SeedSequence(seed, spawn_key=(rep, stream_id))`` per rep."""
+    if _transcription_ok():
+        return _pcg64_states(seed, reps, stream_id)
+    out = []
+    for r in reps:  # numpy changed SeedSequence: ask it, one replication at a time
+        st = np.random.PCG64(np.random.SeedSequence(seed, spawn_key=(r, stream_id))).state
+        out.append((st["state"]["state"], st["state"]["inc"]))
+    return out
+
+
 class _BulkStreams:
     """The named streams of many replications, through one reusable generator.
 
     :meth:`each` yields, for every replication in turn, a generator whose draws are
     exactly those of ``Streams(seed, rep).get(name)`` from its start; it is the same
     object re-seeded, so use it before asking for the next.
+
+    Parameters
+    ----------
+    seed : int
+    reps : sequence of int
+    seeding : {"public", "ctypes"}, optional
+        How states reach the generator (:func:`seeding_path`; default ``MAVSIM_SEEDING``).
     """
 
-    def __init__(self, seed: int, reps: Sequence[int]) -> None:
+    def __init__(self, seed: int, reps: Sequence[int], *, seeding: str | None = None) -> None:
         self.seed = int(seed)
         self.reps = [int(r) for r in reps]
         self._bits = np.random.PCG64(0)
         self._gen = np.random.Generator(self._bits)
-        self._words = _pcg64_state_words(self._bits)
+        self._words = None
+        if seeding_path(seeding) == "ctypes" and _transcription_ok():
+            self._words = _pcg64_state_words(self._bits)
+            if self._words is None:
+                warnings.warn(
+                    f"{SEEDING_ENV}=ctypes: the PCG64 state layout of numpy {np.__version__} "
+                    "failed its check; seeding through the public state setter",
+                    RuntimeWarning,
+                    stacklevel=2,
+                )
+
+    @property
+    def path(self) -> str:
+        """The seeding path in use: ``"public"`` or ``"ctypes"``."""
+        return "public" if self._words is None else "ctypes"
 
     def _set(self, state: int, inc: int) -> None:
         words = self._words
@@ -186,7 +299,7 @@ class _BulkStreams:
 
     def each(self, name: str) -> Any:
         gen = self._gen
-        for state, inc in _pcg64_states(self.seed, self.reps, STREAM_ID[name]):
+        for state, inc in _states(self.seed, self.reps, STREAM_ID[name]):
             self._set(state, inc)
             yield gen
 
@@ -195,7 +308,7 @@ class _BulkStreams:
         out = np.empty((len(self.reps), *shape), dtype=np.float64)
         draw = self._gen.random
         if self._words is None:
-            for i, (state, inc) in enumerate(_pcg64_states(self.seed, self.reps, STREAM_ID[name])):
+            for i, (state, inc) in enumerate(_states(self.seed, self.reps, STREAM_ID[name])):
                 self._set(state, inc)
                 draw(out=out[i])
             return out

@@ -284,18 +284,15 @@ def test_bulk_streams_are_bit_identical_to_streams(seed: int) -> None:
     from mavsim.sim.streams import MAX_REPLICATION, STREAM_ID, Streams
 
     reps = [0, 1, 7, 123_456, MAX_REPLICATION]
-    bulk = bulk_streams._BulkStreams(seed, reps)
-    for name in STREAM_ID:
-        block = bulk.uniforms(name, (3, 4))
-        for i, r in enumerate(reps):
-            assert np.array_equal(block[i], Streams(seed, r).get(name).random((3, 4)))
-    ints = [int(g.integers(1000)) for g in bulk.each("mission")]
-    assert ints == [int(Streams(seed, r).get("mission").integers(1000)) for r in reps]
-    # the in-place state write was verified; the dict interface gives the same draws
-    assert bulk._words is not None
-    by_dict = bulk_streams._BulkStreams(seed, reps)
-    by_dict._words = None
-    assert np.array_equal(by_dict.uniforms("ties", (5,)), bulk.uniforms("ties", (5,)))
+    for seeding in bulk_streams.SEEDING_PATHS:  # both paths, whatever MAVSIM_SEEDING says
+        bulk = bulk_streams._BulkStreams(seed, reps, seeding=seeding)
+        assert bulk.path == seeding
+        for name in STREAM_ID:
+            block = bulk.uniforms(name, (3, 4))
+            for i, r in enumerate(reps):
+                assert np.array_equal(block[i], Streams(seed, r).get(name).random((3, 4)))
+        ints = [int(g.integers(1000)) for g in bulk.each("mission")]
+        assert ints == [int(Streams(seed, r).get("mission").integers(1000)) for r in reps]
 
 
 # ------------------------------------------------------------------- plan sampler
