@@ -1,0 +1,569 @@
+"""The ``paper`` model's vectorised code (docs/model.md 3.3, 6).
+
+Ideal radio (no loss, no blackouts, no failures, latency within the vote window),
+``on_error: abort``, majority or plurality rule, binary or neighbour alternatives, every
+tie policy but ``legacy_hash``, per-MAV or shared advice, path or explicit plans, no
+battery limit (:func:`paper_fast_problems` says what is not covered). Under ``abort``
+only the MAVs that keep to the plan matter: one group, whose size shrinks as MAVs decide
+wrongly, so a replication's state is which of its MAVs are still on the plan. Each of
+the ``2 k`` decisions is one vectorised step over all replications. k-hop plans are
+drawn with the distribution of :func:`mavsim.mission.make_mission`
+(:class:`_PathSampler`), the same plan for the same endpoints.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import weakref
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from mavsim.errors import EngineError, InputError
+from mavsim.sim.bulk import _BulkStreams, _LazyTies
+from mavsim.sim.context import _fixed_lgraph, _records, _RunContext
+from mavsim.sim.rules import model_problems, require
+from mavsim.sim.streams import plan_seed_of
+from mavsim.sim.vector import _small_counts, _wrong_value, settle_groups
+
+if TYPE_CHECKING:
+    from mavsim.physics.energy import PowerModel
+    from mavsim.scenario import Scenario
+    from mavsim.terrain.landmarks import LandmarkGraph
+
+__all__ = ["paper_fast_problems"]
+
+IntArray = NDArray[np.int64]
+FloatArray = NDArray[np.float64]
+BoolArray = NDArray[np.bool_]
+
+
+def paper_fast_problems(scenario: Scenario) -> list[str]:
+    """What the paper model's vectorised code does not cover in `scenario`."""
+    radio, dec = scenario.radio, scenario.decision
+    reasons = model_problems("paper", dec.rule, dec.tie_break)
+    if scenario.swarm.battery_j is not None:
+        reasons.append("swarm.battery_j is set (fast needs no battery limit in the paper model)")
+    if radio.latency_s > radio.vote_window_s:
+        reasons.append("radio.latency_s exceeds radio.vote_window_s (votes arrive too late)")
+    if dec.on_error != "abort":
+        reasons.append(f"decision.on_error is {dec.on_error!r} (fast needs 'abort')")
+    if scenario.mission.kind not in ("path", "explicit"):
+        reasons.append(
+            f"mission.kind is {scenario.mission.kind!r} (fast flies 'path' or 'explicit' "
+            "plans in the paper model)"
+        )
+    return reasons
+
+
+# ------------------------------------------------------------------- paper: plans
+@dataclass(frozen=True)
+class _Plan:
+    """One flight plan as the arrays the paper kernel reads (k segments).
+
+    ``adv_values[i]`` lists the advice values at waypoint i (the correct next landmark
+    first, then the other candidates, sorted); ``rec_values[i]`` the recognition values
+    on arrival at waypoint i+1 (the true landmark first, then its neighbours, the
+    confusable landmarks). With ``binary`` alternatives one of the others is the single
+    wrong option of that decision point (drawn per replication, as the DES does).
+    """
+
+    waypoints: tuple[str, ...]
+    leg_m: FloatArray
+    adv_values: tuple[tuple[str, ...], ...]
+    rec_values: tuple[tuple[str, ...], ...]
+    n_adv: IntArray  # number of other candidates at each decision point
+    n_rec: IntArray
+
+
+def _make_plan(lgraph: LandmarkGraph, waypoints: Sequence[str]) -> _Plan:
+    legs = np.array(
+        [lgraph.length_m(a, b) for a, b in itertools.pairwise(waypoints)], dtype=np.float64
+    )
+    adv: list[tuple[str, ...]] = []
+    rec: list[tuple[str, ...]] = []
+    for a, b in itertools.pairwise(waypoints):
+        wrong_a = [c for c in lgraph.candidates(a) if c != b]
+        wrong_b = [c for c in lgraph.candidates(b) if c != b]
+        adv.append((b, *wrong_a))
+        rec.append((b, *wrong_b))
+    n_adv = np.array([len(v) - 1 for v in adv], dtype=np.int64)
+    n_rec = np.array([len(v) - 1 for v in rec], dtype=np.int64)
+    return _Plan(tuple(waypoints), legs, tuple(adv), tuple(rec), n_adv, n_rec)
+
+
+@dataclass(eq=False)
+class _PathSampler:
+    """Draws k-hop path plans with the distribution of :func:`mavsim.mission.make_mission`.
+
+    ``make_mission`` takes sources in a random order and keeps the first with a
+    landmark exactly k hops away: a uniform source among those that have one; then a
+    uniform target among them; then the least-length k-hop path (ties: the
+    lexicographically smallest prefix, layer by layer). The sampler draws the same
+    source and target distribution with two integers from the ``mission`` stream and
+    caches each source's layered least-length paths, so a plan costs microseconds.
+    """
+
+    lgraph: LandmarkGraph
+    k: int
+    sources: tuple[int, ...]
+    targets: dict[int, IntArray]
+    hops: FloatArray
+    index: dict[str, int]
+    _plans: dict[tuple[int, int], _Plan]
+    # vectorised draws: sources, padded target lists, plan ids and per-plan arrays
+    _src: IntArray
+    _tpad: IntArray
+    _tcnt: IntArray
+    _pid: NDArray[np.int32]
+    _list: list[_Plan]
+    _tables: tuple[FloatArray, IntArray, IntArray] | None = None
+
+    @classmethod
+    def build(cls, lgraph: LandmarkGraph, k: int) -> _PathSampler:
+        marks = lgraph.landmarks
+        hops = np.asarray(lgraph.hop_distances(list(marks)), dtype=np.float64)
+        targets = {i: np.flatnonzero(hops[i] == k) for i in range(len(marks))}
+        sources = tuple(i for i in range(len(marks)) if targets[i].size)
+        if not sources:
+            finite = hops[np.isfinite(hops)]
+            raise InputError(
+                f"mission.segments: {k} segments asked, but the landmark graph allows at "
+                f"most {int(finite.max()) if finite.size else 0} (its diameter in hops, "
+                f"{len(marks)} landmarks); lower mission.segments or choose more landmarks"
+            )
+        index = {n: i for i, n in enumerate(marks)}
+        n = len(marks)
+        tcnt = np.array([targets[i].size for i in range(n)], dtype=np.int64)
+        tpad = np.zeros((n, max(1, int(tcnt.max()))), dtype=np.int64)
+        for i in range(n):
+            tpad[i, : tcnt[i]] = targets[i]
+        src = np.array(sources, dtype=np.int64)
+        pid = np.full((n, n), -1, dtype=np.int32)
+        return cls(lgraph, k, sources, targets, hops, index, {}, src, tpad, tcnt, pid, [])
+
+    def _path(self, s: int, t: int) -> tuple[str, ...]:
+        """The least-length k-hop path from s to t, ties to the smallest prefix.
+
+        The layered dynamic programme of :func:`mavsim.mission.make_mission`, restricted to
+        the landmarks on some k-hop path from s to t (``hops[s, v] + hops[v, t] == k``):
+        every predecessor chain of t lies among them, so ``best[t]`` is the same.
+        """
+        marks = self.lgraph.landmarks
+        g = self.lgraph.graph
+        row = self.hops[s]
+        on_path = (row + self.hops[t]) == self.k
+        best: dict[str, tuple[float, tuple[str, ...]]] = {marks[s]: (0.0, (marks[s],))}
+        for level in range(1, self.k + 1):
+            for j in np.flatnonzero(on_path & (row == level)):
+                v = marks[int(j)]
+                options = [
+                    (best[u][0] + float(g.edges[u, v]["length_m"]), (*best[u][1], v))
+                    for u in g.adj[v]
+                    if u in best and row[self.index[u]] == level - 1
+                ]
+                if options:
+                    best[v] = min(options)
+        return best[marks[t]][1]
+
+    def draw_many(
+        self, u: FloatArray
+    ) -> tuple[list[_Plan], tuple[FloatArray, IntArray, IntArray]]:
+        """Plans for uniforms ``u`` (shape (R, 2)): a source, then a target among its own.
+
+        Returns the plans and their stacked ``(leg_m, n_adv, n_rec)`` arrays, gathered
+        from per-plan tables, so a batch costs no Python work per replication once its
+        endpoints have been seen.
+        """
+        ns = self._src.size
+        s = self._src[np.minimum((u[:, 0] * ns).astype(np.int64), ns - 1)]
+        cnt = self._tcnt[s]
+        t = self._tpad[s, np.minimum((u[:, 1] * cnt).astype(np.int64), cnt - 1)]
+        ids = self._pid[s, t]
+        missing = np.flatnonzero(ids < 0)
+        if missing.size:
+            for a, b in sorted(set(zip(s[missing].tolist(), t[missing].tolist(), strict=True))):
+                plan = self._plans.get((a, b))
+                if plan is None:
+                    plan = self._plans[(a, b)] = _make_plan(self.lgraph, self._path(a, b))
+                self._pid[a, b] = len(self._list)
+                self._list.append(plan)
+            self._tables = None
+            ids = self._pid[s, t]
+        if self._tables is None:
+            self._tables = (
+                np.stack([pl.leg_m for pl in self._list]),
+                np.stack([pl.n_adv for pl in self._list]),
+                np.stack([pl.n_rec for pl in self._list]),
+            )
+        legs, n_adv, n_rec = self._tables
+        plans = [self._list[i] for i in ids.tolist()]
+        return plans, (legs[ids], n_adv[ids], n_rec[ids])
+
+    def draw(self, rng: np.random.Generator) -> _Plan:
+        u_s, u_t = rng.random(2).tolist()  # one call: integers() costs more than it draws
+        s = self.sources[min(int(u_s * len(self.sources)), len(self.sources) - 1)]
+        cand = self.targets[s]
+        t = int(cand[min(int(u_t * cand.size), cand.size - 1)])
+        plan = self._plans.get((s, t))
+        if plan is None:
+            plan = self._plans[(s, t)] = _make_plan(self.lgraph, self._path(s, t))
+        return plan
+
+
+_SAMPLERS: weakref.WeakKeyDictionary[Any, dict[int, _PathSampler]] = weakref.WeakKeyDictionary()
+
+#: Above this many landmarks the all-pairs hop matrix is not worth it; plans then come
+#: from :func:`mavsim.mission.make_mission` one by one.
+_SAMPLER_MAX_LANDMARKS = 2500
+
+
+def _paper_plans(
+    ctx: _RunContext, scenario: Scenario, reps: list[int], bulk: _BulkStreams
+) -> tuple[list[_Plan], tuple[FloatArray, IntArray, IntArray] | None]:
+    """The flight plan of each replication, and their stacked arrays when at hand."""
+    from mavsim.mission import make_mission
+    from mavsim.sim.prepare import landmarks_per_replication
+
+    spec = scenario.mission
+    if landmarks_per_replication(scenario) or spec.kind != "path" or not spec.per_replication:
+        # the DES's own plans (Prepared.plans); k-hop plans per replication over a fixed
+        # landmark set are drawn by the sampler below instead
+        made: dict[tuple[int, tuple[str, ...]], _Plan] = {}  # one per distinct plan
+        plans = []
+        for p in ctx.prepared.plans(reps, scenario):
+            key = (id(p.lgraph), p.mission.waypoints)
+            if key not in made:
+                made[key] = _make_plan(p.lgraph, p.mission.waypoints)
+            plans.append(made[key])
+        return plans, None
+    lgraph = _fixed_lgraph(ctx)
+    if len(lgraph.landmarks) > _SAMPLER_MAX_LANDMARKS:
+        return [
+            _make_plan(lgraph, make_mission(ctx.terrain, lgraph, spec, gen).waypoints)
+            for gen in bulk.each("mission")
+        ], None
+    per_graph = _SAMPLERS.setdefault(lgraph, {})
+    k = int(spec.segments or 0)
+    sampler = per_graph.get(k)
+    if sampler is None:
+        sampler = _PathSampler.build(lgraph, k)
+        per_graph[k] = sampler
+    return sampler.draw_many(bulk.uniforms("mission", (2,)))
+
+
+# ------------------------------------------------------------------- paper: kernel
+@dataclass
+class _PaperOutcome:
+    on_plan: IntArray
+    segments_correct: IntArray
+    decisions: dict[str, IntArray]
+    wrong: dict[str, IntArray]
+    readings: dict[str, IntArray]
+    readings_wrong: dict[str, IntArray]
+    messages_sent: IntArray
+    messages_delivered: IntArray
+    splits: IntArray
+    energy_j_swarm: FloatArray
+    distance_m_total: FloatArray
+    flight_time_s: FloatArray
+    steps: IntArray
+    group_steps: dict[str, IntArray]
+    energy_theory_j: FloatArray
+    segment_pairs: IntArray
+    segment_pairs_wrong: IntArray
+
+
+def _value_ranks(
+    values: Sequence[tuple[str, ...]], width: int, binary_u: FloatArray | None
+) -> IntArray:
+    """Rank of each value's id among the values of its decision point (``lowest_id``).
+
+    Column 0 is the correct value. With `binary_u` (one uniform per decision point), the
+    single wrong option (column 1) is drawn uniformly among the other candidates, as the
+    DES draws it; its id decides whether the correct value is the lower one.
+    """
+    out = np.full((len(values), width), width, dtype=np.int64)
+    for i, vals in enumerate(values):
+        if binary_u is not None:
+            if len(vals) > 1:
+                pick = vals[1 + min(int(binary_u[i] * (len(vals) - 1)), len(vals) - 2)]
+                vals = (vals[0], pick)
+            else:
+                vals = vals[:1]
+        order = sorted(range(len(vals)), key=lambda j: vals[j])
+        out[i, order] = np.arange(len(vals))
+    return out
+
+
+def _paper_kernel(
+    plans: list[_Plan],
+    scenario: Scenario,
+    reps: list[int],
+    power: PowerModel,
+    tables: tuple[FloatArray, IntArray, IntArray] | None = None,
+) -> _PaperOutcome:
+    """All replications of the paper model with abort, one decision at a time."""
+    n_rep = len(plans)
+    m = int(scenario.swarm.size)
+    k = len(plans[0].leg_m)
+    if tables is None:
+        if any(len(p.leg_m) != k for p in plans):
+            raise EngineError("the fast engine needs plans of equal length in one batch")
+        tables = (
+            np.stack([pl.leg_m for pl in plans]),
+            np.stack([pl.n_adv for pl in plans]),
+            np.stack([pl.n_rec for pl in plans]),
+        )
+    err, dec = scenario.errors, scenario.decision
+    rule, policy = require(dec.rule, dec.tie_break, vectorised=True)
+    p, q = float(err.recognition), float(err.advice)
+    shared = err.advice_scope == "shared"
+    speed = float(scenario.swarm.speed_mps)
+    window = float(scenario.radio.vote_window_s)
+    hover_j = float(power.hover_power_w) * window
+    legs, n_adv, n_rec = tables  # (R, k) each
+    leg_j = np.asarray(power.flight_energy_j(legs, speed))
+    binary = err.alternatives == "binary"
+    if binary:  # one wrong option per decision point; none at a dead end
+        n_adv, n_rec = np.minimum(n_adv, 1), np.minimum(n_rec, 1)
+    width = int(max(n_adv.max(), n_rec.max())) + 1
+    ranks: dict[str, IntArray] = {}
+    # every uniform of a replication, drawn in one block from its own streams; with
+    # lowest_id ties on binary alternatives one more column picks each wrong option
+    extra = 1 if policy.ordered and binary else 0
+    bulk = _BulkStreams(scenario.run.seed, reps)
+    adv_cols = 1 if shared else m
+    u_adv_all = bulk.uniforms("advice", (k, adv_cols + extra))
+    u_rec_all = bulk.uniforms("recognition", (k, m + extra))
+    u_adv, u_rec = u_adv_all[:, :, :adv_cols], u_rec_all[:, :, :m]
+    if policy.ordered:
+        ranks["advice"] = np.stack(
+            [
+                _value_ranks(pl.adv_values, width, u_adv_all[j, :, -1] if extra else None)
+                for j, pl in enumerate(plans)
+            ]
+        )
+        ranks["recognition"] = np.stack(
+            [
+                _value_ranks(pl.rec_values, width, u_rec_all[j, :, -1] if extra else None)
+                for j, pl in enumerate(plans)
+            ]
+        )
+
+    ties = _LazyTies(scenario.run.seed, reps)
+
+    def tie_draw(rows: IntArray, live: IntArray) -> FloatArray:
+        return ties.draw(live[rows])
+
+    on = np.ones((n_rep, m), dtype=bool)
+    zeros = np.zeros(n_rep, dtype=np.int64)
+    decisions = {"advice": zeros.copy(), "recognition": zeros.copy()}
+    wrong = {"advice": zeros.copy(), "recognition": zeros.copy()}
+    readings = {"advice": zeros.copy(), "recognition": zeros.copy()}
+    readings_wrong = {"advice": zeros.copy(), "recognition": zeros.copy()}
+    sent, delivered, splits, seg_ok, steps = (zeros.copy() for _ in range(5))
+    group_steps = {"advice": zeros.copy(), "recognition": zeros.copy()}
+    # (MAV, segment) pairs: started by the advice decision; under abort a MAV that
+    # decides wrong leaves the plan, so each wrong pair is counted once
+    seg_pairs, seg_wrong = zeros.copy(), zeros.copy()
+    e_on = np.zeros(n_rep)  # energy of one MAV still on the plan
+    d_on = np.zeros(n_rep)
+    t_on = np.zeros(n_rep)
+    e_lost = np.zeros(n_rep)  # summed over the MAVs already lost
+    d_lost = np.zeros(n_rep)
+
+    all_rows = np.arange(n_rep)
+    zero_correct = np.zeros(n_rep, np.int64)
+    planned_n = np.full(n_rep, m)
+
+    def decide(kind: str, i: int, u: FloatArray, prob: float, n_alt: IntArray) -> None:
+        # rows whose group is gone take part with no voter: every update below is zero
+        o = on
+        n = o.sum(axis=1)
+        alive = n > 0
+        if not alive.any():
+            return
+        wrong_read = u < prob
+        if binary:
+            if n_alt.min() <= 0:  # a dead end has no wrong option
+                wrong_read &= (n_alt > 0)[:, None]
+            value = wrong_read.view(np.int8)  # the single wrong option is value 1
+        else:
+            wrong_read = wrong_read & (n_alt > 0)[:, None]
+            alt = _wrong_value(u, prob, np.broadcast_to(n_alt[:, None], u.shape))
+            value = np.where(wrong_read, alt, 0)
+        if value.shape[1] == 1:  # shared advice: one reading for everyone
+            wrong_read = np.broadcast_to(wrong_read, o.shape)
+            value = np.broadcast_to(value, o.shape)
+        n_wrong = (wrong_read & o).sum(axis=1)
+        if width == 2:  # two values: the counts are n - w and w
+            counts = np.stack([n - n_wrong, n_wrong], axis=1)
+        else:
+            counts = _small_counts(value, width, o)
+        qualify = rule.qualify_many(counts, planned_n if dec.quorum == "planned" else n)
+        order = ranks[kind][:, i] if kind in ranks else None
+        chosen, keep = settle_groups(
+            qualify, counts, policy, lambda rows: tie_draw(rows, all_rows), zero_correct, order
+        )
+        if width == 2:
+            # where the MAVs holding value 0 and value 1 end up
+            end0 = np.where(keep[:, 0], 0, chosen)
+            end1 = np.where(keep[:, 1], 1, chosen)
+            # with two values, value 1 is exactly a wrong reading
+            stay = o & np.where(wrong_read, (end1 == 0)[:, None], (end0 == 0)[:, None])
+            n_new = np.where(end0 == 0, counts[:, 0], 0) + np.where(end1 == 0, n_wrong, 0)
+            parts = 1 + ((counts[:, 0] > 0) & (n_wrong > 0) & (end0 != end1))
+        else:
+            kept = np.take_along_axis(keep, value.astype(np.intp), axis=1)
+            final = np.where(kept, value, chosen[:, None])
+            stay = o & (final == 0)
+            n_new = stay.sum(axis=1)
+            # the group parts into one group per value its MAVs end on
+            parts = (_small_counts(np.maximum(final, 0), width, o) > 0).sum(axis=1)
+        lost = n - n_new
+        splits[:] += np.where(alive, parts - 1, 0)
+        # one decision per deciding MAV; the MAVs that leave the plan decided wrong
+        decisions[kind] += n
+        wrong[kind] += np.where(alive, lost, 0)
+        readings[kind] += n
+        readings_wrong[kind] += n_wrong
+        pairs = n * (n - 1)  # ideal radio: every reading reaches every other member
+        sent[:] += pairs
+        delivered[:] += pairs
+        steps[:] += alive
+        group_steps[kind] += alive
+        if kind == "advice":
+            seg_pairs[:] += n
+        seg_wrong[:] += np.where(alive, lost, 0)
+        # the vote window is hovered by every MAV of the group; the lost ones stop here
+        e_on[alive] += hover_j
+        t_on[alive] += window
+        e_lost[:] += lost * e_on
+        d_lost[:] += lost * d_on
+        on[:] = stay
+
+    for i in range(k):
+        decide("advice", i, u_adv[:, i, :], q, n_adv[:, i])
+        flying = on.any(axis=1)
+        e_on[flying] += leg_j[flying, i]
+        d_on[flying] += legs[flying, i]
+        t_on[flying] += legs[flying, i] / speed
+        decide("recognition", i, u_rec[:, i, :], p, n_rec[:, i])
+        # the DES counts leading segments that some group flew with every decision
+        # correct; under abort the MAVs still on the plan are such a group
+        seg_ok += on.any(axis=1)
+    n_final = on.sum(axis=1)
+    return _PaperOutcome(
+        on_plan=n_final,
+        segments_correct=seg_ok,
+        decisions=decisions,
+        wrong=wrong,
+        readings=readings,
+        readings_wrong=readings_wrong,
+        messages_sent=sent,
+        messages_delivered=delivered,
+        splits=splits,
+        energy_j_swarm=e_lost + n_final * e_on,
+        distance_m_total=d_lost + n_final * d_on,
+        flight_time_s=t_on,
+        steps=steps,
+        group_steps=group_steps,
+        energy_theory_j=_energy_theory(scenario, leg_j, hover_j),
+        segment_pairs=seg_pairs,
+        segment_pairs_wrong=seg_wrong,
+    )
+
+
+def _energy_theory(scenario: Scenario, leg_j: FloatArray, hover_j: float) -> FloatArray:
+    """Per replication, ``mavsim.analysis.energy_theory_j`` of its plan (NaN if none)."""
+    from mavsim.analysis import decision_errors
+
+    errs = decision_errors(scenario)
+    if errs is None:
+        return np.full(leg_j.shape[0], math.nan)
+    p_m, q_m = errs
+    reach = ((1.0 - p_m) * (1.0 - q_m)) ** np.arange(leg_j.shape[1])
+    return (reach * (hover_j + (1.0 - q_m) * (leg_j + hover_j))).sum(axis=1)
+
+
+def _run_paper(ctx: _RunContext, scenario: Scenario, reps: Sequence[int]) -> list[Any]:
+    reps = [int(r) for r in reps]
+    seed = int(scenario.run.seed)
+    plans, tables = _paper_plans(ctx, scenario, reps, _BulkStreams(plan_seed_of(scenario), reps))
+    # plans of one batch may differ in length only with per-replication landmark sets
+    by_len: dict[int, list[int]] = {}
+    if tables is not None:  # sampled k-hop plans: one length
+        by_len[len(plans[0].leg_m)] = list(range(len(plans)))
+    else:
+        for i, pl in enumerate(plans):
+            by_len.setdefault(len(pl.leg_m), []).append(i)
+    m = int(scenario.swarm.size)
+    half_m = (m + 1) // 2
+    records: list[Any] = [None] * len(reps)
+    for idx in by_len.values():
+        sub = [reps[i] for i in idx]
+        out = _paper_kernel(
+            plans if tables is not None else [plans[i] for i in idx],
+            scenario,
+            sub,
+            ctx.power,
+            tables,
+        )
+        n = len(idx)
+        n_fin = out.on_plan
+        cols: dict[str, Any] = {
+            "replication": sub,
+            "seed": seed,
+            "swarm_size": m,
+            "segments": len(plans[idx[0]].leg_m),
+            "segments_correct": out.segments_correct,
+            "success_all": n_fin == m,
+            "success_any": n_fin > 0,
+            "success_majority": n_fin >= half_m,
+            "recognition_decisions": out.decisions["recognition"],
+            "recognition_wrong": out.wrong["recognition"],
+            "advice_decisions": out.decisions["advice"],
+            "advice_wrong": out.wrong["advice"],
+            "group_decisions": out.steps,
+            "advice_group_decisions": out.group_steps["advice"],
+            "recognition_group_decisions": out.group_steps["recognition"],
+            "segment_pairs": out.segment_pairs,
+            "segment_pairs_wrong": out.segment_pairs_wrong,
+            "segment_groups": out.group_steps["advice"],
+            "recognition_readings": out.readings["recognition"],
+            "recognition_readings_wrong": out.readings_wrong["recognition"],
+            "advice_readings": out.readings["advice"],
+            "advice_readings_wrong": out.readings_wrong["advice"],
+            "rounds": 0,
+            "rounds_correct": 0,
+            "round_accuracy": math.nan,
+            "round_accuracy_theory": math.nan,
+            "energy_j_per_mav": out.energy_j_swarm / m,
+            "energy_j_per_mav_theory": out.energy_theory_j,
+            "energy_j_swarm": out.energy_j_swarm,
+            "energy_wm_per_mav": math.nan,
+            "distance_m": out.distance_m_total / m,
+            "flight_time_s": out.flight_time_s,
+            "messages_sent": out.messages_sent,
+            "messages_delivered": out.messages_delivered,
+            "messages_lost": 0,
+            "splits": out.splits,
+            "mavs_lost": m - n_fin,
+            "mavs_failed": 0,
+            "mavs_battery_out": 0,
+            "mavs_lost_wrong": m - n_fin,  # abort: a wrong decision is the only loss
+            "mavs_lost_retries": 0,
+            "mavs_lost_legs": 0,
+            "mavs_lost_separated": 0,
+            "events": out.steps,
+            "engine": "fast",
+        }
+        for i, rec in zip(idx, _records(cols, n), strict=True):
+            records[i] = rec
+    return records
+
