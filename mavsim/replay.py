@@ -1,12 +1,13 @@
 """Replays: one replication (``paper`` or ``mavsim-java`` model), reconstructed and animated.
 
 :func:`reconstruct` runs one replication on the discrete-event engine
-(:class:`mavsim.models.paper.des.Replication`) with a thin observer subclass that logs every leg
-flown, every hover window and every MAV lost or arrived, without changing a single draw
-or event of the model: the record it returns is the one ``mavsim run`` gives for that
-replication. From that log a :class:`Flight` answers where every MAV is at any time, which
-group (lineage: a new group id at every split) it flies with, and how much energy the
-swarm has spent so far. The decision records (``trace``) give the votes.
+(:class:`mavsim.models.paper.des.Replication`) with an observer
+(:class:`mavsim.sim.observe.Observer`) that logs every decision, leg flown, hover window,
+split and every MAV lost or arrived, without changing a single draw or event of the
+model: the record it returns is the one ``mavsim run`` gives for that replication. From
+that log a :class:`Flight` answers where every MAV is at any time, which group (lineage:
+a new group id at every split) it flies with, and how much energy the swarm has spent so
+far. The decision records (``trace``) give the votes.
 
 :func:`animate` draws the static map (terrain, landmarks, the plan) and, per frame, the
 moving artists (MAVs coloured by group, group sizes, decision markers, clock, energy
@@ -37,6 +38,7 @@ from mavsim._atomic import atomic_path
 from mavsim.errors import InputError
 from mavsim.models.registry import get_model
 from mavsim.records import HEADLINE_SUCCESS
+from mavsim.sim.observe import Observer
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -189,75 +191,54 @@ class Flight:
         return routes
 
 
-def _observed_replication(prepared: Any, scenario: Scenario, replication: int) -> Any:
-    """A :class:`~mavsim.models.paper.des.Replication` that logs legs, hovers and ends."""
-    from mavsim.models.paper.des import Replication
+class _FlightLog(Observer):
+    """What a replay keeps of a ``paper`` replication's events (:mod:`mavsim.sim.observe`)."""
 
-    class Observed(Replication):
-        # Every override calls the model first and only reads its state afterwards, so
-        # the replication draws and schedules exactly what the plain one does.
-        def __init__(self) -> None:
-            super().__init__(prepared, scenario, replication, trace=True)
-            self.obs_keys: list[list[tuple[float, float, float, int]]] = [[] for _ in self.mavs]
-            self.obs_energy: list[tuple[float, float, float]] = []
-            self.obs_energy_mav: list[int] = []
-            self.obs_ends: dict[int, tuple[float, str, float, float]] = {}
-            self.obs_splits: dict[tuple[float, int], tuple[str, list[int]]] = {}
+    def __init__(self, mavs: int, speed_mps: float, hover_w: float, power: Any) -> None:
+        self.speed_mps = speed_mps
+        self.hover_w = hover_w
+        self.power = power
+        self.keys: list[list[tuple[float, float, float, int]]] = [[] for _ in range(mavs)]
+        self.energy: list[tuple[float, float, float]] = []
+        self.energy_mav: list[int] = []
+        self.ends: dict[int, tuple[float, str, float, float]] = {}
+        self.splits: dict[tuple[float, int], tuple[str, list[int]]] = {}
+        self.decisions: list[DecisionRecord] = []
 
-        def hover(self, mav: Any, now: float, duration_s: float) -> None:
-            super().hover(mav, now, duration_s)
-            gid = mav.group.id
-            keys = self.obs_keys[mav.id]
-            keys.append((now, mav.x, mav.y, gid))
-            keys.append((now + duration_s, mav.x, mav.y, gid))
-            self.obs_energy.append((now, now + duration_s, self.hover_w * duration_s))
-            self.obs_energy_mav.append(mav.id)
+    def on_vote(self, decision: DecisionRecord) -> None:
+        self.decisions.append(decision)
 
-        def fly(self, sub: Any, dest: str) -> None:
-            members = list(sub.members)
-            super().fly(sub, dest)
-            for mav in members:
-                if mav.leg is None:
-                    continue
-                t0, t1, x0, y0, x1, y1 = mav.leg
-                keys = self.obs_keys[mav.id]
-                keys.append((t0, x0, y0, sub.id))
-                keys.append((t1, x1, y1, sub.id))
-                d = (t1 - t0) * self.speed_mps
-                self.obs_energy.append((t0, t1, self.power.flight_energy_j(d, self.speed_mps)))
-                self.obs_energy_mav.append(mav.id)
+    def on_hover(
+        self, mav: int, group: int, start_s: float, duration_s: float, x_m: float, y_m: float
+    ) -> None:
+        keys = self.keys[mav]
+        keys.append((start_s, x_m, y_m, group))
+        keys.append((start_s + duration_s, x_m, y_m, group))
+        self.energy.append((start_s, start_s + duration_s, self.hover_w * duration_s))
+        self.energy_mav.append(mav)
 
-        def new_group_id(self) -> int:
-            gid = super().new_group_id()
-            # only a split makes new ids, while the splitting decision's record is the
-            # latest in the trace (it is appended before the parts are made)
-            d = self.trace[-1] if self.trace else None
-            if d is not None:
-                _, kids = self.obs_splits.setdefault(
-                    (float(self.env.now), d.group), (d.landmark, [])
-                )
-                kids.append(gid)
-            return gid
+    def on_leg(
+        self,
+        mav: int,
+        group: int,
+        start_s: float,
+        end_s: float,
+        from_xy_m: tuple[float, float],
+        to_xy_m: tuple[float, float],
+    ) -> None:
+        keys = self.keys[mav]
+        keys.append((start_s, *from_xy_m, group))
+        keys.append((end_s, *to_xy_m, group))
+        d = (end_s - start_s) * self.speed_mps
+        self.energy.append((start_s, end_s, self.power.flight_energy_j(d, self.speed_mps)))
+        self.energy_mav.append(mav)
 
-        def _end(self, mavs: Sequence[Any], kind: str) -> None:
-            now = float(self.env.now)
-            for mav in mavs:
-                x, y = mav.position(now)
-                self.obs_ends.setdefault(mav.id, (now, kind, x, y))
+    def on_split(self, time_s: float, parent: int, child: int, landmark: str) -> None:
+        _, kids = self.splits.setdefault((time_s, parent), (landmark, []))
+        kids.append(child)
 
-        def lose_group(self, sub: Any, reason: str) -> None:
-            self._end(sub.members, "lost")
-            super().lose_group(sub, reason)
-
-        def finish_group(self, sub: Any) -> None:
-            self._end(sub.members, "success" if sub.x == self.target else "wrong")
-            super().finish_group(sub)
-
-        def drop(self, mav: Any) -> None:
-            super().drop(mav)
-            self._end([mav], "failed")
-
-    return Observed()
+    def on_end(self, mav: int, time_s: float, kind: str, x_m: float, y_m: float) -> None:
+        self.ends.setdefault(mav, (time_s, kind, x_m, y_m))
 
 
 def reconstruct(scenario: Scenario, replication: int = 0, *, simulate: bool = True) -> Flight:
@@ -292,15 +273,20 @@ def reconstruct(scenario: Scenario, replication: int = 0, *, simulate: bool = Tr
 
 
 def _reconstruct_groups(prepared: Any, scenario: Scenario, replication: int) -> Flight:
-    """A ``paper`` flight: per-MAV keyframes, ends, energy and splits from the DES."""
-    rep = _observed_replication(prepared, scenario, replication)
+    """A ``paper`` flight: per-MAV keyframes, ends, energy and splits from the DES's events."""
+    from mavsim.models.paper.des import Replication
+
+    power = prepared.power
+    speed = float(scenario.swarm.speed_mps)
+    log = _FlightLog(int(scenario.swarm.size), speed, float(power.hover_power_w), power)
+    rep = Replication(prepared, scenario, replication, observer=log)
     record = rep.run()
     keys = []
-    for i, rows in enumerate(rep.obs_keys):
+    for i, rows in enumerate(log.keys):
         if not rows:  # never hovered nor flew (cannot happen with m >= 1; be safe)
             x, y = prepared.positions[rep.mission.waypoints[0]]
             rows = [(0.0, x, y, 0)]
-        end = rep.obs_ends.get(i)
+        end = log.ends.get(i)
         arr = np.array(rows, dtype=float)
         arr = arr[np.argsort(arr[:, 0], kind="stable")]
         if end is not None:
@@ -309,7 +295,7 @@ def _reconstruct_groups(prepared: Any, scenario: Scenario, replication: int) -> 
             last_g = arr[-1, 3] if len(arr) else 0.0
             arr = np.vstack([arr, [end[0], end[2], end[3], last_g]])
         keys.append(arr)
-    energy = np.array(rep.obs_energy, dtype=float).reshape(-1, 3)
+    energy = np.array(log.energy, dtype=float).reshape(-1, 3)
     return Flight(
         scenario=scenario,
         replication=replication,
@@ -317,13 +303,13 @@ def _reconstruct_groups(prepared: Any, scenario: Scenario, replication: int) -> 
         lgraph=rep.lgraph,
         mission=rep.mission,
         record=record,
-        decisions=sorted(rep.trace or [], key=lambda d: d.time_s),
+        decisions=sorted(log.decisions, key=lambda d: d.time_s),
         keys=keys,
-        ends=dict(rep.obs_ends),
+        ends=dict(log.ends),
         energy_pieces=energy,
         simulated=True,
-        energy_mav=np.array(rep.obs_energy_mav, dtype=int),
-        splits=[(t, g, tuple(kids), lm) for (t, g), (lm, kids) in sorted(rep.obs_splits.items())],
+        energy_mav=np.array(log.energy_mav, dtype=int),
+        splits=[(t, g, tuple(kids), lm) for (t, g), (lm, kids) in sorted(log.splits.items())],
     )
 
 

@@ -80,6 +80,7 @@ if TYPE_CHECKING:
 
     from mavsim.mission import Mission
     from mavsim.scenario import Scenario
+    from mavsim.sim.observe import Observer
     from mavsim.sim.prepare import Prepared
     from mavsim.terrain.landmarks import LandmarkGraph
 
@@ -284,13 +285,13 @@ class Group:
         parts: dict[str, list[Mav]] = {}
         for mav, value in self.choices:
             parts.setdefault(value, []).append(mav)
-        if rep.trace is not None:
+        observer = rep.observer
+        if rep.trace is not None or observer is not None:
             votes: dict[str, int] = {}
             for mav, _ in self.choices:
                 votes[mav.reading] = votes.get(mav.reading, 0) + 1
             chosen = max(sorted(parts), key=lambda v: len(parts[v]))
-            rep.trace.append(
-                DecisionRecord(
+            decision = DecisionRecord(
                     replication=rep.replication,
                     time_s=float(now),
                     group=self.id,
@@ -300,16 +301,21 @@ class Group:
                     votes=encode_votes(votes),
                     chosen=chosen,
                     correct_value=correct,
-                    correct=ok,
-                    group_size=len(values),
-                )
+                correct=ok,
+                group_size=len(values),
             )
+            if rep.trace is not None:
+                rep.trace.append(decision)
+            if observer is not None:
+                observer.on_vote(decision)
         split = len(parts) > 1
         if split:
             rep.splits += len(parts) - 1
         for value in sorted(parts):
             mavs = sorted(parts[value], key=lambda m: m.id)
             sub = Group(rep, rep.new_group_id() if split else self.id, mavs, self.x)
+            if split and observer is not None:
+                observer.on_split(float(now), self.id, sub.id, self.x)
             sub.inherit(self)
             for mav in mavs:
                 mav.group = sub
@@ -374,6 +380,7 @@ class Replication:
         replication: int,
         *,
         trace: bool = False,
+        observer: Observer | None = None,
     ) -> None:
         s = scenario
         self.replication = replication
@@ -429,6 +436,7 @@ class Replication:
         )
         self.latency_ok = radio_spec.latency_s <= radio_spec.vote_window_s
         self.trace: list[DecisionRecord] | None = [] if trace else None
+        self.observer = observer
         # per-replication signs and confusions (drawn once per decision point)
         self._wrong_advice: dict[tuple[str, str], str] = {}
         self._signs: dict[tuple[str, str], str] = {}
@@ -532,6 +540,8 @@ class Replication:
     def hover(self, mav: Mav, now: float, duration_s: float) -> None:
         """Charge hover energy for a window; set the MAV's drop time if it ends in it."""
         self._spend(mav, now, duration_s, self.hover_w * duration_s, 0.0)
+        if self.observer is not None:
+            self.observer.on_hover(mav.id, mav.group.id, now, duration_s, mav.x, mav.y)
 
     def _spend(
         self, mav: Mav, now: float, duration_s: float, energy_j: float, distance_m: float
@@ -578,9 +588,12 @@ class Replication:
         cx, cy = self.pos[dest]
         flying = []
         n = len(sub.members)
+        observer = self.observer
         for r, mav in enumerate(sub.members):
             x1 = cx + (r - 0.5 * (n - 1)) * self.spacing_m
             mav.leg = (now, t1, mav.x, mav.y, x1, cy)
+            if observer is not None:
+                observer.on_leg(mav.id, sub.id, now, t1, (mav.x, mav.y), (x1, cy))
             mav.x, mav.y = x1, cy
             self._spend(mav, now, duration, energy, d)
             if mav.drop_at_s >= t1:
@@ -590,6 +603,7 @@ class Replication:
 
     def drop(self, mav: Mav) -> None:
         """`mav` failed or ran out of battery now."""
+        self._report_end([mav], "failed")  # also after its end: only the first counts
         if mav.fate != FATE_ACTIVE:
             return
         mav.fate = FATE_LOST
@@ -597,6 +611,15 @@ class Replication:
             mav.failed = True
         else:
             mav.battery_out = True
+
+    def _report_end(self, mavs: list[Mav], kind: str) -> None:
+        observer = self.observer
+        if observer is None:
+            return
+        now = float(self.env.now)
+        for mav in mavs:
+            x, y = mav.position(now)
+            observer.on_end(mav.id, now, kind, x, y)
 
     def lose_group(self, sub: Group, reason: str) -> None:
         """The group is lost (aborted or gave up) for `reason`.
@@ -607,6 +630,7 @@ class Replication:
         """
         if len(sub.members) == 1 and self.splits and self._out_of_range(sub.members[0]):
             reason = "separated"
+        self._report_end(sub.members, "lost")
         for mav in sub.members:
             mav.fate = FATE_LOST
             mav.lost_reason = reason
@@ -645,6 +669,7 @@ class Replication:
     def finish_group(self, sub: Group) -> None:
         """The group believes it reached the target; it succeeds iff it is there."""
         there = sub.x == self.target
+        self._report_end(sub.members, "success" if there else "wrong")
         for mav in sub.members:
             mav.fate = FATE_DONE
             mav.success = there
