@@ -23,7 +23,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 if TYPE_CHECKING:
-    from mavsim.replay import Flight
+    from mavsim.flight import Flight
 
 __all__ = ["CameraSpec", "camera_views", "follow_points", "nice_length_m"]
 

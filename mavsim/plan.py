@@ -612,7 +612,7 @@ def plan_figure(result: PlanResult) -> Figure:
 
     Uses the house style of :mod:`mavsim.plot`.
     """
-    from mavsim.plot import PALETTE, new_figure, plot_style
+    from mavsim.style import PALETTE, new_figure, plot_style
 
     # the sizes around the answer, not the flat tail up to max_m
     focus = result.m or max(result.table, key=lambda r: (r.success, -r.m)).m

@@ -27,24 +27,22 @@ Kinds (:data:`KINDS`):
 
 from __future__ import annotations
 
-import contextlib
 import json
 import math
 import os
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, cast
+from typing import TYPE_CHECKING, Any
 
 import matplotlib as mpl
 import numpy as np
-from cycler import cycler
-from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
 from mavsim._atomic import atomic_path
 from mavsim.errors import InputError
+from mavsim.style import PALETTE, new_figure, plot_style
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -78,46 +76,6 @@ KINDS: tuple[str, ...] = ("error-vs-m", "energy-vs-m", "success-vs-k", "gain", "
 
 #: Output formats, by file extension.
 FORMATS: tuple[str, ...] = (".png", ".pdf", ".svg")
-
-#: Okabe-Ito colours: distinguishable with every common colour-vision deficiency and in
-#: greyscale print, which a paper figure must survive.
-PALETTE: tuple[str, ...] = (
-    "#0072B2",
-    "#D55E00",
-    "#009E73",
-    "#CC79A7",
-    "#E69F00",
-    "#56B4E9",
-    "#F0E442",
-    "#000000",
-)
-
-#: rcParams of every mavsim figure: sized for a two-column paper (7 in wide full width),
-#: fonts that stay readable when the figure is printed at that size.
-STYLE: dict[str, Any] = {
-    "figure.dpi": 100,
-    "savefig.dpi": 200,
-    "savefig.bbox": "tight",
-    "savefig.pad_inches": 0.03,
-    "font.size": 9,
-    "axes.titlesize": 9.5,
-    "axes.labelsize": 9,
-    "legend.fontsize": 7.5,
-    "legend.frameon": False,
-    "xtick.labelsize": 8,
-    "ytick.labelsize": 8,
-    "axes.grid": True,
-    "grid.alpha": 0.3,
-    "grid.linewidth": 0.6,
-    "axes.spines.top": False,
-    "axes.spines.right": False,
-    "axes.prop_cycle": cycler(color=list(PALETTE)),
-    "lines.linewidth": 1.4,
-    "lines.markersize": 4,
-    "image.cmap": "viridis",
-    "svg.fonttype": "none",
-    "pdf.fonttype": 42,
-}
 
 #: ``--metric`` name -> (summary column, axis label, transform). ``round-error`` is
 #: 1 - round accuracy: the original program's metric turned into an error rate.
@@ -156,20 +114,6 @@ _AXIS_LABELS: dict[str, str] = {
 
 
 # ----------------------------------------------------------------------------- style
-@contextlib.contextmanager
-def plot_style() -> Iterator[None]:
-    """Context in which mavsim's rcParams (:data:`STYLE`) apply; restored on exit."""
-    with mpl.rc_context(cast(Any, STYLE)):
-        yield
-
-
-def new_figure(width_in: float, height_in: float) -> Figure:
-    """A pyplot-free figure with an Agg canvas attached (call inside :func:`plot_style`)."""
-    fig = Figure(figsize=(width_in, height_in), layout="constrained")
-    FigureCanvasAgg(fig)
-    return fig
-
-
 def save_figure(fig: Figure, path: str | os.PathLike[str]) -> Path:
     """Write ``fig`` to ``path`` (PNG, PDF or SVG by extension), atomically.
 
@@ -821,7 +765,8 @@ def map_figure(
     -------
     Figure
     """
-    from mavsim.replay import draw_routes, draw_static_map, flight_view_m, reconstruct
+    from mavsim.flight import reconstruct
+    from mavsim.mapdraw import draw_routes, draw_static_map, flight_view_m
 
     rep = 0 if replication is None else int(replication)
     flight = reconstruct(scenario, rep, simulate=routes)

@@ -22,13 +22,11 @@ only the moving artists.
 
 from __future__ import annotations
 
-import itertools
 import json
 import math
 import os
 import textwrap
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -36,18 +34,16 @@ import numpy as np
 
 from mavsim._atomic import atomic_path
 from mavsim.errors import InputError
-from mavsim.models.registry import get_model
-from mavsim.records import HEADLINE_SUCCESS
-from mavsim.sim.observe import Observer
+from mavsim.flight import Flight, reconstruct
+from mavsim.mapdraw import BAD_COLOUR as _BAD
+from mavsim.mapdraw import LOST_COLOUR as _LOST
+from mavsim.mapdraw import OK_COLOUR as _OK
+from mavsim.mapdraw import draw_routes, draw_static_map, flight_view_m, group_colour
+from mavsim.style import PALETTE, new_figure, plot_style
 
 if TYPE_CHECKING:
-    from matplotlib.axes import Axes
-
-    from mavsim.mission import Mission
-    from mavsim.records import DecisionRecord, ReplicationRecord
+    from mavsim.records import DecisionRecord
     from mavsim.scenario import Scenario
-    from mavsim.terrain import Terrain
-    from mavsim.terrain.landmarks import LandmarkGraph
 
 __all__ = [
     "ANIMATION_FORMATS",
@@ -62,501 +58,6 @@ __all__ = [
 
 #: Output formats of :func:`animate`, by extension.
 ANIMATION_FORMATS: tuple[str, ...] = (".gif", ".mp4", ".html")
-
-#: How a MAV ended: still flying, arrived at the true target, arrived (it believes) at a
-#: wrong landmark, lost (a wrong swarm decision under ``abort``, gave up), failed.
-END_KINDS: tuple[str, ...] = ("active", "success", "wrong", "lost", "failed")
-
-#: Colours of ends and decisions.
-_OK, _BAD, _LOST = "#009E73", "#D55E00", "0.45"
-
-
-@dataclass
-class Flight:
-    """One replication, reconstructed.
-
-    Attributes
-    ----------
-    scenario : Scenario
-    replication : int
-    terrain : Terrain
-    lgraph : LandmarkGraph
-        The landmark graph of this replication.
-    mission : Mission
-        Its flight plan.
-    record : ReplicationRecord or None
-        The replication's record (None when not simulated).
-    decisions : list of DecisionRecord
-        Every swarm decision, in time order.
-    keys : list of numpy.ndarray
-        Per MAV, its position keyframes: an array of rows ``(time_s, x_m, y_m, group)``
-        in time order; the MAV moves linearly between consecutive keyframes.
-    ends : dict
-        MAV index -> ``(time_s, kind, x_m, y_m)`` with kind in :data:`END_KINDS`.
-    energy_pieces : numpy.ndarray
-        Rows ``(t0_s, t1_s, energy_j)``: energy spent uniformly over [t0, t1] by one MAV
-        (legs and hover windows); their sum is the swarm's energy.
-    simulated : bool
-        False when only the plan was drawn (no flight).
-    energy_mav : numpy.ndarray
-        Per row of `energy_pieces`, the MAV that spent it (-1: the whole swarm evenly).
-    splits : list of tuple
-        Every split, ``(time_s, parent_group, child_groups, landmark)``; a split into c
-        parts counts c - 1 splits, as the record's ``splits`` does.
-    """
-
-    scenario: Scenario
-    replication: int
-    terrain: Terrain
-    lgraph: LandmarkGraph
-    mission: Mission
-    record: ReplicationRecord | None = None
-    decisions: list[DecisionRecord] = field(default_factory=list)
-    keys: list[np.ndarray] = field(default_factory=list)
-    ends: dict[int, tuple[float, str, float, float]] = field(default_factory=dict)
-    energy_pieces: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
-    simulated: bool = False
-    energy_mav: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
-    splits: list[tuple[float, int, tuple[int, ...], str]] = field(default_factory=list)
-
-    @property
-    def split_times_s(self) -> np.ndarray:
-        """Time of every split counted by the record (one entry per extra part, s)."""
-        return np.sort([t for t, _, kids, _ in self.splits for _ in range(len(kids) - 1)])
-
-    @property
-    def duration_s(self) -> float:
-        """Simulated time until the last group finished (s)."""
-        return float(self.record.flight_time_s) if self.record is not None else 0.0
-
-    @property
-    def swarm_size(self) -> int:
-        """Number of MAVs launched."""
-        return int(self.scenario.swarm.size)
-
-    @property
-    def extent_m(self) -> tuple[float, float]:
-        """Width and height of the terrain (m)."""
-        return self.terrain.extent_m()
-
-    def positions(self, time_s: float) -> np.ndarray:
-        """``(m, 2)`` positions of the MAVs at `time_s` (m)."""
-        out = np.zeros((len(self.keys), 2))
-        for i, k in enumerate(self.keys):
-            out[i, 0] = np.interp(time_s, k[:, 0], k[:, 1])
-            out[i, 1] = np.interp(time_s, k[:, 0], k[:, 2])
-        return out
-
-    def groups(self, time_s: float) -> np.ndarray:
-        """``(m,)`` group id of every MAV at `time_s`."""
-        out = np.zeros(len(self.keys), dtype=int)
-        for i, k in enumerate(self.keys):
-            j = int(np.searchsorted(k[:, 0], time_s, side="right")) - 1
-            out[i] = int(k[max(j, 0), 3])
-        return out
-
-    def end_kind(self, mav: int, time_s: float) -> str:
-        """How MAV `mav` stands at `time_s`: ``active`` until its end, then its end."""
-        end = self.ends.get(mav)
-        if end is None or time_s < end[0]:
-            return "active"
-        return end[1]
-
-    def energy_j(self, time_s: float | np.ndarray) -> float | np.ndarray:
-        """Energy spent by the whole swarm up to `time_s` (J)."""
-        t = np.atleast_1d(np.asarray(time_s, dtype=float))[:, None]
-        p = self.energy_pieces
-        if len(p) == 0:
-            out = np.zeros(t.shape[0])
-        else:
-            span = np.maximum(p[:, 1] - p[:, 0], 1e-12)
-            frac = np.clip((t - p[:, 0]) / span, 0.0, 1.0)
-            out = (frac * p[:, 2]).sum(axis=1)
-        return float(out[0]) if np.ndim(time_s) == 0 else out
-
-    def route_segments(self) -> dict[int, list[tuple[float, float, float, float]]]:
-        """Group id -> the legs its MAVs flew, ``(x0, y0, x1, y1)`` between landmarks."""
-        routes: dict[int, list[tuple[float, float, float, float]]] = {}
-        seen: set[tuple[int, float]] = set()
-        for k in self.keys:
-            for a, b in itertools.pairwise(k):
-                if b[0] > a[0] and (a[1] != b[1] or a[2] != b[2]):
-                    key = (int(a[3]), float(a[0]))
-                    if key in seen:
-                        continue  # one line per group and leg, not one per MAV
-                    seen.add(key)
-                    routes.setdefault(int(a[3]), []).append(
-                        (float(a[1]), float(a[2]), float(b[1]), float(b[2]))
-                    )
-        return routes
-
-
-class _FlightLog(Observer):
-    """What a replay keeps of a ``paper`` replication's events (:mod:`mavsim.sim.observe`)."""
-
-    def __init__(self, mavs: int, speed_mps: float, hover_w: float, power: Any) -> None:
-        self.speed_mps = speed_mps
-        self.hover_w = hover_w
-        self.power = power
-        self.keys: list[list[tuple[float, float, float, int]]] = [[] for _ in range(mavs)]
-        self.energy: list[tuple[float, float, float]] = []
-        self.energy_mav: list[int] = []
-        self.ends: dict[int, tuple[float, str, float, float]] = {}
-        self.splits: dict[tuple[float, int], tuple[str, list[int]]] = {}
-        self.decisions: list[DecisionRecord] = []
-
-    def on_vote(self, decision: DecisionRecord) -> None:
-        self.decisions.append(decision)
-
-    def on_hover(
-        self, mav: int, group: int, start_s: float, duration_s: float, x_m: float, y_m: float
-    ) -> None:
-        keys = self.keys[mav]
-        keys.append((start_s, x_m, y_m, group))
-        keys.append((start_s + duration_s, x_m, y_m, group))
-        self.energy.append((start_s, start_s + duration_s, self.hover_w * duration_s))
-        self.energy_mav.append(mav)
-
-    def on_leg(
-        self,
-        mav: int,
-        group: int,
-        start_s: float,
-        end_s: float,
-        from_xy_m: tuple[float, float],
-        to_xy_m: tuple[float, float],
-    ) -> None:
-        keys = self.keys[mav]
-        keys.append((start_s, *from_xy_m, group))
-        keys.append((end_s, *to_xy_m, group))
-        d = (end_s - start_s) * self.speed_mps
-        self.energy.append((start_s, end_s, self.power.flight_energy_j(d, self.speed_mps)))
-        self.energy_mav.append(mav)
-
-    def on_split(self, time_s: float, parent: int, child: int, landmark: str) -> None:
-        _, kids = self.splits.setdefault((time_s, parent), (landmark, []))
-        kids.append(child)
-
-    def on_end(self, mav: int, time_s: float, kind: str, x_m: float, y_m: float) -> None:
-        self.ends.setdefault(mav, (time_s, kind, x_m, y_m))
-
-
-def reconstruct(scenario: Scenario, replication: int = 0, *, simulate: bool = True) -> Flight:
-    """Simulate one replication and keep everything needed to draw it.
-
-    Parameters
-    ----------
-    scenario : Scenario
-        A ``paper`` or ``mavsim-java`` scenario (the latter's tour is rebuilt from its
-        trace: the swarm moves as one, street edge by street edge).
-    replication : int
-        The replication index (with ``run.seed`` it determines every draw).
-    simulate : bool
-        False: only draw the landmarks and the plan of that replication.
-
-    Returns
-    -------
-    Flight
-    """
-    from mavsim.sim.prepare import prepare
-
-    if replication < 0:
-        raise InputError(f"replication must be >= 0, got {replication}")
-    prepared = prepare(scenario)
-    if not simulate:
-        plan = prepared.plan(replication)
-        return Flight(scenario, replication, prepared.terrain, plan.lgraph, plan.mission)
-    kind = get_model(scenario.model).replay
-    if kind not in _RECONSTRUCT:
-        raise InputError(f"replay: model {scenario.model!r} is not supported")
-    return _RECONSTRUCT[kind](prepared, scenario, replication)
-
-
-def _reconstruct_groups(prepared: Any, scenario: Scenario, replication: int) -> Flight:
-    """A ``paper`` flight: per-MAV keyframes, ends, energy and splits from the DES's events."""
-    from mavsim.models.paper.des import Replication
-
-    power = prepared.power
-    speed = float(scenario.swarm.speed_mps)
-    log = _FlightLog(int(scenario.swarm.size), speed, float(power.hover_power_w), power)
-    rep = Replication(prepared, scenario, replication, observer=log)
-    record = rep.run()
-    keys = []
-    for i, rows in enumerate(log.keys):
-        if not rows:  # never hovered nor flew (cannot happen with m >= 1; be safe)
-            x, y = prepared.positions[rep.mission.waypoints[0]]
-            rows = [(0.0, x, y, 0)]
-        end = log.ends.get(i)
-        arr = np.array(rows, dtype=float)
-        arr = arr[np.argsort(arr[:, 0], kind="stable")]
-        if end is not None:
-            # a lost MAV stops where it was lost
-            arr = arr[arr[:, 0] <= end[0]]
-            last_g = arr[-1, 3] if len(arr) else 0.0
-            arr = np.vstack([arr, [end[0], end[2], end[3], last_g]])
-        keys.append(arr)
-    energy = np.array(log.energy, dtype=float).reshape(-1, 3)
-    return Flight(
-        scenario=scenario,
-        replication=replication,
-        terrain=prepared.terrain,
-        lgraph=rep.lgraph,
-        mission=rep.mission,
-        record=record,
-        decisions=sorted(log.decisions, key=lambda d: d.time_s),
-        keys=keys,
-        ends=dict(log.ends),
-        energy_pieces=energy,
-        simulated=True,
-        energy_mav=np.array(log.energy_mav, dtype=int),
-        splits=[(t, g, tuple(kids), lm) for (t, g), (lm, kids) in sorted(log.splits.items())],
-    )
-
-
-def _reconstruct_rounds(prepared: Any, scenario: Scenario, replication: int) -> Flight:
-    """The ``mavsim-java`` tour, rebuilt round by round from its trace.
-
-    The swarm moves as one along street edges. A landmark round is traced with the vertex
-    it moved to; any other round takes the designated shortest-path next hop, which the
-    prepared next-hop tables give, exactly as the engine does. The rebuilt walk is checked
-    against the record (rounds, distance); the swarm never splits (one group).
-    """
-    from mavsim.models.java.des import JavaReplication
-
-    rep = JavaReplication(prepared, scenario, replication, trace=True)
-    record = rep.run()
-    trace = list(rep.trace or [])
-    st = prepared.streets
-    speed = float(scenario.swarm.speed_mps)
-    e_per_m = float(prepared.power.flight_energy_j(1.0, speed))
-    m = int(scenario.swarm.size)
-    pos = prepared.positions
-    v = st.index[rep.mission.waypoints[0]]
-    t = 0.0
-    rounds = 0
-    path = [(0.0, v)]
-    energy: list[tuple[float, float, float]] = []
-    it = iter(trace)
-    for w in rep.mission.waypoints[1:]:
-        if rounds >= record.rounds:
-            break
-        target = st.index[w]
-        table = prepared.hop_array(target)
-        while v != target and rounds < record.rounds:
-            if rep.is_landmark[v]:
-                d_rec = next(it)
-                move = st.index[d_rec.chosen]
-            else:
-                move = table[v]
-            d = st.lengths_m[v][st.neighbours[v].index(move)]
-            t0, t = t, t + d / speed
-            energy.append((t0, t, d * e_per_m * m))
-            v = move
-            rounds += 1
-            path.append((t, v))
-    if rounds != record.rounds or next(it, None) is not None:
-        raise InputError(
-            f"replay: rebuilt {rounds} rounds of replication {replication}, the record has "
-            f"{record.rounds}; faults and battery limits are not replayed for mavsim-java"
-        )
-    keys = []
-    for i in range(m):
-        dx = (i - 0.5 * (m - 1)) * float(scenario.swarm.formation_spacing_m)
-        keys.append(
-            np.array([(ti, pos[st.ids[vi]][0] + dx, pos[st.ids[vi]][1], 0.0) for ti, vi in path])
-        )
-    end_t = path[-1][0]
-    kind = "success" if getattr(record, HEADLINE_SUCCESS) else "lost"
-    ends = {i: (end_t, kind, float(keys[i][-1, 1]), float(keys[i][-1, 2])) for i in range(m)}
-    return Flight(
-        scenario=scenario,
-        replication=replication,
-        terrain=prepared.terrain,
-        lgraph=prepared.plan(replication).lgraph,
-        mission=rep.mission,
-        record=record,
-        decisions=trace,
-        keys=keys,
-        ends=ends,
-        energy_pieces=np.array(energy, dtype=float).reshape(-1, 3),
-        simulated=True,
-        energy_mav=np.full(len(energy), -1, dtype=int),
-    )
-
-
-# ------------------------------------------------------------------------------ drawing
-#: How a flight is rebuilt, by the model's ``replay`` (:class:`mavsim.models.registry.SimModel`).
-_RECONSTRUCT: dict[str, Callable[[Any, Scenario, int], Flight]] = {
-    "groups": _reconstruct_groups,
-    "rounds": _reconstruct_rounds,
-}
-
-
-def _group_colour(gid: int) -> str:
-    from mavsim.plot import PALETTE
-
-    # PALETTE[6] (yellow) is too faint on white for a moving dot; skip it
-    usable = [c for i, c in enumerate(PALETTE) if i != 6]
-    return usable[gid % len(usable)]
-
-
-def flight_view_m(flight: Flight) -> tuple[tuple[float, float], tuple[float, float]]:
-    """A square view (x and y limits, m) around the plan and the routes, with a margin."""
-    pos = flight.terrain.positions()
-    pts = [np.array([pos[n] for n in flight.mission.waypoints])]
-    pts += [k[:, 1:3] for k in flight.keys]
-    allp = np.vstack(pts)
-    lo, hi = allp.min(axis=0), allp.max(axis=0)
-    half = 0.5 * max(float((hi - lo).max()), 200.0) * 1.25
-    cx, cy = (lo + hi) / 2
-    return (float(cx - half), float(cx + half)), (float(cy - half), float(cy + half))
-
-
-def draw_static_map(
-    ax: Axes,
-    flight: Flight,
-    *,
-    zoom: bool = False,
-    within: tuple[np.ndarray, np.ndarray] | None = None,
-    small: bool = False,
-) -> None:
-    """Terrain streets, landmarks and the flight plan (what does not move).
-
-    Parameters
-    ----------
-    ax : Axes
-    flight : Flight
-    zoom : bool
-        Limit the view to the plan and the routes flown (with a margin), not the terrain.
-    within : tuple of numpy.ndarray, optional
-        Lower and upper corners (m): draw only the streets and landmarks that reach into
-        this box (a film's camera never looks beyond it; fewer lines draw faster).
-    small : bool
-        An overview: thin streets, no landmarks, small markers.
-    """
-    from matplotlib.collections import LineCollection
-
-    pos = flight.terrain.positions()
-    g = flight.terrain.graph
-    segs = np.array([(pos[u], pos[v]) for u, v in g.edges()], dtype=float).reshape(-1, 2, 2)
-    lm = np.array([pos[n] for n in flight.lgraph.landmarks]).reshape(-1, 2)
-    n_landmarks = len(lm)
-    if within is not None:
-        lo, hi = within
-        keep = (segs.max(axis=1) >= lo).all(axis=1) & (segs.min(axis=1) <= hi).all(axis=1)
-        segs = segs[keep]
-        lm = lm[((lm >= lo) & (lm <= hi)).all(axis=1)]
-    ax.add_collection(
-        LineCollection(list(segs), colors="0.82", linewidths=0.3 if small else 0.5, zorder=1)
-    )
-    if not small:
-        ax.scatter(
-            lm[:, 0],
-            lm[:, 1],
-            s=6 if n_landmarks > 300 else 10,
-            c="0.55",
-            marker="s",
-            lw=0,
-            zorder=2,
-            label=f"landmarks ({n_landmarks})",
-        )
-    wp = np.array([pos[n] for n in flight.mission.waypoints])
-    long_tour = flight.mission.kind == "tour" and flight.mission.segments > 30
-    if long_tour:
-        # hundreds of straight lines between tour stops in random order only hide the map
-        ax.plot([], [], "o", color="0.15", ms=3, label=f"tour stops ({flight.mission.segments})")
-    else:
-        ax.plot(
-            wp[:, 0],
-            wp[:, 1],
-            "-",
-            color="0.15",
-            lw=0.8 if small else 1.4,
-            alpha=0.55,
-            zorder=3,
-            label=(
-                f"tour order ({flight.mission.segments} legs)"
-                if flight.mission.kind == "tour"
-                else f"flight plan (k = {flight.mission.segments})"
-            ),
-        )
-    ms = 0.5 if small else 1.0
-    ax.plot(wp[:, 0], wp[:, 1], "o", color="0.15", ms=3 * ms, zorder=3)
-    ax.plot(*wp[0], marker="^", color="0.1", ms=8 * ms, ls="none", zorder=6, label="start s")
-    ax.plot(*wp[-1], marker="*", color="0.1", ms=11 * ms, ls="none", zorder=6, label="target t")
-    ax.set_aspect("equal")
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("y (m)")
-    ax.grid(False)
-    if zoom:
-        (x0, x1), (y0, y1) = flight_view_m(flight)
-        ax.set_xlim(x0, x1)
-        ax.set_ylim(y0, y1)
-    else:
-        xy = np.array(list(pos.values()))
-        pad = 0.03 * max(float(np.ptp(xy[:, 0])), float(np.ptp(xy[:, 1])), 1.0)
-        ax.set_xlim(xy[:, 0].min() - pad, xy[:, 0].max() + pad)
-        ax.set_ylim(xy[:, 1].min() - pad, xy[:, 1].max() + pad)
-
-
-def draw_routes(ax: Axes, flight: Flight) -> None:
-    """The legs flown, one colour per group (a split starts a new colour), and the
-    landmarks where a swarm decision was wrong."""
-    from matplotlib.collections import LineCollection
-
-    if not flight.simulated:
-        return
-    routes = sorted(flight.route_segments().items())
-    for gid, legs in routes:
-        segs = [((a, b), (c, d)) for a, b, c, d in legs]
-        ax.add_collection(
-            LineCollection(segs, colors=_group_colour(gid), linewidths=2.2, alpha=0.85, zorder=4)
-        )
-    if routes:
-        # one legend entry for all groups: the colours only tell groups apart
-        from matplotlib.lines import Line2D
-
-        ax.add_line(
-            Line2D(
-                [],
-                [],
-                color=_group_colour(0),
-                lw=2.2,
-                label=f"routes flown ({len(routes)} group(s): a colour each)",
-            )
-        )
-    pos = flight.terrain.positions()
-    wrong = [pos[d.landmark] for d in flight.decisions if not d.correct]
-    if wrong:
-        w = np.array(wrong)
-        ax.scatter(
-            w[:, 0],
-            w[:, 1],
-            s=60,
-            marker="x",
-            c=_BAD,
-            lw=2,
-            zorder=7,
-            label="wrong swarm decision",
-        )
-    ends = list(flight.ends.values())
-    for kind, marker, colour, label in (
-        ("lost", "X", _LOST, "MAVs lost"),
-        ("success", "o", _OK, "arrived at t"),
-    ):
-        pts = np.array([(x, y) for _, k, x, y in ends if k == kind]).reshape(-1, 2)
-        if len(pts):
-            ax.scatter(
-                pts[:, 0],
-                pts[:, 1],
-                s=30,
-                marker=marker,
-                c=colour,
-                zorder=8,
-                edgecolors="white",
-                linewidths=0.5,
-                label=label,
-            )
 
 
 #: Characters per line of the side panel of a frame (monospace), so nothing is clipped.
@@ -695,8 +196,6 @@ def animate(
     """
     from matplotlib import animation
 
-    from mavsim.plot import plot_style
-
     path = Path(out)
     ext = path.suffix.lower()
     if ext not in ANIMATION_FORMATS:
@@ -747,7 +246,6 @@ class _Film:
     """
 
     def __init__(self, flight: Flight, n: int, camera: str) -> None:
-        from mavsim.plot import new_figure
         from mavsim.viewer.export import flight_events, landmark_names
 
         self.flight = flight
@@ -957,7 +455,7 @@ class _Film:
         order = [(k != "active", int(g)) for k, g in zip(kinds, gids, strict=True)]
         shown = _spread(xy, order, self._sep_m(), exact_when_apart=self.follow)
         self.dots.set_offsets(shown[active] if active.any() else np.zeros((0, 2)))
-        self.dots.set_facecolor([_group_colour(int(g)) for g in gids[active]])
+        self.dots.set_facecolor([group_colour(int(g)) for g in gids[active]])
         done = ~active
         self.end_dots.set_offsets(shown[done] if done.any() else np.zeros((0, 2)))
         self.end_dots.set_facecolor([_END_COLOUR[k] for k in kinds if k != "active"])
@@ -1001,13 +499,13 @@ class _Film:
             cx, cy = xy[members].mean(axis=0)
             lab.set_position((cx, cy))
             lab.set_text(f"  {len(members)}")
-            lab.set_color(_group_colour(gid))
+            lab.set_color(group_colour(gid))
             lab.set_visible(True)
             key = self.flight.keys[members[0]]
             sel = (key[:, 0] > t - self.trail_s) & (key[:, 0] < t)
             pts = np.vstack([key[sel, 1:3], xy[members[0]]])
             trail.set_data(pts[:, 0], pts[:, 1])
-            trail.set_color(_group_colour(gid))
+            trail.set_color(group_colour(gid))
             trail.set_visible(True)
 
     def _update_panel(self, i: int, t: float, groups_now: dict[int, list[int]]) -> None:
@@ -1027,7 +525,7 @@ class _Film:
             if r < len(ranked) and (r < 4 or len(ranked) == 5):
                 gid, members = ranked[r]
                 row.set_text(f"● group {gid}: {len(members)} MAV(s)")
-                row.set_color(_group_colour(gid))
+                row.set_color(group_colour(gid))
             elif r == 4 and len(ranked) > 5:
                 row.set_text(f"  + {len(ranked) - 4} more groups")
                 row.set_color("0.3")
@@ -1142,8 +640,6 @@ def _write_gif(frames: list[Any], fps: float, path: Path) -> None:
 def _palette(first: Any, image_mod: Any) -> Any:
     """A quantised palette image covering `first` and all of mavsim's marker colours."""
     from matplotlib.colors import to_rgb
-
-    from mavsim.plot import PALETTE
 
     colours = [*PALETTE, _OK, _BAD, _LOST, "black", "white", "0.3", "0.6", "0.82"]
     w, h = first.size

@@ -64,7 +64,7 @@ class SimModel:
         Tours need the landmark graph's adjacency (advice follows it); False when the
         model's tours walk the street graph and need landmarks and distances only.
     replay : str or None
-        How :mod:`mavsim.replay` rebuilds a flight: ``"groups"`` (per-MAV tracks from the
+        How :mod:`mavsim.flight` rebuilds a flight: ``"groups"`` (per-MAV tracks from the
         DES's observer events) or ``"rounds"`` (the swarm's walk from the trace); None:
         not replayable.
     """

@@ -1,6 +1,6 @@
 """The browser viewer: one replication as a self-contained, interactive HTML page.
 
-:func:`flight_data` exports a reconstructed replication (:func:`mavsim.replay.reconstruct`)
+:func:`flight_data` exports a reconstructed replication (:func:`mavsim.flight.reconstruct`)
 to plain JSON: the street map, the landmarks with readable names, the flight plan, every
 MAV's track and group, the decisions with their votes, the events (splits, wrong
 decisions, losses, arrivals) with their reasons, the energy spent and the replication's
@@ -23,7 +23,7 @@ from mavsim._atomic import atomic_path
 from mavsim.viewer.export import flight_data
 
 if TYPE_CHECKING:
-    from mavsim.replay import Flight
+    from mavsim.flight import Flight
 
 __all__ = ["flight_data", "page_html", "page_with", "write_html"]
 

@@ -17,8 +17,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 if TYPE_CHECKING:
+    from mavsim.flight import Flight
     from mavsim.records import DecisionRecord
-    from mavsim.replay import Flight
 
 __all__ = ["END_LABELS", "LOSS_REASONS", "flight_data", "flight_events", "landmark_names"]
 
@@ -45,7 +45,7 @@ LOSS_REASONS: dict[str, str] = {
     "landmark: the mission fails for these MAVs",
 }
 
-#: End kinds of :data:`mavsim.replay.END_KINDS` as the page names them.
+#: End kinds of :data:`mavsim.flight.END_KINDS` as the page names them.
 _END_KIND = {"success": "arrived", "wrong": "wrong", "lost": "lost", "failed": "failed"}
 
 #: Colour-blind-safe group colours (Okabe-Ito without yellow, then Tol's muted set).
@@ -265,7 +265,7 @@ def flight_data(flight: Flight) -> dict[str, Any]:
     Parameters
     ----------
     flight : Flight
-        A simulated replication (:func:`mavsim.replay.reconstruct`).
+        A simulated replication (:func:`mavsim.flight.reconstruct`).
 
     Returns
     -------

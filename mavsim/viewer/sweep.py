@@ -42,7 +42,7 @@ def sweep_flights(
     (list of dict, list of (cell, replication, Flight))
     """
     from mavsim.batch import MANIFEST_FILE, read_manifest, summarize_folder
-    from mavsim.replay import reconstruct
+    from mavsim.flight import reconstruct
     from mavsim.scenario import replace_dotted, scenario_from_dict
 
     manifest = read_manifest(folder, kinds=("mavsim-sweep", "mavsim-run"))

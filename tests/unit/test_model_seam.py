@@ -16,7 +16,7 @@ from pathlib import Path
 import pytest
 from conftest import SCENARIOS
 
-from mavsim import names, plan, replay
+from mavsim import flight, names, plan, replay
 from mavsim.analysis import energy_theory_conditions, summarize, theory_conditions
 from mavsim.records import tie_break_origin
 from mavsim.scenario import Scenario, load_scenario
@@ -113,9 +113,9 @@ def test_a_paper_twin_replays_and_summarises_as_paper(
     paper_twin: tuple[Scenario, Scenario],
 ) -> None:
     scn, twin = paper_twin
-    flight = replay.reconstruct(twin, 2)
-    assert flight.record is not None
-    assert asdict(flight.record) == asdict(replay.reconstruct(scn, 2).record)
+    flown = replay.reconstruct(twin, 2)
+    assert flown.record is not None
+    assert asdict(flown.record) == asdict(replay.reconstruct(scn, 2).record)
     assert find_replication(twin, "success") == find_replication(scn, "success")
     ours = summarize(simulate(twin, engine="des").records, twin)
     theirs = summarize(simulate(scn, engine="des").records, scn)
@@ -150,6 +150,6 @@ def test_a_java_twin_draws_bare_landmark_graphs(java_twin: tuple[Scenario, Scena
 @pytest.mark.parametrize("name", names.MODELS)
 def test_every_model_answers_the_callers_questions(name: str) -> None:
     entry = importlib.import_module("mavsim.models.registry").get_model(name)
-    assert entry.replay in replay._RECONSTRUCT
+    assert entry.replay in flight._RECONSTRUCT
     assert entry.needs_adjacency("path")
     assert entry.closed_forms == (entry.theory is not None)

@@ -3,7 +3,8 @@
 The swarm starts at the plan's first landmark v0 as one group. The plan is flown one
 landmark-graph hop per segment: a tour's consecutive stops are joined by shortest landmark
 paths, and the record's ``segments`` counts those hops. Every decision point of a
-group runs the same steps, each MAV in its own process (:func:`mavsim.models.paper.mav.mav_process`):
+group runs the same steps, each MAV in its own process
+(:func:`mavsim.models.paper.mav.mav_process`):
 
 1. reading: advice at a landmark (which candidate leads on toward the next waypoint), or
    recognition on arrival (which landmark this is);
@@ -67,17 +68,15 @@ from typing import TYPE_CHECKING, Any
 import simpy
 
 from mavsim.errors import EngineError
+from mavsim.models.paper.mav import FATE_ACTIVE, FATE_DONE, FATE_LOST, Mav, mav_process
 from mavsim.physics.radio import make_radio
 from mavsim.records import DecisionRecord, ReplicationRecord, encode_votes
-from mavsim.models.paper.mav import FATE_ACTIVE, FATE_DONE, FATE_LOST, Mav, mav_process
 from mavsim.sim.des import Uniforms, run_until_empty
 from mavsim.sim.rules import engine_problems, model_problems
 from mavsim.sim.streams import streams_for
 from mavsim.sim.voting import decide, group_correct, majority_threshold
 
 if TYPE_CHECKING:
-    import numpy as np
-
     from mavsim.mission import Mission
     from mavsim.scenario import Scenario
     from mavsim.sim.observe import Observer
@@ -292,15 +291,15 @@ class Group:
                 votes[mav.reading] = votes.get(mav.reading, 0) + 1
             chosen = max(sorted(parts), key=lambda v: len(parts[v]))
             decision = DecisionRecord(
-                    replication=rep.replication,
-                    time_s=float(now),
-                    group=self.id,
-                    landmark=self.x,
-                    kind=_KIND[phase],
-                    segment=self.idx,
-                    votes=encode_votes(votes),
-                    chosen=chosen,
-                    correct_value=correct,
+                replication=rep.replication,
+                time_s=float(now),
+                group=self.id,
+                landmark=self.x,
+                kind=_KIND[phase],
+                segment=self.idx,
+                votes=encode_votes(votes),
+                chosen=chosen,
+                correct_value=correct,
                 correct=ok,
                 group_size=len(values),
             )
