@@ -566,4 +566,3 @@ def _run_paper(ctx: _RunContext, scenario: Scenario, reps: Sequence[int]) -> lis
         for i, rec in zip(idx, _records(cols, n), strict=True):
             records[i] = rec
     return records
-
