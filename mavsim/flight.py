@@ -281,58 +281,60 @@ def _reconstruct_groups(prepared: Any, scenario: Scenario, replication: int) -> 
     )
 
 
-def _reconstruct_rounds(prepared: Any, scenario: Scenario, replication: int) -> Flight:
-    """The ``mavsim-java`` tour, rebuilt round by round from its trace.
+class _WalkLog(Observer):
+    """What a replay keeps of a ``mavsim-java`` replication: its decisions and its walk."""
 
-    The swarm moves as one along street edges. A landmark round is traced with the vertex
-    it moved to; any other round takes the designated shortest-path next hop, which the
-    prepared next-hop tables give, exactly as the engine does. The rebuilt walk is checked
-    against the record (rounds, distance); the swarm never splits (one group).
+    def __init__(self, start: str, energy_per_m: float, mavs: int) -> None:
+        self.path: list[tuple[float, str]] = [(0.0, start)]
+        self.energy: list[tuple[float, float, float]] = []
+        self.decisions: list[DecisionRecord] = []
+        self.energy_per_m = energy_per_m
+        self.mavs = mavs
+
+    def on_vote(self, decision: DecisionRecord) -> None:
+        self.decisions.append(decision)
+
+    def on_move(
+        self,
+        group: int,
+        start_s: float,
+        end_s: float,
+        from_node: str,
+        to_node: str,
+        length_m: float,
+    ) -> None:
+        self.path.append((end_s, to_node))
+        self.energy.append((start_s, end_s, length_m * self.energy_per_m * self.mavs))
+
+
+def _reconstruct_rounds(prepared: Any, scenario: Scenario, replication: int) -> Flight:
+    """The ``mavsim-java`` tour, from the street edges its swarm took (observer events).
+
+    The swarm moves as one along street edges and never splits (one group); an edge on
+    which the battery runs out is drawn whole. The walk is checked against the record
+    (rounds).
     """
     from mavsim.models.java.des import JavaReplication
 
-    rep = JavaReplication(prepared, scenario, replication, trace=True)
-    record = rep.run()
-    trace = list(rep.trace or [])
-    st = prepared.streets
     speed = float(scenario.swarm.speed_mps)
-    e_per_m = float(prepared.power.flight_energy_j(1.0, speed))
     m = int(scenario.swarm.size)
+    plan = prepared.plan(replication, scenario)
+    log = _WalkLog(plan.mission.waypoints[0], float(prepared.power.flight_energy_j(1.0, speed)), m)
+    rep = JavaReplication(prepared, scenario, replication, observer=log)
+    record = rep.run()
     pos = prepared.positions
-    v = st.index[rep.mission.waypoints[0]]
-    t = 0.0
-    rounds = 0
-    path = [(0.0, v)]
-    energy: list[tuple[float, float, float]] = []
-    it = iter(trace)
-    for w in rep.mission.waypoints[1:]:
-        if rounds >= record.rounds:
-            break
-        target = st.index[w]
-        table = prepared.hop_array(target)
-        while v != target and rounds < record.rounds:
-            if rep.is_landmark[v]:
-                d_rec = next(it)
-                move = st.index[d_rec.chosen]
-            else:
-                move = table[v]
-            d = st.lengths_m[v][st.neighbours[v].index(move)]
-            t0, t = t, t + d / speed
-            energy.append((t0, t, d * e_per_m * m))
-            v = move
-            rounds += 1
-            path.append((t, v))
-    if rounds != record.rounds or next(it, None) is not None:
+    path = log.path
+    if len(path) - 1 != record.rounds:
         raise InputError(
-            f"replay: rebuilt {rounds} rounds of replication {replication}, the record has "
-            f"{record.rounds}; faults and battery limits are not replayed for mavsim-java"
+            f"replay: rebuilt {len(path) - 1} rounds of replication {replication}, the record "
+            f"has {record.rounds}; faults and battery limits are not replayed for mavsim-java"
         )
+    energy = log.energy
+    trace = log.decisions
     keys = []
     for i in range(m):
         dx = (i - 0.5 * (m - 1)) * float(scenario.swarm.formation_spacing_m)
-        keys.append(
-            np.array([(ti, pos[st.ids[vi]][0] + dx, pos[st.ids[vi]][1], 0.0) for ti, vi in path])
-        )
+        keys.append(np.array([(ti, pos[node][0] + dx, pos[node][1], 0.0) for ti, node in path]))
     end_t = path[-1][0]
     kind = "success" if getattr(record, HEADLINE_SUCCESS) else "lost"
     ends = {i: (end_t, kind, float(keys[i][-1, 1]), float(keys[i][-1, 2])) for i in range(m)}

@@ -1,7 +1,10 @@
 """The events a discrete-event replication reports while it runs (its observer interface).
 
-A :class:`Observer` passed to a replication (``Replication(..., observer=obs)``) is told
-of every swarm decision, hover window, leg, split and end as it happens. It only reads:
+A :class:`Observer` passed to a replication (``Replication(..., observer=obs)`` of the
+``paper`` model, ``JavaReplication(..., observer=obs)`` of ``mavsim-java``) is told of
+events as they happen: the ``paper`` model reports every swarm decision, hover window,
+leg, split and end; ``mavsim-java`` its decisions (:meth:`Observer.on_vote`) and every
+street edge its swarm takes (:meth:`Observer.on_move`). It only reads:
 the replication draws and schedules exactly what it does without one, so its record is
 the same. Replays (:mod:`mavsim.replay`) and any other consumer subclass it and override
 the events they need; every method does nothing by default.
@@ -43,6 +46,21 @@ class Observer:
         """MAV `mav` sets off with `group` on a leg, planned from `start_s` to `end_s`.
 
         A MAV that fails or runs dry on the way reports its end (:meth:`on_end`) then.
+        """
+
+    def on_move(
+        self,
+        group: int,
+        start_s: float,
+        end_s: float,
+        from_node: str,
+        to_node: str,
+        length_m: float,
+    ) -> None:
+        """`group`, moving as one (the ``mavsim-java`` swarm), sets off along a street edge.
+
+        `end_s` is when it arrives; on an edge where the battery runs out the replication
+        ends before that.
         """
 
     def on_split(self, time_s: float, parent: int, child: int, landmark: str) -> None:

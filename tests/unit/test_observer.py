@@ -7,6 +7,7 @@ record's counts (decisions, splits, ends by kind, distance flown).
 from __future__ import annotations
 
 import ast
+import itertools
 from collections import Counter
 from dataclasses import asdict
 from pathlib import Path
@@ -14,6 +15,7 @@ from pathlib import Path
 import pytest
 from conftest import SCENARIOS
 
+from mavsim.models.java.des import JavaReplication
 from mavsim.models.paper.des import Replication
 from mavsim.records import DecisionRecord
 from mavsim.scenario import load_scenario
@@ -86,7 +88,7 @@ def test_events_add_up_to_the_record(rep: int) -> None:
     tally = Tally()
     record = Replication(prepare(scn), scn, rep, observer=tally).run()
     plain = simulate(scn, [rep], engine="des", trace=True)
-    assert asdict(record) == asdict(plain.records[0])  # observing changes nothing
+    assert repr(record) == repr(plain.records[0])  # observing changes nothing (NaN too)
     assert [asdict(d) for d in tally.votes] == [asdict(d) for d in plain.decisions]
     assert len(tally.votes) == record.group_decisions
     assert sum(len(kids) - 1 for kids in tally.children.values()) == record.splits
@@ -109,3 +111,45 @@ def test_legs_flown_are_the_records_distance_without_drops() -> None:
         # every MAV flies each leg of its group at the swarm's speed
         flown_m = sum(tally.leg_s.values()) * scn.swarm.speed_mps / record.swarm_size
         assert flown_m == pytest.approx(record.distance_m, rel=1e-9)
+
+
+class Walk(Observer):
+    def __init__(self) -> None:
+        self.votes: list[DecisionRecord] = []
+        self.edges: list[tuple[float, float, str, str, float]] = []
+
+    def on_vote(self, decision: DecisionRecord) -> None:
+        self.votes.append(decision)
+
+    def on_move(
+        self,
+        group: int,
+        start_s: float,
+        end_s: float,
+        from_node: str,
+        to_node: str,
+        length_m: float,
+    ) -> None:
+        assert group == 0  # the mavsim-java swarm never splits
+        self.edges.append((start_s, end_s, from_node, to_node, length_m))
+
+
+@pytest.mark.parametrize("overrides", [[], ["decision.tie_break=lowest_id"]])
+def test_java_events_are_the_walk_of_the_record(overrides: list[str]) -> None:
+    scn = load_scenario(SCENARIOS / "java-grid10.yaml", overrides)
+    prepared = prepare(scn)
+    for rep in range(3):
+        walk = Walk()
+        record = JavaReplication(prepared, scn, rep, observer=walk).run()
+        plain = simulate(scn, [rep], engine="des", trace=True)
+        assert repr(record) == repr(plain.records[0])
+        assert [asdict(d) for d in walk.votes] == [asdict(d) for d in plain.decisions]
+        assert len(walk.edges) == record.rounds
+        assert sum(e[4] for e in walk.edges) == pytest.approx(record.distance_m, rel=1e-12)
+        # one edge after another, from where the last one ended
+        for (_, end_s, _, to_node, _), (start_s, _, from_node, _, _) in itertools.pairwise(
+            walk.edges
+        ):
+            assert (start_s, from_node) == (end_s, to_node)
+        if record.success_all:  # the tour ends at its last landmark
+            assert walk.edges[-1][3] == prepared.plan(rep, scn).mission.waypoints[-1]

@@ -57,6 +57,7 @@ from mavsim.sim.voting import majority_threshold
 
 if TYPE_CHECKING:
     from mavsim.scenario import Scenario
+    from mavsim.sim.observe import Observer
     from mavsim.sim.prepare import Prepared
 
 __all__ = ["JavaReplication", "run_replication"]
@@ -66,7 +67,13 @@ class JavaReplication:
     """One replication of the ``mavsim-java`` model (plain attributes, lean loops)."""
 
     def __init__(
-        self, prepared: Prepared, scenario: Scenario, replication: int, *, trace: bool = False
+        self,
+        prepared: Prepared,
+        scenario: Scenario,
+        replication: int,
+        *,
+        trace: bool = False,
+        observer: Observer | None = None,
     ) -> None:
         check_java_scenario(scenario)
         s = scenario
@@ -116,6 +123,7 @@ class JavaReplication:
         self.faults = rate > 0
         self.failed = [False] * self.m
         self.trace: list[DecisionRecord] | None = [] if trace else None
+        self.observer = observer
         self.env = simpy.Environment()
         # round state shared with the MAV processes
         self.go: Any = self.env.event()
@@ -207,6 +215,7 @@ class JavaReplication:
         speed = self.speed_mps
         e_per_m = self.energy_per_m
         trace = self.trace
+        observer = self.observer
         m = self.m
         v = wps[0]
         rounds = correct = 0
@@ -254,22 +263,24 @@ class JavaReplication:
                     self.messages += alive * (alive - 1)
                     if move != hop:
                         self.decisions_wrong += 1
-                    if trace is not None:
-                        trace.append(
-                            DecisionRecord(
-                                replication=self.replication,
-                                time_s=float(env.now),
-                                group=0,
-                                landmark=self.ids[v],
-                                kind="move",
-                                segment=leg,
-                                votes=encode_votes({self.ids[k]: c for k, c in counts.items()}),
-                                chosen=self.ids[move],
-                                correct_value=self.ids[hop],
-                                correct=move == hop,
-                                group_size=alive,
-                            )
+                    if trace is not None or observer is not None:
+                        decision = DecisionRecord(
+                            replication=self.replication,
+                            time_s=float(env.now),
+                            group=0,
+                            landmark=self.ids[v],
+                            kind="move",
+                            segment=leg,
+                            votes=encode_votes({self.ids[k]: c for k, c in counts.items()}),
+                            chosen=self.ids[move],
+                            correct_value=self.ids[hop],
+                            correct=move == hop,
+                            group_size=alive,
                         )
+                        if trace is not None:
+                            trace.append(decision)
+                        if observer is not None:
+                            observer.on_vote(decision)
                 else:
                     move = hop
                 rounds += 1
@@ -279,6 +290,9 @@ class JavaReplication:
                     clean = False
                 d = lengths[v][nbrs.index(move)]
                 e = d * e_per_m
+                if observer is not None:
+                    now = env.now
+                    observer.on_move(0, now, now + d / speed, self.ids[v], self.ids[move], d)
                 if self.energy_j + e > self.battery_j:
                     # every MAV runs dry on this edge at the same moment
                     frac = max(self.battery_j - self.energy_j, 0.0) / e
