@@ -287,7 +287,7 @@ def test_unreachable_dask_scheduler_is_bad_input(scenario_file, tmp_path):
     proc = _run_cli(
         ["sweep", str(scenario_file), "--dask", "tcp://127.0.0.1:9", "-r", "2", "--out", "o"],
         tmp_path,
-        pre="import mavsim.batch\nmavsim.batch.DASK_CONNECT_TIMEOUT_S = 1.0",
+        pre="import mavsim.batch.executors\nmavsim.batch.executors.DASK_CONNECT_TIMEOUT_S = 1.0",
     )
     assert proc.returncode == 2
     assert "cannot reach the scheduler" in proc.stderr

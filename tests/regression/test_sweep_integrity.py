@@ -27,6 +27,7 @@ import pytest
 from conftest import REPO
 
 from mavsim import batch
+from mavsim.errors import MavsimError
 from mavsim.scenario import load_scenario
 
 FIXTURE_OSM = REPO / "tests" / "fixtures" / "blocks.osm"
@@ -226,9 +227,9 @@ def test_a_worker_that_sees_another_terrain_fails_its_chunk(scenario_file, tmp_p
     osm = tmp_path / "map.osm"
     shutil.copy(FIXTURE_OSM, osm)
     scn = load_scenario(scenario_file, terrain=str(osm))
-    cells = batch._prepare_cells(batch.expand(scn, {"swarm.size": (1,)}))
+    cells = batch.driver._prepare_cells(batch.expand(scn, {"swarm.size": (1,)}))
     _move_a_node(osm)
-    batch._PREPARED.clear()  # a fresh worker loads the edited file
+    batch.worker._PREPARED.clear()  # a fresh worker loads the edited file
     task = batch.ChunkTask(
         chunk=batch.Chunk(0, 0, 1),
         seed=cells[0].seed,
@@ -241,10 +242,10 @@ def test_a_worker_that_sees_another_terrain_fails_its_chunk(scenario_file, tmp_p
         scenario_hash=cells[0].scenario_hash,
         terrain_hash=cells[0].terrain_hash,
     )
-    with pytest.raises(batch.MavsimError, match="terrain changed during the sweep"):
+    with pytest.raises(MavsimError, match="terrain changed during the sweep"):
         batch.run_chunk(task)
     assert not (tmp_path / "shards" / "chunk-0-0-1.parquet").exists()
-    batch._PREPARED.clear()
+    batch.worker._PREPARED.clear()
 
 
 # -- the lock -------------------------------------------------------------------------------

@@ -192,20 +192,20 @@ def test_expand_rejects_bad_keys_and_values(scenario, grid, message):
 
 def test_cells_share_a_prepared_terrain_unless_the_seed_draws_it(scenario):
     by_size = batch.expand(scenario, {"swarm.size": (1, 3), "errors.advice": (0.1, 0.2)})
-    assert len({batch._prepare_key(c.scenario) for c in by_size}) == 1
+    assert len({batch.worker._prepare_key(c.scenario) for c in by_size}) == 1
     # A landmark set drawn once from the root seed is the same in every cell (common
     # random plans: the plan streams' seed is the sweep's root seed) ...
     drawn = make_scenario(landmarks={"select": "random", "fraction": 0.5})
     cells = batch.expand(drawn, {"swarm.size": (1, 3)})
-    assert len({batch._prepare_key(c.scenario) for c in cells}) == 1
+    assert len({batch.worker._prepare_key(c.scenario) for c in cells}) == 1
     # ... unless run.plan_seed: -1 turns common random plans off (the cells' seeds)
     own = make_scenario(
         landmarks={"select": "random", "fraction": 0.5}, run={"seed": 7, "plan_seed": -1}
     )
     cells = batch.expand(own, {"swarm.size": (1, 3)})
-    assert len({batch._prepare_key(c.scenario) for c in cells}) == 2
+    assert len({batch.worker._prepare_key(c.scenario) for c in cells}) == 2
     by_terrain = batch.expand(scenario, {"terrain.rows": (5, 6)})
-    assert len({batch._prepare_key(c.scenario) for c in by_terrain}) == 2
+    assert len({batch.worker._prepare_key(c.scenario) for c in by_terrain}) == 2
 
 
 # -- chunks ------------------------------------------------------------------------------
@@ -262,10 +262,10 @@ def test_the_cost_model_is_deterministic_and_grows_with_the_work(scenario):
 
 
 def test_grid_order_does_not_make_another_sweep():
-    a = batch._normal_grid({"swarm.size": (1, 3), "errors.recognition": (0.1, 0.3)})
-    b = batch._normal_grid({"errors.recognition": (0.3, 0.1), "swarm.size": (3, 1)})
+    a = batch.grid._normal_grid({"swarm.size": (1, 3), "errors.recognition": (0.1, 0.3)})
+    b = batch.grid._normal_grid({"errors.recognition": (0.3, 0.1), "swarm.size": (3, 1)})
     assert a == b
-    assert a != batch._normal_grid({"swarm.size": (1, 5), "errors.recognition": (0.1, 0.3)})
+    assert a != batch.grid._normal_grid({"swarm.size": (1, 5), "errors.recognition": (0.1, 0.3)})
 
 
 def test_shards_describe_their_cell(scenario, tmp_path):

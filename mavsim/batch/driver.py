@@ -1,0 +1,387 @@
+"""The sweep driver: :func:`run_sweep` ties grid, store, scheduler and executor together."""
+
+from __future__ import annotations
+
+import os
+import time
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from mavsim.analysis import RATE_METRICS
+from mavsim.batch.chunks import TARGET_METRIC, Chunk, ChunkFailure, ChunkOutcome, ChunkTask
+from mavsim.batch.executors import ClusterLostError, _drive, _Executor, _LostError, _make_executor
+from mavsim.batch.grid import Cell, _grid_type, _jsonable_grid, expand, grid_columns
+from mavsim.batch.schedule import _Scheduler, default_chunk_size
+from mavsim.batch.store import (
+    SWEEP_FORMAT,
+    _count_shards,
+    _existing_shards,
+    _holds_sweep,
+    _new_manifest,
+    _remove_empty,
+    _resume_cells,
+    _write_manifest,
+    read_manifest,
+)
+from mavsim.batch.summary import summarize_folder, write_summary
+from mavsim.batch.worker import _prepare_key, _prepared_for, run_chunk
+from mavsim.errors import InputError, MavsimError, OutputError
+from mavsim.progress import Progress
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+    from mavsim.scenario import Scenario
+
+
+@dataclass
+class SweepResult:
+    """The outcome of :func:`run_sweep`.
+
+    Attributes
+    ----------
+    out_dir : Path
+        The sweep folder.
+    manifest : dict
+        Its manifest.
+    summary : pandas.DataFrame
+        One row per cell (see :func:`summarize_folder`).
+    failures : list of ChunkFailure
+        Chunks that raised; their cells are incomplete.
+    chunks_run, chunks_skipped : int
+        Chunks simulated now, and chunks found on disk (resume).
+    replications_run : int
+        Replications simulated now.
+    wall_s : float
+        Wall time of the run.
+    notes : list of str
+        Things done that the user should hear of (e.g. a damaged shard set aside).
+    write_error : MavsimError or None
+        Why shards or the summary could not be written (a full disk); finished shards
+        are kept and ``--resume`` continues.
+    """
+
+    out_dir: Path
+    manifest: dict[str, Any]
+    summary: pd.DataFrame
+    failures: list[ChunkFailure] = field(default_factory=list)
+    chunks_run: int = 0
+    chunks_skipped: int = 0
+    replications_run: int = 0
+    wall_s: float = 0.0
+    notes: list[str] = field(default_factory=list)
+    write_error: MavsimError | None = None
+
+    @property
+    def ok(self) -> bool:
+        """True when no chunk failed and everything was written."""
+        return not self.failures and self.write_error is None
+
+
+# -- checks made once, in the parent ------------------------------------------------------
+
+
+def _prepare_cells(cells: Sequence[Cell]) -> list[Cell]:
+    """Build (or download) every distinct terrain once, here, before any worker starts.
+
+    What would fail in every chunk fails once, now: a terrain that cannot be loaded (an
+    offline download, a missing file), too few landmarks, ``tie_break: legacy_hash`` on a
+    map without line numbers. A download is cached, so workers read the cache.
+
+    Returns
+    -------
+    list of Cell
+        The cells with :attr:`Cell.terrain_hash` set.
+    """
+    from dataclasses import replace
+
+    from mavsim.errors import EngineError
+
+    hashes: dict[str, str] = {}
+    out = []
+    for cell in cells:
+        key = _prepare_key(cell.scenario)
+        if key not in hashes:
+            prepared = _prepared_for(cell.scenario)  # a TerrainError names --terrain
+            if cell.scenario.decision.tie_break == "legacy_hash":
+                g = prepared.terrain.graph
+                if not all("line" in d for _, d in g.nodes(data=True)):
+                    raise EngineError(
+                        f"cell {cell.index} ({cell.describe()}): decision.tie_break "
+                        "legacy_hash needs a legacy map (vertices.txt line numbers); use "
+                        "tie_break: random on other terrains"
+                    )
+            hashes[key] = str(prepared.terrain_hash)
+        out.append(replace(cell, terrain_hash=hashes[key]))
+    return out
+
+
+# -- the sweep -----------------------------------------------------------------------------
+
+
+def _check_fast(cells: Sequence[Cell]) -> None:
+    """``engine="fast"``: every cell must be one the vectorised engine can simulate."""
+    from mavsim.errors import EngineError
+    from mavsim.sim import fast_available
+
+    if not fast_available():
+        raise EngineError("--engine fast: the fast engine (mavsim.sim.fast) is not available")
+    from mavsim.sim.fast import fast_applicable
+
+    for cell in cells:
+        ok, reason = fast_applicable(cell.scenario)
+        if not ok:
+            raise EngineError(
+                f"--engine fast cannot simulate cell {cell.index} ({cell.describe()}): "
+                f"{reason}; use --engine auto or des"
+            )
+
+
+def _check_options(
+    scenario: Scenario,
+    replications: int | None,
+    target_ci: float | None,
+    max_replications: int | None,
+    chunk_size: int | None,
+    target_metric: str | None = None,
+) -> tuple[int, int]:
+    """Replications per cell and the cap per cell; InputError for bad options."""
+    reps = int(scenario.run.replications if replications is None else replications)
+    if reps < 1:
+        raise InputError(f"--replications {reps}: give at least 1")
+    if target_ci is not None:
+        if not 0 < target_ci < 0.5:
+            raise InputError(f"--target-ci {target_ci}: give a half-width in (0, 0.5)")
+        cap = int(max_replications) if max_replications is not None else 10 * reps
+        if (target_metric or TARGET_METRIC) not in RATE_METRICS:
+            raise InputError(
+                f"--target-metric {target_metric}: allowed: {', '.join(RATE_METRICS)}"
+            )
+        if cap < reps:
+            raise InputError(f"--max-replications {cap}: must be at least --replications {reps}")
+    else:
+        if max_replications is not None:
+            raise InputError("--max-replications applies only with --target-ci")
+        if target_metric is not None:
+            raise InputError("--target-metric applies only with --target-ci")
+        cap = reps
+    if chunk_size is not None and chunk_size < 1:
+        raise InputError(f"--chunk-size {chunk_size}: give at least 1")
+    return reps, cap
+
+
+def run_sweep(
+    scenario: Scenario,
+    grid: Mapping[str, Sequence[Any]] | None = None,
+    *,
+    replications: int | None = None,
+    out_dir: str | os.PathLike[str],
+    workers: int | None = None,
+    dask: str | None = None,
+    resume: bool = False,
+    target_ci: float | None = None,
+    target_metric: str | None = None,
+    max_replications: int | None = None,
+    chunk_size: int | None = None,
+    quiet: bool = True,
+    engine: str | None = None,
+    _chunk_fn: Callable[[ChunkTask], ChunkOutcome] | None = None,
+) -> SweepResult:
+    """Run a sweep and write its folder (manifest, shards, summary).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The base scenario; ``run.seed`` is the root seed.
+    grid : mapping or None
+        Dotted key -> values; None uses the scenario's ``sweep:`` section. Combine a YAML
+        section with command-line keys through :func:`merge_grid` first.
+    replications : int or None
+        Replications per cell (the initial number with `target_ci`); default
+        ``scenario.run.replications``.
+    out_dir : path-like
+        The sweep folder; must not already hold a sweep unless `resume`. It is locked
+        while the sweep runs.
+    workers : int or None
+        Local worker processes (default: all cores; 1 runs in-process), or the number of
+        workers of ``dask="local"``.
+    dask : str or None
+        ``"tcp://host:port"`` of a Dask scheduler, or ``"local"`` for a LocalCluster on
+        loopback.
+    resume : bool
+        Continue the sweep in `out_dir`: chunks whose shard exists (matched by value,
+        with the same hashes) are skipped; damaged shards are set aside and run again.
+    target_ci : float or None
+        Stop adding chunks to a cell once the 95% half-width of `target_metric` is below
+        this.
+    target_metric : str or None
+        A rate metric of :data:`mavsim.analysis.RATE_METRICS` (default
+        ``mission_success``); only with `target_ci`.
+    max_replications : int or None
+        Cap per cell with `target_ci` (default ``10 * replications``).
+    chunk_size : int or None
+        Replications per chunk (default: from a cost model of the configuration, about
+        2 s per chunk; deterministic).
+    quiet : bool
+        No progress bar (it is drawn only on a terminal anyway).
+    engine : str or None
+        ``des``, ``fast`` or ``auto``; default ``scenario.run.engine``.
+
+    Returns
+    -------
+    SweepResult
+        With :attr:`SweepResult.write_error` set if shards or the summary could not be
+        written (every finished shard is kept).
+
+    Raises
+    ------
+    InputError
+        For a bad grid, options or terrain, a folder holding another sweep (or locked by
+        another process, or not writable), a changed terrain on resume, or Dask missing.
+    ClusterLostError
+        If the Dask scheduler or every worker is lost (finished shards are kept).
+    """
+    from mavsim._atomic import check_writable, lock_folder
+    from mavsim.scenario import scenario_hash
+
+    t0 = time.perf_counter()
+    grid = dict(scenario.sweep) if grid is None else {k: tuple(v) for k, v in grid.items()}
+    reps, cap = _check_options(
+        scenario, replications, target_ci, max_replications, chunk_size, target_metric
+    )
+    if target_ci is not None:
+        target_metric = target_metric or TARGET_METRIC
+    engine = engine or scenario.run.engine
+    cells = expand(scenario, grid)  # validates everything before anything is written
+    if engine == "fast":
+        _check_fast(cells)
+    cells = _prepare_cells(cells)  # the terrain: built or downloaded once, here
+    grid_types = {k: _grid_type([c.values[k] for c in cells]) for k in grid_columns(grid)}
+    folder = Path(out_dir)
+    check_writable(folder)
+    request = {
+        "kind": "mavsim-sweep",
+        "format": SWEEP_FORMAT,
+        "scenario_name": scenario.name,
+        "scenario_hash": scenario_hash(scenario),
+        "root_seed": int(scenario.run.seed),
+        "grid": _jsonable_grid(grid),
+        "replications": reps,
+        "target_ci": target_ci,
+        "target_metric": target_metric,
+        "max_replications": cap if target_ci is not None else None,
+        "engine": engine,
+    }
+    created = not folder.exists()
+    notes: list[str] = []
+    try:
+        with lock_folder(folder):
+            existing: set[Chunk] = set()
+            manifest: dict[str, Any] = {}
+            if resume:
+                manifest = read_manifest(folder)
+                cells = _resume_cells(folder, manifest, request, cells)
+                if chunk_size is not None and chunk_size != manifest["chunk_size"]:
+                    raise InputError(
+                        f"--chunk-size {chunk_size}: the sweep in {folder} uses "
+                        f"{manifest['chunk_size']}; resume with it (or omit --chunk-size)"
+                    )
+                chunk_size = int(manifest["chunk_size"])
+                grid_types = dict(manifest.get("grid_types") or grid_types)
+                existing = _existing_shards(folder, manifest, notes)
+            elif _holds_sweep(folder):
+                raise InputError(
+                    f"{folder} already holds a sweep; pass --resume to continue "
+                    "it, or choose another --out"
+                )
+            # Made before anything is written: a missing or unreachable Dask is bad input.
+            executor = _make_executor(workers, dask)
+            try:
+                if not resume:
+                    if chunk_size is None:
+                        chunk_size = default_chunk_size(cells, engine, reps, executor.capacity)
+                    manifest = _new_manifest(
+                        request, scenario, cells, chunk_size, grid_types, executor
+                    )
+                    _write_manifest(manifest, folder)
+                    created = False  # from now on the folder holds the sweep
+                assert chunk_size is not None
+                sched = _Scheduler(
+                    cells,
+                    out_dir=folder,
+                    replications=reps,
+                    chunk_size=int(chunk_size),
+                    target_ci=target_ci,
+                    cap=cap,
+                    engine=engine,
+                    target_metric=target_metric or TARGET_METRIC,
+                    grid_types=grid_types,
+                    existing=existing,
+                    progress=Progress(0, "replications", enabled=None if not quiet else False),
+                )
+                _run_chunks(sched, executor, _chunk_fn or run_chunk, folder)
+            except BaseException:
+                executor.shutdown(cancel=True)
+                raise
+            executor.shutdown(cancel=False)
+            summary, write_error = _finish_folder(folder, sched)
+    except BaseException:
+        if created:
+            _remove_empty(folder)
+        raise
+    return SweepResult(
+        out_dir=folder,
+        manifest=manifest,
+        summary=summary,
+        failures=sched.failures,
+        chunks_run=sched.chunks_run,
+        chunks_skipped=sched.chunks_skipped,
+        replications_run=sched.replications_run,
+        wall_s=time.perf_counter() - t0,
+        notes=notes,
+        write_error=write_error,
+    )
+
+
+def _run_chunks(
+    sched: _Scheduler,
+    executor: _Executor,
+    fn: Callable[[ChunkTask], ChunkOutcome],
+    folder: Path,
+) -> None:
+    """Schedule and run every chunk; ClusterLostError if the executor is lost."""
+    sched.start()
+    try:
+        _drive(sched, executor, fn)
+    except _LostError as exc:
+        raise ClusterLostError(str(exc), _count_shards(folder), folder) from None
+    finally:
+        sched.progress.close()
+
+
+def _finish_folder(folder: Path, sched: _Scheduler) -> tuple[pd.DataFrame, MavsimError | None]:
+    """The summary (written as a pair), and the one error to report if writing failed."""
+    from mavsim._atomic import output_error
+
+    summary = summarize_folder(folder)
+    full = [f for f in sched.failures if f.disk_full]
+    if full:
+        kept = _count_shards(folder)
+        return summary, OutputError(
+            f"--out {folder}: the disk is full; {len(full)} chunks could not be written, "
+            f"{kept} finished chunks are kept; free space, then repeat the command with "
+            "--resume"
+        )
+    try:
+        write_summary(summary, folder)
+    except OSError as exc:
+        return summary, output_error(exc, "--out", folder)
+    return summary, None
+
+
+def iter_failures(result: SweepResult) -> Iterator[str]:
+    """One line per failed chunk, for printing."""
+    for f in result.failures:
+        yield str(f)
