@@ -1,9 +1,11 @@
-"""A small terminal progress bar: done / total, rate, ETA, on stderr.
+"""The one place that decides when to show a progress bar; tqdm draws it.
 
-It draws only when enabled and the stream is a terminal (or when the caller forces it
-with ``enabled=True`` and passes a stream), redraws at most a few times per second, and
-erases itself on :meth:`Progress.close`, so that piped or ``--quiet`` output carries
-nothing but the final result.
+A bar is drawn only when enabled and the stream is a terminal (or when the caller forces
+it with ``enabled=True``), not before the first redraw interval has passed, at most a few
+times per second, and erases itself on
+:meth:`Progress.close`, so that piped or ``--quiet`` output carries nothing but the final
+result. It shows the percentage, done / total and what is counted, an optional info text,
+the rate and the time left.
 
 Examples
 --------
@@ -18,32 +20,22 @@ from __future__ import annotations
 
 import shutil
 import sys
-import time
 from typing import TextIO
 
-__all__ = ["Progress", "format_duration"]
+from tqdm import tqdm
 
+__all__ = ["Progress"]
 
-def format_duration(seconds: float) -> str:
-    """Format a duration as ``"42s"``, ``"3m05s"`` or ``"2h07m"``.
-
-    Parameters
-    ----------
-    seconds : float
-        A non-negative duration; NaN or infinity gives ``"?"``.
-    """
-    if not seconds >= 0 or seconds == float("inf"):
-        return "?"
-    s = round(seconds)
-    if s < 60:
-        return f"{s}s"
-    if s < 3600:
-        return f"{s // 60}m{s % 60:02d}s"
-    return f"{s // 3600}h{(s % 3600) // 60:02d}m"
+#: The layout of the bar: ``" 40.0%|####      | 4/10 replications, 1/3 cells | 3.50
+#: replications/s | ETA 00:02"`` (tqdm puts ``", "`` before a non-empty postfix).
+_BAR_FORMAT = (
+    "{percentage:5.1f}%|{bar}| {n_fmt}/{total_fmt}{unit}{postfix} | {rate_noinv_fmt}"
+    " | ETA {remaining}"
+)
 
 
 class Progress:
-    """A one-line progress bar.
+    """A one-line progress bar (a :class:`tqdm.tqdm` that only draws on a terminal).
 
     Parameters
     ----------
@@ -57,14 +49,12 @@ class Progress:
     stream : TextIO or None
         Where to draw; default ``sys.stderr``.
     min_interval_s : float
-        Minimum time between two redraws.
+        Minimum time between two redraws (s).
 
     Attributes
     ----------
     done : int
-        Units completed so far.
-    info : str
-        Extra text shown on the bar (e.g. ``"3/12 cells"``), set by :meth:`update`.
+        Units completed so far (counted also when the bar is silent).
     """
 
     def __init__(
@@ -80,64 +70,60 @@ class Progress:
         if enabled is None:
             isatty = getattr(self.stream, "isatty", None)
             enabled = bool(isatty and isatty())
-        self.enabled = enabled
-        self.total = int(total)
-        self.label = label
         self.done = 0
-        self.info = ""
-        self.min_interval_s = min_interval_s
-        self._start_s = time.monotonic()
-        self._last_draw_s = -float("inf")
-        self._drawn = False
-        self._closed = False
+        self._info = ""
+        width, rows = shutil.get_terminal_size((80, 20))
+        self._bar = tqdm(
+            total=int(total),
+            file=self.stream,
+            disable=not enabled,
+            leave=False,  # erase on close: the command's result stands alone
+            unit=f" {label}" if label else "",
+            bar_format=_BAR_FORMAT,
+            mininterval=min_interval_s,
+            miniters=1,  # redraw on time alone: chunks of a sweep differ in size
+            delay=min_interval_s,  # nothing at all for work done within a moment
+            # The size as the shell reports it (``COLUMNS``), else the terminal's, else
+            # 80 x 20: tqdm's own query gives 0 x 0 on a terminal without a size (e.g. a
+            # fresh pseudo-terminal) and then hides the bar as below the last row.
+            ncols=width - 1,
+            nrows=max(rows, 2),
+        )
+
+    @property
+    def enabled(self) -> bool:
+        """Whether the bar draws (False after :meth:`close`)."""
+        return not self._bar.disable
+
+    @property
+    def total(self) -> int:
+        """Units of work expected; a sweep raises it as it plans more chunks."""
+        return int(self._bar.total or 0)
+
+    @total.setter
+    def total(self, value: int) -> None:
+        self._bar.total = int(value)
+
+    @property
+    def info(self) -> str:
+        """Extra text shown on the bar (e.g. ``"3/12 cells"``)."""
+        return self._info
+
+    @info.setter
+    def info(self, text: str) -> None:
+        self._info = text
+        self._bar.set_postfix_str(text, refresh=False)
 
     def update(self, n: int = 1, info: str | None = None) -> None:
         """Add `n` completed units (and optionally replace the info text) and redraw."""
         self.done += int(n)
         if info is not None:
             self.info = info
-        now = time.monotonic()
-        if self.enabled and (
-            now - self._last_draw_s >= self.min_interval_s or self.done >= self.total
-        ):
-            self._draw(now)
-
-    def line(self, now_s: float | None = None) -> str:
-        """The text of the bar, without the carriage return (for tests and logs)."""
-        now = time.monotonic() if now_s is None else now_s
-        elapsed_s = max(now - self._start_s, 1e-9)
-        rate = self.done / elapsed_s
-        left = max(self.total - self.done, 0)
-        eta = left / rate if rate > 0 else float("inf")
-        frac = min(self.done / self.total, 1.0) if self.total > 0 else 1.0
-        head = f"{self.done}/{self.total} {self.label}".rstrip()
-        info = f" | {self.info}" if self.info else ""
-        tail = f" | {rate:,.1f}/s | ETA {format_duration(eta)}"
-        width = shutil.get_terminal_size((80, 20)).columns
-        text = f"{head}{info}{tail}"
-        bar_w = max(min(24, width - len(text) - 11), 0)
-        bar = ""
-        if bar_w >= 5:
-            fill = round(frac * bar_w)
-            bar = "[" + "#" * fill + "-" * (bar_w - fill) + "] "
-        return f"{bar}{frac * 100:5.1f}% {text}"[: max(width - 1, 10)]
-
-    def _draw(self, now_s: float) -> None:
-        self._last_draw_s = now_s
-        text = self.line(now_s)
-        self.stream.write("\r" + text + "\x1b[K")
-        self.stream.flush()
-        self._drawn = True
+        self._bar.update(int(n))
 
     def close(self) -> None:
         """Erase the bar (if drawn); further updates only count."""
-        if self._closed:
-            return
-        self._closed = True
-        if self.enabled and self._drawn:
-            self.stream.write("\r\x1b[K")
-            self.stream.flush()
-        self.enabled = False
+        self._bar.close()
 
     def __enter__(self) -> Progress:
         return self

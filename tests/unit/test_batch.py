@@ -23,7 +23,7 @@ from conftest import effective_counts
 from mavsim import batch, theory
 from mavsim.analysis import RateSums, summarize, summary_row
 from mavsim.errors import InputError
-from mavsim.progress import Progress, format_duration
+from mavsim.progress import Progress
 from mavsim.records import REPLICATION_FIELDS, records_table
 from mavsim.scenario import scenario_from_dict
 from mavsim.sim import simulate
@@ -777,22 +777,33 @@ def test_progress_is_silent_off_a_terminal_and_draws_on_one():
     text = tty.getvalue()
     assert "4/10 replications" in text
     assert "1/3 cells" in text
-    assert "/s" in text
+    assert "replications/s" in text
     assert "ETA" in text
     assert "40.0%" in text
+    bar.total += 10  # a sweep plans more chunks as it goes
+    bar.update(1)
+    assert "5/20 replications" in tty.getvalue()
     bar.close()
-    assert tty.getvalue().endswith("\r\x1b[K")
+    # erased: the last thing drawn is a blank line, ended by a carriage return
+    *_, last, end = tty.getvalue().split("\r")
+    assert end == ""
+    assert last.strip() == ""
+    assert not bar.enabled
     forced_off = Progress(10, "x", enabled=False, stream=_Tty())
     forced_off.update(10)
     assert forced_off.stream.getvalue() == ""
+    assert forced_off.done == 10
+    forced_on = Progress(10, "x", enabled=True, stream=io.StringIO(), min_interval_s=0.0)
+    forced_on.update(3)
+    assert "3/10 x" in forced_on.stream.getvalue()
 
 
-def test_format_duration():
-    assert format_duration(5.2) == "5s"
-    assert format_duration(185) == "3m05s"
-    assert format_duration(7500) == "2h05m"
-    assert format_duration(float("inf")) == "?"
-    assert format_duration(float("nan")) == "?"
+def test_progress_waits_for_its_first_interval():
+    # A run that finishes within the first interval leaves nothing on the terminal.
+    tty = _Tty()
+    with Progress(10, "replications", stream=tty, min_interval_s=60.0) as bar:
+        bar.update(10)
+    assert tty.getvalue() == ""
 
 
 # -- common random plans -------------------------------------------------------------------
