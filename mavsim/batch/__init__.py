@@ -72,7 +72,7 @@ from __future__ import annotations
 
 from mavsim.analysis import MEAN_METRICS, RATE_METRICS
 from mavsim.batch.chunks import TARGET_METRIC, Chunk, ChunkFailure, ChunkOutcome, ChunkTask
-from mavsim.batch.driver import SweepResult, iter_failures, run_sweep
+from mavsim.batch.driver import SweepOptions, SweepResult, iter_failures, run_sweep
 from mavsim.batch.executors import DASK_CONNECT_TIMEOUT_S, MAX_ATTEMPTS, ClusterLostError
 from mavsim.batch.grid import (
     Cell,
@@ -88,6 +88,7 @@ from mavsim.batch.schedule import (
     choose_chunk_size,
     default_chunk_size,
     estimate_seconds_per_replication,
+    iter_chunks,
     plan_chunks,
 )
 from mavsim.batch.store import (
@@ -128,12 +129,14 @@ __all__ = [
     "ChunkTask",
     "ClusterLostError",
     "FolderShards",
+    "SweepOptions",
     "SweepResult",
     "choose_chunk_size",
     "default_chunk_size",
     "estimate_seconds_per_replication",
     "expand",
     "grid_columns",
+    "iter_chunks",
     "iter_failures",
     "list_shards",
     "merge_grid",

@@ -7,23 +7,21 @@ import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, TypedDict, Unpack
 
 from mavsim.analysis import RATE_METRICS
-from mavsim.batch.chunks import TARGET_METRIC, Chunk, ChunkFailure, ChunkOutcome, ChunkTask
+from mavsim.batch.chunks import TARGET_METRIC, ChunkFailure, ChunkOutcome, ChunkTask
 from mavsim.batch.executors import ClusterLostError, _drive, _Executor, _LostError, _make_executor
 from mavsim.batch.grid import Cell, _grid_type, _jsonable_grid, expand, grid_columns
-from mavsim.batch.schedule import _Scheduler, default_chunk_size
+from mavsim.batch.schedule import Schedule, _Scheduler, default_chunk_size
 from mavsim.batch.store import (
+    SHARDS_DIR,
     SWEEP_FORMAT,
     _count_shards,
-    _existing_shards,
-    _holds_sweep,
     _new_manifest,
     _remove_empty,
-    _resume_cells,
     _write_manifest,
-    read_manifest,
+    claim_folder,
 )
 from mavsim.batch.summary import summarize_folder, write_summary
 from mavsim.batch.worker import _prepare_key, _prepared_for, run_chunk
@@ -139,57 +137,107 @@ def _check_fast(cells: Sequence[Cell]) -> None:
             )
 
 
-def _check_options(
-    scenario: Scenario,
-    replications: int | None,
-    target_ci: float | None,
-    max_replications: int | None,
-    chunk_size: int | None,
-    target_metric: str | None = None,
-) -> tuple[int, int]:
-    """Replications per cell and the cap per cell; InputError for bad options."""
-    reps = int(scenario.run.replications if replications is None else replications)
-    if reps < 1:
-        raise InputError(f"--replications {reps}: give at least 1")
-    if target_ci is not None:
-        if not 0 < target_ci < 0.5:
-            raise InputError(f"--target-ci {target_ci}: give a half-width in (0, 0.5)")
-        cap = int(max_replications) if max_replications is not None else 10 * reps
-        if (target_metric or TARGET_METRIC) not in RATE_METRICS:
+class SweepKwargs(TypedDict, total=False):
+    """The options of :func:`run_sweep`, by keyword (the fields of :class:`SweepOptions`)."""
+
+    replications: int | None
+    workers: int | None
+    dask: str | None
+    resume: bool
+    target_ci: float | None
+    target_metric: str | None
+    max_replications: int | None
+    chunk_size: int | None
+    quiet: bool
+    engine: str | None
+
+
+@dataclass(frozen=True)
+class SweepOptions:
+    """The options of a sweep, as given (see :func:`run_sweep` for their meaning).
+
+    :meth:`check` checks them against the scenario.
+    """
+
+    replications: int | None = None
+    workers: int | None = None
+    dask: str | None = None
+    resume: bool = False
+    target_ci: float | None = None
+    target_metric: str | None = None
+    max_replications: int | None = None
+    chunk_size: int | None = None
+    quiet: bool = True
+    engine: str | None = None
+
+    def check(self, scenario: Scenario) -> tuple[int, int]:
+        """Replications per cell and the cap per cell.
+
+        Raises
+        ------
+        InputError
+            For a bad count, half-width, metric or chunk size, or an option that applies
+            only with ``target_ci``.
+        """
+        reps = int(scenario.run.replications if self.replications is None else self.replications)
+        if reps < 1:
+            raise InputError(f"--replications {reps}: give at least 1")
+        if self.chunk_size is not None and self.chunk_size < 1:
+            raise InputError(f"--chunk-size {self.chunk_size}: give at least 1")
+        if self.target_ci is None:
+            if self.max_replications is not None:
+                raise InputError("--max-replications applies only with --target-ci")
+            if self.target_metric is not None:
+                raise InputError("--target-metric applies only with --target-ci")
+            return reps, reps
+        if not 0 < self.target_ci < 0.5:
+            raise InputError(f"--target-ci {self.target_ci}: give a half-width in (0, 0.5)")
+        cap = int(self.max_replications) if self.max_replications is not None else 10 * reps
+        if (self.target_metric or TARGET_METRIC) not in RATE_METRICS:
             raise InputError(
-                f"--target-metric {target_metric}: allowed: {', '.join(RATE_METRICS)}"
+                f"--target-metric {self.target_metric}: allowed: {', '.join(RATE_METRICS)}"
             )
         if cap < reps:
             raise InputError(f"--max-replications {cap}: must be at least --replications {reps}")
-    else:
-        if max_replications is not None:
-            raise InputError("--max-replications applies only with --target-ci")
-        if target_metric is not None:
-            raise InputError("--target-metric applies only with --target-ci")
-        cap = reps
-    if chunk_size is not None and chunk_size < 1:
-        raise InputError(f"--chunk-size {chunk_size}: give at least 1")
-    return reps, cap
+        return reps, cap
+
+
+@dataclass(frozen=True)
+class _Sweep:
+    """A sweep checked and expanded, before anything is written."""
+
+    scenario: Scenario
+    cells: list[Cell]
+    grid_types: dict[str, str]
+    request: dict[str, Any]  # the manifest fields that identify the sweep (resume)
+    replications: int
+    cap: int
+    engine: str
+
+    def schedule(self, chunk_size: int) -> Schedule:
+        """The scheduler's view of the sweep, once the chunk size is known."""
+        target_ci = self.request["target_ci"]
+        return Schedule(
+            replications=self.replications,
+            cap=self.cap,
+            chunk_size=int(chunk_size),
+            engine=self.engine,
+            target_ci=target_ci,
+            target_metric=self.request["target_metric"] or TARGET_METRIC,
+        )
 
 
 def run_sweep(
     scenario: Scenario,
     grid: Mapping[str, Sequence[Any]] | None = None,
     *,
-    replications: int | None = None,
     out_dir: str | os.PathLike[str],
-    workers: int | None = None,
-    dask: str | None = None,
-    resume: bool = False,
-    target_ci: float | None = None,
-    target_metric: str | None = None,
-    max_replications: int | None = None,
-    chunk_size: int | None = None,
-    quiet: bool = True,
-    engine: str | None = None,
     _chunk_fn: Callable[[ChunkTask], ChunkOutcome] | None = None,
+    **options: Unpack[SweepKwargs],
 ) -> SweepResult:
     """Run a sweep and write its folder (manifest, shards, summary).
+
+    The options are keywords, gathered into one :class:`SweepOptions`.
 
     Parameters
     ----------
@@ -198,12 +246,12 @@ def run_sweep(
     grid : mapping or None
         Dotted key -> values; None uses the scenario's ``sweep:`` section. Combine a YAML
         section with command-line keys through :func:`merge_grid` first.
-    replications : int or None
-        Replications per cell (the initial number with `target_ci`); default
-        ``scenario.run.replications``.
     out_dir : path-like
         The sweep folder; must not already hold a sweep unless `resume`. It is locked
         while the sweep runs.
+    replications : int or None
+        Replications per cell (the initial number with `target_ci`); default
+        ``scenario.run.replications``.
     workers : int or None
         Local worker processes (default: all cores; 1 runs in-process), or the number of
         workers of ``dask="local"``.
@@ -244,23 +292,41 @@ def run_sweep(
         If the Dask scheduler or every worker is lost (finished shards are kept).
     """
     from mavsim._atomic import check_writable, lock_folder
-    from mavsim.scenario import scenario_hash
 
     t0 = time.perf_counter()
+    opts = SweepOptions(**options)
+    sweep = _plan_sweep(scenario, grid, opts)  # validates everything before anything is written
+    folder = Path(out_dir)
+    check_writable(folder)
+    created = not folder.exists()
+    try:
+        with lock_folder(folder):
+            result = _run_in_folder(sweep, folder, opts, _chunk_fn or run_chunk)
+    except BaseException:
+        if created:
+            _remove_empty(folder)  # only if nothing but the lock was written
+        raise
+    result.wall_s = time.perf_counter() - t0
+    return result
+
+
+def _plan_sweep(
+    scenario: Scenario, grid: Mapping[str, Sequence[Any]] | None, opts: SweepOptions
+) -> _Sweep:
+    """Check the options, expand the grid and build every terrain once; write nothing."""
+    from mavsim.scenario import scenario_hash
+
     grid = dict(scenario.sweep) if grid is None else {k: tuple(v) for k, v in grid.items()}
-    reps, cap = _check_options(
-        scenario, replications, target_ci, max_replications, chunk_size, target_metric
-    )
-    if target_ci is not None:
+    reps, cap = opts.check(scenario)
+    target_metric = opts.target_metric
+    if opts.target_ci is not None:
         target_metric = target_metric or TARGET_METRIC
-    engine = engine or scenario.run.engine
-    cells = expand(scenario, grid)  # validates everything before anything is written
+    engine = opts.engine or scenario.run.engine
+    cells = expand(scenario, grid)
     if engine == "fast":
         _check_fast(cells)
     cells = _prepare_cells(cells)  # the terrain: built or downloaded once, here
     grid_types = {k: _grid_type([c.values[k] for c in cells]) for k in grid_columns(grid)}
-    folder = Path(out_dir)
-    check_writable(folder)
     request = {
         "kind": "mavsim-sweep",
         "format": SWEEP_FORMAT,
@@ -269,68 +335,55 @@ def run_sweep(
         "root_seed": int(scenario.run.seed),
         "grid": _jsonable_grid(grid),
         "replications": reps,
-        "target_ci": target_ci,
+        "target_ci": opts.target_ci,
         "target_metric": target_metric,
-        "max_replications": cap if target_ci is not None else None,
+        "max_replications": cap if opts.target_ci is not None else None,
         "engine": engine,
     }
-    created = not folder.exists()
-    notes: list[str] = []
+    return _Sweep(scenario, cells, grid_types, request, reps, cap, engine)
+
+
+def _run_in_folder(
+    sweep: _Sweep, folder: Path, opts: SweepOptions, fn: Callable[[ChunkTask], ChunkOutcome]
+) -> SweepResult:
+    """Claim the (locked) folder, run every chunk and write the summary."""
+    claim = claim_folder(
+        folder,
+        sweep.request,
+        sweep.cells,
+        sweep.grid_types,
+        resume=opts.resume,
+        chunk_size=opts.chunk_size,
+    )
+    # Made before anything is written: a missing or unreachable Dask is bad input.
+    executor = _make_executor(opts.workers, opts.dask)
     try:
-        with lock_folder(folder):
-            existing: set[Chunk] = set()
-            manifest: dict[str, Any] = {}
-            if resume:
-                manifest = read_manifest(folder)
-                cells = _resume_cells(folder, manifest, request, cells)
-                if chunk_size is not None and chunk_size != manifest["chunk_size"]:
-                    raise InputError(
-                        f"--chunk-size {chunk_size}: the sweep in {folder} uses "
-                        f"{manifest['chunk_size']}; resume with it (or omit --chunk-size)"
-                    )
-                chunk_size = int(manifest["chunk_size"])
-                grid_types = dict(manifest.get("grid_types") or grid_types)
-                existing = _existing_shards(folder, manifest, notes)
-            elif _holds_sweep(folder):
-                raise InputError(
-                    f"{folder} already holds a sweep; pass --resume to continue "
-                    "it, or choose another --out"
+        manifest = claim.manifest
+        chunk_size = claim.chunk_size
+        if manifest is None:
+            if chunk_size is None:
+                chunk_size = default_chunk_size(
+                    claim.cells, sweep.engine, sweep.replications, executor.capacity
                 )
-            # Made before anything is written: a missing or unreachable Dask is bad input.
-            executor = _make_executor(workers, dask)
-            try:
-                if not resume:
-                    if chunk_size is None:
-                        chunk_size = default_chunk_size(cells, engine, reps, executor.capacity)
-                    manifest = _new_manifest(
-                        request, scenario, cells, chunk_size, grid_types, executor
-                    )
-                    _write_manifest(manifest, folder)
-                    created = False  # from now on the folder holds the sweep
-                assert chunk_size is not None
-                sched = _Scheduler(
-                    cells,
-                    out_dir=folder,
-                    replications=reps,
-                    chunk_size=int(chunk_size),
-                    target_ci=target_ci,
-                    cap=cap,
-                    engine=engine,
-                    target_metric=target_metric or TARGET_METRIC,
-                    grid_types=grid_types,
-                    existing=existing,
-                    progress=Progress(0, "replications", enabled=None if not quiet else False),
-                )
-                _run_chunks(sched, executor, _chunk_fn or run_chunk, folder)
-            except BaseException:
-                executor.shutdown(cancel=True)
-                raise
-            executor.shutdown(cancel=False)
-            summary, write_error = _finish_folder(folder, sched)
+            manifest = _new_manifest(
+                sweep.request, sweep.scenario, claim.cells, chunk_size, claim.grid_types, executor
+            )
+            _write_manifest(manifest, folder)
+        assert chunk_size is not None  # a resumed folder gives its own
+        sched = _Scheduler(
+            claim.cells,
+            sweep.schedule(chunk_size),
+            shards=folder / SHARDS_DIR,
+            grid_types=claim.grid_types,
+            existing=claim.existing,
+            progress=Progress(0, "replications", enabled=False if opts.quiet else None),
+        )
+        _run_chunks(sched, executor, fn, folder)
     except BaseException:
-        if created:
-            _remove_empty(folder)
+        executor.shutdown(cancel=True)
         raise
+    executor.shutdown(cancel=False)
+    summary, write_error = _finish_folder(folder, sched)
     return SweepResult(
         out_dir=folder,
         manifest=manifest,
@@ -339,8 +392,7 @@ def run_sweep(
         chunks_run=sched.chunks_run,
         chunks_skipped=sched.chunks_skipped,
         replications_run=sched.replications_run,
-        wall_s=time.perf_counter() - t0,
-        notes=notes,
+        notes=claim.notes,
         write_error=write_error,
     )
 

@@ -326,29 +326,7 @@ def _drive(
         lost = executor.lost()
         if lost:
             raise _LostError(lost)
-        broken = False
-        while sched.queue and len(inflight) < limit and not broken:
-            # A chunk retried after a worker died runs alone, so that a chunk that kills
-            # its worker every time uses up its own attempts and nobody else's.
-            suspect = sched.queue[0].attempt > 0
-            if suspect and inflight:
-                break
-            task = sched.queue.popleft()
-            if not executor.workers_write:
-                task = _replace_task(task, shard_path=None)
-            try:
-                inflight[executor.submit(fn, task)] = task
-            except BrokenProcessPool:
-                broken = True
-                _worker_died(sched, task)
-            except Exception:
-                sched.queue.appendleft(task)
-                lost = executor.lost()
-                if lost:
-                    raise _LostError(lost) from None
-                raise
-            if suspect:
-                break
+        broken = _submit_window(sched, executor, fn, inflight, limit)
         if not broken and inflight:
             # A timeout, so that a lost cluster (futures that never finish) is noticed.
             finished, _ = cf.wait(
@@ -361,6 +339,45 @@ def _drive(
             for fut in cf.as_completed(list(inflight)):
                 _collect(sched, fut, inflight.pop(fut))
             executor.restart()
+
+
+def _submit_window(
+    sched: _Scheduler,
+    executor: _Executor,
+    fn: Callable[[ChunkTask], ChunkOutcome],
+    inflight: dict[cf.Future[Any], ChunkTask],
+    limit: int,
+) -> bool:
+    """Submit queued chunks until `limit` are in flight; True if the pool broke.
+
+    Raises
+    ------
+    _LostError
+        If submitting fails because the executor was lost.
+    """
+    while sched.queue and len(inflight) < limit:
+        # A chunk retried after a worker died runs alone, so that a chunk that kills
+        # its worker every time uses up its own attempts and nobody else's.
+        suspect = sched.queue.peek().attempt > 0
+        if suspect and inflight:
+            return False
+        task = sched.queue.popleft()
+        if not executor.workers_write:
+            task = _replace_task(task, shard_path=None)
+        try:
+            inflight[executor.submit(fn, task)] = task
+        except BrokenProcessPool:
+            _worker_died(sched, task)
+            return True
+        except Exception:
+            sched.queue.appendleft(task)
+            lost = executor.lost()
+            if lost:
+                raise _LostError(lost) from None
+            raise
+        if suspect:
+            return False
+    return False
 
 
 def _replace_task(task: ChunkTask, **changes: Any) -> ChunkTask:

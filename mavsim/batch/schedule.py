@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import math
+import os
 from collections import deque
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -15,7 +16,6 @@ import pyarrow.parquet as pq
 from mavsim.analysis import RateSums, rate_sums, rate_sums_columns
 from mavsim.batch.chunks import TARGET_METRIC, Chunk, ChunkFailure, ChunkOutcome, ChunkTask
 from mavsim.batch.grid import Cell
-from mavsim.batch.store import SHARDS_DIR
 from mavsim.progress import Progress
 
 if TYPE_CHECKING:
@@ -30,22 +30,31 @@ MIN_CHUNK_S = 0.5
 CHUNKS_PER_WORKER = 4
 
 
-def plan_chunks(cell: int, start: int, stop: int, chunk_size: int, limit: int) -> list[Chunk]:
-    """Chunks of one cell that cover replications ``[start, stop)``.
+def iter_chunks(cell: int, start: int, stop: int, chunk_size: int, limit: int) -> Iterator[Chunk]:
+    """Chunks of one cell that cover replications ``[start, stop)``, one at a time.
 
     Chunk ``j`` covers ``[j * chunk_size, min((j + 1) * chunk_size, limit) - 1]``: a fixed
     grid, so that the same replication always lands in the same shard. `start` must be on
     the grid; `stop` is rounded up to it.
+
+    Raises
+    ------
+    ValueError
+        For a chunk size below 1 or a `start` off the grid (at once, not when iterated).
     """
     if chunk_size < 1:
         raise ValueError("chunk_size must be at least 1")
     if start % chunk_size:
         raise ValueError("start must be a multiple of chunk_size")
-    stop = min(stop, limit)
-    return [
+    return (
         Chunk(cell, first, min(first + chunk_size, limit) - 1)
-        for first in range(start, stop, chunk_size)
-    ]
+        for first in range(start, min(stop, limit), chunk_size)
+    )
+
+
+def plan_chunks(cell: int, start: int, stop: int, chunk_size: int, limit: int) -> list[Chunk]:
+    """The chunks of :func:`iter_chunks`, as a list."""
+    return list(iter_chunks(cell, start, stop, chunk_size, limit))
 
 
 def choose_chunk_size(
@@ -109,6 +118,39 @@ def default_chunk_size(cells: Sequence[Cell], engine: str, replications: int, wo
 # -- the scheduler -------------------------------------------------------------------------
 
 
+@dataclass(frozen=True)
+class Schedule:
+    """What decides a sweep's chunks: the checked options of :func:`run_sweep`.
+
+    Attributes
+    ----------
+    replications : int
+        Replications per cell (the first batch of each cell with `target_ci`).
+    cap : int
+        The most replications a cell may get (`replications` without `target_ci`).
+    chunk_size : int
+        Replications per chunk.
+    engine : str
+        The engine every chunk runs.
+    target_ci : float or None
+        The 95% half-width of `target_metric` at which a cell stops (None: fixed).
+    target_metric : str
+        A rate metric of the summary.
+    """
+
+    replications: int
+    cap: int
+    chunk_size: int
+    engine: str
+    target_ci: float | None = None
+    target_metric: str = TARGET_METRIC
+
+    @property
+    def limit(self) -> int:
+        """Replications of each cell's chunk grid: R (fixed) or the cap (target)."""
+        return self.cap if self.target_ci is not None else self.replications
+
+
 @dataclass
 class _CellState:
     cell: Cell
@@ -121,37 +163,78 @@ class _CellState:
     stopped: str | None = None
 
 
+class _TaskQueue:
+    """The chunks still to hand out, made one at a time as they are taken.
+
+    Retried tasks come first, then each planned batch in the order it was planned. A
+    batch is a lazy walk over its chunk grid, never a list: the parent's memory stays
+    the same however many replications a cell has.
+    """
+
+    def __init__(self, make_task: Callable[[Cell, Chunk], ChunkTask]) -> None:
+        self._make_task = make_task
+        self._ready: deque[ChunkTask] = deque()  # retries, and a task peeked at
+        self._batches: deque[tuple[Cell, Iterator[Chunk]]] = deque()
+
+    def add_batch(self, cell: Cell, chunks: Iterator[Chunk]) -> None:
+        """Queue the chunks of one batch of `cell`, behind everything queued before."""
+        self._batches.append((cell, chunks))
+
+    def _fill(self) -> bool:
+        while not self._ready and self._batches:
+            cell, chunks = self._batches[0]
+            chunk = next(chunks, None)
+            if chunk is None:
+                self._batches.popleft()
+            else:
+                self._ready.append(self._make_task(cell, chunk))
+        return bool(self._ready)
+
+    def __bool__(self) -> bool:
+        return self._fill()
+
+    def peek(self) -> ChunkTask:
+        """The next task, left in the queue; IndexError when there is none."""
+        self._fill()
+        return self._ready[0]
+
+    def popleft(self) -> ChunkTask:
+        """Take the next task; IndexError when there is none."""
+        self._fill()
+        return self._ready.popleft()
+
+    def appendleft(self, task: ChunkTask) -> None:
+        """Put a task back in front (a retry, or one the executor did not take)."""
+        self._ready.appendleft(task)
+
+
 class _Scheduler:
-    """Decides which chunks to run, per cell, in batches; drives the executor."""
+    """Decides which chunks to run, per cell, in batches; drives the executor.
+
+    It keeps a few counters per cell (rows, the target metric's sums), never a row and
+    never a list of the chunks to come (:class:`_TaskQueue`).
+    """
 
     def __init__(
         self,
         cells: Sequence[Cell],
+        schedule: Schedule,
         *,
-        out_dir: Path,
-        replications: int,
-        chunk_size: int,
-        target_ci: float | None,
-        cap: int,
-        engine: str,
-        target_metric: str = TARGET_METRIC,
+        shards: Path,
         grid_types: Mapping[str, str],
         existing: set[Chunk],
         progress: Progress,
     ) -> None:
         self.cells = cells
-        self.shards = out_dir / SHARDS_DIR
-        self.replications = replications
-        self.chunk_size = chunk_size
-        self.target_ci = target_ci
-        self.target_metric = target_metric
-        self.engine = engine
+        self.schedule = schedule
+        # Shard paths are joined as strings: pathlib interns every file name it parses,
+        # and the parent would keep one string per chunk of the sweep.
+        self.shards = os.fspath(shards)
         self.grid_types = tuple(grid_types.items())
         self.existing = existing
         self.progress = progress
-        limit = cap if target_ci is not None else replications
-        self.states = [_CellState(c, limit) for c in cells]
-        self.queue: deque[ChunkTask] = deque()
+        self.states = [_CellState(c, schedule.limit) for c in cells]
+        self.queue = _TaskQueue(self._task)
         self.failures: list[ChunkFailure] = []
         self.chunks_run = 0
         self.chunks_skipped = 0
@@ -161,30 +244,43 @@ class _Scheduler:
 
     def start(self) -> None:
         for st in self.states:
-            self._plan(st, min(self.replications, st.limit))
+            self._plan(st, min(self.schedule.replications, st.limit))
 
     def _plan(self, st: _CellState, stop: int) -> None:
-        """Schedule the chunks of `st` up to replication `stop` (one batch)."""
-        chunks = plan_chunks(st.cell.index, st.planned, stop, self.chunk_size, st.limit)
-        if not chunks:
+        """Schedule the chunks of `st` up to replication `stop` (one batch).
+
+        Chunks whose shard exists count at once; the others are queued lazily.
+        """
+        size = self.schedule.chunk_size
+        chunks = iter_chunks(st.cell.index, st.planned, stop, size, st.limit)
+        firsts = range(st.planned, min(stop, st.limit), size)
+        if not firsts:
             self._finish(st)
             return
-        st.planned = chunks[-1].last + 1
-        st.outstanding = len(chunks)
-        for chunk in chunks:
+        st.planned = min(firsts[-1] + size, st.limit)
+        st.outstanding = 0
+        for chunk in chunks:  # counts only: nothing is kept per chunk
             if chunk in self.existing:
                 self.chunks_skipped += 1
-                self._absorb(st, chunk, *self._counts_on_disk(chunk))
+                rows, sums = self._counts_on_disk(chunk)
+                st.rows += rows
+                st.recognition = st.recognition + sums
             else:
                 self.progress.total += chunk.size
-                self.queue.append(self._task(st.cell, chunk))
+                st.outstanding += 1
+        if st.outstanding == 0:
+            self._next_batch(st)
+            return
+        todo = iter_chunks(st.cell.index, firsts[0], st.planned, size, st.limit)
+        self.queue.add_batch(st.cell, (c for c in todo if c not in self.existing))
 
     def _counts_on_disk(self, chunk: Chunk) -> tuple[int, RateSums]:
-        if self.target_ci is None:
+        if self.schedule.target_ci is None:
             return chunk.size, RateSums()
-        columns = list(rate_sums_columns(self.target_metric))
-        t = pq.read_table(self.shards / chunk.shard_name, columns=columns)
-        return t.num_rows, rate_sums(t, self.target_metric)
+        metric = self.schedule.target_metric
+        path = os.path.join(self.shards, chunk.shard_name)
+        t = pq.read_table(path, columns=list(rate_sums_columns(metric)))
+        return t.num_rows, rate_sums(t, metric)
 
     def _task(self, cell: Cell, chunk: Chunk) -> ChunkTask:
         return ChunkTask(
@@ -193,15 +289,15 @@ class _Scheduler:
             values=tuple(cell.values.items()),
             grid_types=self.grid_types,
             scenario=cell.scenario,
-            engine=self.engine,
-            shard_path=str(self.shards / chunk.shard_name),
+            engine=self.schedule.engine,
+            shard_path=os.path.join(self.shards, chunk.shard_name),
             cell_key=cell.key,
             scenario_hash=cell.scenario_hash,
             terrain_hash=cell.terrain_hash,
-            target_metric=self.target_metric,
+            target_metric=self.schedule.target_metric,
         )
 
-    def _absorb(self, st: _CellState, chunk: Chunk, rows: int, sums: RateSums) -> None:
+    def _absorb(self, st: _CellState, rows: int, sums: RateSums) -> None:
         st.rows += rows
         st.recognition = st.recognition + sums
         st.outstanding -= 1
@@ -209,31 +305,32 @@ class _Scheduler:
             self._next_batch(st)
 
     def _next_batch(self, st: _CellState) -> None:
+        target_ci = self.schedule.target_ci
         if st.failed:
             st.stopped = "incomplete"
             return
-        if self.target_ci is None or st.planned >= st.limit:
+        if target_ci is None or st.planned >= st.limit:
             self._finish(st)
             return
         half = _half_width(st.recognition)
-        if half < self.target_ci:
+        if half < target_ci:
             st.stopped = "target"
             return
         if st.recognition.n == 0 or not math.isfinite(half):
             want = 2 * st.planned
         else:
             # The half-width shrinks like 1/sqrt(n): aim a little past the estimate.
-            want = math.ceil(st.planned * (half / self.target_ci) ** 2 * 1.05)
+            want = math.ceil(st.planned * (half / target_ci) ** 2 * 1.05)
         self._plan(st, max(want, st.planned + 1))
 
     def _finish(self, st: _CellState) -> None:
+        target_ci = self.schedule.target_ci
         if st.failed:
             st.stopped = "incomplete"
-        elif self.target_ci is None:
+        elif target_ci is None:
             st.stopped = "fixed"
         else:
-            half = _half_width(st.recognition)
-            st.stopped = "target" if half < self.target_ci else "cap"
+            st.stopped = "target" if _half_width(st.recognition) < target_ci else "cap"
 
     # results -------------------------------------------------------------------------
 
@@ -241,11 +338,10 @@ class _Scheduler:
         if outcome.table is not None:
             from mavsim.records import write_parquet_atomic
 
-            write_parquet_atomic(outcome.table, self.shards / task.chunk.shard_name)
+            write_parquet_atomic(outcome.table, os.path.join(self.shards, task.chunk.shard_name))
         self.chunks_run += 1
         self.replications_run += outcome.rows
-        st = self.states[task.chunk.cell]
-        self._absorb(st, task.chunk, outcome.rows, outcome.recognition)
+        self._absorb(self.states[task.chunk.cell], outcome.rows, outcome.recognition)
         self._tick(outcome.rows)
 
     def failed(self, task: ChunkTask, error: str, *, disk_full: bool = False) -> None:

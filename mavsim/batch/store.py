@@ -224,6 +224,74 @@ def _resume_cells(
     return sorted(renumbered, key=lambda c: c.index)
 
 
+@dataclass
+class FolderClaim:
+    """What a sweep finds in its (locked) folder: nothing yet, or the sweep to resume.
+
+    Attributes
+    ----------
+    cells : list of Cell
+        The cells, numbered as the folder's manifest numbers them on resume.
+    manifest : dict or None
+        The folder's manifest on resume; None for a new sweep (not written yet).
+    chunk_size : int or None
+        The folder's on resume, else the one asked for (None: the cost model's).
+    grid_types : dict
+        The Arrow type of each grid column (the folder's on resume).
+    existing : set of Chunk
+        Chunks whose shards are on disk and belong to this sweep.
+    notes : list of str
+        What was done that the user should hear of (a damaged shard set aside).
+    """
+
+    cells: list[Cell]
+    manifest: dict[str, Any] | None
+    chunk_size: int | None
+    grid_types: dict[str, str]
+    existing: set[Chunk] = field(default_factory=set)
+    notes: list[str] = field(default_factory=list)
+
+
+def claim_folder(
+    folder: Path,
+    request: Mapping[str, Any],
+    cells: Sequence[Cell],
+    grid_types: Mapping[str, str],
+    *,
+    resume: bool,
+    chunk_size: int | None,
+) -> FolderClaim:
+    """Check that the sweep may write `folder` (the caller holds its lock).
+
+    A new sweep needs a folder without one; ``resume`` needs the same sweep there
+    (:func:`_resume_cells`) and its chunk size, and sets damaged shards aside.
+
+    Raises
+    ------
+    InputError
+        For a folder holding a sweep (without `resume`), another sweep, or another chunk
+        size (one line each).
+    """
+    if not resume:
+        if _holds_sweep(folder):
+            raise InputError(
+                f"{folder} already holds a sweep; pass --resume to continue "
+                "it, or choose another --out"
+            )
+        return FolderClaim(list(cells), None, chunk_size, dict(grid_types))
+    manifest = read_manifest(folder)
+    renumbered = _resume_cells(folder, manifest, request, cells)
+    if chunk_size is not None and chunk_size != manifest["chunk_size"]:
+        raise InputError(
+            f"--chunk-size {chunk_size}: the sweep in {folder} uses "
+            f"{manifest['chunk_size']}; resume with it (or omit --chunk-size)"
+        )
+    notes: list[str] = []
+    existing = _existing_shards(folder, manifest, notes)
+    types = dict(manifest.get("grid_types") or grid_types)
+    return FolderClaim(renumbered, manifest, int(manifest["chunk_size"]), types, existing, notes)
+
+
 def _existing_shards(folder: Path, manifest: Mapping[str, Any], notes: list[str]) -> set[Chunk]:
     """The chunks already done (shards checked by value); damaged shards are set aside."""
     for tmp in (folder / SHARDS_DIR).glob(".chunk-*.tmp"):

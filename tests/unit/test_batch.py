@@ -231,6 +231,15 @@ def test_chunk_grid_rounds_up_to_whole_chunks_and_continues_to_the_cap():
 def test_plan_chunks_refuses_a_start_off_the_grid():
     with pytest.raises(ValueError, match="multiple"):
         batch.plan_chunks(0, 5, 20, 10, 20)
+    with pytest.raises(ValueError, match="multiple"):  # at once, not when first iterated
+        batch.iter_chunks(0, 5, 20, 10, 20)
+
+
+def test_iter_chunks_walks_the_grid_without_listing_it():
+    # A trillion chunks: only a lazy walk can hand out the first ones.
+    chunks = batch.iter_chunks(4, 0, 10**12, 1, 10**12)
+    assert [next(chunks), next(chunks)] == [batch.Chunk(4, 0, 0), batch.Chunk(4, 1, 1)]
+    assert list(batch.iter_chunks(0, 6, 40, 3, 10)) == batch.plan_chunks(0, 6, 40, 3, 10)
 
 
 def test_choose_chunk_size_targets_seconds_and_balances_workers():
