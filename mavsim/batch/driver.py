@@ -366,7 +366,12 @@ def _run_in_folder(
                     claim.cells, sweep.engine, sweep.replications, executor.capacity
                 )
             manifest = _new_manifest(
-                sweep.request, sweep.scenario, claim.cells, chunk_size, claim.grid_types, executor
+                sweep.request,
+                sweep.scenario,
+                claim.cells,
+                chunk_size,
+                claim.grid_types,
+                executor.describe(),
             )
             _write_manifest(manifest, folder)
         assert chunk_size is not None  # a resumed folder gives its own

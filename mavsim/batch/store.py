@@ -22,7 +22,6 @@ from mavsim.errors import InputError
 if TYPE_CHECKING:
     import pandas as pd
 
-    from mavsim.batch.executors import _Executor
     from mavsim.scenario import Scenario
 
 
@@ -310,7 +309,7 @@ def _new_manifest(
     cells: Sequence[Cell],
     chunk_size: int,
     grid_types: Mapping[str, str],
-    executor: _Executor,
+    executor: Mapping[str, Any],
 ) -> dict[str, Any]:
     from mavsim.records import package_versions, utc_timestamp
     from mavsim.scenario import scenario_to_dict
@@ -337,7 +336,7 @@ def _new_manifest(
         "shards": "each shard's Parquet metadata 'mavsim.shard' holds its cell's key "
         "(canonical JSON of the values), seed, scenario and terrain hashes; shards "
         "are matched to cells by value",
-        "executor": executor.describe(),
+        "executor": dict(executor),  # what ran it (kind, address, workers)
         "created_utc": utc_timestamp(),
         "versions": package_versions(),
         "scenario": scenario_to_dict(scenario),
