@@ -239,6 +239,7 @@ class _Scheduler:
         self.chunks_run = 0
         self.chunks_skipped = 0
         self.replications_run = 0
+        self.finished = 0  # cells that have stopped
 
     # batches -------------------------------------------------------------------------
 
@@ -307,14 +308,14 @@ class _Scheduler:
     def _next_batch(self, st: _CellState) -> None:
         target_ci = self.schedule.target_ci
         if st.failed:
-            st.stopped = "incomplete"
+            self._stop(st, "incomplete")
             return
         if target_ci is None or st.planned >= st.limit:
             self._finish(st)
             return
         half = _half_width(st.recognition)
         if half < target_ci:
-            st.stopped = "target"
+            self._stop(st, "target")
             return
         if st.recognition.n == 0 or not math.isfinite(half):
             want = 2 * st.planned
@@ -326,11 +327,11 @@ class _Scheduler:
     def _finish(self, st: _CellState) -> None:
         target_ci = self.schedule.target_ci
         if st.failed:
-            st.stopped = "incomplete"
+            self._stop(st, "incomplete")
         elif target_ci is None:
-            st.stopped = "fixed"
+            self._stop(st, "fixed")
         else:
-            st.stopped = "target" if _half_width(st.recognition) < target_ci else "cap"
+            self._stop(st, "target" if _half_width(st.recognition) < target_ci else "cap")
 
     # results -------------------------------------------------------------------------
 
@@ -355,9 +356,13 @@ class _Scheduler:
             self._next_batch(st)
         self._tick(task.chunk.size)
 
+    def _stop(self, st: _CellState, why: str) -> None:
+        if st.stopped is None:
+            self.finished += 1  # counted here: summing over every cell per chunk is slow
+        st.stopped = why
+
     def _tick(self, n: int) -> None:
-        finished = sum(1 for s in self.states if s.stopped is not None)
-        self.progress.update(n, info=f"{finished}/{len(self.states)} cells")
+        self.progress.update(n, info=f"{self.finished}/{len(self.states)} cells")
 
 
 def _half_width(sums: RateSums) -> float:
