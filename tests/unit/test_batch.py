@@ -23,7 +23,7 @@ from conftest import effective_counts
 from mavsim import batch, theory
 from mavsim.analysis import RateSums, summarize, summary_row
 from mavsim.errors import InputError
-from mavsim.progress import Progress, format_duration
+from mavsim.progress import Progress
 from mavsim.records import REPLICATION_FIELDS, records_table
 from mavsim.scenario import scenario_from_dict
 from mavsim.sim import simulate
@@ -192,20 +192,20 @@ def test_expand_rejects_bad_keys_and_values(scenario, grid, message):
 
 def test_cells_share_a_prepared_terrain_unless_the_seed_draws_it(scenario):
     by_size = batch.expand(scenario, {"swarm.size": (1, 3), "errors.advice": (0.1, 0.2)})
-    assert len({batch._prepare_key(c.scenario) for c in by_size}) == 1
+    assert len({batch.worker._prepare_key(c.scenario) for c in by_size}) == 1
     # A landmark set drawn once from the root seed is the same in every cell (common
     # random plans: the plan streams' seed is the sweep's root seed) ...
     drawn = make_scenario(landmarks={"select": "random", "fraction": 0.5})
     cells = batch.expand(drawn, {"swarm.size": (1, 3)})
-    assert len({batch._prepare_key(c.scenario) for c in cells}) == 1
+    assert len({batch.worker._prepare_key(c.scenario) for c in cells}) == 1
     # ... unless run.plan_seed: -1 turns common random plans off (the cells' seeds)
     own = make_scenario(
         landmarks={"select": "random", "fraction": 0.5}, run={"seed": 7, "plan_seed": -1}
     )
     cells = batch.expand(own, {"swarm.size": (1, 3)})
-    assert len({batch._prepare_key(c.scenario) for c in cells}) == 2
+    assert len({batch.worker._prepare_key(c.scenario) for c in cells}) == 2
     by_terrain = batch.expand(scenario, {"terrain.rows": (5, 6)})
-    assert len({batch._prepare_key(c.scenario) for c in by_terrain}) == 2
+    assert len({batch.worker._prepare_key(c.scenario) for c in by_terrain}) == 2
 
 
 # -- chunks ------------------------------------------------------------------------------
@@ -231,6 +231,15 @@ def test_chunk_grid_rounds_up_to_whole_chunks_and_continues_to_the_cap():
 def test_plan_chunks_refuses_a_start_off_the_grid():
     with pytest.raises(ValueError, match="multiple"):
         batch.plan_chunks(0, 5, 20, 10, 20)
+    with pytest.raises(ValueError, match="multiple"):  # at once, not when first iterated
+        batch.iter_chunks(0, 5, 20, 10, 20)
+
+
+def test_iter_chunks_walks_the_grid_without_listing_it():
+    # A trillion chunks: only a lazy walk can hand out the first ones.
+    chunks = batch.iter_chunks(4, 0, 10**12, 1, 10**12)
+    assert [next(chunks), next(chunks)] == [batch.Chunk(4, 0, 0), batch.Chunk(4, 1, 1)]
+    assert list(batch.iter_chunks(0, 6, 40, 3, 10)) == batch.plan_chunks(0, 6, 40, 3, 10)
 
 
 def test_choose_chunk_size_targets_seconds_and_balances_workers():
@@ -262,10 +271,10 @@ def test_the_cost_model_is_deterministic_and_grows_with_the_work(scenario):
 
 
 def test_grid_order_does_not_make_another_sweep():
-    a = batch._normal_grid({"swarm.size": (1, 3), "errors.recognition": (0.1, 0.3)})
-    b = batch._normal_grid({"errors.recognition": (0.3, 0.1), "swarm.size": (3, 1)})
+    a = batch.grid._normal_grid({"swarm.size": (1, 3), "errors.recognition": (0.1, 0.3)})
+    b = batch.grid._normal_grid({"errors.recognition": (0.3, 0.1), "swarm.size": (3, 1)})
     assert a == b
-    assert a != batch._normal_grid({"swarm.size": (1, 5), "errors.recognition": (0.1, 0.3)})
+    assert a != batch.grid._normal_grid({"swarm.size": (1, 5), "errors.recognition": (0.1, 0.3)})
 
 
 def test_shards_describe_their_cell(scenario, tmp_path):
@@ -777,22 +786,33 @@ def test_progress_is_silent_off_a_terminal_and_draws_on_one():
     text = tty.getvalue()
     assert "4/10 replications" in text
     assert "1/3 cells" in text
-    assert "/s" in text
+    assert "replications/s" in text
     assert "ETA" in text
     assert "40.0%" in text
+    bar.total += 10  # a sweep plans more chunks as it goes
+    bar.update(1)
+    assert "5/20 replications" in tty.getvalue()
     bar.close()
-    assert tty.getvalue().endswith("\r\x1b[K")
+    # erased: the last thing drawn is a blank line, ended by a carriage return
+    *_, last, end = tty.getvalue().split("\r")
+    assert end == ""
+    assert last.strip() == ""
+    assert not bar.enabled
     forced_off = Progress(10, "x", enabled=False, stream=_Tty())
     forced_off.update(10)
     assert forced_off.stream.getvalue() == ""
+    assert forced_off.done == 10
+    forced_on = Progress(10, "x", enabled=True, stream=io.StringIO(), min_interval_s=0.0)
+    forced_on.update(3)
+    assert "3/10 x" in forced_on.stream.getvalue()
 
 
-def test_format_duration():
-    assert format_duration(5.2) == "5s"
-    assert format_duration(185) == "3m05s"
-    assert format_duration(7500) == "2h05m"
-    assert format_duration(float("inf")) == "?"
-    assert format_duration(float("nan")) == "?"
+def test_progress_waits_for_its_first_interval():
+    # A run that finishes within the first interval leaves nothing on the terminal.
+    tty = _Tty()
+    with Progress(10, "replications", stream=tty, min_interval_s=60.0) as bar:
+        bar.update(10)
+    assert tty.getvalue() == ""
 
 
 # -- common random plans -------------------------------------------------------------------
