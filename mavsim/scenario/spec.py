@@ -1,0 +1,319 @@
+"""The scenario's sections as frozen dataclasses: the key table.
+
+Every field carries its documentation and allowed values in ``metadata`` (see :func:`_f`),
+so that the validator and the ``docs/scenarios.md`` reference come from one place
+(docs/model.md 3, 7).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+from mavsim.limits import MAX_REPLICATIONS, MAX_SEED, MAX_SWARM_SIZE
+from mavsim.names import DECISION_RULES, MODELS, POWER_MODELS, RADIO_MODELS, TIE_POLICIES
+
+
+def _f(
+    default: Any,
+    doc: str,
+    *,
+    choices: tuple[Any, ...] | None = None,
+    lo: float | None = None,
+    hi: float | None = None,
+    lo_open: bool = False,
+    hi_open: bool = False,
+    factory: Any = None,
+) -> Any:
+    """A dataclass field with its documentation and constraints in ``metadata``."""
+    meta = {
+        "doc": doc,
+        "choices": choices,
+        "lo": lo,
+        "hi": hi,
+        "lo_open": lo_open,
+        "hi_open": hi_open,
+    }
+    if factory is not None:
+        return field(default_factory=factory, metadata=meta)
+    return field(default=default, metadata=meta)
+
+
+@dataclass(frozen=True)
+class TerrainSpec:
+    """Where the terrain comes from (docs/model.md 3.1)."""
+
+    kind: str = _f("grid", "Terrain source.", choices=("grid", "osm", "graphml", "legacy"))
+    # the upper bounds keep a typo from building a graph that does not fit in memory
+    rows: int = _f(10, "grid: number of rows of nodes.", lo=1, hi=1000)
+    cols: int = _f(10, "grid: number of columns of nodes.", lo=1, hi=1000)
+    spacing_m: float = _f(
+        100.0, "grid: distance between neighbouring nodes (m).", lo=0, lo_open=True
+    )
+    place: str | None = _f(
+        None, "osm: a place name for the geocoder, e.g. 'Carleton University, Ottawa, Canada'."
+    )
+    bbox: tuple[float, float, float, float] | None = _f(
+        None, "osm: bounding box [west, south, east, north] in degrees."
+    )
+    point: tuple[float, float] | None = _f(
+        None, "osm: centre [lat, lon] in degrees (with dist_m)."
+    )
+    dist_m: float = _f(1000.0, "osm: radius around `point` (m).", lo=0, lo_open=True)
+    file: str | None = _f(
+        None,
+        "osm: a local .osm or .osm.bz2 XML file; graphml: a "
+        ".graphml file; legacy: a folder with vertices.txt and "
+        "edges.txt. Relative paths are relative to the scenario file.",
+    )
+    network_type: str = _f(
+        "all",
+        "osm: osmnx network type.",
+        choices=("all", "all_public", "drive", "drive_service", "walk", "bike"),
+    )
+    consolidate_m: float = _f(
+        10.0, "osm: merge intersections closer than this (m); 0 disables.", lo=0
+    )
+
+
+@dataclass(frozen=True)
+class LandmarkSpec:
+    """Which terrain nodes are landmarks (docs/model.md 3.1)."""
+
+    select: str = _f(
+        "all",
+        "How landmarks are chosen: every node, every intersection "
+        "(degree != 2), a seeded random fraction, explicit ids, OSM tags, or "
+        "the flags of a legacy file.",
+        choices=("all", "intersections", "random", "ids", "tags", "file"),
+    )
+    fraction: float = _f(
+        0.25, "random: fraction of nodes drawn as landmarks.", lo=0, hi=1, lo_open=True
+    )
+    ids: tuple[str, ...] = _f(None, "ids: the node ids that are landmarks.", factory=tuple)
+    tags: tuple[str, ...] = _f(
+        None,
+        "tags: OSM `highway` node tag values that make a landmark.",
+        factory=lambda: (
+            "crossing",
+            "traffic_signals",
+            "turning_circle",
+            "stop",
+            "mini_roundabout",
+        ),
+    )
+    per_replication: bool = _f(
+        False,
+        "random: draw a new landmark set for every "
+        "replication (the original tool's behaviour on grids).",
+    )
+
+
+@dataclass(frozen=True)
+class MissionSpec:
+    """The flight plan (docs/model.md 3.2)."""
+
+    kind: str = _f(
+        "path",
+        "path: a shortest landmark path with exactly `segments` "
+        "segments between seeded endpoints; explicit: the listed landmarks; "
+        "tour: `segments` landmarks (or all) in seeded random order.",
+        choices=("path", "explicit", "tour"),
+    )
+    segments: int | None = _f(
+        5, "path: number of segments k; tour: number of landmarks to visit (null: all).", lo=1
+    )
+    landmarks: tuple[str, ...] = _f(
+        None, "explicit: the landmark ids of the plan, in order.", factory=tuple
+    )
+    per_replication: bool = _f(
+        True, "Draw a new plan for every replication (else one plan from the root seed for all)."
+    )
+    flight: str = _f(
+        "straight",
+        "straight: fly straight lines between landmarks; "
+        "streets: follow the street graph, as the original did.",
+        choices=("straight", "streets"),
+    )
+
+
+@dataclass(frozen=True)
+class SwarmSpec:
+    """The swarm."""
+
+    size: int = _f(5, "Number of MAVs m.", lo=1, hi=MAX_SWARM_SIZE)
+    speed_mps: float = _f(5.0, "Cruise speed (m/s).", lo=0, lo_open=True)
+    formation_spacing_m: float = _f(
+        2.0, "Distance between neighbouring MAVs flying in formation (m).", lo=0
+    )
+    battery_j: float | None = _f(
+        None,
+        "Battery capacity per MAV (J); a MAV that has spent it is lost. null: unlimited.",
+        lo=0,
+        lo_open=True,
+    )
+
+
+@dataclass(frozen=True)
+class ErrorsSpec:
+    """Recognition and advice errors (docs/model.md 3.3)."""
+
+    recognition: float = _f(
+        0.1, "p: probability that one MAV misrecognises a landmark.", lo=0, hi=1
+    )
+    advice: float = _f(0.1, "q: probability that one MAV misreads the advice.", lo=0, hi=1)
+    alternatives: str = _f(
+        "binary",
+        "binary: a wrong reading is always the same single "
+        "wrong option (theory is exact); neighbours: a uniformly random "
+        "wrong neighbour.",
+        choices=("binary", "neighbours"),
+    )
+    advice_scope: str = _f(
+        "per_mav",
+        "per_mav: independent errors; shared: the sign itself is wrong for everyone.",
+        choices=("per_mav", "shared"),
+    )
+
+
+@dataclass(frozen=True)
+class DecisionSpec:
+    """How a swarm decides (Algorithms 1 and 2)."""
+
+    rule: str = _f(
+        "majority",
+        "majority: adopt a value with at least ceil(m/2) votes, "
+        "else follow one's own reading; plurality: adopt the most voted value.",
+        choices=DECISION_RULES,
+    )
+    tie_break: str = _f(
+        "optimistic",
+        "Exact ties: optimistic counts a tie as the correct "
+        "value (the paper's formula); random: a shared fair coin; "
+        "lowest_id; own: each MAV keeps its reading; legacy_hash: the "
+        "original tool's HashMap order.",
+        choices=TIE_POLICIES,
+    )
+    on_error: str = _f(
+        "abort",
+        "After a wrong swarm decision: abort (the group is lost), "
+        "backtrack (return to the last confirmed landmark and retry), "
+        "reroute (replan toward the target).",
+        choices=("abort", "backtrack", "reroute"),
+    )
+    quorum: str = _f(
+        "planned",
+        "Majority threshold relative to the planned swarm size or to the MAVs still alive.",
+        choices=("planned", "alive"),
+    )
+    max_retries: int = _f(3, "backtrack: retries per segment before the group gives up.", lo=0)
+
+
+@dataclass(frozen=True)
+class RadioSpec:
+    """The radio between MAVs (docs/model.md 3.5)."""
+
+    model: str = _f(
+        "ideal",
+        "ideal: everyone hears everyone; disk: range_m; "
+        "log_distance: ns-3 log-distance path loss.",
+        choices=RADIO_MODELS,
+    )
+    range_m: float = _f(100.0, "disk: communication range (m).", lo=0, lo_open=True)
+    loss: float = _f(
+        0.0, "Independent packet loss probability per (sender, receiver, message).", lo=0, hi=1
+    )
+    latency_s: float = _f(0.0, "Delivery delay of a message (s).", lo=0)
+    vote_window_s: float = _f(1.0, "Time a MAV waits for votes before deciding (s).", lo=0)
+    tx_power_dbm: float = _f(16.0206, "log_distance: transmit power (dBm; ns-3 default).")
+    rx_sensitivity_dbm: float = _f(-101.0, "log_distance: receiver sensitivity (dBm).")
+    exponent: float = _f(3.0, "log_distance: path-loss exponent.", lo=0, lo_open=True)
+    reference_m: float = _f(1.0, "log_distance: reference distance (m).", lo=0, lo_open=True)
+    reference_loss_db: float = _f(46.6777, "log_distance: loss at the reference distance (dB).")
+    shadowing_sigma_db: float = _f(0.0, "log_distance: log-normal shadowing sigma (dB).", lo=0)
+
+
+@dataclass(frozen=True)
+class EnergySpec:
+    """Flight and hover power (docs/model.md 3.6)."""
+
+    model: str = _f(
+        "difranco2016",
+        "Power model P(s).",
+        choices=POWER_MODELS,
+    )
+
+
+@dataclass(frozen=True)
+class BlackoutSpec:
+    """A scheduled radio blackout: no message is delivered in [start_s, end_s)."""
+
+    start_s: float = _f(0.0, "Start of the blackout (s of simulated time).", lo=0)
+    end_s: float = _f(0.0, "End of the blackout (s).", lo=0)
+
+
+@dataclass(frozen=True)
+class FaultsSpec:
+    """Faults injected into the model."""
+
+    failure_rate_per_s: float = _f(
+        0.0, "Per-MAV failure rate (1/s, exponential); a failed MAV drops out.", lo=0
+    )
+    blackouts: tuple[BlackoutSpec, ...] = _f(None, "Scheduled radio blackouts.", factory=tuple)
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """How many replications, from which seed, on which engine."""
+
+    replications: int = _f(100, "Number of replications.", lo=1, hi=MAX_REPLICATIONS)
+    seed: int = _f(
+        12345,
+        "Root seed; with the replication index it determines everything.",
+        lo=0,
+        hi=MAX_SEED,
+    )
+    engine: str = _f(
+        "auto",
+        "des: the SimPy model; fast: the vectorised engine; auto: fast where it applies.",
+        choices=("auto", "des", "fast"),
+    )
+    plan_seed: int | None = _f(
+        None,
+        "Root seed of the flight-plan streams (mission, landmarks); null: run.seed. A sweep "
+        "sets it to its root seed in every cell, so replication i of every cell flies the "
+        "same plan (common random plans, docs/metrics.md); -1 turns that off.",
+        lo=-1,
+    )
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A complete, validated scenario."""
+
+    name: str = _f("scenario", "Short name, used for output folders.")
+    description: str = _f("", "What the scenario studies.")
+    model: str = _f(
+        "paper",
+        "paper: the published model (docs/model.md 3.3); mavsim-java: "
+        "the original program's semantics (3.4), which also changes the "
+        "defaults of other sections.",
+        choices=MODELS,
+    )
+    terrain: TerrainSpec = _f(None, "Terrain.", factory=TerrainSpec)  # noqa: RUF009
+    landmarks: LandmarkSpec = _f(None, "Landmarks.", factory=LandmarkSpec)  # noqa: RUF009
+    mission: MissionSpec = _f(None, "Mission.", factory=MissionSpec)  # noqa: RUF009
+    swarm: SwarmSpec = _f(None, "Swarm.", factory=SwarmSpec)  # noqa: RUF009
+    errors: ErrorsSpec = _f(None, "Errors.", factory=ErrorsSpec)  # noqa: RUF009
+    decision: DecisionSpec = _f(None, "Decision rule.", factory=DecisionSpec)  # noqa: RUF009
+    radio: RadioSpec = _f(None, "Radio.", factory=RadioSpec)  # noqa: RUF009
+    energy: EnergySpec = _f(None, "Energy.", factory=EnergySpec)  # noqa: RUF009
+    faults: FaultsSpec = _f(None, "Faults.", factory=FaultsSpec)  # noqa: RUF009
+    run: RunSpec = _f(None, "Run.", factory=RunSpec)  # noqa: RUF009
+    sweep: dict[str, tuple[Any, ...]] = _f(  # noqa: RUF009
+        None, "Sweep grid: dotted key -> list of values.", factory=dict
+    )
+    source: str | None = field(default=None, compare=False, metadata={"doc": "internal"})
+    locations: dict[str, tuple[str, int | None, int | None]] = field(
+        default_factory=dict, compare=False, repr=False, metadata={"doc": "internal"}
+    )
