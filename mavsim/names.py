@@ -11,7 +11,15 @@ and of the schema.
 
 from __future__ import annotations
 
-__all__ = ["DECISION_RULES", "MODELS", "POWER_MODELS", "RADIO_MODELS", "TIE_POLICIES"]
+__all__ = [
+    "DECISION_RULES",
+    "FORMATIONS",
+    "MODELS",
+    "POWER_MODELS",
+    "QUORUM_RULES",
+    "RADIO_MODELS",
+    "TIE_POLICIES",
+]
 
 #: ``model``: :class:`mavsim.models.registry.SimModel` entries.
 MODELS: tuple[str, ...] = ("paper", "mavsim-java")
@@ -28,3 +36,9 @@ RADIO_MODELS: tuple[str, ...] = ("ideal", "disk", "log_distance")
 
 #: ``energy.model``: :class:`mavsim.physics.energy.PowerModel` subclasses.
 POWER_MODELS: tuple[str, ...] = ("difranco2016", "zeng2019", "legacy_quadratic")
+
+#: ``swarm.formation``: the shapes of :mod:`mavsim.physics.formation`.
+FORMATIONS: tuple[str, ...] = ("line", "grid", "hex")
+
+#: ``decision.quorum``: the quorum bases of the majority rule (docs/model.md 3.3).
+QUORUM_RULES: tuple[str, ...] = ("planned", "alive", "heard")

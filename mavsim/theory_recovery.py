@@ -42,11 +42,9 @@ from fractions import Fraction
 from typing import TypeVar
 
 from mavsim.errors import InputError
+from mavsim.names import QUORUM_RULES
 
 __all__ = ["QUORUM_RULES", "backtrack_success", "heard_vote_success", "quorum_vote_success"]
-
-#: Quorum bases of ``decision.quorum``.
-QUORUM_RULES: tuple[str, ...] = ("planned", "alive", "heard")
 
 #: Share (numerator, denominator) of a tie that goes to the correct value, per tie policy
 #: (``own``: the MAV's own reading, correct in half of the tied cases as C = W).

@@ -33,11 +33,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from mavsim.errors import InputError
+from mavsim.names import FORMATIONS
 
 __all__ = ["FORMATIONS", "formation_offsets", "formation_positions", "hex_rings"]
-
-#: Allowed values of ``swarm.formation``.
-FORMATIONS: tuple[str, ...] = ("line", "grid", "hex")
 
 #: The six unit steps of the triangular lattice, counter-clockwise from +x.
 _HEX_DIRS = tuple((math.cos(math.pi * i / 3), math.sin(math.pi * i / 3)) for i in range(6))

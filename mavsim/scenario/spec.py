@@ -11,7 +11,15 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from mavsim.limits import MAX_REPLICATIONS, MAX_SEED, MAX_SWARM_SIZE
-from mavsim.names import DECISION_RULES, MODELS, POWER_MODELS, RADIO_MODELS, TIE_POLICIES
+from mavsim.names import (
+    DECISION_RULES,
+    FORMATIONS,
+    MODELS,
+    POWER_MODELS,
+    QUORUM_RULES,
+    RADIO_MODELS,
+    TIE_POLICIES,
+)
 
 
 def _f(
@@ -146,6 +154,12 @@ class SwarmSpec:
     formation_spacing_m: float = _f(
         2.0, "Distance between neighbouring MAVs flying in formation (m).", lo=0
     )
+    formation: str = _f(
+        "hex",
+        "Shape in which a group hovers and flies, centred on its landmark: hex (rings of "
+        "a triangular lattice), grid (square rows) or line (one row, the former layout).",
+        choices=FORMATIONS,
+    )
     battery_j: float | None = _f(
         None,
         "Battery capacity per MAV (J); a MAV that has spent it is lost. null: unlimited.",
@@ -203,10 +217,22 @@ class DecisionSpec:
     )
     quorum: str = _f(
         "planned",
-        "Majority threshold relative to the planned swarm size or to the MAVs still alive.",
-        choices=("planned", "alive"),
+        "Base n of the majority threshold ceil(n/2): planned (the planned swarm size, the "
+        "paper), alive (the deciding group's MAVs still alive) or heard (the votes the MAV "
+        "actually holds, its own included).",
+        choices=QUORUM_RULES,
     )
-    max_retries: int = _f(3, "backtrack: retries per segment before the group gives up.", lo=0)
+    max_retries: int = _f(
+        3,
+        "backtrack: detected mistakes allowed per segment not yet confirmed before the "
+        "group gives up.",
+        lo=0,
+    )
+    merge: bool = _f(
+        False,
+        "Groups that decide the same question at the same landmark within one vote window "
+        "merge and vote together.",
+    )
 
 
 @dataclass(frozen=True)

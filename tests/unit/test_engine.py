@@ -159,6 +159,7 @@ def test_disk_radio_reaches_only_neighbours_in_formation() -> None:
             "radio.model": "disk",
             "radio.range_m": 2.5,
             "swarm.size": 4,
+            "swarm.formation": "line",
             "errors.recognition": 0.0,
             "errors.advice": 0.0,
         }

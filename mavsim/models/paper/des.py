@@ -69,7 +69,10 @@ import simpy
 from mavsim.errors import EngineError
 from mavsim.physics.radio import make_radio
 from mavsim.records import DecisionRecord, ReplicationRecord, encode_votes
+from mavsim.models.paper import recovery
 from mavsim.models.paper.mav import FATE_ACTIVE, FATE_DONE, FATE_LOST, Mav, mav_process
+from mavsim.models.paper.recovery import ADVICE, RECHECK, RECOGNITION
+from mavsim.physics.formation import formation_offsets
 from mavsim.sim.des import Uniforms, run_until_empty
 from mavsim.sim.rules import engine_problems, model_problems
 from mavsim.sim.streams import streams_for
@@ -85,9 +88,7 @@ if TYPE_CHECKING:
 
 __all__ = ["Group", "Replication", "run_replication"]
 
-ADVICE = 0
-RECOGNITION = 1
-_KIND = ("advice", "recognition")
+_KIND = ("advice", "recognition", "recognition")
 
 
 class Group:
@@ -101,11 +102,10 @@ class Group:
         "choices",
         "clean",
         "coin",
-        "confirmed_idx",
-        "confirmed_x",
         "correct",
         "decide_at_s",
         "deciders",
+        "deepest",
         "id",
         "ideal",
         "idx",
@@ -116,10 +116,13 @@ class Group:
         "pending",
         "phase",
         "plan",
+        "readers",
         "rep",
         "replanned",
         "resolved",
         "retries",
+        "stack",
+        "stops",
         "tally",
         "vote_cache",
         "window_end",
@@ -134,8 +137,10 @@ class Group:
         self.plan: tuple[str, ...] = rep.plan
         self.idx = 0  # the group believes it is at plan[idx]
         self.phase = ADVICE
-        self.confirmed_x = x
-        self.confirmed_idx = 0
+        # backtrack: (believed plan index, landmark truly there) of each confirmation
+        self.stack: tuple[tuple[int, str], ...] = ((0, x),)
+        self.deepest = 0  # the furthest plan index confirmed so far
+        self.stops: tuple[int, ...] = rep.stops  # plan indices of the stops (reroute)
         self.retries = 0
         self.legs = 0
         self.clean = True  # every decision of this lineage was correct
@@ -148,8 +153,9 @@ class Group:
         self.plan = parent.plan
         self.idx = parent.idx
         self.phase = parent.phase
-        self.confirmed_x = parent.confirmed_x
-        self.confirmed_idx = parent.confirmed_idx
+        self.stack = parent.stack
+        self.deepest = parent.deepest
+        self.stops = parent.stops
         self.retries = parent.retries
         self.legs = parent.legs
         self.clean = parent.clean
@@ -172,15 +178,14 @@ class Group:
             self.correct = rep.advice_target(x, self.plan[self.idx + 1])
         else:
             self.correct = x
-        cx, cy = rep.pos[x]
+        if rep.merge and recovery.join_open_exchange(rep, self) is not None:
+            return  # its MAVs joined another group's exchange on the same question
         members = self.members
-        n = len(members)
-        spacing = rep.spacing_m
-        for r, mav in enumerate(members):
-            mav.x = cx + (r - 0.5 * (n - 1)) * spacing
-            mav.y = cy
+        rep.place(members, x)
+        for mav in members:
             mav.leg = None
             mav.inbox.clear()
+        self.readers: list[Mav] = []
         self.coin = rep.u_ties()
         window = rep.window_s
         self.decide_at_s = now + window
@@ -215,6 +220,7 @@ class Group:
             if reading != correct:
                 rep.recognition_readings_wrong += 1
         mav.reading = reading
+        self.readers.append(mav)
         self.tally[reading] = self.tally.get(reading, 0) + 1
         others = len(self.members) - 1
         if others <= 0:
@@ -229,7 +235,13 @@ class Group:
         """`mav` votes; returns True if it must wait for the others, False if it closed."""
         rep = self.rep
         own = mav.reading
-        n = rep.planned_size if rep.quorum_planned else self.deciders
+        quorum = rep.quorum
+        if quorum == "planned":
+            n = rep.planned_size
+        elif quorum == "alive":
+            n = self.deciders
+        else:  # heard: the votes this MAV holds, its own included
+            n = sum(self.tally.values()) if self.ideal else sum(mav.inbox.values()) + 1
         if self.ideal:
             choice = self.vote_cache.get(own)
             if choice is None:
@@ -280,7 +292,8 @@ class Group:
             rep.recognition_decisions += len(values)
             rep.recognition_wrong += n_wrong
             rep.recognition_group_decisions += 1
-        rep.count_segment_pairs(self.choices, correct, phase == ADVICE)
+        if phase != RECHECK:  # a recognition on the way back starts no segment
+            rep.count_segment_pairs(self.choices, correct, phase == ADVICE)
         parts: dict[str, list[Mav]] = {}
         for mav, value in self.choices:
             parts.setdefault(value, []).append(mav)
@@ -315,8 +328,11 @@ class Group:
                 mav.group = sub
             if phase == ADVICE:
                 self._after_advice(sub, value)
-            else:
+            elif phase == RECOGNITION:
                 self._after_recognition(sub, value)
+            else:
+                sub.clean = self.clean and value == self.correct
+                recovery.after_recheck(rep, sub, value)
         self.resolved.succeed()
 
     def _after_advice(self, sub: Group, value: str) -> None:
@@ -341,25 +357,15 @@ class Group:
             return
         sub.clean = self.clean and right
         sub.phase = ADVICE
-        if r == expected:
-            sub.idx += 1
-            if sub.clean and not sub.replanned:
-                rep.segments_correct = max(rep.segments_correct, sub.idx)
-            if mode == "backtrack":
-                sub.confirmed_x, sub.confirmed_idx, sub.retries = x, sub.idx, 0
-        elif mode == "backtrack":
-            sub.retries += 1
-            if sub.retries > rep.max_retries:
-                rep.lose_group(sub, "retries")
+        if mode == "backtrack":
+            if not recovery.backtrack_after_recognition(rep, sub, x, r):
                 return
-            sub.idx = sub.confirmed_idx
-            if sub.confirmed_x != x:
-                rep.fly(sub, sub.confirmed_x)
-            return
-        else:  # reroute: a shortest landmark path from where the group believes it is
-            sub.plan = rep.shortest_plan(r, rep.target)
-            sub.idx = 0
-            sub.replanned = True
+        elif r == expected:
+            sub.idx += 1
+        else:
+            recovery.reroute(rep, sub, r)
+        if r == expected and sub.clean and not sub.replanned:
+            rep.segments_correct = max(rep.segments_correct, sub.idx)
         if sub.idx == len(sub.plan) - 1:
             rep.finish_group(sub)
 
@@ -389,21 +395,29 @@ class Replication:
         # so each leg of it becomes a shortest landmark path (lowest ids first).
         wp = self.mission.waypoints
         hops = [wp[0]]
+        stops = []
         for w in wp[1:]:
             hops.extend(self.shortest_plan(hops[-1], w)[1:])
+            stops.append(len(hops) - 1)
         self.plan: tuple[str, ...] = tuple(hops)
+        # what reroute returns to: a tour's every waypoint, a path's target alone
+        self.stops = tuple(stops) if self.mission.kind == "tour" else (len(hops) - 1,)
         self.env = simpy.Environment()
         self.pos = prepared.positions
         self.power = prepared.power
         self.speed_mps = float(s.swarm.speed_mps)
         self.spacing_m = float(s.swarm.formation_spacing_m)
+        self.formation = str(s.swarm.formation)
         self.battery_j = math.inf if s.swarm.battery_j is None else float(s.swarm.battery_j)
         self.window_s = float(s.radio.vote_window_s)
         self.hover_w = float(self.power.hover_power_w)
         self.energy_per_m = float(self.power.flight_energy_j(1.0, self.speed_mps))
         self.hover_window_j = self.hover_w * self.window_s
         self.planned_size = int(s.swarm.size)
-        self.quorum_planned = s.decision.quorum == "planned"
+        self.quorum = str(s.decision.quorum)
+        self.merge = bool(s.decision.merge)
+        # merge: the open exchange of each question (landmark, phase, correct value)
+        self.open_exchanges: dict[tuple[str, int, str], Group] = {}
         self.rule = s.decision.rule
         self.tie_break = s.decision.tie_break
         # refuse a rule or policy this engine cannot run before anything is flown
@@ -441,7 +455,7 @@ class Replication:
         self.advice_readings = self.advice_readings_wrong = 0
         self.recognition_readings = self.recognition_readings_wrong = 0
         self.messages_sent = self.messages_delivered = self.messages_lost = 0
-        self.splits = 0
+        self.splits = self.merges = 0
         self.segments_correct = 0
         self.advice_group_decisions = self.recognition_group_decisions = 0
         self.segment_pairs = self.segment_pairs_wrong = self.segment_groups = 0
@@ -575,18 +589,27 @@ class Replication:
         energy = d * self.energy_per_m  # E = P(s) d / s is linear in d
         t1 = now + duration
         sub.leg_end = env.timeout(duration)
-        cx, cy = self.pos[dest]
         flying = []
-        n = len(sub.members)
-        for r, mav in enumerate(sub.members):
-            x1 = cx + (r - 0.5 * (n - 1)) * self.spacing_m
-            mav.leg = (now, t1, mav.x, mav.y, x1, cy)
-            mav.x, mav.y = x1, cy
+        ends = self.positions(len(sub.members), dest)
+        for mav, (x1, y1) in zip(sub.members, ends, strict=True):
+            mav.leg = (now, t1, mav.x, mav.y, x1, y1)
+            mav.x, mav.y = x1, y1
             self._spend(mav, now, duration, energy, d)
             if mav.drop_at_s >= t1:
                 flying.append(mav)
         sub.members = flying
         sub.x = dest
+
+    def positions(self, n: int, landmark: str) -> list[tuple[float, float]]:
+        """Where the `n` MAVs of a group hover at `landmark`, rank by rank (m)."""
+        cx, cy = self.pos[landmark]
+        offsets = formation_offsets(self.formation, n, self.spacing_m).tolist()
+        return [(cx + dx, cy + dy) for dx, dy in offsets]
+
+    def place(self, members: list[Mav], landmark: str) -> None:
+        """Put `members` in formation at `landmark` (ascending rank = list order)."""
+        for mav, (x, y) in zip(members, self.positions(len(members), landmark), strict=True):
+            mav.x, mav.y = x, y
 
     def drop(self, mav: Mav) -> None:
         """`mav` failed or ran out of battery now."""

@@ -130,6 +130,7 @@ def mav_process(rep: Replication, mav: Mav) -> Generator[Any, Any, None]:
         group = mav.group
         if not group.open:
             group.open_step()  # the first member to arrive opens the decision
+            group = mav.group  # which may have merged it into another group's exchange
         group.read(mav)
         if mav.drop_at_s <= group.decide_at_s:
             # fails or runs out of battery while hovering for the votes
