@@ -33,6 +33,7 @@ import numpy as np
 
 from mavsim import theory
 from mavsim.errors import InputError, MavsimError
+from mavsim.models.registry import get_model
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -448,7 +449,7 @@ def inputs_from_scenario(
         majority closed form), or a tie policy without one (unless ``tie`` is given).
     """
     s = scenario
-    if s.model != "paper":
+    if not get_model(s.model).closed_forms:
         raise InputError(
             f"model: {s.model!r}; the planner's closed forms are those of the paper model "
             "(majority votes); use a paper scenario"
@@ -611,7 +612,7 @@ def plan_figure(result: PlanResult) -> Figure:
 
     Uses the house style of :mod:`mavsim.plot`.
     """
-    from mavsim.plot import PALETTE, new_figure, plot_style
+    from mavsim.style import PALETTE, new_figure, plot_style
 
     # the sizes around the answer, not the flat tail up to max_m
     focus = result.m or max(result.table, key=lambda r: (r.success, -r.m)).m

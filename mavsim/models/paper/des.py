@@ -3,7 +3,8 @@
 The swarm starts at the plan's first landmark v0 as one group. The plan is flown one
 landmark-graph hop per segment: a tour's consecutive stops are joined by shortest landmark
 paths, and the record's ``segments`` counts those hops. Every decision point of a
-group runs the same steps, each MAV in its own process (:func:`mavsim.models.paper.mav.mav_process`):
+group runs the same steps, each MAV in its own process
+(:func:`mavsim.models.paper.mav.mav_process`):
 
 1. reading: advice at a landmark (which candidate leads on toward the next waypoint), or
    recognition on arrival (which landmark this is);
@@ -67,22 +68,21 @@ from typing import TYPE_CHECKING, Any
 import simpy
 
 from mavsim.errors import EngineError
-from mavsim.physics.radio import make_radio
-from mavsim.records import DecisionRecord, ReplicationRecord, encode_votes
 from mavsim.models.paper import recovery
 from mavsim.models.paper.mav import FATE_ACTIVE, FATE_DONE, FATE_LOST, Mav, mav_process
 from mavsim.models.paper.recovery import ADVICE, RECHECK, RECOGNITION
 from mavsim.physics.formation import formation_offsets
+from mavsim.physics.radio import make_radio
+from mavsim.records import DecisionRecord, ReplicationRecord, encode_votes
 from mavsim.sim.des import Uniforms, run_until_empty
 from mavsim.sim.rules import engine_problems, model_problems
 from mavsim.sim.streams import streams_for
 from mavsim.sim.voting import decide, group_correct, majority_threshold
 
 if TYPE_CHECKING:
-    import numpy as np
-
     from mavsim.mission import Mission
     from mavsim.scenario import Scenario
+    from mavsim.sim.observe import Observer
     from mavsim.sim.prepare import Prepared
     from mavsim.terrain.landmarks import LandmarkGraph
 
@@ -297,32 +297,37 @@ class Group:
         parts: dict[str, list[Mav]] = {}
         for mav, value in self.choices:
             parts.setdefault(value, []).append(mav)
-        if rep.trace is not None:
+        observer = rep.observer
+        if rep.trace is not None or observer is not None:
             votes: dict[str, int] = {}
             for mav, _ in self.choices:
                 votes[mav.reading] = votes.get(mav.reading, 0) + 1
             chosen = max(sorted(parts), key=lambda v: len(parts[v]))
-            rep.trace.append(
-                DecisionRecord(
-                    replication=rep.replication,
-                    time_s=float(now),
-                    group=self.id,
-                    landmark=self.x,
-                    kind=_KIND[phase],
-                    segment=self.idx,
-                    votes=encode_votes(votes),
-                    chosen=chosen,
-                    correct_value=correct,
-                    correct=ok,
-                    group_size=len(values),
-                )
+            decision = DecisionRecord(
+                replication=rep.replication,
+                time_s=float(now),
+                group=self.id,
+                landmark=self.x,
+                kind=_KIND[phase],
+                segment=self.idx,
+                votes=encode_votes(votes),
+                chosen=chosen,
+                correct_value=correct,
+                correct=ok,
+                group_size=len(values),
             )
+            if rep.trace is not None:
+                rep.trace.append(decision)
+            if observer is not None:
+                observer.on_vote(decision)
         split = len(parts) > 1
         if split:
             rep.splits += len(parts) - 1
         for value in sorted(parts):
             mavs = sorted(parts[value], key=lambda m: m.id)
             sub = Group(rep, rep.new_group_id() if split else self.id, mavs, self.x)
+            if split and observer is not None:
+                observer.on_split(float(now), self.id, sub.id, self.x)
             sub.inherit(self)
             for mav in mavs:
                 mav.group = sub
@@ -380,6 +385,7 @@ class Replication:
         replication: int,
         *,
         trace: bool = False,
+        observer: Observer | None = None,
     ) -> None:
         s = scenario
         self.replication = replication
@@ -443,6 +449,7 @@ class Replication:
         )
         self.latency_ok = radio_spec.latency_s <= radio_spec.vote_window_s
         self.trace: list[DecisionRecord] | None = [] if trace else None
+        self.observer = observer
         # per-replication signs and confusions (drawn once per decision point)
         self._wrong_advice: dict[tuple[str, str], str] = {}
         self._signs: dict[tuple[str, str], str] = {}
@@ -546,6 +553,8 @@ class Replication:
     def hover(self, mav: Mav, now: float, duration_s: float) -> None:
         """Charge hover energy for a window; set the MAV's drop time if it ends in it."""
         self._spend(mav, now, duration_s, self.hover_w * duration_s, 0.0)
+        if self.observer is not None:
+            self.observer.on_hover(mav.id, mav.group.id, now, duration_s, mav.x, mav.y)
 
     def _spend(
         self, mav: Mav, now: float, duration_s: float, energy_j: float, distance_m: float
@@ -591,8 +600,11 @@ class Replication:
         sub.leg_end = env.timeout(duration)
         flying = []
         ends = self.positions(len(sub.members), dest)
+        observer = self.observer
         for mav, (x1, y1) in zip(sub.members, ends, strict=True):
             mav.leg = (now, t1, mav.x, mav.y, x1, y1)
+            if observer is not None:
+                observer.on_leg(mav.id, sub.id, now, t1, (mav.x, mav.y), (x1, y1))
             mav.x, mav.y = x1, y1
             self._spend(mav, now, duration, energy, d)
             if mav.drop_at_s >= t1:
@@ -613,6 +625,7 @@ class Replication:
 
     def drop(self, mav: Mav) -> None:
         """`mav` failed or ran out of battery now."""
+        self._report_end([mav], "failed")  # also after its end: only the first counts
         if mav.fate != FATE_ACTIVE:
             return
         mav.fate = FATE_LOST
@@ -620,6 +633,15 @@ class Replication:
             mav.failed = True
         else:
             mav.battery_out = True
+
+    def _report_end(self, mavs: list[Mav], kind: str) -> None:
+        observer = self.observer
+        if observer is None:
+            return
+        now = float(self.env.now)
+        for mav in mavs:
+            x, y = mav.position(now)
+            observer.on_end(mav.id, now, kind, x, y)
 
     def lose_group(self, sub: Group, reason: str) -> None:
         """The group is lost (aborted or gave up) for `reason`.
@@ -630,6 +652,7 @@ class Replication:
         """
         if len(sub.members) == 1 and self.splits and self._out_of_range(sub.members[0]):
             reason = "separated"
+        self._report_end(sub.members, "lost")
         for mav in sub.members:
             mav.fate = FATE_LOST
             mav.lost_reason = reason
@@ -668,6 +691,7 @@ class Replication:
     def finish_group(self, sub: Group) -> None:
         """The group believes it reached the target; it succeeds iff it is there."""
         there = sub.x == self.target
+        self._report_end(sub.members, "success" if there else "wrong")
         for mav in sub.members:
             mav.fate = FATE_DONE
             mav.success = there
