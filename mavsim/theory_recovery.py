@@ -22,7 +22,7 @@ Quorum rules under partial connectivity
 Backtrack
     :func:`backtrack_success`: the probability that a group following the ``backtrack``
     policy of docs/model.md (a stack of confirmed landmarks, re-recognition on the way
-    back, ``max_retries`` detected mistakes per not yet confirmed segment) reaches the
+    back, ``max_retries`` detected mistakes per confirmation) reaches the
     target of a ``k``-segment plan, when its decisions err independently with ``p``
     (recognition) and ``q`` (advice), alternatives are binary and the landmark graph has
     no triangle, so a wrong reading never looks like the expected landmark (a mistake is
@@ -39,7 +39,9 @@ from __future__ import annotations
 
 import math
 from fractions import Fraction
-from typing import TypeVar
+from typing import Any, TypeVar
+
+import numpy as np
 
 from mavsim.errors import InputError
 from mavsim.names import QUORUM_RULES
@@ -58,7 +60,7 @@ _TIE_RIGHT: dict[str, tuple[int, int]] = {
 Num = TypeVar("Num", float, Fraction)
 
 
-def _prob(x: Num, name: str) -> Num:
+def _prob(x: Any, name: str) -> Any:
     if not (0 <= x <= 1):
         raise InputError(f"{name} must be a probability in [0, 1], got {x!r}")
     return x
@@ -164,17 +166,22 @@ def quorum_vote_success(
     return total
 
 
-def backtrack_success(k: int, p: Num, q: Num, max_retries: int) -> Num:
+def backtrack_success(
+    k: int, p: float | Fraction, q: float | Fraction, max_retries: int
+) -> float | Fraction:
     """Probability that ``backtrack`` reaches the target of a `k`-segment plan.
 
-    The exact absorption probability of the policy's Markov chain (module docstring):
-    the state is the depth ``j`` of the stack (the group truly is at plan landmark ``j``),
-    the deepest ``d`` it reached and the retries ``r`` spent since it first reached
-    ``d``. A segment attempt succeeds with ``s = (1-p)(1-q)`` (to ``j + 1``; ``r`` is
-    reset when ``j + 1 > d``); otherwise the mistake is detected, ``r`` grows (beyond
-    ``max_retries`` the group is lost) and the group flies back to landmark ``j`` and
-    recognises it: correctly with ``1 - p`` (it retries from ``j``), else the belief is
-    contradicted and it goes one further back (the start needs no recognition).
+    The exact absorption probability of the policy's Markov chain (module docstring).
+    ``A(j, r)``: success from plan landmark ``j`` (the top of the stack; the group truly
+    is there) with ``r`` retries spent since its last confirmation; ``V(j, r)``: success
+    after a detected mistake, flying back to ``j``. With ``s = (1-p)(1-q)``::
+
+        A(j, r) = s A(j+1, 0) + (1 - s) V(j, r+1)      (A(k, .) = 1, V(., R+1) = 0)
+        V(j, r) = (1 - p) A(j, r) + p V(j-1, r)        (V(0, r) = A(0, r))
+
+    Every ``A(., r)`` is affine in the vector ``a = A(., 0)`` (from ``r = R`` down), and
+    ``a`` solves the resulting ``k x k`` linear system (a confirmation after a pop makes
+    the chain cyclic, so there is no closed recursion).
 
     Parameters
     ----------
@@ -188,38 +195,58 @@ def backtrack_success(k: int, p: Num, q: Num, max_retries: int) -> Num:
     Returns
     -------
     float or Fraction
+        Exact (a Fraction) when `p` and `q` are Fractions.
 
     Examples
     --------
     >>> backtrack_success(2, Fraction(0), Fraction(1, 2), 1)  # (1 - q^2)^k
     Fraction(9, 16)
+    >>> backtrack_success(1, Fraction(1, 5), Fraction(1, 5), 2)  # 1 - (1 - s)^3
+    Fraction(14896, 15625)
     """
     k = _whole(k, "k", 1)
     retries = _whole(max_retries, "max_retries", 0)
-    p, q = _prob(p, "p"), _prob(q, "q")
-    s = (1 - p) * (1 - q)
-    one, zero = s**0, p * 0
-    # attempt[(j, d, r)]: success from landmark j, deepest d, r retries spent. It needs
-    # attempt(j + 1, d, r), attempt(d + 1, d + 1, 0) and attempt(j' <= j, d, r + 1): so
-    # d descends, then r, then j (an iteration, not a recursion: k may be large)
-    attempt: dict[tuple[int, int, int], Num] = {}
-    # recover[(j, d, r)]: success after a detected mistake, back at landmark j:
-    # (1 - p) attempt(j) + p recover(j - 1), the start needing no recognition
-    recover: dict[tuple[int, int, int], Num] = {}
-    for d in range(k - 1, -1, -1):
-        for r in range(retries, -1, -1):
-            for j in range(d, -1, -1):
-                if j + 1 == k:
-                    win = one
-                elif j + 1 > d:
-                    win = attempt[(j + 1, j + 1, 0)]
-                else:
-                    win = attempt[(j + 1, d, r)]
-                lose = zero if r + 1 > retries else recover[(j, d, r + 1)]
-                attempt[(j, d, r)] = s * win + (1 - s) * lose
-            back = attempt[(0, d, r)]
-            recover[(0, d, r)] = back
-            for j in range(1, d + 1):
-                back = (1 - p) * attempt[(j, d, r)] + p * back
-                recover[(j, d, r)] = back
-    return attempt[(0, 0, 0)]
+    _prob(p, "p")
+    _prob(q, "q")
+    exact = isinstance(p, Fraction) or isinstance(q, Fraction)
+    # Fractions all through for an exact result, else floats
+    p, q = (Fraction(p), Fraction(q)) if exact else (float(p), float(q))
+    dtype: Any = object if exact else np.float64
+    one: Any = Fraction(1) if exact else 1.0
+    s = (one - p) * (one - q)
+    # shift: A(j, .) gains s A(j+1, 0) (a constant s at the last landmark)
+    shift = np.zeros((k, k), dtype=dtype)
+    for j in range(k - 1):
+        shift[j, j + 1] = s
+    const = np.zeros(k, dtype=dtype)
+    const[k - 1] = s
+    # back[j, i]: weight of A(i, r) in V(j, r): the walk back passes j, j-1, ..., i
+    back = np.zeros((k, k), dtype=dtype)
+    for j in range(k):
+        for i in range(1, j + 1):
+            back[j, i] = p ** (j - i) * (one - p)
+        back[j, 0] = p**j
+    mat, vec = shift.copy(), const.copy()  # A(., R) = mat a + vec
+    for _ in range(retries):  # A(., r) = shift a + const + (1 - s) back A(., r + 1)
+        mat = shift + (one - s) * (back @ mat)
+        vec = const + (one - s) * (back @ vec)
+    system = np.eye(k, dtype=dtype) - mat
+    if exact:
+        return _solve_exact(system, vec)[0]
+    return float(np.linalg.solve(system.astype(float), vec.astype(float))[0])
+
+
+def _solve_exact(a: np.ndarray, b: np.ndarray) -> list[Fraction]:
+    """Solve ``a x = b`` in exact rationals (Gauss-Jordan; `a` is non-singular here)."""
+    n = len(b)
+    rows = [[Fraction(v) for v in a[i]] + [Fraction(b[i])] for i in range(n)]
+    for col in range(n):
+        pivot = next(r for r in range(col, n) if rows[r][col] != 0)
+        rows[col], rows[pivot] = rows[pivot], rows[col]
+        lead = rows[col][col]
+        rows[col] = [v / lead for v in rows[col]]
+        for r in range(n):
+            if r != col and rows[r][col] != 0:
+                f = rows[r][col]
+                rows[r] = [v - f * w for v, w in zip(rows[r], rows[col], strict=True)]
+    return [rows[i][n] for i in range(n)]

@@ -87,48 +87,66 @@ def test_float_and_fraction_agree() -> None:
 
 
 # ---------------------------------------------------------------- backtrack
-def _enumerate_backtrack(k: int, p: F, q: F, max_retries: int) -> F:
+def _enumerate_backtrack(k: int, p: F, q: F, max_retries: int, steps: int) -> tuple[F, F]:
     """The backtrack policy played out with an explicit stack, branching on every draw.
 
     The group (which truly is where it believes, the graph having no triangle) holds the
-    stack of confirmed plan indices and its retries since it first reached the deepest.
-    Memoised on the whole state (the stack itself, not its depth), or it takes hours.
+    stack of confirmed plan indices and its retries since its last confirmation. Paths
+    are followed for at most `steps` decisions; returns ``(success, unresolved)``: the
+    exact mass of the paths that reached the target, and of those still flying, so the
+    true probability lies in ``[success, success + unresolved]``.
     """
 
     @functools.cache
-    def attempt(stack: tuple[int, ...], deepest: int, retries: int) -> F:
+    def attempt(stack: tuple[int, ...], retries: int, left: int) -> tuple[F, F]:
+        if left == 0:
+            return F(0), F(1)
         j = stack[-1]
-        out = F(0)
+        win, open_ = F(0), F(0)
         for advice_ok, recog_ok in itertools.product((True, False), repeat=2):
             w = ((1 - q) if advice_ok else q) * ((1 - p) if recog_ok else p)
             if w == 0:
                 continue
             if advice_ok and recog_ok:
                 if j + 1 == k:
-                    out += w
-                elif j + 1 > deepest:
-                    out += w * attempt((*stack, j + 1), j + 1, 0)
-                else:
-                    out += w * attempt((*stack, j + 1), deepest, retries)
+                    win += w
+                    continue
+                a, u = attempt((*stack, j + 1), 0, left - 2)
             elif retries + 1 <= max_retries:
-                out += w * walk_back(stack, deepest, retries + 1)
-        return out
+                a, u = walk_back(stack, retries + 1, left - 2)
+            else:
+                continue
+            win, open_ = win + w * a, open_ + w * u
+        return win, open_
 
     @functools.cache
-    def walk_back(stack: tuple[int, ...], deepest: int, retries: int) -> F:
+    def walk_back(stack: tuple[int, ...], retries: int, left: int) -> tuple[F, F]:
         if len(stack) == 1:  # the start: no recognition needed
-            return attempt(stack, deepest, retries)
-        return (1 - p) * attempt(stack, deepest, retries) + p * walk_back(
-            stack[:-1], deepest, retries
-        )
+            return attempt(stack, retries, left)
+        if left <= 0:
+            return F(0), F(1)
+        a1, u1 = attempt(stack, retries, left - 1)
+        a2, u2 = walk_back(stack[:-1], retries, left - 1)
+        return (1 - p) * a1 + p * a2, (1 - p) * u1 + p * u2
 
-    return attempt((0,), 0, 0)
+    return attempt((0,), 0, steps)
 
 
-@pytest.mark.parametrize(("k", "retries"), [(1, 0), (1, 2), (2, 1), (3, 2), (4, 1), (3, 3)])
-def test_backtrack_equals_stack_enumeration(k: int, retries: int) -> None:
+@pytest.mark.parametrize(("k", "retries"), [(1, 0), (1, 2), (2, 1), (3, 2), (2, 3)])
+def test_backtrack_within_the_bounds_of_stack_enumeration(k: int, retries: int) -> None:
+    """Exact enumeration of 64 decisions brackets the closed form, within 1e-5."""
     p, q = F(1, 5), F(1, 3)
-    assert backtrack_success(k, p, q, retries) == _enumerate_backtrack(k, p, q, retries)
+    exact = backtrack_success(k, p, q, retries)
+    low, unresolved = _enumerate_backtrack(k, p, q, retries, steps=64)
+    assert low <= exact <= low + unresolved
+    assert unresolved < F(1, 10**5)
+
+
+def test_backtrack_one_segment() -> None:
+    """k = 1: the retries alone, 1 - (1 - s)^(R + 1)."""
+    p, q = F(1, 5), F(2, 7)
+    s = (1 - p) * (1 - q)
+    assert backtrack_success(1, p, q, 3) == 1 - (1 - s) ** 4
 
 
 @pytest.mark.parametrize("k", [1, 2, 5])

@@ -105,7 +105,6 @@ class Group:
         "correct",
         "decide_at_s",
         "deciders",
-        "deepest",
         "id",
         "ideal",
         "idx",
@@ -139,7 +138,6 @@ class Group:
         self.phase = ADVICE
         # backtrack: (believed plan index, landmark truly there) of each confirmation
         self.stack: tuple[tuple[int, str], ...] = ((0, x),)
-        self.deepest = 0  # the furthest plan index confirmed so far
         self.stops: tuple[int, ...] = rep.stops  # plan indices of the stops (reroute)
         self.retries = 0
         self.legs = 0
@@ -154,7 +152,6 @@ class Group:
         self.idx = parent.idx
         self.phase = parent.phase
         self.stack = parent.stack
-        self.deepest = parent.deepest
         self.stops = parent.stops
         self.retries = parent.retries
         self.legs = parent.legs
@@ -408,6 +405,7 @@ class Replication:
         self.plan: tuple[str, ...] = tuple(hops)
         # what reroute returns to: a tour's every waypoint, a path's target alone
         self.stops = tuple(stops) if self.mission.kind == "tour" else (len(hops) - 1,)
+        self.stop_landmarks = tuple(self.plan[i] for i in self.stops)
         self.env = simpy.Environment()
         self.pos = prepared.positions
         self.power = prepared.power
@@ -611,6 +609,10 @@ class Replication:
                 flying.append(mav)
         sub.members = flying
         sub.x = dest
+        stops = self.stop_landmarks
+        for mav in flying:
+            if mav.stops_visited < len(stops) and stops[mav.stops_visited] == dest:
+                mav.stops_visited += 1
 
     def positions(self, n: int, landmark: str) -> list[tuple[float, float]]:
         """Where the `n` MAVs of a group hover at `landmark`, rank by rank (m)."""
@@ -689,12 +691,21 @@ class Replication:
             self.segment_groups += 1
 
     def finish_group(self, sub: Group) -> None:
-        """The group believes it reached the target; it succeeds iff it is there."""
+        """The group believes it reached the target; it succeeds iff it is there.
+
+        On a tour a MAV also needs to have flown to every stop, in order: a stop it only
+        believed it reached (a misrecognition taken for it) is missed.
+        """
         there = sub.x == self.target
-        self._report_end(sub.members, "success" if there else "wrong")
+        n_stops = len(self.stop_landmarks)
+        done = [m for m in sub.members if there and m.stops_visited == n_stops]
+        missed = [m for m in sub.members if not (there and m.stops_visited == n_stops)]
+        self._report_end(done, "success")
+        self._report_end(missed, "wrong")
         for mav in sub.members:
             mav.fate = FATE_DONE
-            mav.success = there
+        for mav in done:
+            mav.success = True
         sub.members = []
 
     def energy_theory_j(self) -> float:

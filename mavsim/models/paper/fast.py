@@ -43,7 +43,12 @@ BoolArray = NDArray[np.bool_]
 
 
 def paper_fast_problems(scenario: Scenario) -> list[str]:
-    """What the paper model's vectorised code does not cover in `scenario`."""
+    """What the paper model's vectorised code does not cover in `scenario`.
+
+    ``swarm.formation``, every ``decision.quorum`` and ``decision.merge`` are covered: the
+    ideal radio it needs ignores positions and makes ``heard`` the group's size (as
+    ``alive``), and under ``abort`` only one group is ever left to merge with.
+    """
     radio, dec = scenario.radio, scenario.decision
     reasons = model_problems("paper", dec.rule, dec.tie_break)
     if scenario.swarm.battery_j is not None:
@@ -405,6 +410,8 @@ def _paper_kernel(
             counts = np.stack([n - n_wrong, n_wrong], axis=1)
         else:
             counts = _small_counts(value, width, o)
+        # alive and heard are both the group's size here: no MAV drops out and, with the
+        # ideal radio fast needs, every MAV hears its whole group
         qualify = rule.qualify_many(counts, planned_n if dec.quorum == "planned" else n)
         order = ranks[kind][:, i] if kind in ranks else None
         chosen, keep = settle_groups(

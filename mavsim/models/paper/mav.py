@@ -59,6 +59,8 @@ class Mav:
     lost_reason : str
         Why a lost MAV was lost (``"wrong"``, ``"retries"``, ``"legs"``, ``"separated"``;
         failures and battery have their own flags); empty otherwise.
+    stops_visited : int
+        The stops of the plan it has flown to so far, in order (a tour needs them all).
     seg_open, seg_wrong : bool
         The MAV's current segment attempt (from its advice decision to its recognition)
         is open, and has been flown wrong (for ``segment_pairs_wrong``).
@@ -80,6 +82,7 @@ class Mav:
         "reading",
         "seg_open",
         "seg_wrong",
+        "stops_visited",
         "success",
         "x",
         "y",
@@ -93,6 +96,7 @@ class Mav:
         self.distance_m = 0.0
         self.fate = FATE_ACTIVE
         self.success = False
+        self.stops_visited = 0
         self.failed = False
         self.battery_out = False
         self.reading = ""

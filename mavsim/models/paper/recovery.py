@@ -14,9 +14,9 @@ recognised ``r`` at the landmark ``x`` where it physically is.
     stack and recognises that landmark again (phase :data:`RECHECK`). A recognition that
     agrees with the belief retries the segment from there; one that contradicts it pops
     the entry and the group goes one further back, down to the start (which needs no
-    recognition). The retries are counted per segment not yet confirmed: the budget
-    ``max_retries`` is refilled when the group confirms a landmark further along the
-    plan than ever before; the next detected mistake beyond it loses the group.
+    recognition). The retries are counted per segment: ``max_retries`` detected mistakes
+    since the group last confirmed a landmark; the next one loses the group. A group
+    that keeps confirming and popping is bounded by the legs limit and its battery.
 ``reroute``
     ``r == e``: carry on. Otherwise the group replans a shortest landmark path from ``r``
     to its *current stop* (the first stop of the plan after ``idx``) and continues the
@@ -66,8 +66,7 @@ def backtrack_after_recognition(rep: Replication, sub: Group, x: str, r: str) ->
     if r == sub.plan[sub.idx + 1]:
         sub.idx += 1
         sub.stack = (*sub.stack, (sub.idx, x))
-        if sub.idx > sub.deepest:
-            sub.deepest, sub.retries = sub.idx, 0
+        sub.retries = 0
         return True
     sub.retries += 1
     if sub.retries > rep.max_retries:
