@@ -1,4 +1,4 @@
-"""Where the MAVs of a group hover and fly around a landmark (docs/model.md 3.3, "Formation").
+"""Where the MAVs of a group hover and fly around a landmark (docs/model.md 3.8).
 
 A group of ``n`` MAVs keeps a fixed shape centred on the landmark it hovers at (or flies
 to), ``spacing_m`` between neighbours; the radio (:mod:`mavsim.physics.radio`) sees these

@@ -211,8 +211,8 @@ class DecisionSpec:
     on_error: str = _f(
         "abort",
         "After a wrong swarm decision: abort (the group is lost), "
-        "backtrack (return to the last confirmed landmark and retry), "
-        "reroute (replan toward the target).",
+        "backtrack (fly back along the confirmed landmarks, recognising each again, and "
+        "retry), reroute (replan toward the current stop, then fly the rest in order).",
         choices=("abort", "backtrack", "reroute"),
     )
     quorum: str = _f(
@@ -224,8 +224,8 @@ class DecisionSpec:
     )
     max_retries: int = _f(
         3,
-        "backtrack: detected mistakes allowed per segment not yet confirmed before the "
-        "group gives up.",
+        "backtrack: detected mistakes allowed since the group last confirmed a landmark "
+        "(per segment) before it gives up.",
         lo=0,
     )
     merge: bool = _f(

@@ -155,7 +155,9 @@ def test_backtrack_escapes_the_triangle_trap(tmp_path: Path) -> None:
     """Every run whose decisions after a false confirmation are all correct arrives.
 
     Before: the MAV retried from w (believing it was at e) with every decision correct
-    until its retries ran out; here 33 of 36 such runs failed.
+    until its retries ran out: with these seeds all 78 runs that carried on from a false
+    confirmation failed, 14 of them with every later decision correct. Now 25 runs have
+    no error after their false confirmation, and all of them arrive.
     """
     s = _backtrack(
         {"kind": "graphml", "file": str(_triangle(tmp_path))},
@@ -171,8 +173,8 @@ def test_backtrack_escapes_the_triangle_trap(tmp_path: Path) -> None:
             for i in _false_confirmations(by[r.replication])
         )
     ]
-    assert len(hit) >= 20  # the trap is reached often enough to test its way out
     assert _trapped(res.records, res.decisions) == []
+    assert len(hit) >= 20  # the trap is reached often enough to test its way out
 
 
 def test_backtrack_never_worse_than_abort_on_the_same_numbers(tmp_path: Path) -> None:
@@ -230,8 +232,10 @@ PARIS = SHARED_DATA / "mavsim-java" / "paris"
 def test_backtrack_no_trap_on_the_paris_legacy_map() -> None:
     """m = 1, p = q = 0.2, k = 5 on the original's paris map: no run is trapped.
 
-    Before (3000 replications, seed 20210714): 31 runs carried on from a false
-    confirmation, 28 of them failed, 10 of those with every later decision correct.
+    Before (3000 replications, seed 20210714): 23 runs carried on from a false
+    confirmation and 20 of them failed, 2 with every later decision correct (the issue
+    counted 28 trapped runs and 26 failures with its own run). Now 27 carry on from one
+    and 3 fail, each after a later wrong decision; 267 failures in all against 272.
     """
     s = _backtrack(
         {"kind": "legacy", "file": str(PARIS)},

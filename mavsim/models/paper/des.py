@@ -12,8 +12,9 @@ group runs the same steps, each MAV in its own process
    (sender, receiver) from the positions at send time; the members hover (hover power)
    for ``radio.vote_window_s``; a message counts if it arrives within the window;
 3. vote (:func:`mavsim.sim.voting.decide`): majority with ``ceil(n/2)``, ``n`` the
-   planned swarm size (``decision.quorum: planned``) or the group's MAVs alive, or
-   plurality; ties per ``decision.tie_break`` with a coin shared by the group;
+   planned swarm size (``decision.quorum: planned``), the group's MAVs alive (``alive``)
+   or the votes the MAV holds (``heard``), or plurality; ties per ``decision.tie_break``
+   with a coin shared by the group;
 4. consequence: members that adopted different values split into groups (``splits``);
    each group flies its leg in formation (time d/s, energy ``P(s) d / s``) or, after a
    recognition, carries on at the landmark.
@@ -35,17 +36,17 @@ Consequences (``decision.on_error``), for a group that believes it is at waypoin
 ``abort``
     a group that adopts a wrong value (advice or recognition) is lost at once (it flies
     no further and spends nothing more); the MAVs on the correct value carry on.
-``backtrack``
-    ``r == e``: the segment is (believed) done; the landmark is remembered as the last
-    confirmed one. Otherwise the mistake is revealed: the group flies back to the last
-    confirmed landmark and retries the segment, at most ``decision.max_retries`` times
-    per segment; the next revealed mistake makes it give up where it is (lost).
-``reroute``
-    ``r == e``: carry on; else replan a shortest landmark path from ``r`` to the target.
+``backtrack``, ``reroute``
+    :mod:`mavsim.models.paper.recovery` (docs/model.md 3.8): backtrack flies back along a
+    stack of confirmed landmarks, recognising each again; reroute replans toward the
+    current stop and flies the rest of the plan in order.
 
 A group that believes it reached the target stops; its MAVs succeed iff it truly is
-there. A group is also lost after ``20 (k + L)`` legs (k segments, L landmarks), a
-bound that only a pathological error rate reaches. Groups never merge.
+there (on a tour, having flown to every stop in order). A group is also lost after
+``20 (k + L)`` legs (k segments, L landmarks), a bound that only a pathological error
+rate reaches. With ``decision.merge`` a group joins an open exchange on the same
+question at its landmark. The MAVs hover and fly in ``swarm.formation``
+(:mod:`mavsim.physics.formation`).
 
 Counting (docs/architecture.md "Record fields"): ``*_decisions``/``*_wrong`` count every
 deciding MAV's decision (wrong when it ends on a wrong value); ``group_decisions`` one

@@ -1,7 +1,7 @@
 """What a group of the ``paper`` model does after a recognition, and how groups merge.
 
-docs/model.md 3.3, "Recovery, formation, quorum and merge", states the semantics; this
-module is their code, kept apart from the event loop of :mod:`mavsim.models.paper.des`.
+docs/model.md 3.8 states the semantics; this module is their code, kept apart from the
+event loop of :mod:`mavsim.models.paper.des`.
 
 A group believes it is at ``plan[idx]`` and flew toward ``e = plan[idx + 1]``; it has just
 recognised ``r`` at the landmark ``x`` where it physically is.
