@@ -72,7 +72,15 @@ __all__ = [
 ]
 
 #: Plot kinds of ``mavsim plot``.
-KINDS: tuple[str, ...] = ("error-vs-m", "energy-vs-m", "success-vs-k", "gain", "map", "radio")
+KINDS: tuple[str, ...] = (
+    "error-vs-m",
+    "energy-vs-m",
+    "success-vs-k",
+    "gain",
+    "map",
+    "radio",
+    "connectivity",
+)
 
 #: Output formats, by file extension.
 FORMATS: tuple[str, ...] = (".png", ".pdf", ".svg")
@@ -872,6 +880,18 @@ def plot_results(
             fig = energy_vs_m_figure(df, title=title, on_error=policy)
         elif kind == "success-vs-k":
             fig = success_vs_k_figure(df, title=title)
+        elif kind == "connectivity":
+            from mavsim.plot_connectivity import connectivity_figure
+
+            folder = Path(results) if Path(results).is_dir() else None
+            resolved = _manifest_scenario(folder) or {}
+            k = resolved.get("mission", {}).get("segments")
+            fig = connectivity_figure(
+                df,
+                segments=int(k) if isinstance(k, int) else None,
+                tie=tie or resolved.get("decision", {}).get("tie_break", "optimistic"),
+                title=title,
+            )
         else:
             folder = Path(results) if Path(results).is_dir() else None
             resolved = _manifest_scenario(folder) or {}

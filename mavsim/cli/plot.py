@@ -10,7 +10,7 @@ from mavsim.cli._common import add_scenario_options, check_output_path, parse_nu
 
 #: The kinds and metrics of :mod:`mavsim.plot`, repeated here so that building the parser
 #: does not import matplotlib (a test keeps them equal).
-KINDS = ("error-vs-m", "energy-vs-m", "success-vs-k", "gain", "map", "radio")
+KINDS = ("error-vs-m", "energy-vs-m", "success-vs-k", "gain", "map", "radio", "connectivity")
 METRICS = ("recognition", "advice", "segment", "success", "round-error", "round-accuracy")
 
 EPILOG = """\
@@ -22,6 +22,7 @@ kinds:
   gain          fractional gain (1-p_m)/(1-p) against p, odd/even m (no RESULTS needed)
   map           RESULTS is a scenario: terrain, landmarks, plan, routes of one replication
   radio         a decision error against radio.range_m or radio.loss (--x to choose)
+  connectivity  mission success per decision.quorum against radio.range_m and/or m
 
 examples:
   mavsim sweep scenarios/grid10.yaml --grid swarm.size=1,3,5,7 --out sweeps/m
