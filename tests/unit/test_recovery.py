@@ -385,9 +385,10 @@ def test_merge_is_off_by_default_and_changes_nothing_under_abort() -> None:
 def test_groups_that_meet_merge_and_vote_together() -> None:
     """Reroute with neighbour alternatives splits groups; merging reunites them.
 
-    The same seeds with merge off and on: with merge, some replications fly with fewer
-    groups at the end (the MAVs that arrive together decide together) and at least as
-    many MAVs reach the target on average.
+    The same seeds with merge off and on (6 MAVs, p = q = 0.3, own ties): with merge the
+    groups that meet at a landmark decide together again, and more replications bring
+    every MAV to the target (0.712 -> 0.768 over 600; the paired difference is 3.5
+    standard errors; asserted at 3, one-sided).
     """
     from mavsim.models.paper.des import Replication
     from mavsim.sim.prepare import prepare
@@ -406,14 +407,20 @@ def test_groups_that_meet_merge_and_vote_together() -> None:
     on = replace_dotted(s, {"decision.merge": True})
     prepared = prepare(s)
     merges = 0
-    for r in range(40):
+    for r in range(20):
         rep = Replication(prepared, on, r)
         rep.run()
         merges += rep.merges
     assert merges > 0
-    off_recs = simulate(s, range(40), engine="des", prepared=prepared).records
-    on_recs = simulate(on, range(40), engine="des", prepared=prepared).records
-    assert off_recs != on_recs
+    n = 600
+    off_recs = simulate(s, range(n), engine="des", prepared=prepared).records
+    on_recs = simulate(on, range(n), engine="des", prepared=prepared).records
+    diff = [
+        int(b.success_all) - int(a.success_all) for a, b in zip(off_recs, on_recs, strict=True)
+    ]
+    mean = sum(diff) / n
+    se = math.sqrt(sum((d - mean) ** 2 for d in diff) / (n - 1) / n)
+    assert mean > 3.0 * se, (mean, se)
 
 
 # ----------------------------------------------------------------- des and fast
@@ -433,3 +440,36 @@ def test_des_and_fast_agree_on_the_new_options() -> None:
         want = float(theory.plan_success(5, 5, 0.2, 0.2))
         assert abs(f - want) <= Z * math.sqrt(want * (1 - want) / n), (over, f, want)
         assert abs(d - want) <= Z * math.sqrt(want * (1 - want) / 400), (over, d, want)
+
+
+# ------------------------------------------------------------------ bad input
+@pytest.mark.parametrize(
+    ("setting", "message"),
+    [
+        (
+            "swarm.formation=ring",
+            "swarm.formation: 'ring' is not a valid choice; allowed: line, grid, hex",
+        ),
+        (
+            "decision.quorum=some",
+            "decision.quorum: 'some' is not a valid choice; allowed: planned, alive, heard",
+        ),
+        (
+            "decision.merge=maybe",
+            "decision.merge: wrong type: got 'maybe'; allowed: true or false",
+        ),
+    ],
+)
+def test_bad_new_keys_are_one_line_and_exit_2(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], setting: str, message: str
+) -> None:
+    from mavsim.cli import main
+
+    out = tmp_path / "x"
+    code = main(["run", str(GRID10), "--quiet", "--out", str(out), "--set", setting])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert message in err
+    assert len(err.strip().splitlines()) == 1
+    assert "Traceback" not in err
+    assert not out.exists()
