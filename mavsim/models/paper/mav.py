@@ -59,6 +59,8 @@ class Mav:
     lost_reason : str
         Why a lost MAV was lost (``"wrong"``, ``"retries"``, ``"legs"``, ``"separated"``;
         failures and battery have their own flags); empty otherwise.
+    stops_visited : int
+        The stops of the plan it has flown to so far, in order (a tour needs them all).
     seg_open, seg_wrong : bool
         The MAV's current segment attempt (from its advice decision to its recognition)
         is open, and has been flown wrong (for ``segment_pairs_wrong``).
@@ -80,6 +82,7 @@ class Mav:
         "reading",
         "seg_open",
         "seg_wrong",
+        "stops_visited",
         "success",
         "x",
         "y",
@@ -93,6 +96,7 @@ class Mav:
         self.distance_m = 0.0
         self.fate = FATE_ACTIVE
         self.success = False
+        self.stops_visited = 0
         self.failed = False
         self.battery_out = False
         self.reading = ""
@@ -130,6 +134,7 @@ def mav_process(rep: Replication, mav: Mav) -> Generator[Any, Any, None]:
         group = mav.group
         if not group.open:
             group.open_step()  # the first member to arrive opens the decision
+            group = mav.group  # which may have merged it into another group's exchange
         group.read(mav)
         if mav.drop_at_s <= group.decide_at_s:
             # fails or runs out of battery while hovering for the votes
