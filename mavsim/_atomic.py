@@ -99,7 +99,7 @@ def output_error(exc: OSError, option: str, path: str | os.PathLike[str]) -> Mav
     return InputError(f"{option} {path}: cannot write there ({reason}); choose another {option}")
 
 
-def check_writable(folder: str | os.PathLike[str], option: str = "--out") -> None:
+def check_writable(folder: str | os.PathLike[str], option: str = "output folder") -> None:
     """Check, before any work, that files can be created in ``folder`` (or where it will be).
 
     Nothing is left behind: a missing folder is not created; its nearest existing parent
@@ -134,7 +134,7 @@ def check_writable(folder: str | os.PathLike[str], option: str = "--out") -> Non
 
 
 @contextlib.contextmanager
-def lock_folder(folder: str | os.PathLike[str], what: str = "--out") -> Iterator[Path]:
+def lock_folder(folder: str | os.PathLike[str], what: str = "output folder") -> Iterator[Path]:
     """Hold an exclusive lock on ``folder`` (created if missing) for the ``with`` block.
 
     The lock is a ``flock`` on ``folder/.lock``, which holds the owner's pid. The kernel

@@ -82,7 +82,6 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
-import yaml
 
 from mavsim._atomic import is_disk_full
 from mavsim.analysis import (
@@ -94,8 +93,9 @@ from mavsim.analysis import (
     rate_sums_columns,
 )
 from mavsim.errors import InputError, MavsimError, OutputError
-from mavsim.limits import MAX_VALUES, check_count, check_grid_cells
+from mavsim.limits import check_grid_cells
 from mavsim.progress import Progress
+from mavsim.scenario.grid import check_unique, parse_grid_item, tied_keys
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -191,85 +191,6 @@ _log = logging.getLogger(__name__)
 
 # -- grid parsing --------------------------------------------------------------------------
 
-_INT = r"[+-]?\d+"
-_NUM = r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?"
-_INT_RANGE = re.compile(rf"{_INT}-{_INT}(?::\d+)?")
-_NUM_RANGE = re.compile(rf"{_NUM}-{_NUM}(?::{_NUM})?")
-
-
-def _yaml_scalar(text: str) -> Any:
-    """A YAML scalar, as ``--set`` reads it; ``5e4`` (a string to YAML 1.1) is a number."""
-    try:
-        value = yaml.safe_load(text)
-    except yaml.YAMLError:
-        return text
-    if isinstance(value, str) and re.fullmatch(_NUM, value.strip()):
-        return float(value)
-    return value
-
-
-def parse_grid_item(text: str) -> tuple[str, tuple[Any, ...]]:
-    """Parse one ``--grid KEY=V1,V2,...`` argument.
-
-    Parameters
-    ----------
-    text : str
-        ``"swarm.size=1,3,5"``, ``"swarm.size=1-21:2"`` (inclusive range with a step),
-        ``"errors.recognition=0.1-0.3:0.1"`` or ``"decision.tie_break=random,own"``.
-        Numeric ranges go through :func:`mavsim.cli._common.parse_number_list`; other
-        items are read as YAML scalars (``7`` is an int, ``0.1`` a float, ``null`` None).
-        Keys joined by ``+`` are tied: ``"errors.recognition+errors.advice=0.1,0.2"``
-        sweeps p = q (each value goes to every key; one grid dimension).
-
-    Returns
-    -------
-    (str, tuple)
-        The dotted key (tied keys joined by ``+``) and its values, in order.
-
-    Raises
-    ------
-    InputError
-        For a missing ``=``, an empty list, an unreadable range or a repeated value.
-    """
-    from mavsim.cli._common import parse_number_list
-
-    key, sep, rest = text.partition("=")
-    key = "+".join(k.strip() for k in key.split("+"))
-    if not sep or not key or not rest.strip() or "" in key.split("+"):
-        raise InputError(
-            f"--grid {text!r}: expected KEY=V1,V2,... (e.g. swarm.size=1,3,5 or swarm.size=1-21:2)"
-        )
-    values: list[Any] = []
-    for part in (p.strip() for p in rest.split(",")):
-        if not part:
-            continue
-        # the bound counts the values already listed, so "1-9000,1-9000" is refused too
-        room = max(MAX_VALUES - len(values), 0)
-        if _INT_RANGE.fullmatch(part):
-            values.extend(
-                parse_number_list(part, integer=True, what=f"--grid {key}", max_values=room)
-            )
-        elif _NUM_RANGE.fullmatch(part):
-            values.extend(
-                parse_number_list(part, integer=False, what=f"--grid {key}", max_values=room)
-            )
-        else:
-            values.append(_yaml_scalar(part))
-        check_count(len(values), MAX_VALUES, f"--grid {key}", "list fewer values")
-    if not values:
-        raise InputError(f"--grid {key}: empty list of values")
-    _check_unique(key, values)
-    return key, tuple(values)
-
-
-def _check_unique(key: str, values: Sequence[Any]) -> None:
-    seen: set[str] = set()  # a set: a list made this quadratic in the number of values
-    for v in values:
-        canon = json.dumps(v, sort_keys=True, default=str)
-        if canon in seen:
-            raise InputError(f"grid {key}: value {v!r} is listed twice (cells would repeat)")
-        seen.add(canon)
-
 
 def parse_grid(items: Iterable[str]) -> dict[str, tuple[Any, ...]]:
     """Parse several ``--grid`` arguments into an ordered ``{key: values}`` mapping.
@@ -285,14 +206,9 @@ def parse_grid(items: Iterable[str]) -> dict[str, tuple[Any, ...]]:
         taken = {k for g in grid for k in tied_keys(g)}
         for k in tied_keys(key):
             if k in taken:
-                raise InputError(f"--grid {k} is given twice; list all its values once")
+                raise InputError(f"{k} is given twice in the grid; list all its values once")
         grid[key] = values
     return grid
-
-
-def tied_keys(grid_key: str) -> tuple[str, ...]:
-    """The scenario keys of one grid entry: ``"a+b"`` -> ``("a", "b")``."""
-    return tuple(grid_key.split("+"))
 
 
 def grid_columns(grid: Iterable[str]) -> list[str]:
@@ -425,16 +341,16 @@ def expand(scenario: Scenario, grid: Mapping[str, Sequence[Any]]) -> list[Cell]:
         for k in tied_keys(key):
             if k in _RESERVED_KEYS:
                 raise InputError(
-                    f"grid {k}: cannot be swept; use --replications / --engine instead"
+                    f"grid {k}: cannot be swept; set the sweep's replications and engine instead"
                 )
         if not values:
             raise InputError(f"grid {key}: empty list of values")
-        _check_unique(key, values)
+        check_unique(key, values)
         for v in values:
             try:
                 replace_dotted(scenario, dict.fromkeys(tied_keys(key), v))
             except InputError as exc:
-                raise InputError(f"--grid {key}={v!r}: {_reason(exc)}") from None
+                raise InputError(f"grid: {key}={v!r}: {_reason(exc)}") from None
     root_seed = int(scenario.run.seed)
     keys = list(grid)
     cells: list[Cell] = []
@@ -873,7 +789,7 @@ class _DaskExecutor(_Executor):
             import distributed
         except ImportError:
             raise InputError(
-                "--dask needs Dask distributed, an optional extra: pip install 'mavsim[dask]'"
+                "dask: needs Dask distributed, an optional extra: pip install 'mavsim[dask]'"
             ) from None
         self.address = address
         self._cluster: Any = None
@@ -903,7 +819,7 @@ class _DaskExecutor(_Executor):
                 self._client = distributed.Client(address, timeout=DASK_CONNECT_TIMEOUT_S)
         except (OSError, TimeoutError) as exc:
             self._close()
-            raise InputError(f"--dask {address}: cannot reach the scheduler ({exc})") from None
+            raise InputError(f"dask: {address}: cannot reach the scheduler ({exc})") from None
         # A remote cluster may not see our disk: workers return tables, the parent writes.
         self.workers_write = address == "local"
         self.capacity = max(sum(self._client.nthreads().values()), 1)
@@ -968,11 +884,11 @@ class _DaskExecutor(_Executor):
 
 def _make_executor(workers: int | None, dask: str | None) -> _Executor:
     if workers is not None and workers < 1:
-        raise InputError(f"--workers {workers}: give at least 1")
+        raise InputError(f"workers: {workers}; give at least 1")
     if dask is not None:
         if workers is not None and dask != "local":
             raise InputError(
-                "--workers applies to the local pool or --dask local, not "
+                "workers: applies to the local pool or a local Dask cluster, not "
                 f"to the cluster at {dask}"
             )
         return _DaskExecutor(dask, workers)
@@ -1203,8 +1119,8 @@ class ClusterLostError(OutputError):
     def __init__(self, what: str, kept: int, folder: Path) -> None:
         self.what, self.kept, self.folder = what, kept, folder
         super().__init__(
-            f"{what}; {kept} finished chunks are kept in {folder}; repeat the command "
-            "with --resume to finish (on another cluster or with --workers N)"
+            f"{what}; {kept} finished chunks are kept in {folder}; resume the sweep to "
+            "finish (on another cluster or with other workers)"
         )
 
 
@@ -1468,7 +1384,7 @@ def _prepare_cells(cells: Sequence[Cell]) -> list[Cell]:
     for cell in cells:
         key = _prepare_key(cell.scenario)
         if key not in hashes:
-            prepared = _prepared_for(cell.scenario)  # a TerrainError names --terrain
+            prepared = _prepared_for(cell.scenario)  # a TerrainError names the terrain
             if cell.scenario.decision.tie_break == "legacy_hash":
                 g = prepared.terrain.graph
                 if not all("line" in d for _, d in g.nodes(data=True)):
@@ -1491,15 +1407,15 @@ def _check_fast(cells: Sequence[Cell]) -> None:
     from mavsim.sim import fast_available
 
     if not fast_available():
-        raise EngineError("--engine fast: the fast engine (mavsim.sim.fast) is not available")
+        raise EngineError("run.engine: the fast engine (mavsim.sim.fast) is not available")
     from mavsim.sim.fast import fast_applicable
 
     for cell in cells:
         ok, reason = fast_applicable(cell.scenario)
         if not ok:
             raise EngineError(
-                f"--engine fast cannot simulate cell {cell.index} ({cell.describe()}): "
-                f"{reason}; use --engine auto or des"
+                f"run.engine: fast cannot simulate cell {cell.index} ({cell.describe()}): "
+                f"{reason}; use engine auto or des"
             )
 
 
@@ -1544,25 +1460,23 @@ def _check_options(
     """Replications per cell and the cap per cell; InputError for bad options."""
     reps = int(scenario.run.replications if replications is None else replications)
     if reps < 1:
-        raise InputError(f"--replications {reps}: give at least 1")
+        raise InputError(f"replications: {reps}; give at least 1")
     if target_ci is not None:
         if not 0 < target_ci < 0.5:
-            raise InputError(f"--target-ci {target_ci}: give a half-width in (0, 0.5)")
+            raise InputError(f"target_ci: {target_ci}; give a half-width in (0, 0.5)")
         cap = int(max_replications) if max_replications is not None else 10 * reps
         if (target_metric or TARGET_METRIC) not in RATE_METRICS:
-            raise InputError(
-                f"--target-metric {target_metric}: allowed: {', '.join(RATE_METRICS)}"
-            )
+            raise InputError(f"target_metric: {target_metric}; allowed: {', '.join(RATE_METRICS)}")
         if cap < reps:
-            raise InputError(f"--max-replications {cap}: must be at least --replications {reps}")
+            raise InputError(f"max_replications: {cap}; must be at least the replications, {reps}")
     else:
         if max_replications is not None:
-            raise InputError("--max-replications applies only with --target-ci")
+            raise InputError("max_replications: applies only with a target_ci")
         if target_metric is not None:
-            raise InputError("--target-metric applies only with --target-ci")
+            raise InputError("target_metric: applies only with a target_ci")
         cap = reps
     if chunk_size is not None and chunk_size < 1:
-        raise InputError(f"--chunk-size {chunk_size}: give at least 1")
+        raise InputError(f"chunk_size: {chunk_size}; give at least 1")
     return reps, cap
 
 
@@ -1583,7 +1497,7 @@ def _resume_cells(
     if int(old.get("format", 1)) < SWEEP_FORMAT:
         raise InputError(
             f"{folder}: written by an older mavsim whose shards do not describe their "
-            "cell, so it cannot be resumed safely; repeat the sweep with another --out"
+            "cell, so it cannot be resumed safely; repeat the sweep into another folder"
         )
     diffs = [
         f"{k}: folder has {old.get(k)!r}, asked {request[k]!r}"
@@ -1597,8 +1511,8 @@ def _resume_cells(
         diffs.append("cells: the grid resolves to other cells than the folder's")
     if diffs:
         raise InputError(
-            f"{folder}: --resume of a different sweep ({'; '.join(diffs)}); "
-            "repeat the original command or choose another --out"
+            f"{folder}: resuming a different sweep ({'; '.join(diffs)}); "
+            "repeat the original command or choose another folder"
         )
     renumbered = []
     for cell in cells:
@@ -1606,14 +1520,14 @@ def _resume_cells(
         was = entry.get("terrain_hash")
         if was != cell.terrain_hash:
             raise InputError(
-                f"{folder}: --resume with a changed terrain: cell {entry['cell']} "
+                f"{folder}: resuming with a changed terrain: cell {entry['cell']} "
                 f"({cell.describe()}) has terrain hash {str(was)[:16]} in the folder, "
                 f"{str(cell.terrain_hash)[:16]} now (the map file or its cached download "
-                "changed); restore it, or repeat the sweep with another --out"
+                "changed); restore it, or repeat the sweep into another folder"
             )
         if int(entry["seed"]) != cell.seed or entry.get("scenario_hash") != cell.scenario_hash:
             raise InputError(
-                f"{folder}: --resume of a different sweep (cell {entry['cell']} "
+                f"{folder}: resuming a different sweep (cell {entry['cell']} "
                 f"({cell.describe()}) has another seed or scenario hash)"
             )
         # the folder's numbering and column order, whatever order the grid came in
@@ -1798,16 +1712,16 @@ def run_sweep(
                 cells = _resume_cells(folder, manifest, request, cells)
                 if chunk_size is not None and chunk_size != manifest["chunk_size"]:
                     raise InputError(
-                        f"--chunk-size {chunk_size}: the sweep in {folder} uses "
-                        f"{manifest['chunk_size']}; resume with it (or omit --chunk-size)"
+                        f"chunk_size: {chunk_size}; the sweep in {folder} uses "
+                        f"{manifest['chunk_size']}; resume with it (or leave it unset)"
                     )
                 chunk_size = int(manifest["chunk_size"])
                 grid_types = dict(manifest.get("grid_types") or grid_types)
                 existing = _existing_shards(folder, manifest, notes)
             elif _holds_sweep(folder):
                 raise InputError(
-                    f"{folder} already holds a sweep; pass --resume to continue "
-                    "it, or choose another --out"
+                    f"resume: {folder} already holds a sweep; resume it to continue, "
+                    "or choose another folder"
                 )
             # Made before anything is written: a missing or unreachable Dask is bad input.
             executor = _make_executor(workers, dask)
@@ -1866,7 +1780,7 @@ def _write_manifest(manifest: Mapping[str, Any], folder: Path) -> None:
         (folder / SHARDS_DIR).mkdir(parents=True, exist_ok=True)
         write_json_atomic(manifest, folder / MANIFEST_FILE)
     except OSError as exc:
-        raise output_error(exc, "--out", folder) from None
+        raise output_error(exc, "output folder", folder) from None
 
 
 def _run_chunks(
@@ -1894,14 +1808,13 @@ def _finish_folder(folder: Path, sched: _Scheduler) -> tuple[pd.DataFrame, Mavsi
     if full:
         kept = _count_shards(folder)
         return summary, OutputError(
-            f"--out {folder}: the disk is full; {len(full)} chunks could not be written, "
-            f"{kept} finished chunks are kept; free space, then repeat the command with "
-            "--resume"
+            f"output folder {folder}: the disk is full; {len(full)} chunks could not be written, "
+            f"{kept} finished chunks are kept; free space, then resume the sweep"
         )
     try:
         write_summary(summary, folder)
     except OSError as exc:
-        return summary, output_error(exc, "--out", folder)
+        return summary, output_error(exc, "output folder", folder)
     return summary, None
 
 
@@ -2048,13 +1961,13 @@ def scan_shards(
         if entry is None:
             raise InputError(
                 f"{p}: a shard of another sweep: its cell {ident.get('cell_key')} is not "
-                "in the manifest; move it away or choose another --out"
+                "in the manifest; move it away or choose another folder"
             )
         diffs = _shard_differences(ident, entry, chunk)
         if diffs:
             raise InputError(
                 f"{p}: a shard of another sweep ({'; '.join(diffs)}); move it away or "
-                "choose another --out"
+                "choose another folder"
             )
         out.by_cell.setdefault(chunk.cell, []).append((chunk, p))
     for cell, items in out.by_cell.items():

@@ -26,6 +26,13 @@ class InputError(MavsimError):
     exit_code = 2
 
 
+#: :attr:`Problem.file` of a problem in an override (``"swarm.size=7"``).
+OVERRIDE_FILE = "<override>"
+
+#: :attr:`Problem.file` of a problem with a terrain path given beside the file.
+TERRAIN_FILE = "<terrain>"
+
+
 @dataclass(frozen=True)
 class Problem:
     """One problem found in a scenario file.
@@ -33,7 +40,9 @@ class Problem:
     Attributes
     ----------
     file : str
-        The file, as the user named it (``"<override>"`` for ``--set``).
+        The file, as the user named it; :data:`OVERRIDE_FILE` for an override and
+        :data:`TERRAIN_FILE` for a terrain path given beside the file (a command line
+        shows its option names there instead).
     line, col : int or None
         1-based position of the offending node, when known.
     key : str
@@ -71,7 +80,7 @@ class TerrainError(InputError):
 
 
 class EngineError(InputError):
-    """A configuration the requested engine cannot simulate (e.g. ``--engine fast``)."""
+    """A configuration the requested engine cannot simulate (e.g. ``run.engine: fast``)."""
 
 
 class OutputError(MavsimError):

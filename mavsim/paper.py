@@ -1024,7 +1024,7 @@ def reproduce(
     default = QUICK_REPLICATIONS if quick else REPLICATIONS
     reps = int(default if replications is None else replications)  # 0 is an error, not unset
     if reps < 1:
-        raise InputError(f"paper: --replications {reps}: give at least 1")
+        raise InputError(f"replications: {reps}; give at least 1")
     shared = shared_data_dir()
     chosen = paper_maps(shared, maps or (QUICK_MAPS if quick else MAPS))
     if not chosen:

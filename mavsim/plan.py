@@ -106,11 +106,11 @@ class PlanInputs:
         for name in ("p", "q"):
             v = getattr(self, name)
             if not (isinstance(v, int | float) and 0.0 <= v <= 1.0):
-                raise InputError(f"--{name}: {v!r} is not a probability; give a value in [0, 1]")
+                raise InputError(f"{name}: {v!r} is not a probability; give a value in [0, 1]")
         if isinstance(self.k, bool) or not isinstance(self.k, int | np.integer) or self.k < 1:
-            raise InputError(f"--k: {self.k!r} segments; give a whole number >= 1")
+            raise InputError(f"k: {self.k!r} segments; give a whole number >= 1")
         if not (math.isfinite(self.length_m) and self.length_m >= 0):
-            raise InputError(f"--length-m: {self.length_m!r}; give a length >= 0 m")
+            raise InputError(f"length_m: {self.length_m!r}; give a length >= 0 m")
         if not self.speed_mps > 0:
             raise InputError(f"swarm.speed_mps: {self.speed_mps!r}; give a speed > 0 m/s")
         if self.vote_window_s < 0:
@@ -119,7 +119,7 @@ class PlanInputs:
             raise InputError(f"swarm.battery_j: {self.battery_j!r}; give a capacity > 0 J")
         if self.tie not in theory.TIE_POLICIES:
             raise InputError(
-                f"--tie: {self.tie!r} has no closed form; use one of "
+                f"tie: {self.tie!r} has no closed form; use one of "
                 + ", ".join(theory.TIE_POLICIES)
             )
         if self.advice_scope not in ("per_mav", "shared"):
@@ -335,13 +335,13 @@ def plan(
     """
     if isinstance(target, bool) or not (isinstance(target, int | float) and 0.0 < target < 1.0):
         raise InputError(
-            f"--target: {target!r}; give a success probability strictly between 0 and 1 "
+            f"target: {target!r}; give a success probability strictly between 0 and 1 "
             "(success 1 is reached by no finite swarm unless p = q = 0)"
         )
     if isinstance(max_m, bool) or not isinstance(max_m, int | np.integer) or max_m < 1:
-        raise InputError(f"--max-m: {max_m!r}; give a whole number >= 1")
+        raise InputError(f"max_m: {max_m!r}; give a whole number >= 1")
     if objective not in OBJECTIVES:
-        raise InputError(f"--objective: {objective!r}; allowed: {', '.join(OBJECTIVES)}")
+        raise InputError(f"objective: {objective!r}; allowed: {', '.join(OBJECTIVES)}")
     max_m = int(max_m)
     table = plan_table(inputs, max_m, target)
     notes: list[str] = list(inputs.notes)
@@ -381,7 +381,7 @@ def plan(
             needed = smallest_odd_reaching(inputs, target)
             hint = f"; an odd swarm of m = {needed} reaches it" if needed is not None else ""
             reason = (
-                f"no swarm of up to {max_m} MAVs reaches the target: {short}{hint} (raise --max-m)"
+                f"no swarm of up to {max_m} MAVs reaches the target: {short}{hint} (raise max_m)"
             )
     chosen = min_m if objective == "min-m" else min_energy_m
 
@@ -395,7 +395,7 @@ def plan(
             notes.append(
                 f"m = {chosen} is even: its edge over m = {chosen - 1} comes from counting "
                 f"an exact tie as correct (optimistic ties); with fair-coin ties "
-                f"(--tie random) m = {chosen} does no better than m = {chosen - 1}"
+                f"(tie random) m = {chosen} does no better than m = {chosen - 1}"
             )
         if inputs.tie == "random":
             notes.append(
@@ -458,7 +458,7 @@ def inputs_from_scenario(
         tie = s.decision.tie_break
         if tie not in theory.TIE_POLICIES:
             raise InputError(
-                f"decision.tie_break: {tie!r} has no closed form; give --tie "
+                f"decision.tie_break: {tie!r} has no closed form; give tie "
                 + "|".join(theory.TIE_POLICIES)
             )
     from mavsim.analysis import theory_conditions
@@ -467,7 +467,7 @@ def inputs_from_scenario(
     caveats = [c for c in caveats if not c.startswith("decision.tie_break")]
     if caveats:
         notes.append(
-            "the closed forms do not model: " + "; ".join(caveats) + " (--verify measures the gap)"
+            "the closed forms do not model: " + "; ".join(caveats) + " (verify measures the gap)"
         )
     if s.mission.kind == "explicit" and s.mission.landmarks:
         k = len(s.mission.landmarks) - 1
@@ -548,22 +548,22 @@ def verify(
     from mavsim.scenario import replace_dotted
 
     if isinstance(replications, bool) or not isinstance(replications, int) or replications < 1:
-        raise InputError(f"--verify: {replications!r} replications; give a whole number >= 1")
+        raise InputError(f"verify: {replications!r} replications; give a whole number >= 1")
     if result.inputs.tie != scenario.decision.tie_break:
         raise InputError(
-            f"--verify: the plan uses {result.inputs.tie} ties but the scenario simulates "
+            f"verify: the plan uses {result.inputs.tie} ties but the scenario simulates "
             f"decision.tie_break = {scenario.decision.tie_break}; they must agree (the "
             "simulator has no pessimistic policy)"
         )
     if sizes is None:
         if result.m is None:
-            raise InputError("--verify: the target is infeasible, there is no size to verify")
+            raise InputError("verify: the target is infeasible, there is no size to verify")
         other = comparison_size(result.m, result.inputs.tie)
         sizes = [result.m] + ([other] if other is not None else [])
     try:
         from mavsim.sim import simulate
     except ImportError as exc:  # pragma: no cover - depends on the build
-        raise MavsimError(f"--verify needs the simulator, which is not available: {exc}") from exc
+        raise MavsimError(f"verify: needs the simulator, which is not available: {exc}") from exc
 
     rows = []
     used_engine = None
@@ -573,7 +573,7 @@ def verify(
             run = simulate(cell, engine=engine)
         except ImportError as exc:
             raise MavsimError(
-                f"--verify needs the simulator engine, which is not available: {exc}"
+                f"verify: needs the simulator engine, which is not available: {exc}"
             ) from exc
         used_engine = run.engine
         summary = summarize(run.records, cell)

@@ -346,7 +346,7 @@ def _x_column(df: pd.DataFrame, candidates: Sequence[str], kind: str, hint: str)
         if c in df.columns and df[c].nunique(dropna=True) > 1:
             return c
     raise InputError(
-        f"{kind}: the sweep does not vary {hint}; sweep it, e.g. --grid {candidates[0]}=..."
+        f"{kind}: the sweep does not vary {hint}; sweep it, e.g. over {candidates[0]}"
     )
 
 

@@ -489,7 +489,7 @@ def write_run(
 
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
-        raise InputError(f"--out {out}: exists and is not a folder")
+        raise InputError(f"output folder {out}: exists and is not a folder")
     try:
         return replace_folder(
             out,
@@ -497,7 +497,7 @@ def write_run(
             keep=lambda name: name not in _RUN_FILES and not name.startswith("."),
         )
     except OSError as exc:
-        raise output_error(exc, "--out", out) from None
+        raise output_error(exc, "output folder", out) from None
 
 
 __all__ = [

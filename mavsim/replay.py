@@ -707,7 +707,7 @@ def animate(
             f"{', '.join(ANIMATION_FORMATS)}"
         )
     if camera not in CAMERAS:
-        raise InputError(f"--camera {camera!r}: use one of {', '.join(CAMERAS)}")
+        raise InputError(f"camera: {camera!r} is not a camera; use one of {', '.join(CAMERAS)}")
     if ext == ".mp4" and not animation.writers.is_available("ffmpeg"):
         raise InputError(
             f"{path}: writing MP4 needs ffmpeg on the PATH; it is not "
@@ -720,9 +720,9 @@ def animate(
 
         return write_html(flight, path)
     if not fps > 0:
-        raise InputError(f"--fps must be > 0, got {fps}")
+        raise InputError(f"fps: must be > 0, got {fps}")
     if max_frames < 2:
-        raise InputError(f"--max-frames must be >= 2, got {max_frames}")
+        raise InputError(f"max_frames: must be >= 2, got {max_frames}")
     n = int(max_frames)
     with plot_style():
         film = _Film(flight, n, camera)

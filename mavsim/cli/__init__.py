@@ -12,7 +12,7 @@ import importlib
 import os
 import sys
 import traceback
-from collections.abc import Sequence
+from collections.abc import Container, Sequence
 
 from mavsim import __version__
 from mavsim.errors import MavsimError
@@ -88,13 +88,16 @@ def _os_error(exc: OSError) -> tuple[str, int]:
     return message, code
 
 
-def describe_error(exc: BaseException) -> tuple[str, int]:
+def describe_error(exc: BaseException, options: Container[str] = ()) -> tuple[str, int]:
     """The one-line message and the exit code of an exception that reached the CLI.
 
     Parameters
     ----------
     exc : BaseException
         What a command raised.
+    options : container of str
+        The command's option strings: a library message about a scenario key that one of
+        them sets names it (:func:`mavsim.cli._common.error_text`).
 
     Returns
     -------
@@ -106,7 +109,9 @@ def describe_error(exc: BaseException) -> tuple[str, int]:
         which is a bug (``--debug`` shows the traceback).
     """
     if isinstance(exc, MavsimError):
-        return str(exc), exc.exit_code
+        from mavsim.cli._common import error_text
+
+        return error_text(exc, options), exc.exit_code
     if isinstance(exc, MemoryError):
         return (
             "out of memory: the request is too big for this machine; lower the sizes "
@@ -132,6 +137,16 @@ def _silence_stdout() -> None:
         os.close(devnull)
     except (OSError, ValueError, AttributeError):
         pass
+
+
+def _command_options(parser: argparse.ArgumentParser, command: str) -> frozenset[str]:
+    """The option strings of ``mavsim COMMAND`` (``--seed``, ``--set``...)."""
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            sub = action.choices.get(command)
+            if sub is not None:
+                return frozenset(sub._option_string_actions)
+    return frozenset()
 
 
 def _debug_wanted(args: argparse.Namespace) -> bool:
@@ -174,7 +189,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             traceback.print_exc()
         if isinstance(exc, OSError) and exc.errno in _ENVIRONMENT_ERRNOS:
             _silence_stdout()
-        message, code = describe_error(exc)
+        message, code = describe_error(exc, _command_options(parser, args.command))
         # a ScenarioError lists one problem a line; anything else is one line
         if not isinstance(exc, MavsimError):
             message = _one_line(message)

@@ -7,81 +7,78 @@ import io
 import json
 import math
 import os
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Container, Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from mavsim.errors import InputError
-from mavsim.limits import MAX_VALUES, check_count
+from mavsim.errors import (
+    OVERRIDE_FILE,
+    TERRAIN_FILE,
+    InputError,
+    MavsimError,
+    Problem,
+    ScenarioError,
+)
+
+# the list-and-range syntax is the scenario's (a sweep: block reads it too)
+from mavsim.scenario.grid import parse_number_list as parse_number_list
+
+#: Scenario keys that a command's own options set. The library names the key; a message
+#: about one of them printed by a command that has the option adds it, e.g.
+#: ``run.replications: ... (--replications)``.
+KEY_FLAGS: dict[str, str] = {
+    "run.seed": "--seed",
+    "run.replications": "--replications",
+    "run.engine": "--engine",
+}
+
+#: The library's names for what comes beside a scenario file, as the options that give it.
+_SOURCE_FLAGS: dict[str, str] = {OVERRIDE_FILE: "--set", TERRAIN_FILE: "--terrain"}
 
 
-def parse_number_list(
-    text: str, *, integer: bool, what: str, max_values: int = MAX_VALUES
-) -> list[Any]:
-    """Parse ``"1,3,5"``, ``"2-21"`` or ``"1-21:2"`` (and mixes of them).
+def _with_flag(text: str, key: str, options: Container[str]) -> str:
+    """``text`` with the option that sets ``key`` (a scenario key of :data:`KEY_FLAGS`,
+    or a library parameter such as ``max_m`` for ``--max-m``), if the command has one."""
+    flag = KEY_FLAGS.get(key)
+    if flag is None and key.isidentifier():
+        flag = "--" + key.replace("_", "-")
+    return f"{text} ({flag})" if flag is not None and flag in options else text
 
-    Ranges are inclusive, ``a-b:step`` (step 1 by default). Numbers must be finite and a
-    list may hold at most ``max_values`` values, counted before any is built. Raises
-    :class:`InputError` naming ``what``.
 
-    Examples
-    --------
-    >>> parse_number_list("1-7:2,10", integer=True, what="--m")
-    [1, 3, 5, 7, 10]
-    >>> parse_number_list("0.1-0.3:0.1", integer=False, what="--p")
-    [0.1, 0.2, 0.3]
+def problem_line(problem: Problem, options: Container[str] = ()) -> str:
+    """One scenario problem in the command line's words.
+
+    Parameters
+    ----------
+    problem : Problem
+    options : container of str
+        The option strings of the command that prints it (``--replications``...): a
+        problem at a key one of them sets names the option.
+
+    Returns
+    -------
+    str
+        ``FILE:LINE:COL: KEY: message``, with ``--set`` for an override and
+        ``--terrain PATH`` for the terrain path.
     """
-    conv: Any = int if integer else float
-    values: list[Any] = []
-    for part in (p.strip() for p in text.split(",")):
-        if not part:
-            continue
-        span, _, step_text = part.partition(":")
-        # a minus sign at the start, or after an exponent's "e", is not a range dash
-        dash = next(
-            (i for i in range(1, len(span)) if span[i] == "-" and span[i - 1] not in "eE"), -1
-        )
-        try:
-            if dash < 0:
-                if step_text:
-                    raise ValueError(part)
-                value = conv(span)
-                if not math.isfinite(value):
-                    raise ValueError(part)
-                values.append(value)
-                check_count(
-                    len(values), max_values, f"{what} {text.strip()!r}", "list fewer values"
-                )
-                continue
-            lo, hi = conv(span[:dash]), conv(span[dash + 1 :])
-            step = conv(step_text) if step_text else conv(1)
-            if step <= 0 or not all(math.isfinite(v) for v in (lo, hi, step)):
-                raise ValueError(part)
-        except (ValueError, OverflowError):
-            kind = "integers" if integer else "finite numbers"
-            raise InputError(
-                f"{what}: cannot read {part!r}; give {kind} as a list or range, "
-                f"e.g. 1,3,5 or 2-21 or 1-21:2"
-            ) from None
-        # count in floats first: (hi - lo) / step may be astronomically large
-        try:
-            span_steps = (hi - lo) / step
-        except OverflowError:
-            span_steps = math.inf
-        if not math.isfinite(span_steps):
-            span_steps = math.inf
-        count = 0 if span_steps < 0 else math.floor(min(span_steps, 1e18) + 1e-9) + 1
-        check_count(
-            len(values) + count,
-            max_values,
-            f"{what} {text.strip()!r}",
-            "use a coarser step or a shorter range",
-        )
-        # rounding keeps 0.1-0.3:0.1 at 0.1, 0.2, 0.3 rather than 0.30000000000000004
-        values.extend(lo + i * step if integer else round(lo + i * step, 12) for i in range(count))
-    if not values:
-        raise InputError(f"{what}: empty list")
-    return values
+    if problem.file == TERRAIN_FILE and not problem.key:
+        text = f"--terrain {problem.message}"  # the message starts with the path
+    else:
+        shown = _SOURCE_FLAGS.get(problem.file, problem.file)
+        text = str(Problem(shown, problem.line, problem.col, problem.key, problem.message))
+    return _with_flag(text, problem.key, options)
+
+
+def error_text(exc: MavsimError, options: Container[str] = ()) -> str:
+    """The message of a library error in the command line's words (see :func:`problem_line`).
+
+    A message that starts with a dotted key or a parameter (``run.engine: ...``,
+    ``max_m: ...``) names the option that sets it, when the command has one.
+    """
+    if isinstance(exc, ScenarioError):
+        return "\n".join(problem_line(p, options) for p in exc.problems)
+    text = str(exc)
+    return _with_flag(text, text.partition(": ")[0], options)
 
 
 def format_value(value: Any) -> str:

@@ -230,7 +230,7 @@ def run(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario, overrides, terrain=args.terrain)
     engine = args.engine  # auto falls back to des for --trace (fast keeps no decisions)
     out = Path(args.out) if args.out else _default_out(scenario.name)
-    check_writable(out)  # before simulating: a long run must not die on its write
+    check_writable(out, "--out")  # before simulating: a long run must not die on its write
 
     prepared = prepare(scenario)
     if not args.quiet:

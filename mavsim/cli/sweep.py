@@ -180,7 +180,10 @@ def run(args: argparse.Namespace) -> int:
     if args.dask_workers is not None and args.dask != "local":
         raise InputError("--dask-workers applies only with --dask local")
     check_sweep_options(args)
-    cli_grid = parse_grid(args.grid)
+    try:
+        cli_grid = parse_grid(args.grid)
+    except InputError as exc:
+        raise InputError(f"--grid {exc}") from None  # the library names the key only
     scenario = load_scenario(args.scenario, overrides=args.set, terrain=args.terrain)
     grid = merge_grid(scenario.sweep, cli_grid)
     out = args.out or _default_out(scenario.name)
@@ -221,6 +224,8 @@ def run(args: argparse.Namespace) -> int:
     for failure in result.failures:
         print(f"mavsim sweep: {failure}", file=sys.stderr)
     if result.write_error is not None:
+        if isinstance(result.write_error, OutputError):  # the disk filled: say how to finish
+            raise OutputError(f"{result.write_error}: {_resume_command()}") from None
         raise result.write_error
     print(render_summary(result.summary, grid_columns(grid), args.format))
     outside = theory_outside_count(result.summary)

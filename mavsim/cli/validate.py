@@ -6,7 +6,7 @@ import argparse
 import sys
 from typing import Any
 
-from mavsim.cli._common import add_scenario_options
+from mavsim.cli._common import add_scenario_options, problem_line
 from mavsim.errors import InputError, Problem, ScenarioError
 
 EPILOG = """\
@@ -50,7 +50,8 @@ def validate_file(
     path: str, overrides: list[str], terrain: str | None, mission_check: bool = True
 ) -> list[Problem]:
     """All problems of one scenario file (empty if it is valid)."""
-    from mavsim.scenario import check_mission_feasible, load_scenario
+    from mavsim.feasibility import check_mission_feasible
+    from mavsim.scenario import load_scenario
 
     try:
         scenario = load_scenario(path, overrides, terrain)
@@ -71,7 +72,7 @@ def run(args: argparse.Namespace) -> int:
         if problems:
             bad += 1
             for problem in problems:
-                print(problem)
+                print(problem_line(problem))
         else:
             print(f"{path}: OK")
     sys.stdout.flush()

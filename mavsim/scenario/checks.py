@@ -2,57 +2,15 @@
 
 from __future__ import annotations
 
-import math
 import os
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from mavsim.errors import InputError, Problem
-from mavsim.limits import check_memory
-from mavsim.scenario.paths import _stat_kind
+from mavsim.errors import Problem
 from mavsim.scenario.schema import _show
-
-#: Bytes per grid node of the street graph itself (networkx dicts, positions, edges).
-_NODE_BYTES = 1500
-
-
-def check_grid_memory(values: Mapping[str, Any]) -> None:
-    """Refuse a grid terrain whose landmark tables would not fit in memory.
-
-    The landmark graph and the street distances between landmarks take one row of
-    8-byte distances per landmark over every street node (docs/model.md 3.1): about
-    ``8 L N`` bytes for ``L`` landmarks on ``N`` nodes, plus the graph itself.
-
-    Parameters
-    ----------
-    values : mapping
-        Resolved dotted keys (``terrain.rows``, ``terrain.cols``, ``landmarks.*``).
-
-    Raises
-    ------
-    InputError
-        With the estimate, the limit and what to lower.
-    """
-    rows, cols = int(values["terrain.rows"]), int(values["terrain.cols"])
-    nodes = rows * cols
-    select = values["landmarks.select"]
-    if select == "random":
-        marks = math.ceil(float(values["landmarks.fraction"]) * nodes)
-        which = f"{float(values['landmarks.fraction']):.0%} of the nodes as landmarks"
-    elif select == "ids":
-        marks = min(len(values["landmarks.ids"]), nodes)
-        which = f"{marks} landmarks"
-    else:
-        marks = nodes
-        which = f"{select} landmarks" if select != "all" else "all nodes as landmarks"
-    needed = 8.0 * marks * nodes + _NODE_BYTES * nodes
-    check_memory(
-        needed,
-        f"a {rows} x {cols} grid with {which}",
-        "lower terrain.rows or terrain.cols, or select fewer landmarks "
-        "(landmarks.select: random with a small landmarks.fraction)",
-    )
+from mavsim.terrain.source import At, Sound, TerrainSource, stat_kind
+from mavsim.terrain.sources import SOURCES
 
 
 def _cross_checks(
@@ -84,47 +42,19 @@ def _cross_checks(
                 return
         problems.append(Problem(default_file, None, None, key, message))
 
-    kind = values["terrain.kind"]
-    sources = [k for k in ("place", "bbox", "point", "file") if values[f"terrain.{k}"] is not None]
-    if not sound("terrain.kind", "terrain.place", "terrain.bbox", "terrain.point"):
-        pass
-    elif kind == "osm":
-        if not sources:
-            at(
-                "terrain",
-                "an osm terrain needs exactly one of place, bbox, point or file; none is set",
-                "terrain.kind",
-            )
-        elif len(sources) > 1:
-            at(
-                f"terrain.{sources[1]}",
-                f"an osm terrain needs exactly one of place, "
-                f"bbox, point or file; got {', '.join(sources)}",
-                "terrain.kind",
-            )
-    elif kind in ("graphml", "legacy"):
-        if values["terrain.file"] is None and sound("terrain.file"):
-            what = (
-                "a .graphml file"
-                if kind == "graphml"
-                else ("a folder with vertices.txt and edges.txt")
-            )
-            at(
-                "terrain.file",
-                f"a {kind} terrain needs terrain.file ({what})",
-                "terrain.kind",
-                "terrain",
-            )
-        for k in ("place", "bbox", "point"):
-            if values[f"terrain.{k}"] is not None:
-                at(f"terrain.{k}", f"not used by a {kind} terrain; allowed: terrain.file")
-    else:  # grid
-        for k in sources:
-            at(
-                f"terrain.{k}",
-                "not used by a grid terrain (set terrain.kind to osm, "
-                "graphml or legacy to load a map)",
-            )
+    source = SOURCES.get(values["terrain.kind"], SOURCES["grid"])  # bad kinds fell back
+    _terrain_checks(values, source, at, sound)
+    _landmark_checks(values, source, at, sound)
+    _mission_checks(values, at, sound)
+    return problems
+
+
+def _terrain_checks(
+    values: Mapping[str, Any], source: TerrainSource, at: At, sound: Sound
+) -> None:
+    """The terrain source's own checks, then the coordinates and the file."""
+    if sound("terrain.kind", "terrain.place", "terrain.bbox", "terrain.point"):
+        source.check_keys(values, at, sound)
     bbox = values["terrain.bbox"]
     if bbox is not None:
         west, south, east, north = bbox
@@ -153,41 +83,16 @@ def _cross_checks(
                 f"bad point [{lat:g}, {lon:g}]; allowed: [lat, lon] with "
                 "lat in [-90, 90] and lon in [-180, 180]",
             )
-    file = values["terrain.file"]
-    if file is not None and kind != "grid" and sound("terrain.kind"):
-        p = Path(file)
-        what = _stat_kind(p)
-        if what not in ("dir", "file", "missing", "other"):
-            at("terrain.file", f"cannot read {_show(file)}: {what}")
-        elif kind == "legacy":
-            if what != "dir":
-                at(
-                    "terrain.file",
-                    f"no such folder: {file}; a legacy terrain is a folder "
-                    "with vertices.txt and edges.txt",
-                )
-            else:
-                missing = [n for n in ("vertices.txt", "edges.txt") if _stat_kind(p / n) != "file"]
-                if missing:
-                    at("terrain.file", f"the folder {file} has no {', '.join(missing)}")
-        elif what == "dir":
-            at("terrain.file", f"{file} is a folder; a {kind} terrain needs a file")
-        elif what == "other":
-            at(
-                "terrain.file",
-                f"{file} is not a regular file (a device, FIFO or socket); give a {kind} file",
-            )
-        elif what != "file":
-            at("terrain.file", f"no such file: {file}")
-        elif not os.access(p, os.R_OK):
-            at("terrain.file", f"cannot read {file} (permission denied)")
+    if values["terrain.file"] is not None and source.path_kind and sound("terrain.kind"):
+        _check_file(values["terrain.file"], source, at)
+    source.check_data(values, at, sound)
 
-    if kind == "grid" and sound("terrain.rows", "terrain.cols", "landmarks"):
-        try:
-            check_grid_memory(values)
-        except InputError as exc:
-            at("terrain.rows", str(exc), "terrain.cols", "terrain")
 
+def _landmark_checks(
+    values: Mapping[str, Any], source: TerrainSource, at: At, sound: Sound
+) -> None:
+    """Landmark modes that need something of the terrain or of other keys."""
+    kind = source.name
     select = values["landmarks.select"]
     if select == "ids" and not values["landmarks.ids"] and sound("landmarks.ids"):
         at(
@@ -196,21 +101,25 @@ def _cross_checks(
             "landmarks.select",
             "landmarks",
         )
-    if select == "file" and kind in ("grid", "osm") and sound("terrain.kind"):
+    if select == "file" and not source.marks_landmarks and sound("terrain.kind"):
+        marking = [s.name for s in SOURCES.values() if s.marks_landmarks]
         at(
             "landmarks.select",
             f"select: file needs a terrain whose file marks landmarks "
-            f"(legacy or graphml), not {kind}; allowed here: all, intersections, random, "
-            "ids, tags",
+            f"({' or '.join(marking)}), not {kind}; allowed here: all, intersections, "
+            "random, ids, tags",
             "landmarks",
         )
-    if select == "tags" and kind == "grid" and sound("terrain.kind"):
+    if select == "tags" and not source.has_tags and sound("terrain.kind"):
         at(
             "landmarks.select",
-            "a grid terrain has no OSM tags; allowed here: all, intersections, random, ids",
+            f"a {kind} terrain has no OSM tags; allowed here: all, intersections, random, ids",
             "landmarks",
         )
 
+
+def _mission_checks(values: Mapping[str, Any], at: At, sound: Sound) -> None:
+    """Mission kinds that need other mission keys."""
     mkind = values["mission.kind"]
     if mkind == "explicit" and len(values["mission.landmarks"]) < 2 and sound("mission.landmarks"):
         at(
@@ -227,4 +136,34 @@ def _cross_checks(
             "mission.kind",
             "mission",
         )
-    return problems
+
+
+def _check_file(file: str, source: TerrainSource, at: At) -> None:
+    """``terrain.file`` is what ``source`` reads: a readable file, or a folder of files."""
+    kind = source.name
+    p = Path(file)
+    what = stat_kind(p)
+    if what not in ("dir", "file", "missing", "other"):
+        at("terrain.file", f"cannot read {_show(file)}: {what}")
+    elif source.path_kind == "folder":
+        if what != "dir":
+            at(
+                "terrain.file",
+                f"no such folder: {file}; a {kind} terrain is a folder "
+                f"with {' and '.join(source.folder_files)}",
+            )
+        else:
+            missing = [n for n in source.folder_files if stat_kind(p / n) != "file"]
+            if missing:
+                at("terrain.file", f"the folder {file} has no {', '.join(missing)}")
+    elif what == "dir":
+        at("terrain.file", f"{file} is a folder; a {kind} terrain needs a file")
+    elif what == "other":
+        at(
+            "terrain.file",
+            f"{file} is not a regular file (a device, FIFO or socket); give a {kind} file",
+        )
+    elif what != "file":
+        at("terrain.file", f"no such file: {file}")
+    elif not os.access(p, os.R_OK):
+        at("terrain.file", f"cannot read {file} (permission denied)")

@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from mavsim._yaml import parse
-from mavsim.errors import InputError, Problem, ScenarioError
+from mavsim.errors import OVERRIDE_FILE, TERRAIN_FILE, InputError, Problem, ScenarioError
 from mavsim.scenario.checks import _cross_checks
 from mavsim.scenario.overrides import _apply_overrides
 from mavsim.scenario.paths import _resolve_terrain_file, _stat_kind, infer_terrain_spec
@@ -68,22 +68,21 @@ def _from_tree(
     problems = ctx.problems
     _resolve_terrain_file(explicit, base_dir, where, problems)
     _apply_overrides(overrides, explicit, where, problems)
-    if where.get("terrain.file", ("",))[0] == "--set":
+    if where.get("terrain.file", ("",))[0] == OVERRIDE_FILE:
         _resolve_terrain_file(explicit, Path.cwd(), where, problems)
     if terrain is not None:
         try:
             spec = infer_terrain_spec(terrain)
         except InputError as exc:
-            # the message already starts with "--terrain PATH: "
-            where_, _, message = str(exc).partition(": ")
-            problems.append(Problem(where_, None, None, "", message))
+            # the message starts with the path: the problem is the path's, not a key's
+            problems.append(Problem(TERRAIN_FILE, None, None, "", str(exc)))
         else:
             for k in _TERRAIN_SOURCE_KEYS:
                 explicit.pop(f"terrain.{k}", None)
                 where.pop(f"terrain.{k}", None)
             for k, v in spec.items():
                 explicit[f"terrain.{k}"] = v
-                where[f"terrain.{k}"] = ("--terrain", None, None)
+                where[f"terrain.{k}"] = (TERRAIN_FILE, None, None)
     if default_name is not None and "name" not in explicit:
         explicit["name"] = default_name
     values = _resolve(explicit)
@@ -95,10 +94,10 @@ def _from_tree(
 
 
 def _sorted(problems: list[Problem]) -> list[Problem]:
-    """File problems in document order, then ``--set``, then ``--terrain``."""
+    """File problems in document order, then the overrides', then the terrain path's."""
 
     def rank(p: Problem) -> int:
-        return 1 if p.file == "--set" else 2 if p.file.startswith("--terrain") else 0
+        return 1 if p.file == OVERRIDE_FILE else 2 if p.file == TERRAIN_FILE else 0
 
     return sorted(problems, key=lambda p: (rank(p), p.line or 0, p.col or 0))
 
@@ -195,10 +194,10 @@ def load_scenario(
     path : path
         The YAML file.
     overrides : sequence of str
-        ``"KEY=VALUE"`` strings (``--set``); values are YAML scalars or flow
+        ``"KEY=VALUE"`` strings; values are YAML scalars or flow
         collections and win over the file.
     terrain : path, optional
-        ``--terrain PATH``: replaces where the terrain comes from, inferring the kind (see
+        A terrain path: replaces where the terrain comes from, inferring the kind (see
         :func:`infer_terrain_spec`).
 
     Returns

@@ -1,4 +1,4 @@
-"""``--set KEY=VALUE`` overrides: dotted keys that win over the file."""
+"""Overrides: ``KEY=VALUE`` strings whose dotted keys win over the file."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ from collections.abc import Sequence
 from typing import Any
 
 from mavsim._yaml import parse
-from mavsim.errors import Problem
+from mavsim.errors import OVERRIDE_FILE, Problem
 from mavsim.scenario.schema import (
     _TOP_LEAVES,
     SECTIONS,
@@ -30,12 +30,12 @@ def _apply_overrides(
 ) -> None:
     """Parse ``KEY=VALUE`` strings into ``explicit`` (they win over the file)."""
     keys = schema()
-    ctx = _Ctx("--set")
+    ctx = _Ctx(OVERRIDE_FILE)
     for text in overrides:
         key, sep, raw = str(text).partition("=")
         key = key.strip()
         if not sep or not key:
-            ctx.add((), key, f"expected KEY=VALUE, got {text!r}; e.g. --set swarm.size=7")
+            ctx.add((), key, f"expected KEY=VALUE, got {text!r}; e.g. swarm.size=7")
             continue
         located = parse(raw)
         if located.problems:
@@ -52,12 +52,12 @@ def _apply_overrides(
                 _check_sweep_cells(grid, ctx, (), key)
             continue
         if key in SECTIONS or key == "sweep":
-            # `--set 'swarm={size: 3}'`: the key is a whole section
+            # `swarm={size: 3}`: the key is a whole section
             ctx.add(
                 (),
                 key,
-                f"{key} is a section: --set takes one dotted key, not a mapping of keys; "
-                f"e.g. --set {key}.{_section_fields(key)[0] if key in SECTIONS else 'swarm.size'}"
+                f"{key} is a section: an override takes one dotted key, not a mapping of "
+                f"keys; e.g. {key}.{_section_fields(key)[0] if key in SECTIONS else 'swarm.size'}"
                 "=VALUE",
             )
             continue

@@ -1,37 +1,27 @@
-"""Terrain paths: the kind of a ``--terrain`` path, and ``terrain.file`` made absolute."""
+"""Terrain paths: the kind of a terrain path, and ``terrain.file`` made absolute."""
 
 from __future__ import annotations
 
 import os
-import stat
 from pathlib import Path
 from typing import Any
 
 from mavsim.errors import InputError, Problem
 from mavsim.scenario.schema import _show
-
-
-def _stat_kind(p: Path) -> str:
-    """``"dir"``, ``"file"``, ``"other"``, ``"missing"`` or why the path cannot be read."""
-    try:
-        mode = os.stat(p).st_mode
-    except FileNotFoundError:
-        return "missing"
-    except (OSError, ValueError) as exc:
-        return getattr(exc, "strerror", None) or str(exc)
-    if stat.S_ISDIR(mode):
-        return "dir"
-    return "file" if stat.S_ISREG(mode) else "other"
+from mavsim.scenario.spec import TerrainSpec
+from mavsim.terrain.source import stat_kind as _stat_kind
+from mavsim.terrain.sources import claim_path, get_source
 
 
 def infer_terrain_spec(path: str | os.PathLike[str]) -> dict[str, Any]:
-    """The terrain section for ``--terrain PATH``, inferring the kind from the path.
+    """The terrain section for a terrain path, inferring the kind from the path.
 
     Parameters
     ----------
     path : str or path-like
-        ``.osm``, ``.osm.bz2`` or ``.xml``: an OSM XML file; ``.graphml``: a GraphML
-        file; a folder with ``vertices.txt`` and ``edges.txt``: a legacy terrain.
+        A path that a source of :mod:`mavsim.terrain.sources` claims: ``.osm``,
+        ``.osm.bz2`` or ``.xml``: an OSM XML file; ``.graphml``: a GraphML file; a
+        folder with ``vertices.txt`` and ``edges.txt``: a legacy terrain.
 
     Returns
     -------
@@ -50,38 +40,18 @@ def infer_terrain_spec(path: str | os.PathLike[str]) -> dict[str, Any]:
     except (OSError, ValueError, RuntimeError) as exc:
         what = str(exc)
     if what == "missing":
-        raise InputError(f"--terrain {path}: no such file or folder")
+        raise InputError(f"{path}: no such file or folder")
     if what == "other":
         raise InputError(
-            f"--terrain {path}: not a regular file (a device, FIFO or socket); give a terrain "
-            "file or folder"
+            f"{path}: not a regular file (a device, FIFO or socket); give a terrain file or folder"
         )
     if what not in ("dir", "file"):
-        raise InputError(f"--terrain {path}: cannot read it ({what})")
-    if what == "dir":
-        odd = [n for n in ("vertices.txt", "edges.txt") if _stat_kind(p / n) == "other"]
-        if odd:
-            raise InputError(
-                f"--terrain {path}: {', '.join(odd)} is not a regular file (a device, FIFO "
-                "or socket)"
-            )
-        missing = [n for n in ("vertices.txt", "edges.txt") if _stat_kind(p / n) != "file"]
-        if missing:
-            raise InputError(
-                f"--terrain {path}: a folder must hold the legacy files "
-                f"vertices.txt and edges.txt; missing: {', '.join(missing)}"
-            )
-        return {"kind": "legacy", "file": absolute}
-    name = p.name.lower()
-    if name.endswith((".osm", ".osm.bz2", ".xml")):
-        return {"kind": "osm", "file": absolute}
-    if name.endswith(".graphml"):
-        return {"kind": "graphml", "file": absolute}
-    raise InputError(
-        f"--terrain {path}: cannot tell the terrain kind from the name; "
-        "allowed: a .osm, .osm.bz2 or .xml file (OpenStreetMap XML), a "
-        ".graphml file, or a folder with vertices.txt and edges.txt"
-    )
+        raise InputError(f"{path}: cannot read it ({what})")
+    try:
+        source = claim_path(p, what)
+    except InputError as exc:
+        raise InputError(f"{path}: {exc}") from None
+    return {"kind": source.name, "file": absolute}
 
 
 def _resolve_terrain_file(
@@ -119,3 +89,8 @@ def _resolve_terrain_file(
                 f"{_show(file)} is {reason}; allowed: the path of a terrain file or folder",
             )
         )
+
+
+def is_local_terrain(spec: TerrainSpec) -> bool:
+    """True if the terrain can be built without the network (grid or a local file)."""
+    return get_source(spec.kind).is_local(spec)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -49,19 +50,44 @@ def _legacy_marks_landmarks(folder: Any) -> bool:
         return True
 
 
+def java_preset(explicit: Mapping[str, Any], defaults: Mapping[str, Any]) -> dict[str, Any]:
+    """The defaults of the ``mavsim-java`` model, which depend on the terrain kind.
+
+    Parameters
+    ----------
+    explicit : mapping
+        The dotted keys the file and the overrides set.
+    defaults : mapping
+        The schema's defaults.
+
+    Returns
+    -------
+    dict
+        Dotted key -> the preset's default.
+    """
+    kind = explicit.get("terrain.kind", defaults["terrain.kind"])
+    # the original's HashMap tie order needs its vertex lines, which every legacy
+    # folder carries (its grids included): docs/compat.md
+    legacy_ties = {"decision.tie_break": "legacy_hash"} if kind == "legacy" else {}
+    if kind == "legacy" and not _legacy_marks_landmarks(explicit.get("terrain.file")):
+        kind = "grid"  # the original's grid files mark none: it drew them like grids
+    return {**JAVA_PRESET, **JAVA_PRESET_BY_TERRAIN.get(kind, {}), **legacy_ties}
+
+
+#: A preset: (the explicit keys, the schema's defaults) -> the defaults it changes.
+Preset = Callable[[Mapping[str, Any], Mapping[str, Any]], dict[str, Any]]
+
+#: The presets of the models that change defaults, keyed by ``model`` (a model without
+#: an entry keeps the schema's defaults). Every key is one of :data:`mavsim.names.MODELS`.
+PRESETS: dict[str, Preset] = {"mavsim-java": java_preset}
+
+
 def _resolve(explicit: dict[str, Any]) -> dict[str, Any]:
-    """Defaults, then the preset, then the explicit values."""
+    """Defaults, then the model's preset, then the explicit values."""
     values = {k: info.default for k, info in schema().items()}
-    model = explicit.get("model", values["model"])
-    if model == "mavsim-java":
-        kind = explicit.get("terrain.kind", values["terrain.kind"])
-        # the original's HashMap tie order needs its vertex lines, which every legacy
-        # folder carries (its grids included): docs/compat.md
-        legacy_ties = {"decision.tie_break": "legacy_hash"} if kind == "legacy" else {}
-        if kind == "legacy" and not _legacy_marks_landmarks(explicit.get("terrain.file")):
-            kind = "grid"  # the original's grid files mark none: it drew them like grids
-        preset = {**JAVA_PRESET, **JAVA_PRESET_BY_TERRAIN.get(kind, {}), **legacy_ties}
-        values.update(preset)
+    preset = PRESETS.get(explicit.get("model", values["model"]))
+    if preset is not None:
+        values.update(preset(explicit, values))
     values.update({k: v for k, v in explicit.items() if k != "sweep"})
     values["sweep"] = dict(explicit.get("sweep", {}))
     return values

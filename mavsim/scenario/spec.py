@@ -12,6 +12,7 @@ from typing import Any
 
 from mavsim.limits import MAX_REPLICATIONS, MAX_SEED, MAX_SWARM_SIZE
 from mavsim.names import DECISION_RULES, MODELS, POWER_MODELS, RADIO_MODELS, TIE_POLICIES
+from mavsim.terrain.sources import TERRAIN_KINDS
 
 
 def _f(
@@ -43,7 +44,7 @@ def _f(
 class TerrainSpec:
     """Where the terrain comes from (docs/model.md 3.1)."""
 
-    kind: str = _f("grid", "Terrain source.", choices=("grid", "osm", "graphml", "legacy"))
+    kind: str = _f("grid", "Terrain source.", choices=TERRAIN_KINDS)
     # the upper bounds keep a typo from building a graph that does not fit in memory
     rows: int = _f(10, "grid: number of rows of nodes.", lo=1, hi=1000)
     cols: int = _f(10, "grid: number of columns of nodes.", lo=1, hi=1000)

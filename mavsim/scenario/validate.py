@@ -13,6 +13,7 @@ from mavsim._yaml import Located
 from mavsim._yaml import Path as TreePath
 from mavsim.errors import InputError, Problem
 from mavsim.limits import MAX_GRID_CELLS, MAX_VALUES
+from mavsim.scenario.grid import parse_grid_item
 from mavsim.scenario.schema import (
     _TOP_LEAVES,
     SECTIONS,
@@ -376,15 +377,13 @@ def _check_sweep_entry(key: str, values: Any, ctx: _Ctx, path: TreePath) -> tupl
         ctx.add(path, dotted, f"{key!r} is not a scenario key{hint}", on_key=True)
         return None
     if isinstance(values, str) and values.strip():
-        # The same list-and-range syntax as --grid: "1-21:2", "0.1,0.2,0.3".
-        from mavsim.batch import parse_grid_item
-
+        # The same list-and-range syntax as a grid item: "1-21:2", "0.1,0.2,0.3".
         try:
             values = list(parse_grid_item(f"{key}={values}")[1])
         except InputError as exc:
-            # parse_grid_item speaks of --grid; here the culprit is the file's key
+            # the problem already names the key: drop the message's own mention of it
             text = str(exc)
-            for prefix in (f"--grid {key}: ", f"--grid {key} ", f"grid {key}: "):
+            for prefix in (f"{key}: ", f"{key} "):
                 text = text.removeprefix(prefix)
             ctx.add(path, dotted, f"{text}; e.g. [1, 3, 5] or '1-21:2'")
             return None

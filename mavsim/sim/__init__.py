@@ -152,7 +152,7 @@ def simulate(
                     progress(len(reps), len(reps))
                 return result
             if name == "fast":
-                raise EngineError(f"--engine fast cannot simulate this scenario: {reason}")
+                raise EngineError(f"run.engine: fast cannot simulate this scenario: {reason}")
 
     from mavsim.sim.models import get_model
 

@@ -116,7 +116,7 @@ def fast_applicable(scenario: Scenario, trace: bool = False) -> tuple[bool, str]
     """
     reasons: list[str] = []
     if trace:
-        reasons.append("it does not record decisions (--trace)")
+        reasons.append("it does not record decisions (a trace)")
     radio, faults = scenario.radio, scenario.faults
     if radio.model != "ideal":
         reasons.append(f"radio.model is {radio.model!r} (fast needs 'ideal')")

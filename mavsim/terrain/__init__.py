@@ -1,7 +1,7 @@
 """Terrains: undirected street graphs with node positions and edge lengths in metres.
 
-A :class:`Terrain` comes from one of four sources (docs/model.md 3.1), chosen by
-``TerrainSpec.kind``:
+A :class:`Terrain` comes from one of the sources of :mod:`mavsim.terrain.sources`
+(docs/model.md 3.1), chosen by ``TerrainSpec.kind``:
 
 ``grid``
     ``rows x cols`` nodes ``spacing_m`` apart (:mod:`mavsim.terrain.grid`).
@@ -13,6 +13,8 @@ A :class:`Terrain` comes from one of four sources (docs/model.md 3.1), chosen by
     The Java MAVSIM ``vertices.txt``/``edges.txt`` pair (:mod:`mavsim.terrain.legacy`).
 
 Landmark selection and the landmark graph live in :mod:`mavsim.terrain.landmarks`.
+Importing this package loads no graph library (networkx comes with the loaders), so the
+scenario schema can read the source registry.
 """
 
 from __future__ import annotations
@@ -25,12 +27,12 @@ import stat
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
-import networkx as nx
-
 from mavsim.errors import MavsimError, TerrainError
 
 if TYPE_CHECKING:
     from pathlib import Path
+
+    import networkx as nx
 
     from mavsim.scenario import TerrainSpec
 
@@ -196,31 +198,13 @@ def load_terrain(spec: TerrainSpec) -> Terrain:
 
 
 def _load(spec: TerrainSpec) -> Terrain:
-    kind = spec.kind
-    if kind == "grid":
-        from mavsim.terrain.grid import grid_terrain
+    from mavsim.terrain.sources import get_source
 
-        return grid_terrain(spec.rows, spec.cols, spec.spacing_m)
-    if kind == "osm":
-        from mavsim.terrain.osm import osm_terrain
-
-        return osm_terrain(spec)
-    if kind == "graphml":
-        from mavsim.terrain.graphml import load_graphml
-
-        if not spec.file:
-            raise TerrainError("terrain.kind is graphml but terrain.file is not set")
-        return load_graphml(spec.file)
-    if kind == "legacy":
-        from mavsim.terrain.legacy import load_legacy
-
-        if not spec.file:
-            raise TerrainError(
-                "terrain.kind is legacy but terrain.file (a folder with "
-                "vertices.txt and edges.txt) is not set"
-            )
-        return load_legacy(spec.file)
-    raise TerrainError(f"terrain.kind: unknown kind {kind!r}; allowed: grid, osm, graphml, legacy")
+    try:
+        source = get_source(spec.kind)
+    except MavsimError as exc:
+        raise TerrainError(str(exc)) from None
+    return source.load(spec)
 
 
 def save_graphml(terrain: Terrain, path: str | Path) -> None:

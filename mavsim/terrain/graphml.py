@@ -15,15 +15,19 @@ from __future__ import annotations
 import json
 import math
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 from xml.etree.ElementTree import ParseError
-
-import networkx as nx
 
 from mavsim.errors import TerrainError
 from mavsim.terrain import Terrain, regular_file
+from mavsim.terrain.source import TerrainSource, check_file_keys
 
-__all__ = ["load_graphml", "save_graphml"]
+if TYPE_CHECKING:
+    import networkx as nx
+
+    from mavsim.scenario import TerrainSpec
+
+__all__ = ["SOURCE", "load_graphml", "save_graphml"]
 
 FORMAT_VERSION = 1
 
@@ -36,6 +40,8 @@ def save_graphml(terrain: Terrain, path: str | Path) -> None:
     terrain : Terrain
     path : str or Path
     """
+    import networkx as nx
+
     out = nx.Graph()
     out.graph.update(
         mavsim_terrain=FORMAT_VERSION,
@@ -90,6 +96,8 @@ def _number(value: Any, path: Path, what: str) -> float:
 
 
 def _from_mavsim(g: nx.Graph, path: Path) -> Terrain:
+    import networkx as nx
+
     t = nx.Graph()
     if g.graph.get("crs"):
         t.graph["crs"] = g.graph["crs"]
@@ -133,6 +141,7 @@ def _from_mavsim(g: nx.Graph, path: Path) -> Terrain:
 
 
 def _from_osmnx(path: Path) -> Terrain:
+    import networkx as nx
     import osmnx as ox
 
     from mavsim.terrain.osm import graph_to_terrain
@@ -184,6 +193,8 @@ def load_graphml(path: str | Path) -> Terrain:
     TerrainError
         Missing or malformed file, or a graph from another tool.
     """
+    import networkx as nx
+
     p = Path(path)
     regular_file(p, "GraphML file")
     try:
@@ -198,3 +209,22 @@ def load_graphml(path: str | Path) -> Terrain:
         f"terrain.file: {p} was not written by osmnx (no crs) or by mavsim; "
         "save terrains with mavsim.terrain.save_graphml or osmnx.save_graphml"
     )
+
+
+def _load(spec: TerrainSpec) -> Terrain:
+    if not spec.file:
+        raise TerrainError("terrain.kind is graphml but terrain.file is not set")
+    return load_graphml(spec.file)
+
+
+#: ``terrain.kind: graphml``: a GraphML file written by mavsim or osmnx.
+SOURCE = TerrainSource(
+    name="graphml",
+    load=_load,
+    is_local=lambda spec: True,
+    check_keys=check_file_keys("graphml", "a .graphml file"),
+    path_kind="file",
+    suffixes=(".graphml",),
+    path_text="a .graphml file",
+    marks_landmarks=True,
+)

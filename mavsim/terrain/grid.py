@@ -7,12 +7,19 @@ joined by an edge of length ``spacing_m``.
 
 from __future__ import annotations
 
-import networkx as nx
+import math
+from collections.abc import Mapping
+from typing import TYPE_CHECKING, Any
 
-from mavsim.errors import TerrainError
-from mavsim.terrain import Terrain
+from mavsim.errors import InputError, TerrainError
+from mavsim.limits import check_memory
+from mavsim.terrain.source import At, Sound, TerrainSource, keys_set
 
-__all__ = ["grid_node_id", "grid_terrain"]
+if TYPE_CHECKING:
+    from mavsim.scenario import TerrainSpec
+    from mavsim.terrain import Terrain
+
+__all__ = ["SOURCE", "check_grid_memory", "grid_node_id", "grid_terrain"]
 
 
 def grid_node_id(row: int, col: int) -> str:
@@ -38,6 +45,10 @@ def grid_terrain(rows: int, cols: int, spacing_m: float) -> Terrain:
         raise TerrainError(f"grid terrain needs at least 2 nodes; got {rows} x {cols}")
     if not spacing_m > 0:
         raise TerrainError(f"grid terrain: spacing_m must be positive; got {spacing_m}")
+    import networkx as nx
+
+    from mavsim.terrain import Terrain
+
     g = nx.Graph()
     for i in range(rows):
         for j in range(cols):
@@ -54,3 +65,80 @@ def grid_terrain(rows: int, cols: int, spacing_m: float) -> Terrain:
         source="grid",
         notes=(f"grid {rows} x {cols}, {spacing_m:g} m spacing",),
     )
+
+
+#: Bytes per grid node of the street graph itself (networkx dicts, positions, edges).
+_NODE_BYTES = 1500
+
+
+def check_grid_memory(values: Mapping[str, Any]) -> None:
+    """Refuse a grid terrain whose landmark tables would not fit in memory.
+
+    The landmark graph and the street distances between landmarks take one row of
+    8-byte distances per landmark over every street node (docs/model.md 3.1): about
+    ``8 L N`` bytes for ``L`` landmarks on ``N`` nodes, plus the graph itself.
+
+    Parameters
+    ----------
+    values : mapping
+        Resolved dotted keys (``terrain.rows``, ``terrain.cols``, ``landmarks.*``).
+
+    Raises
+    ------
+    InputError
+        With the estimate, the limit and what to lower.
+    """
+    rows, cols = int(values["terrain.rows"]), int(values["terrain.cols"])
+    nodes = rows * cols
+    select = values["landmarks.select"]
+    if select == "random":
+        marks = math.ceil(float(values["landmarks.fraction"]) * nodes)
+        which = f"{float(values['landmarks.fraction']):.0%} of the nodes as landmarks"
+    elif select == "ids":
+        marks = min(len(values["landmarks.ids"]), nodes)
+        which = f"{marks} landmarks"
+    else:
+        marks = nodes
+        which = f"{select} landmarks" if select != "all" else "all nodes as landmarks"
+    needed = 8.0 * marks * nodes + _NODE_BYTES * nodes
+    check_memory(
+        needed,
+        f"a {rows} x {cols} grid with {which}",
+        "lower terrain.rows or terrain.cols, or select fewer landmarks "
+        "(landmarks.select: random with a small landmarks.fraction)",
+    )
+
+
+def _load(spec: TerrainSpec) -> Terrain:
+    return grid_terrain(spec.rows, spec.cols, spec.spacing_m)
+
+
+def _check_keys(values: Mapping[str, Any], at: At, sound: Sound) -> None:
+    from mavsim.terrain.sources import SOURCES
+
+    maps = [s.name for s in SOURCES.values() if s.path_kind is not None]
+    for k in keys_set(values):
+        at(
+            f"terrain.{k}",
+            f"not used by a grid terrain (set terrain.kind to {', '.join(maps[:-1])} "
+            f"or {maps[-1]} to load a map)",
+        )
+
+
+def _check_data(values: Mapping[str, Any], at: At, sound: Sound) -> None:
+    if sound("terrain.rows", "terrain.cols", "landmarks"):
+        try:
+            check_grid_memory(values)
+        except InputError as exc:
+            at("terrain.rows", str(exc), "terrain.cols", "terrain")
+
+
+#: ``terrain.kind: grid``: built from ``rows``, ``cols`` and ``spacing_m``, always local.
+SOURCE = TerrainSource(
+    name="grid",
+    load=_load,
+    is_local=lambda spec: True,
+    check_keys=_check_keys,
+    check_data=_check_data,
+    has_tags=False,
+)

@@ -16,14 +16,18 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-
-import networkx as nx
-import numpy as np
+from typing import TYPE_CHECKING
 
 from mavsim.errors import TerrainError
 from mavsim.terrain import Terrain, regular_file
+from mavsim.terrain.source import TerrainSource, check_file_keys
 
-__all__ = ["fit_axis_scales", "load_legacy"]
+if TYPE_CHECKING:
+    import numpy as np
+
+    from mavsim.scenario import TerrainSpec
+
+__all__ = ["SOURCE", "fit_axis_scales", "load_legacy"]
 
 
 def _read_lines(path: Path) -> list[tuple[int, list[str]]]:
@@ -49,6 +53,8 @@ def fit_axis_scales(dx: np.ndarray, dy: np.ndarray, weight_m: np.ndarray) -> tup
     tuple of float
         Metres per display unit along x and y.
     """
+    import numpy as np
+
     a = np.column_stack([np.square(dx), np.square(dy)])
     b = np.square(weight_m)
     (cx, cy), *_ = np.linalg.lstsq(a, b, rcond=None)
@@ -79,6 +85,9 @@ def load_legacy(folder: str | Path) -> Terrain:
     TerrainError
         Missing files, unreadable lines, edges naming unknown vertices.
     """
+    import networkx as nx
+    import numpy as np
+
     root = Path(folder)
     vpath, epath = root / "vertices.txt", root / "edges.txt"
     for p in (vpath, epath):
@@ -168,3 +177,25 @@ def load_legacy(folder: str | Path) -> Terrain:
         source=str(root),
         notes=tuple(notes),
     )
+
+
+def _load(spec: TerrainSpec) -> Terrain:
+    if not spec.file:
+        raise TerrainError(
+            "terrain.kind is legacy but terrain.file (a folder with "
+            "vertices.txt and edges.txt) is not set"
+        )
+    return load_legacy(spec.file)
+
+
+#: ``terrain.kind: legacy``: the original tool's ``vertices.txt`` and ``edges.txt``.
+SOURCE = TerrainSource(
+    name="legacy",
+    load=_load,
+    is_local=lambda spec: True,
+    check_keys=check_file_keys("legacy", "a folder with vertices.txt and edges.txt"),
+    path_kind="folder",
+    folder_files=("vertices.txt", "edges.txt"),
+    path_text="a folder with vertices.txt and edges.txt",
+    marks_landmarks=True,
+)

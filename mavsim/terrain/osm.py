@@ -31,20 +31,19 @@ import re
 import socket
 import threading
 import time
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 from urllib.parse import urlsplit
 
-import networkx as nx
-
 from mavsim.errors import TerrainError
 from mavsim.terrain import Terrain, regular_file
+from mavsim.terrain.source import At, Sound, TerrainSource, keys_set
 
 if TYPE_CHECKING:
     from mavsim.scenario import TerrainSpec
 
-__all__ = ["cache_dir", "graph_to_terrain", "osm_terrain"]
+__all__ = ["SOURCE", "cache_dir", "graph_to_terrain", "osm_terrain"]
 
 #: Node tags kept in ``Terrain`` node ``tags`` (osmnx's ``useful_tags_node``).
 NODE_TAGS = ("highway", "junction", "railway", "ref")
@@ -203,14 +202,14 @@ def _download(spec: TerrainSpec, way_tags: Sequence[str] = ()) -> tuple[Any, str
             raise TerrainError(
                 f"OpenStreetMap has no usable street network for {what}: "
                 f"{type(exc).__name__}: {exc}. Check the place name or the area, or pass a "
-                "local OSM XML file with --terrain FILE.osm (or set terrain.file)"
+                "local OSM XML file as terrain.file"
             ) from None
         except (OSError, requests.RequestException, ValueError) as exc:
             waited = time.monotonic() - started
             raise TerrainError(
                 f"cannot download the OpenStreetMap network for {what} "
                 f"({type(exc).__name__}: {exc}; after {waited:.1f} s). Without network, "
-                "pass a local OSM XML file with --terrain FILE.osm (or set terrain.file); "
+                "pass a local OSM XML file as terrain.file; "
                 f"downloads are cached in {cache_dir()} (MAVSIM_CACHE_DIR), and "
                 "MAVSIM_OSM_TIMEOUT_S sets how long to wait"
             ) from None
@@ -347,6 +346,8 @@ def _highway_only(g: Any, notes: list[str], network_type: str) -> Any:
         )
     if g.number_of_nodes() == 0:
         raise TerrainError("no highway ways in the OpenStreetMap data")
+    import networkx as nx
+
     comps = sorted(nx.weakly_connected_components(g), key=len, reverse=True)
     if len(comps) > 1:
         dropped = sum(len(c) for c in comps[1:])
@@ -389,6 +390,8 @@ def graph_to_terrain(g: Any, *, name: str, source: str, notes: list[str]) -> Ter
         ids = {n: str(n) for n in g.nodes}
     x0 = min(float(d["x"]) for _, d in g.nodes(data=True))
     y0 = min(float(d["y"]) for _, d in g.nodes(data=True))
+    import networkx as nx
+
     t = nx.Graph(crs=str(g.graph.get("crs", "")), origin_xy=(x0, y0))
     for n, d in g.nodes(data=True):
         tags = {k: d[k] for k in NODE_TAGS if _present(d.get(k))}
@@ -467,7 +470,7 @@ def osm_terrain(spec: TerrainSpec) -> Terrain:
     ------
     TerrainError
         Missing or malformed file, no highway ways, download failure (within 10 s when
-        there is no network; the message names the area and ``--terrain``).
+        there is no network; the message names the area and ``terrain.file``).
     """
     notes: list[str] = []
     way_tags = [key for key, _, _ in network_clauses(spec.network_type)]
@@ -490,3 +493,32 @@ def osm_terrain(spec: TerrainSpec) -> Terrain:
             notes=notes,
             network_type=spec.network_type,
         )
+
+
+def _check_keys(values: Mapping[str, Any], at: At, sound: Sound) -> None:
+    sources = keys_set(values)
+    if not sources:
+        at(
+            "terrain",
+            "an osm terrain needs exactly one of place, bbox, point or file; none is set",
+            "terrain.kind",
+        )
+    elif len(sources) > 1:
+        at(
+            f"terrain.{sources[1]}",
+            f"an osm terrain needs exactly one of place, "
+            f"bbox, point or file; got {', '.join(sources)}",
+            "terrain.kind",
+        )
+
+
+#: ``terrain.kind: osm``: a local OSM XML file, or a download (place, bbox or point).
+SOURCE = TerrainSource(
+    name="osm",
+    load=osm_terrain,
+    is_local=lambda spec: spec.file is not None,
+    check_keys=_check_keys,
+    path_kind="file",
+    suffixes=(".osm", ".osm.bz2", ".xml"),
+    path_text="a .osm, .osm.bz2 or .xml file (OpenStreetMap XML)",
+)

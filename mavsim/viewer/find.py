@@ -39,7 +39,7 @@ def shows(what: str, record: ReplicationRecord, decisions: list[DecisionRecord])
         return record.splits > 0
     if what == "wrong":
         return any(not d.correct for d in decisions)
-    raise InputError(f"--find: unknown kind {what!r}; allowed: {', '.join(FIND_KINDS)}")
+    raise InputError(f"find: unknown kind {what!r}; allowed: {', '.join(FIND_KINDS)}")
 
 
 def find_replication(
@@ -71,7 +71,7 @@ def find_replication(
     from mavsim.sim.prepare import prepare
 
     if what not in FIND_KINDS:
-        raise InputError(f"--find: unknown kind {what!r}; allowed: {', '.join(FIND_KINDS)}")
+        raise InputError(f"find: unknown kind {what!r}; allowed: {', '.join(FIND_KINDS)}")
     if scenario.model == "mavsim-java":
         from mavsim.sim.java import run_replication
     elif scenario.model == "paper":
@@ -84,7 +84,7 @@ def find_replication(
         if shows(what, record, decisions):
             return r
     raise InputError(
-        f"--find {what}: none of replications {start}..{start + limit - 1} (seed "
+        f"find: {what}: none of replications {start}..{start + limit - 1} (seed "
         f"{scenario.run.seed}) shows {FIND_KINDS[what]}; change the error rates, the swarm "
         "or the seed"
     )

@@ -58,14 +58,14 @@ def sweep_flights(
             cells.append((int(entry["cell"]), scn, int(manifest["replications"])))
     if len(cells) * len(replications) > MAX_FLIGHTS:
         raise InputError(
-            f"--replication: {len(cells)} cells x {len(replications)} replications make more "
-            f"than {MAX_FLIGHTS} flights in one page; pick fewer (or one --cell)"
+            f"replication: {len(cells)} cells x {len(replications)} replications make more "
+            f"than {MAX_FLIGHTS} flights in one page; pick fewer (or one cell)"
         )
     flights = []
     for cell, scn, n_reps in cells:
         for r in replications:
             if r >= n_reps:
-                raise InputError(f"--replication: {r} is not below the folder's {n_reps}")
+                raise InputError(f"replication: {r} is not below the folder's {n_reps}")
             flights.append((cell, r, reconstruct(scn, r)))
     return rows, flights
 
@@ -87,7 +87,7 @@ def write_sweep_html(
     if cell is not None:
         flights = [f for f in flights if f[0] == cell]
         if not flights:
-            raise InputError(f"--cell: no cell {cell} in {folder}")
+            raise InputError(f"cell: no cell {cell} in {folder}")
     datasets = []
     for c, _, flight in flights:
         data = flight_data(flight)

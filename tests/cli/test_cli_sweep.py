@@ -191,7 +191,7 @@ def test_report_on_a_folder_being_written_marks_missing_cells(capsys, scenario_f
         (["--grid", "swarm.size=0,1"], "swarm.size=0: swarm.size: 0 is out of range"),
         (["--grid", "swarm.size"], "expected KEY=V1,V2"),
         (["--grid", "swarm.size=1", "--grid", "swarm.size=3"], "given twice"),
-        (["--max-replications", "50"], "only with --target-ci"),
+        (["--max-replications", "50"], "only with a target_ci (--max-replications)"),
         (["--target-ci", "0.7"], "half-width in (0, 0.5)"),
         (["--dask-workers", "2"], "only with --dask local"),
         (["--set", "swarm.size=-1"], "swarm.size"),
@@ -218,7 +218,8 @@ def test_a_folder_is_never_overwritten_and_resume_checks_the_sweep(
     assert sweep(capsys, *base, "-r", "2")[0] == 0
     code, _, err = sweep(capsys, *base, "-r", "2")
     assert code == 2
-    assert "already holds a sweep; pass --resume" in err
+    assert "already holds a sweep; resume it" in err
+    assert err.rstrip().endswith("(--resume)")
     code, _, err = sweep(capsys, *base, "-r", "3", "--resume")
     assert code == 2
     assert "different sweep (replications: folder has 2, asked 3)" in err

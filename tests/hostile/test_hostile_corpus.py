@@ -280,7 +280,7 @@ OPTION_CASES = [
     c(
         "sweep-grid-inf",
         "sweep {in}/good.yaml --grid errors.recognition=0-inf",
-        "--grid errors.recognition",
+        "errors.recognition='0-inf'",  # the library names the key; the command adds --grid
     ),
     c("sweep-grid-bad-value", "sweep {in}/good.yaml --grid swarm.size=0,1", "swarm.size"),
     c("sweep-grid-unknown-key", "sweep {in}/good.yaml --grid swarm.sise=1,2", "swarm.sise"),

@@ -339,6 +339,6 @@ def test_paper_cli_bad_replications(
     out = tmp_path / "paper"
     assert main(["paper", "--out", str(out), "--replications", reps]) == 2
     err = capsys.readouterr().err
-    assert f"--replications {reps}: give at least 1" in err
+    assert f"replications: {reps}; give at least 1 (--replications)" in err
     assert "Traceback" not in err
     assert not out.exists()

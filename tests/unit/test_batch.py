@@ -643,8 +643,8 @@ def test_target_ci_stops_at_the_cap(tmp_path):
     ("kw", "message"),
     [
         ({"target_ci": 0.0}, "half-width"),
-        ({"target_ci": 0.01, "max_replications": 3}, "at least --replications"),
-        ({"max_replications": 50}, "only with --target-ci"),
+        ({"target_ci": 0.01, "max_replications": 3}, "at least the replications"),
+        ({"max_replications": 50}, "only with a target_ci"),
         ({"replications": 0}, "at least 1"),
         ({"chunk_size": 0}, "at least 1"),
         ({"workers": 0}, "at least 1"),
@@ -855,7 +855,7 @@ def test_target_metric_drives_the_stop(tmp_path):
     assert row["stopped"] == "target"
     assert (row["advice_decision_error_hi"] - row["advice_decision_error_lo"]) / 2 < 0.03
     assert res.manifest["target_metric"] == "advice_decision_error"
-    with pytest.raises(InputError, match="--target-metric energy_j_per_mav: allowed"):
+    with pytest.raises(InputError, match="target_metric: energy_j_per_mav; allowed"):
         batch.run_sweep(scn, {}, out_dir=tmp_path / "x", target_metric="energy_j_per_mav", **kw)
-    with pytest.raises(InputError, match="only with --target-ci"):
+    with pytest.raises(InputError, match="only with a target_ci"):
         batch.run_sweep(scn, {}, out_dir=tmp_path / "y", target_metric="mission_success")

@@ -152,7 +152,7 @@ def test_too_small_max_m_says_which_odd_m_would_do() -> None:
         m for m in range(1, 200, 2) if brute_success(m, 0.1, 0.1, 10, "optimistic") >= 0.999
     )
     assert f"m = {needed} reaches it" in result.reason
-    assert "--max-m" in result.reason
+    assert "max_m" in result.reason
 
 
 def test_smallest_odd_reaching_matches_brute_force() -> None:

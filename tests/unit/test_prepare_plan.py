@@ -7,7 +7,8 @@ from typing import Any
 import pytest
 
 from mavsim.errors import MavsimError
-from mavsim.scenario import Scenario, check_mission_feasible, scenario_from_dict
+from mavsim.feasibility import check_mission_feasible
+from mavsim.scenario import Scenario, scenario_from_dict
 from mavsim.sim import simulate
 from mavsim.sim.prepare import mission_shared, prepare
 

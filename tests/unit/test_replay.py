@@ -105,7 +105,7 @@ def test_html_and_bad_formats(tmp_path: Path) -> None:
     assert data["record"]["flight_time_s"] == flight.record.flight_time_s
     with pytest.raises(InputError, match="format"):
         replay.animate(flight, tmp_path / "r.avi")
-    with pytest.raises(InputError, match="max-frames"):
+    with pytest.raises(InputError, match="max_frames"):
         replay.animate(flight, tmp_path / "r.gif", max_frames=1)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["r.html"]  # no temporary left
 

@@ -15,11 +15,11 @@ import pytest
 import yaml
 from conftest import REPO, SCENARIOS
 
-from mavsim.errors import InputError, Problem, ScenarioError
+from mavsim.errors import OVERRIDE_FILE, InputError, Problem, ScenarioError
+from mavsim.feasibility import check_mission_feasible
 from mavsim.scenario import (
     JAVA_PRESET,
     Scenario,
-    check_mission_feasible,
     infer_terrain_spec,
     is_local_terrain,
     load_scenario,
@@ -592,7 +592,7 @@ def test_landmark_ids_need_ids(tmp_path):
 def test_landmarks_from_file_need_a_legacy_terrain(tmp_path):
     path = write(tmp_path, "landmarks:\n  select: file\n")
     p = one(problems_of(path), "landmarks.select")
-    assert "legacy or graphml" in p.message
+    assert "graphml or legacy" in p.message
 
 
 def test_explicit_mission_needs_two_landmarks(tmp_path):
@@ -760,7 +760,7 @@ def test_bad_terrain_override_is_a_problem(tmp_path):
     path = write(tmp_path, "swarm: {size: 0}\n")
     probs = problems_of(path, terrain=str(tmp_path / "none.osm"))
     assert [p.key for p in probs] == ["swarm.size", ""]
-    assert str(probs[1]) == f"--terrain {tmp_path / 'none.osm'}: no such file or folder"
+    assert str(probs[1]) == f"<terrain>: {tmp_path / 'none.osm'}: no such file or folder"
 
 
 # ----------------------------------------------------------------------- overrides
@@ -808,7 +808,7 @@ def test_later_override_wins(tmp_path):
 def test_bad_override(tmp_path, override, key, message):
     probs = problems_of(write(tmp_path, "{}\n"), (override,))
     p = one(probs, key)
-    at(p, "--set", None, None)
+    at(p, OVERRIDE_FILE, None, None)
     assert message in p.message
 
 
@@ -817,7 +817,7 @@ def test_override_problems_come_after_file_problems(tmp_path):
     probs = problems_of(path, ("errors.advice=3",))
     assert [(p.file, p.key) for p in probs] == [
         (str(path), "swarm.size"),
-        ("--set", "errors.advice"),
+        (OVERRIDE_FILE, "errors.advice"),
     ]
 
 
@@ -950,7 +950,7 @@ def test_locations_are_recorded(tmp_path):
     path = write(tmp_path, "swarm:\n  size: 3\n")
     s = load_scenario(path, ("run.seed=4",))
     assert s.locations["swarm.size"] == (str(path), 2, 9)
-    assert s.locations["run.seed"] == ("--set", None, None)
+    assert s.locations["run.seed"] == (OVERRIDE_FILE, None, None)
 
 
 # ----------------------------------------------------------------------- mission feasibility
@@ -968,7 +968,7 @@ def test_mission_with_too_many_segments_points_at_segments(tmp_path):
 def test_mission_segments_from_an_override(tmp_path):
     s = load_scenario(SCENARIOS / "grid10.yaml", ("mission.segments=40",))
     (p,) = check_mission_feasible(s)
-    at(p, "--set", None, None)
+    at(p, OVERRIDE_FILE, None, None)
     assert p.key == "mission.segments"
 
 

@@ -7,7 +7,7 @@ it. Checked: the graph equals the one from the XML file, a second load is served
 osmnx's cache in ``MAVSIM_CACHE_DIR`` (the server's hit count stays put, also with the
 server shut down), and failures are fast: a closed port, and a server that accepts
 connections but never answers (TerrainError in under 10 s with osmnx's default timeout
-replaced, the message naming the place and ``--terrain``).
+replaced, the message naming the place and ``terrain.file``).
 """
 
 from __future__ import annotations
@@ -196,7 +196,7 @@ def test_empty_answers_are_clear(monkeypatch: pytest.MonkeyPatch, tmp_path: Path
         with pytest.raises(TerrainError) as err:
             load_terrain(TerrainSpec(kind="osm", place=PLACE))
         assert f"no usable street network for place {PLACE!r}" in str(err.value)
-        assert "--terrain FILE.osm" in str(err.value)
+        assert "local OSM XML file as terrain.file" in str(err.value)
     finally:
         srv.close()
 
@@ -228,7 +228,7 @@ def test_closed_port_fails_fast_and_says_what_to_do(
     assert time.monotonic() - started < 10
     message = str(err.value)
     assert f"bbox [{WEST}, {SOUTH}, {EAST}, {NORTH}]" in message
-    assert "--terrain FILE.osm" in message
+    assert "local OSM XML file as terrain.file" in message
     assert "terrain.file" in message
 
 
@@ -253,7 +253,7 @@ def test_silent_server_times_out_within_10_s(
         silent.close()
     assert time.monotonic() - started < 10
     assert repr(PLACE) in str(err.value)
-    assert "--terrain" in str(err.value)
+    assert "terrain.file" in str(err.value)
 
 
 def test_osmnx_settings_are_restored(fake_osm: FakeOSM) -> None:

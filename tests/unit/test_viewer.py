@@ -138,7 +138,8 @@ def test_cli_find_nothing_is_one_line(tmp_path: Path, capsys: pytest.CaptureFixt
     assert main([*argv, "--find", "wrong", "-o", str(out)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1
-    assert "--find wrong" in err[0]
+    assert "find: wrong: none of replications" in err[0]
+    assert err[0].endswith("(--find)")  # the command names its option
     assert "Traceback" not in err[0]
     assert not out.exists()
     assert list(tmp_path.iterdir()) == []

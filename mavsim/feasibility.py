@@ -1,10 +1,22 @@
-"""Whether the mission of replication 0 can be planned on a local terrain."""
+"""Whether the mission of replication 0 can be planned: the check ``mavsim validate`` adds.
+
+The schema (:mod:`mavsim.scenario`) checks keys and their combinations without building
+anything; this module builds a local terrain and draws the landmarks and the mission of
+replication 0 with the run's own code (:func:`mavsim.sim.prepare.prepare`). It sits above
+the engines so that the scenario package stays a leaf.
+"""
 
 from __future__ import annotations
 
-from mavsim.errors import Problem
-from mavsim.scenario.schema import SECTIONS, schema
-from mavsim.scenario.spec import Scenario, TerrainSpec
+from typing import TYPE_CHECKING
+
+from mavsim.errors import MavsimError, Problem
+from mavsim.scenario import SECTIONS, is_local_terrain, schema
+
+if TYPE_CHECKING:
+    from mavsim.scenario import Scenario
+
+__all__ = ["check_mission_feasible"]
 
 
 def _problem_for(scenario: Scenario, exc: Exception, fallback_key: str) -> Problem:
@@ -24,11 +36,6 @@ def _problem_for(scenario: Scenario, exc: Exception, fallback_key: str) -> Probl
                 file, line, col = loc
                 break
     return Problem(file, line, col, key, message)
-
-
-def is_local_terrain(spec: TerrainSpec) -> bool:
-    """True if the terrain can be built without the network (grid or a local file)."""
-    return spec.kind != "osm" or spec.file is not None
 
 
 def check_mission_feasible(scenario: Scenario) -> list[Problem]:
@@ -51,7 +58,6 @@ def check_mission_feasible(scenario: Scenario) -> list[Problem]:
         return []
     # heavy imports (networkx, osmnx) only when a terrain is really built; the plan is
     # drawn by the run's own owner (Prepared.plan), with the run's streams
-    from mavsim.errors import MavsimError
     from mavsim.sim.prepare import prepare
     from mavsim.sim.streams import streams_for
     from mavsim.terrain import load_terrain
