@@ -7,13 +7,29 @@ message on one screen and never a traceback. Anything else is a :class:`MavsimEr
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 
 class MavsimError(Exception):
-    """Base class of mavsim's errors; the CLI exits with :attr:`exit_code`."""
+    """Base class of mavsim's errors; the CLI exits with :attr:`exit_code`.
+
+    Parameters
+    ----------
+    *args
+        The message, as for :class:`Exception`.
+    hint_keys : sequence of str
+        Dotted scenario keys whose setting would remedy the error (e.g. ``terrain.file``
+        for a failed download); a command line names the options that set them.
+    """
 
     exit_code = 1
+    hint_keys: tuple[str, ...] = ()
+
+    def __init__(self, *args: object, hint_keys: Sequence[str] = ()) -> None:
+        super().__init__(*args)
+        if hint_keys:
+            self.hint_keys = tuple(hint_keys)  # in __dict__: kept when pickled
 
 
 class MavsimWarning(UserWarning):

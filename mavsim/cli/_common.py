@@ -32,6 +32,10 @@ KEY_FLAGS: dict[str, str] = {
     "run.engine": "--engine",
 }
 
+#: Keys that an option sets as a remedy: a library error whose ``hint_keys`` name one
+#: says so (a failed download names terrain.file, which ``--terrain FILE.osm`` sets).
+_HINT_FLAGS: dict[str, str] = {**KEY_FLAGS, "terrain.file": "--terrain"}
+
 #: The library's names for what comes beside a scenario file, as the options that give it.
 _SOURCE_FLAGS: dict[str, str] = {OVERRIDE_FILE: "--set", TERRAIN_FILE: "--terrain"}
 
@@ -77,8 +81,11 @@ def error_text(exc: MavsimError, options: Container[str] = ()) -> str:
     """
     if isinstance(exc, ScenarioError):
         return "\n".join(problem_line(p, options) for p in exc.problems)
-    text = str(exc)
-    return _with_flag(text, text.partition(": ")[0], options)
+    text = _with_flag(str(exc), str(exc).partition(": ")[0], options)
+    hints = [_HINT_FLAGS[k] for k in exc.hint_keys if _HINT_FLAGS.get(k) in options]
+    if hints:
+        text += f"; on the command line: {', '.join(dict.fromkeys(hints))}"
+    return text
 
 
 def format_value(value: Any) -> str:

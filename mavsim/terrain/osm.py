@@ -202,7 +202,8 @@ def _download(spec: TerrainSpec, way_tags: Sequence[str] = ()) -> tuple[Any, str
             raise TerrainError(
                 f"OpenStreetMap has no usable street network for {what}: "
                 f"{type(exc).__name__}: {exc}. Check the place name or the area, or pass a "
-                "local OSM XML file as terrain.file"
+                "local OSM XML file as terrain.file",
+                hint_keys=("terrain.file",),
             ) from None
         except (OSError, requests.RequestException, ValueError) as exc:
             waited = time.monotonic() - started
@@ -211,7 +212,8 @@ def _download(spec: TerrainSpec, way_tags: Sequence[str] = ()) -> tuple[Any, str
                 f"({type(exc).__name__}: {exc}; after {waited:.1f} s). Without network, "
                 "pass a local OSM XML file as terrain.file; "
                 f"downloads are cached in {cache_dir()} (MAVSIM_CACHE_DIR), and "
-                "MAVSIM_OSM_TIMEOUT_S sets how long to wait"
+                "MAVSIM_OSM_TIMEOUT_S sets how long to wait",
+                hint_keys=("terrain.file",),
             ) from None
     check_lat_lon(g, what)
     return g, what

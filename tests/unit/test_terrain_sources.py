@@ -188,3 +188,19 @@ def test_the_import_contracts_hold() -> None:
     )
     assert done.returncode == 0, done.stdout[-3000:]
     assert "0 broken" in done.stdout
+
+
+# ------------------------------------------------------------------ option hints
+def test_a_remedy_key_is_named_by_its_option_and_survives_pickling() -> None:
+    """A failed download names terrain.file; ``mavsim run`` adds ``--terrain`` to it."""
+    import pickle
+
+    from mavsim.cli._common import error_text
+
+    exc = TerrainError(
+        "cannot download the map; pass a file as terrain.file", hint_keys=("terrain.file",)
+    )
+    back = pickle.loads(pickle.dumps(exc))  # a sweep's worker sends its errors pickled
+    assert back.hint_keys == ("terrain.file",)
+    assert error_text(back, {"--terrain", "--set"}).endswith("; on the command line: --terrain")
+    assert error_text(back, {"--set"}) == str(exc)  # a command without the option adds none
