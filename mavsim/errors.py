@@ -7,13 +7,29 @@ message on one screen and never a traceback. Anything else is a :class:`MavsimEr
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 
 class MavsimError(Exception):
-    """Base class of mavsim's errors; the CLI exits with :attr:`exit_code`."""
+    """Base class of mavsim's errors; the CLI exits with :attr:`exit_code`.
+
+    Parameters
+    ----------
+    *args
+        The message, as for :class:`Exception`.
+    hint_keys : sequence of str
+        Dotted scenario keys whose setting would remedy the error (e.g. ``terrain.file``
+        for a failed download); a command line names the options that set them.
+    """
 
     exit_code = 1
+    hint_keys: tuple[str, ...] = ()
+
+    def __init__(self, *args: object, hint_keys: Sequence[str] = ()) -> None:
+        super().__init__(*args)
+        if hint_keys:
+            self.hint_keys = tuple(hint_keys)  # in __dict__: kept when pickled
 
 
 class MavsimWarning(UserWarning):
@@ -26,6 +42,13 @@ class InputError(MavsimError):
     exit_code = 2
 
 
+#: :attr:`Problem.file` of a problem in an override (``"swarm.size=7"``).
+OVERRIDE_FILE = "<override>"
+
+#: :attr:`Problem.file` of a problem with a terrain path given beside the file.
+TERRAIN_FILE = "<terrain>"
+
+
 @dataclass(frozen=True)
 class Problem:
     """One problem found in a scenario file.
@@ -33,7 +56,9 @@ class Problem:
     Attributes
     ----------
     file : str
-        The file, as the user named it (``"<override>"`` for ``--set``).
+        The file, as the user named it; :data:`OVERRIDE_FILE` for an override and
+        :data:`TERRAIN_FILE` for a terrain path given beside the file (a command line
+        shows its option names there instead).
     line, col : int or None
         1-based position of the offending node, when known.
     key : str
@@ -71,7 +96,7 @@ class TerrainError(InputError):
 
 
 class EngineError(InputError):
-    """A configuration the requested engine cannot simulate (e.g. ``--engine fast``)."""
+    """A configuration the requested engine cannot simulate (e.g. ``run.engine: fast``)."""
 
 
 class OutputError(MavsimError):

@@ -102,7 +102,7 @@ def _prepare_cells(cells: Sequence[Cell]) -> list[Cell]:
     for cell in cells:
         key = _prepare_key(cell.scenario)
         if key not in hashes:
-            prepared = _prepared_for(cell.scenario)  # a TerrainError names --terrain
+            prepared = _prepared_for(cell.scenario)  # a TerrainError names the terrain
             if cell.scenario.decision.tie_break == "legacy_hash":
                 g = prepared.terrain.graph
                 if not all("line" in d for _, d in g.nodes(data=True)):
@@ -125,15 +125,15 @@ def _check_fast(cells: Sequence[Cell]) -> None:
     from mavsim.sim import fast_available
 
     if not fast_available():
-        raise EngineError("--engine fast: the fast engine (mavsim.sim.fast) is not available")
+        raise EngineError("run.engine: the fast engine (mavsim.sim.fast) is not available")
     from mavsim.sim.fast import fast_applicable
 
     for cell in cells:
         ok, reason = fast_applicable(cell.scenario)
         if not ok:
             raise EngineError(
-                f"--engine fast cannot simulate cell {cell.index} ({cell.describe()}): "
-                f"{reason}; use --engine auto or des"
+                f"run.engine: fast cannot simulate cell {cell.index} ({cell.describe()}): "
+                f"{reason}; use engine auto or des"
             )
 
 
@@ -181,24 +181,24 @@ class SweepOptions:
         """
         reps = int(scenario.run.replications if self.replications is None else self.replications)
         if reps < 1:
-            raise InputError(f"--replications {reps}: give at least 1")
+            raise InputError(f"replications: {reps}; give at least 1")
         if self.chunk_size is not None and self.chunk_size < 1:
-            raise InputError(f"--chunk-size {self.chunk_size}: give at least 1")
+            raise InputError(f"chunk_size: {self.chunk_size}; give at least 1")
         if self.target_ci is None:
             if self.max_replications is not None:
-                raise InputError("--max-replications applies only with --target-ci")
+                raise InputError("max_replications: applies only with a target_ci")
             if self.target_metric is not None:
-                raise InputError("--target-metric applies only with --target-ci")
+                raise InputError("target_metric: applies only with a target_ci")
             return reps, reps
         if not 0 < self.target_ci < 0.5:
-            raise InputError(f"--target-ci {self.target_ci}: give a half-width in (0, 0.5)")
+            raise InputError(f"target_ci: {self.target_ci}; give a half-width in (0, 0.5)")
         cap = int(self.max_replications) if self.max_replications is not None else 10 * reps
         if (self.target_metric or TARGET_METRIC) not in RATE_METRICS:
             raise InputError(
-                f"--target-metric {self.target_metric}: allowed: {', '.join(RATE_METRICS)}"
+                f"target_metric: {self.target_metric}; allowed: {', '.join(RATE_METRICS)}"
             )
         if cap < reps:
-            raise InputError(f"--max-replications {cap}: must be at least --replications {reps}")
+            raise InputError(f"max_replications: {cap}; must be at least the replications, {reps}")
         return reps, cap
 
 
@@ -427,14 +427,13 @@ def _finish_folder(folder: Path, sched: _Scheduler) -> tuple[pd.DataFrame, Mavsi
     if full:
         kept = _count_shards(folder)
         return summary, OutputError(
-            f"--out {folder}: the disk is full; {len(full)} chunks could not be written, "
-            f"{kept} finished chunks are kept; free space, then repeat the command with "
-            "--resume"
+            f"output folder {folder}: the disk is full; {len(full)} chunks could not be written, "
+            f"{kept} finished chunks are kept; free space, then resume the sweep"
         )
     try:
         write_summary(summary, folder)
     except OSError as exc:
-        return summary, output_error(exc, "--out", folder)
+        return summary, output_error(exc, "output folder", folder)
     return summary, None
 
 

@@ -177,7 +177,7 @@ class _DaskExecutor(_Executor):
             import distributed
         except ImportError:
             raise InputError(
-                "--dask needs Dask distributed, an optional extra: pip install 'mavsim[dask]'"
+                "dask: needs Dask distributed, an optional extra: pip install 'mavsim[dask]'"
             ) from None
         self.address = address
         self._cluster: Any = None
@@ -207,7 +207,7 @@ class _DaskExecutor(_Executor):
                 self._client = distributed.Client(address, timeout=DASK_CONNECT_TIMEOUT_S)
         except (OSError, TimeoutError) as exc:
             self._close()
-            raise InputError(f"--dask {address}: cannot reach the scheduler ({exc})") from None
+            raise InputError(f"dask: {address}: cannot reach the scheduler ({exc})") from None
         # A remote cluster may not see our disk: workers return tables, the parent writes.
         self.workers_write = address == "local"
         self.capacity = max(sum(self._client.nthreads().values()), 1)
@@ -272,11 +272,11 @@ class _DaskExecutor(_Executor):
 
 def _make_executor(workers: int | None, dask: str | None) -> _Executor:
     if workers is not None and workers < 1:
-        raise InputError(f"--workers {workers}: give at least 1")
+        raise InputError(f"workers: {workers}; give at least 1")
     if dask is not None:
         if workers is not None and dask != "local":
             raise InputError(
-                "--workers applies to the local pool or --dask local, not "
+                "workers: applies to the local pool or a local Dask cluster, not "
                 f"to the cluster at {dask}"
             )
         return _DaskExecutor(dask, workers)
@@ -298,8 +298,8 @@ class ClusterLostError(OutputError):
     def __init__(self, what: str, kept: int, folder: Path) -> None:
         self.what, self.kept, self.folder = what, kept, folder
         super().__init__(
-            f"{what}; {kept} finished chunks are kept in {folder}; repeat the command "
-            "with --resume to finish (on another cluster or with --workers N)"
+            f"{what}; {kept} finished chunks are kept in {folder}; resume the sweep to "
+            "finish (on another cluster or with other workers)"
         )
 
 

@@ -4,16 +4,15 @@ from __future__ import annotations
 
 import itertools
 import json
-import re
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import pyarrow as pa
-import yaml
 
 from mavsim.errors import InputError
-from mavsim.limits import MAX_VALUES, check_count, check_grid_cells
+from mavsim.limits import check_grid_cells
+from mavsim.scenario.grid import check_unique, parse_grid_item, tied_keys
 
 if TYPE_CHECKING:
     from mavsim.scenario import Scenario
@@ -24,85 +23,6 @@ _RESERVED_KEYS = ("run.replications", "run.engine")
 
 
 # -- grid parsing --------------------------------------------------------------------------
-
-_INT = r"[+-]?\d+"
-_NUM = r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?"
-_INT_RANGE = re.compile(rf"{_INT}-{_INT}(?::\d+)?")
-_NUM_RANGE = re.compile(rf"{_NUM}-{_NUM}(?::{_NUM})?")
-
-
-def _yaml_scalar(text: str) -> Any:
-    """A YAML scalar, as ``--set`` reads it; ``5e4`` (a string to YAML 1.1) is a number."""
-    try:
-        value = yaml.safe_load(text)
-    except yaml.YAMLError:
-        return text
-    if isinstance(value, str) and re.fullmatch(_NUM, value.strip()):
-        return float(value)
-    return value
-
-
-def parse_grid_item(text: str) -> tuple[str, tuple[Any, ...]]:
-    """Parse one ``--grid KEY=V1,V2,...`` argument.
-
-    Parameters
-    ----------
-    text : str
-        ``"swarm.size=1,3,5"``, ``"swarm.size=1-21:2"`` (inclusive range with a step),
-        ``"errors.recognition=0.1-0.3:0.1"`` or ``"decision.tie_break=random,own"``.
-        Numeric ranges go through :func:`mavsim.cli._common.parse_number_list`; other
-        items are read as YAML scalars (``7`` is an int, ``0.1`` a float, ``null`` None).
-        Keys joined by ``+`` are tied: ``"errors.recognition+errors.advice=0.1,0.2"``
-        sweeps p = q (each value goes to every key; one grid dimension).
-
-    Returns
-    -------
-    (str, tuple)
-        The dotted key (tied keys joined by ``+``) and its values, in order.
-
-    Raises
-    ------
-    InputError
-        For a missing ``=``, an empty list, an unreadable range or a repeated value.
-    """
-    from mavsim.cli._common import parse_number_list
-
-    key, sep, rest = text.partition("=")
-    key = "+".join(k.strip() for k in key.split("+"))
-    if not sep or not key or not rest.strip() or "" in key.split("+"):
-        raise InputError(
-            f"--grid {text!r}: expected KEY=V1,V2,... (e.g. swarm.size=1,3,5 or swarm.size=1-21:2)"
-        )
-    values: list[Any] = []
-    for part in (p.strip() for p in rest.split(",")):
-        if not part:
-            continue
-        # the bound counts the values already listed, so "1-9000,1-9000" is refused too
-        room = max(MAX_VALUES - len(values), 0)
-        if _INT_RANGE.fullmatch(part):
-            values.extend(
-                parse_number_list(part, integer=True, what=f"--grid {key}", max_values=room)
-            )
-        elif _NUM_RANGE.fullmatch(part):
-            values.extend(
-                parse_number_list(part, integer=False, what=f"--grid {key}", max_values=room)
-            )
-        else:
-            values.append(_yaml_scalar(part))
-        check_count(len(values), MAX_VALUES, f"--grid {key}", "list fewer values")
-    if not values:
-        raise InputError(f"--grid {key}: empty list of values")
-    _check_unique(key, values)
-    return key, tuple(values)
-
-
-def _check_unique(key: str, values: Sequence[Any]) -> None:
-    seen: set[str] = set()  # a set: a list made this quadratic in the number of values
-    for v in values:
-        canon = json.dumps(v, sort_keys=True, default=str)
-        if canon in seen:
-            raise InputError(f"grid {key}: value {v!r} is listed twice (cells would repeat)")
-        seen.add(canon)
 
 
 def parse_grid(items: Iterable[str]) -> dict[str, tuple[Any, ...]]:
@@ -119,14 +39,9 @@ def parse_grid(items: Iterable[str]) -> dict[str, tuple[Any, ...]]:
         taken = {k for g in grid for k in tied_keys(g)}
         for k in tied_keys(key):
             if k in taken:
-                raise InputError(f"--grid {k} is given twice; list all its values once")
+                raise InputError(f"{k} is given twice in the grid; list all its values once")
         grid[key] = values
     return grid
-
-
-def tied_keys(grid_key: str) -> tuple[str, ...]:
-    """The scenario keys of one grid entry: ``"a+b"`` -> ``("a", "b")``."""
-    return tuple(grid_key.split("+"))
 
 
 def grid_columns(grid: Iterable[str]) -> list[str]:
@@ -259,16 +174,16 @@ def expand(scenario: Scenario, grid: Mapping[str, Sequence[Any]]) -> list[Cell]:
         for k in tied_keys(key):
             if k in _RESERVED_KEYS:
                 raise InputError(
-                    f"grid {k}: cannot be swept; use --replications / --engine instead"
+                    f"grid {k}: cannot be swept; set the sweep's replications and engine instead"
                 )
         if not values:
             raise InputError(f"grid {key}: empty list of values")
-        _check_unique(key, values)
+        check_unique(key, values)
         for v in values:
             try:
                 replace_dotted(scenario, dict.fromkeys(tied_keys(key), v))
             except InputError as exc:
-                raise InputError(f"--grid {key}={v!r}: {_reason(exc)}") from None
+                raise InputError(f"grid: {key}={v!r}: {_reason(exc)}") from None
     root_seed = int(scenario.run.seed)
     keys = list(grid)
     cells: list[Cell] = []

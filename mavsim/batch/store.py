@@ -184,7 +184,7 @@ def _resume_cells(
     if int(old.get("format", 1)) < SWEEP_FORMAT:
         raise InputError(
             f"{folder}: written by an older mavsim whose shards do not describe their "
-            "cell, so it cannot be resumed safely; repeat the sweep with another --out"
+            "cell, so it cannot be resumed safely; repeat the sweep into another folder"
         )
     diffs = [
         f"{k}: folder has {old.get(k)!r}, asked {request[k]!r}"
@@ -198,8 +198,8 @@ def _resume_cells(
         diffs.append("cells: the grid resolves to other cells than the folder's")
     if diffs:
         raise InputError(
-            f"{folder}: --resume of a different sweep ({'; '.join(diffs)}); "
-            "repeat the original command or choose another --out"
+            f"{folder}: resuming a different sweep ({'; '.join(diffs)}); "
+            "repeat the original command or choose another folder"
         )
     renumbered = []
     for cell in cells:
@@ -207,14 +207,14 @@ def _resume_cells(
         was = entry.get("terrain_hash")
         if was != cell.terrain_hash:
             raise InputError(
-                f"{folder}: --resume with a changed terrain: cell {entry['cell']} "
+                f"{folder}: resuming with a changed terrain: cell {entry['cell']} "
                 f"({cell.describe()}) has terrain hash {str(was)[:16]} in the folder, "
                 f"{str(cell.terrain_hash)[:16]} now (the map file or its cached download "
-                "changed); restore it, or repeat the sweep with another --out"
+                "changed); restore it, or repeat the sweep into another folder"
             )
         if int(entry["seed"]) != cell.seed or entry.get("scenario_hash") != cell.scenario_hash:
             raise InputError(
-                f"{folder}: --resume of a different sweep (cell {entry['cell']} "
+                f"{folder}: resuming a different sweep (cell {entry['cell']} "
                 f"({cell.describe()}) has another seed or scenario hash)"
             )
         # the folder's numbering and column order, whatever order the grid came in
@@ -274,16 +274,16 @@ def claim_folder(
     if not resume:
         if _holds_sweep(folder):
             raise InputError(
-                f"{folder} already holds a sweep; pass --resume to continue "
-                "it, or choose another --out"
+                f"resume: {folder} already holds a sweep; resume it to continue, "
+                "or choose another folder"
             )
         return FolderClaim(list(cells), None, chunk_size, dict(grid_types))
     manifest = read_manifest(folder)
     renumbered = _resume_cells(folder, manifest, request, cells)
     if chunk_size is not None and chunk_size != manifest["chunk_size"]:
         raise InputError(
-            f"--chunk-size {chunk_size}: the sweep in {folder} uses "
-            f"{manifest['chunk_size']}; resume with it (or omit --chunk-size)"
+            f"chunk_size: {chunk_size}; the sweep in {folder} uses "
+            f"{manifest['chunk_size']}; resume with it (or leave it unset)"
         )
     notes: list[str] = []
     existing = _existing_shards(folder, manifest, notes)
@@ -362,7 +362,7 @@ def _write_manifest(manifest: Mapping[str, Any], folder: Path) -> None:
         (folder / SHARDS_DIR).mkdir(parents=True, exist_ok=True)
         write_json_atomic(manifest, folder / MANIFEST_FILE)
     except OSError as exc:
-        raise output_error(exc, "--out", folder) from None
+        raise output_error(exc, "output folder", folder) from None
 
 
 def _remove_empty(folder: Path) -> None:
@@ -508,13 +508,13 @@ def scan_shards(
         if entry is None:
             raise InputError(
                 f"{p}: a shard of another sweep: its cell {ident.get('cell_key')} is not "
-                "in the manifest; move it away or choose another --out"
+                "in the manifest; move it away or choose another folder"
             )
         diffs = _shard_differences(ident, entry, chunk)
         if diffs:
             raise InputError(
                 f"{p}: a shard of another sweep ({'; '.join(diffs)}); move it away or "
-                "choose another --out"
+                "choose another folder"
             )
         out.by_cell.setdefault(chunk.cell, []).append((chunk, p))
     for cell, items in out.by_cell.items():

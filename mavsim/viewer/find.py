@@ -40,7 +40,7 @@ def shows(what: str, record: ReplicationRecord, decisions: list[DecisionRecord])
         return record.splits > 0
     if what == "wrong":
         return any(not d.correct for d in decisions)
-    raise InputError(f"--find: unknown kind {what!r}; allowed: {', '.join(FIND_KINDS)}")
+    raise InputError(f"find: unknown kind {what!r}; allowed: {', '.join(FIND_KINDS)}")
 
 
 def find_replication(
@@ -72,7 +72,7 @@ def find_replication(
     from mavsim.sim.prepare import prepare
 
     if what not in FIND_KINDS:
-        raise InputError(f"--find: unknown kind {what!r}; allowed: {', '.join(FIND_KINDS)}")
+        raise InputError(f"find: unknown kind {what!r}; allowed: {', '.join(FIND_KINDS)}")
     model = get_model(scenario.model)
     if model.replay is None:
         raise InputError(f"replay: model {scenario.model!r} is not supported")
@@ -83,7 +83,7 @@ def find_replication(
         if shows(what, record, decisions):
             return r
     raise InputError(
-        f"--find {what}: none of replications {start}..{start + limit - 1} (seed "
+        f"find: {what}: none of replications {start}..{start + limit - 1} (seed "
         f"{scenario.run.seed}) shows {FIND_KINDS[what]}; change the error rates, the swarm "
         "or the seed"
     )
