@@ -108,14 +108,14 @@ def connectivity_figure(
     kind = "connectivity"
     if QUORUM_KEY not in df.columns:
         raise InputError(
-            f"{kind}: the sweep does not vary {QUORUM_KEY}; sweep it, e.g. "
-            f"--grid {QUORUM_KEY}=planned,alive,heard"
+            f"{kind}: the sweep does not vary {QUORUM_KEY}; sweep it, e.g. over "
+            f"{QUORUM_KEY}=planned,alive,heard"
         )
     xs = [x for x in X_KEYS if _varies(df, x)]
     if not xs:
         raise InputError(
             f"{kind}: the sweep varies neither radio.range_m nor swarm.size; sweep one, "
-            "e.g. --grid radio.range_m=2,5,20"
+            "e.g. radio.range_m=2,5,20"
         )
     if _SUCCESS not in df.columns:
         raise InputError(f"{kind}: the summary lacks column {_SUCCESS}")
