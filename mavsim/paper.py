@@ -228,7 +228,7 @@ def skipped_maps(shared: Path | None, names: Sequence[str] | None = None) -> dic
     return {n: reason for n in (names or MAPS) if n not in ran}
 
 
-def _java_scenario(pmap: PaperMap, p: float, replications: int) -> Scenario:
+def _java_scenario(pmap: PaperMap, p: float, replications: int, seed: int = SEED) -> Scenario:
     from mavsim.scenario import scenario_from_dict
 
     return scenario_from_dict(
@@ -238,13 +238,13 @@ def _java_scenario(pmap: PaperMap, p: float, replications: int) -> Scenario:
             "terrain": pmap.terrain,
             "landmarks": pmap.java_landmarks,
             "errors": {"recognition": p, "advice": p},
-            "run": {"replications": replications, "seed": SEED},
+            "run": {"replications": replications, "seed": seed},
         },
         source=f"<paper:{pmap.name}>",
     )
 
 
-def _paper_segments(pmap: PaperMap) -> int:
+def _paper_segments(pmap: PaperMap, seed: int = SEED) -> int:
     """The plan length of the ``paper`` model on this map: 5, or the landmark diameter."""
     import networkx as nx
 
@@ -255,7 +255,7 @@ def _paper_segments(pmap: PaperMap) -> int:
 
     scn = scenario_from_dict({"terrain": pmap.terrain, "landmarks": pmap.paper_landmarks})
     terrain = load_terrain(scn.terrain)
-    marks = select_landmarks(terrain, scn.landmarks, plan_stream(SEED, "landmarks"))
+    marks = select_landmarks(terrain, scn.landmarks, plan_stream(seed, "landmarks"))
     lg = build_landmark_graph(terrain, marks, "straight")
     if lg.graph.number_of_nodes() < 2:
         raise InputError(f"paper: map {pmap.name} has fewer than two landmarks")
@@ -263,7 +263,12 @@ def _paper_segments(pmap: PaperMap) -> int:
 
 
 def _paper_scenario(
-    pmap: PaperMap, p: float, replications: int, segments: int, on_error: str = "abort"
+    pmap: PaperMap,
+    p: float,
+    replications: int,
+    segments: int,
+    on_error: str = "abort",
+    seed: int = SEED,
 ) -> Scenario:
     from mavsim.scenario import scenario_from_dict
 
@@ -284,7 +289,7 @@ def _paper_scenario(
             "decision": {"rule": "majority", "tie_break": "optimistic", "on_error": on_error},
             "radio": {"model": "ideal"},
             "energy": {"model": "difranco2016"},
-            "run": {"replications": replications, "seed": SEED},
+            "run": {"replications": replications, "seed": seed},
         },
         source=f"<paper:{pmap.name}>",
     )
@@ -830,6 +835,7 @@ def _header(
     wall_s: float,
     reps_run: int,
     reps_total: int,
+    seed: int = SEED,
 ) -> list[str]:
     from mavsim import __version__
 
@@ -851,7 +857,7 @@ def _header(
         "Sensors 21(14):4731, 2021.",
         "",
         f"- mavsim {__version__}; {mode}; {replications} replications per cell; root seed "
-        f"{SEED} (the bundled scenarios').",
+        f"{seed}" + (" (the bundled scenarios')." if seed == SEED else "."),
         f"- {reps_total} replications in all; {reps_run} simulated by this run in "
         f"{wall_s:.0f} s, the others read back from the sweep folders in `sweeps*/`.",
         "- Maps: "
@@ -889,6 +895,7 @@ def _report(
     wall_s: float,
     reps_run: int,
     reps_total: int,
+    seed: int = SEED,
 ) -> str:
     smoke = quick or replications < SMOKE_BELOW
     lines = _header(
@@ -901,6 +908,7 @@ def _report(
         wall_s=wall_s,
         reps_run=reps_run,
         reps_total=reps_total,
+        seed=seed,
     )
     lines += [
         "## Table 1: fractional gain (1 - p_m)/(1 - p), m = 2..7 (closed form)",
@@ -994,6 +1002,7 @@ def reproduce(
     maps: Sequence[str] | None = None,
     workers: int | None = None,
     log: Callable[[str], None] | None = None,
+    seed: int = SEED,
 ) -> PaperResult:
     """Regenerate the paper's tables and figures and write ``REPORT.md`` into `out_dir`.
 
@@ -1011,6 +1020,9 @@ def reproduce(
         Worker processes of each sweep (default: all cores).
     log : callable, optional
         Called with one line per step (the CLI prints them on stderr).
+    seed : int
+        Root seed of every sweep (default :data:`SEED`, the bundled scenarios'); another
+        seed sweeps into folders of its own.
 
     Returns
     -------
@@ -1045,17 +1057,19 @@ def reproduce(
     result.figures.append(plot.save_figure(plot.gain_figure(FIGURE3_M), figures / "figure3.png"))
 
     sweeps = out / ("sweeps-quick" if quick else "sweeps") / f"r{reps}"
+    if seed != SEED:  # resumed sweeps must have been run with the same seed
+        sweeps = sweeps.with_name(f"r{reps}-seed{seed}")
     segments: dict[str, int] = {}
     ties: dict[str, str] = {}
     counts: dict[str, int] = {}
     for pmap in chosen:
-        k = _paper_segments(pmap)
+        k = _paper_segments(pmap, seed)
         segments[pmap.name] = k
         cells = len(M_VALUES) * len(P_VALUES)
-        ties[pmap.name] = _java_scenario(pmap, P_VALUES[0], reps).decision.tie_break
+        ties[pmap.name] = _java_scenario(pmap, P_VALUES[0], reps, seed).decision.tie_break
         say(f"{pmap.name}: mavsim-java model ({ties[pmap.name]} ties), {cells} cells x {reps}")
         java = _sweep_over_m(
-            functools.partial(_java_scenario, pmap, replications=reps),
+            functools.partial(_java_scenario, pmap, replications=reps, seed=seed),
             sweeps / f"java-{pmap.name}",
             reps,
             M_VALUES,
@@ -1065,7 +1079,7 @@ def reproduce(
         )
         say(f"{pmap.name}: paper model (k = {k}), {cells} cells x {reps}")
         paper = _sweep_over_m(
-            functools.partial(_paper_scenario, pmap, replications=reps, segments=k),
+            functools.partial(_paper_scenario, pmap, replications=reps, segments=k, seed=seed),
             sweeps / f"paper-{pmap.name}",
             reps,
             M_VALUES,
@@ -1076,7 +1090,12 @@ def reproduce(
         say(f"{pmap.name}: paper model with reroute (k = {k}), {cells} cells x {reps}")
         reroute = _sweep_over_m(
             functools.partial(
-                _paper_scenario, pmap, replications=reps, segments=k, on_error="reroute"
+                _paper_scenario,
+                pmap,
+                replications=reps,
+                segments=k,
+                on_error="reroute",
+                seed=seed,
             ),
             sweeps / f"paper-reroute-{pmap.name}",
             reps,
@@ -1117,6 +1136,7 @@ def reproduce(
         wall_s=result.wall_s,
         reps_run=result.replications_run,
         reps_total=result.replications_total,
+        seed=seed,
     )
     tmp = result.report.with_suffix(".md.tmp")
     tmp.write_text(text, encoding="utf-8")

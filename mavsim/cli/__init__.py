@@ -13,25 +13,69 @@ import os
 import sys
 import traceback
 from collections.abc import Sequence
+from typing import Any
 
 from mavsim import __version__
+from mavsim.cli._common import HelpFormatter
 from mavsim.errors import MavsimError
 
-#: Command modules, in the order ``mavsim --help`` lists them. Only commands that work
-#: are listed here.
+#: Command modules, in the order a newcomer needs them (``mavsim --help`` lists them so):
+#: simulate, check and look at a scenario, sweep and read the results, draw and watch
+#: them, then the theory, the planner and the paper.
 COMMANDS: tuple[str, ...] = (
     "run",
-    "theory",
     "validate",
     "show",
     "sweep",
+    "report",
     "plot",
     "replay",
     "view",
-    "report",
+    "theory",
     "plan",
     "paper",
 )
+
+
+def help_examples(text: str) -> list[str]:
+    """The example command lines of a ``--help`` text: the lines of its ``examples:``
+    section that start with ``mavsim`` (a trailing ``# comment`` removed)."""
+    # a line ending in a backslash continues on the next, as in a shell
+    lines = text.replace("\\\n", " ").splitlines()
+    out: list[str] = []
+    inside = False
+    for line in lines:
+        if line.strip().lower().startswith("examples"):
+            inside = True
+            continue
+        if inside and line and not line.startswith(" "):
+            inside = False
+        command = " ".join(line.split("#", 1)[0].split()).removeprefix("$ ")
+        if inside and command.startswith("mavsim "):
+            out.append(command)
+    return out
+
+
+def _commands_epilog(sub: Any) -> str:
+    """One line and one example per command, in :data:`COMMANDS` order."""
+    lines = ["commands, in the order you will need them (one example each):"]
+    for action in sub._choices_actions:  # one per add_parser(help=...), in order
+        name = action.dest
+        mine = [e for e in help_examples(sub.choices[name].epilog or "") if e.split()[1] == name]
+        lines.append(f"  {name:<9} {action.help}")
+        if mine:
+            lines.append(f"  {'':<9}   {mine[0]}")
+    lines += [
+        "",
+        "The grammar is the same on every command: --seed N on every command that simulates;",
+        "--format text|csv|json (and --wide) on every command that prints a table; --out DIR is",
+        "always a folder and -o FILE always a file; --set KEY=VALUE and --terrain PATH wherever",
+        "a scenario is read; an option that does not apply to the chosen --kind is an error.",
+        "",
+        "Run 'mavsim COMMAND --help' for the options and examples of a command.",
+        "Exit codes: 0 ok, 2 bad input, 1 other errors.",
+    ]
+    return "\n".join(lines)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -45,10 +89,10 @@ def build_parser() -> argparse.ArgumentParser:
     """Build the top-level parser with every registered command."""
     parser = _Parser(
         prog="mavsim",
-        description="Simulate swarms of Micro Aerial Vehicles that navigate by landmarks "
-        "and vote to cancel recognition and advice errors; compare with the theory.",
-        epilog="Run 'mavsim COMMAND --help' for the options of a command. "
-        "Exit codes: 0 ok, 2 bad input, 1 other errors.",
+        usage="mavsim [-h] [--version] [--debug] COMMAND ...",
+        description="Simulate swarms of Micro Aerial Vehicles that navigate by landmarks and "
+        "vote to cancel\nrecognition and advice errors; compare with the theory.",
+        formatter_class=HelpFormatter,
     )
     parser.add_argument("--version", action="version", version=f"mavsim {__version__}")
     parser.add_argument(
@@ -56,9 +100,16 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="print the traceback of an error (also: MAVSIM_DEBUG=1)",
     )
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub = parser.add_subparsers(
+        dest="command",
+        metavar="COMMAND",
+        parser_class=_Parser,
+        help=argparse.SUPPRESS,
+        prog="mavsim",
+    )
     for name in COMMANDS:
         importlib.import_module(f"mavsim.cli.{name}").register(sub)
+    parser.epilog = _commands_epilog(sub)
     return parser
 
 

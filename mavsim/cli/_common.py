@@ -1,13 +1,25 @@
-"""Helpers shared by the command modules: list/range parsing, tables, JSON."""
+"""Helpers shared by the command modules: the options every command spells alike, list and
+range parsing, tables, JSON.
+
+The grammar (README, "Commands"): ``--seed N`` on every command that simulates;
+``--format text|csv|json`` (and ``--wide``) on every command that prints a table;
+``--out DIR`` is always a folder and ``-o FILE`` always a file; an option that does not
+apply to the chosen ``--kind`` or mode is an error naming the kinds it applies to
+(:class:`Scope`).
+"""
 
 from __future__ import annotations
 
+import argparse
 import csv
 import io
 import json
 import math
 import os
+import sys
+import textwrap
 from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -84,23 +96,22 @@ def parse_number_list(
     return values
 
 
-def format_value(value: Any) -> str:
-    """Format one table cell for text output."""
-    if value is None:
-        return "-"
-    if isinstance(value, bool):
-        return "yes" if value else "no"
-    if isinstance(value, float):
-        if value != 0 and (abs(value) < 1e-4 or abs(value) >= 1e7):
-            return f"{value:.6e}"
-        return f"{value:.6f}".rstrip("0").rstrip(".") if value != int(value) else f"{value:g}"
-    return str(value)
+def render_rows(
+    rows: Sequence[Mapping[str, Any]],
+    columns: Sequence[str],
+    fmt: str,
+    *,
+    wide: bool = False,
+    keys: int = 1,
+    left: Sequence[str] = (),
+    groups: Sequence[Sequence[str]] = (),
+) -> str:
+    """Render rows as ``text`` (aligned, wrapped to 100 columns unless ``wide``), ``csv``
+    or ``json`` (a list of objects); numbers of the text go through :mod:`mavsim.fmt`."""
+    from mavsim.fmt import TEXT_WIDTH, render_table
 
-
-def render_rows(rows: Sequence[Mapping[str, Any]], columns: Sequence[str], fmt: str) -> str:
-    """Render rows as ``text`` (aligned columns), ``csv`` or ``json`` (list of objects)."""
     if fmt == "json":
-        return json.dumps([{c: r.get(c) for c in columns} for r in rows], indent=2)
+        return dumps_json([{c: r.get(c) for c in columns} for r in rows])
     if fmt == "csv":
         buf = io.StringIO()
         w = csv.writer(buf, lineterminator="\n")
@@ -108,14 +119,11 @@ def render_rows(rows: Sequence[Mapping[str, Any]], columns: Sequence[str], fmt: 
         for r in rows:
             w.writerow(["" if r.get(c) is None else r.get(c) for c in columns])
         return buf.getvalue().rstrip("\n")
-    cells = [[format_value(r.get(c)) for c in columns] for r in rows]
-    widths = [max([len(c)] + [len(row[i]) for row in cells]) for i, c in enumerate(columns)]
-    lines = ["  ".join(c.rjust(w) for c, w in zip(columns, widths, strict=True))]
-    lines += ["  ".join(v.rjust(w) for v, w in zip(row, widths, strict=True)) for row in cells]
-    return "\n".join(lines)
+    width = None if wide else TEXT_WIDTH
+    return render_table(rows, columns, keys=keys, width=width, left=left, groups=groups)
 
 
-def dumps_json(obj: Any) -> str:
+def dumps_json(obj: Any, indent: int | None = 2) -> str:
     """JSON with NaN/inf turned into null, so the output is valid JSON."""
 
     def clean(x: Any) -> Any:
@@ -129,7 +137,7 @@ def dumps_json(obj: Any) -> str:
             return clean(x.item())
         return x
 
-    return json.dumps(clean(obj), indent=2)
+    return json.dumps(clean(obj), indent=indent)
 
 
 def add_scenario_options(parser: Any, *, dest: str = "overrides", context: str = "") -> None:
@@ -153,11 +161,177 @@ def add_scenario_options(parser: Any, *, dest: str = "overrides", context: str =
     )
 
 
-def add_format_argument(parser: Any, choices: Iterable[str] = ("text", "csv", "json")) -> None:
-    """Add the common ``--format`` option."""
+#: The choices of ``--format`` on every command that prints a table.
+FORMATS = ("text", "csv", "json")
+
+
+def add_format_argument(parser: Any, *, json_alias: bool = False, wide: bool = True) -> None:
+    """Add ``--format text|csv|json`` (with ``--json`` as its alias) and ``--wide``.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The command's parser.
+    json_alias : bool
+        Also accept ``--json`` for ``--format json`` (commands that had it).
+    wide : bool
+        Add ``--wide``: text tables in one block, however wide (default: 100 columns).
+    """
     parser.add_argument(
-        "--format", choices=tuple(choices), default="text", help="output format (default: text)"
+        "--format",
+        choices=FORMATS,
+        default="text",
+        help="output format: text for reading, csv or json for programs (default: text)",
     )
+    if json_alias:
+        parser.add_argument(
+            "--json",
+            dest="format",
+            action="store_const",
+            const="json",
+            help="the same as --format json",
+        )
+    if wide:
+        parser.add_argument(
+            "--wide",
+            action="store_true",
+            help="text: every column on one line, however wide (default: tables wrap "
+            "into blocks of at most 100 columns)",
+        )
+
+
+class HelpFormatter(argparse.RawDescriptionHelpFormatter):
+    """Keeps the layout of descriptions and epilogs (tables, examples) but wraps a line
+    that starts a paragraph and is wider than the terminal."""
+
+    def _fill_text(self, text: str, width: int, indent: str) -> str:
+        out = []
+        for line in text.splitlines():
+            if len(indent + line) > width and not line.startswith(" "):
+                out.append(textwrap.fill(line, width, initial_indent=indent,
+                                         subsequent_indent=indent))  # fmt: skip
+            else:
+                out.append(indent + line)
+        return "\n".join(out)
+
+
+class DeprecatedAlias(argparse.Action):
+    """An old spelling of an option that still works and says what replaces it.
+
+    Hidden from ``--help``; stores its value like the option it stands for and prints one
+    note on stderr naming that option.
+    """
+
+    def __init__(self, option_strings: Sequence[str], dest: str, *, use: str, **kw: Any):
+        kw.setdefault("help", argparse.SUPPRESS)
+        super().__init__(option_strings, dest, **kw)
+        self.use = use
+
+    def __call__(
+        self,
+        parser: argparse.ArgumentParser,
+        namespace: argparse.Namespace,
+        values: Any,
+        option_string: str | None = None,
+    ) -> None:
+        print(
+            f"{parser.prog}: note: {option_string} is deprecated here, use {self.use} "
+            "(--out DIR names a folder and -o FILE a file on every command)",
+            file=sys.stderr,
+        )
+        setattr(namespace, self.dest, values)
+
+
+def add_out_dir(
+    parser: Any, help: str, *, default: str | None = None, old_o: bool = False
+) -> None:
+    """Add ``--out DIR`` (a folder); ``old_o`` keeps ``-o DIR`` as a deprecated alias."""
+    parser.add_argument("--out", default=default, metavar="DIR", help=help)
+    if old_o:
+        parser.add_argument(
+            "-o", dest="out", action=DeprecatedAlias, use="--out DIR", metavar="DIR"
+        )
+
+
+def add_output_file(parser: Any, help: str, *, default: str | None = None) -> None:
+    """Add ``-o/--output FILE`` (a file); ``--out FILE`` stays as a deprecated alias."""
+    parser.add_argument(
+        "-o", "--output", dest="output", default=default, metavar="FILE", help=help
+    )
+    parser.add_argument(
+        "--out", dest="output", action=DeprecatedAlias, use="-o/--output FILE", metavar="FILE"
+    )
+
+
+def add_seed_argument(parser: Any, what: str = "") -> None:
+    """Add ``--seed N``: the root seed, i.e. ``--set run.seed=N`` (every simulating command)."""
+    parser.add_argument(
+        "--seed",
+        type=int,
+        default=None,
+        metavar="N",
+        help=f"{what}root seed, the same as --set run.seed=N (default: run.seed of the scenario)",
+    )
+
+
+def seed_override(seed: int | None) -> list[str]:
+    """The ``--set`` override of ``--seed`` (checked), or none."""
+    check_seed(seed)
+    return [] if seed is None else [f"run.seed={seed}"]
+
+
+@dataclass(frozen=True)
+class Scope:
+    """An option that applies to some kinds (or modes) of a command only.
+
+    Attributes
+    ----------
+    flag : str
+        The option as the user types it, e.g. ``"--log"``.
+    dest : str
+        Its attribute on the parsed arguments.
+    kinds : tuple of str
+        The kinds (values of the mode option) it applies to.
+    unset : object
+        The value it has when not given (its parser default: None, False or []).
+    """
+
+    flag: str
+    dest: str
+    kinds: tuple[str, ...]
+    unset: Any = None
+
+
+def check_scope(args: Any, scopes: Iterable[Scope], mode_option: str, mode: str) -> None:
+    """Refuse an option that does not apply to the chosen kind or mode (exit 2).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed arguments.
+    scopes : iterable of Scope
+        The command's table of kind-dependent options.
+    mode_option : str
+        What chooses the kind, as the user sees it, e.g. ``"--kind"``.
+    mode : str
+        The chosen kind.
+
+    Raises
+    ------
+    InputError
+        Naming the option, the chosen kind and the kinds the option applies to.
+    """
+    for scope in scopes:
+        value = getattr(args, scope.dest, scope.unset)
+        if scope.unset is None:  # store_true flags are False and lists [] when not given
+            given = value is not None and value is not False and value != []
+        else:
+            given = value != scope.unset
+        if given and mode not in scope.kinds:
+            raise InputError(
+                f"{scope.flag} applies only to {mode_option} {' | '.join(scope.kinds)}, "
+                f"not to {mode_option} {mode}"
+            )
 
 
 def check_seed(seed: int | None, option: str = "--seed") -> None:

@@ -6,6 +6,8 @@ import argparse
 import sys
 from typing import Any
 
+from mavsim.cli._common import HelpFormatter
+
 EPILOG = """\
 writes into --out:
   REPORT.md         every table beside the paper's printed values, every published cell of
@@ -25,6 +27,7 @@ smoke run: the report then claims no agreement.
 examples:
   mavsim paper --out paper --quick      # about half a minute
   mavsim paper --out paper              # 200 replications per cell on every map
+  mavsim paper --out paper-s7 --quick --seed 7
   make paper QUICK=1
 """
 
@@ -38,7 +41,7 @@ def register(subparsers: Any) -> None:
         "Figures 5 and 6 from sweeps of the mavsim-java and paper models on the original "
         "maps, and write a report comparing them with the paper.",
         epilog=EPILOG,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        formatter_class=HelpFormatter,
     )
     parser.add_argument(
         "--out", default="paper", metavar="DIR", help="output folder (default: paper)"
@@ -58,14 +61,23 @@ def register(subparsers: Any) -> None:
     parser.add_argument(
         "--workers", type=int, metavar="N", help="worker processes per sweep (default: all cores)"
     )
+    parser.add_argument(
+        "--seed",
+        type=int,
+        default=None,
+        metavar="N",
+        help="root seed of every sweep (default: 20210714, the bundled scenarios'); "
+        "another seed sweeps into folders of its own",
+    )
     parser.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     """Reproduce the paper and print the report's path."""
-    from mavsim.cli._common import check_output_path
-    from mavsim.paper import reproduce
+    from mavsim.cli._common import check_output_path, check_seed
+    from mavsim.paper import SEED, reproduce
 
+    check_seed(args.seed)
     check_output_path(args.out, "--out", folder=True)  # before minutes of sweeps
     maps = [m.strip() for m in args.maps.split(",") if m.strip()] if args.maps else None
     result = reproduce(
@@ -74,6 +86,7 @@ def run(args: argparse.Namespace) -> int:
         replications=args.replications,
         maps=maps,
         workers=args.workers,
+        seed=SEED if args.seed is None else args.seed,
         log=lambda line: print(f"mavsim paper: {line}", file=sys.stderr, flush=True),
     )
     print(result.report)

@@ -4,20 +4,26 @@ from __future__ import annotations
 
 import argparse
 import math
+import textwrap
 from typing import TYPE_CHECKING, Any
 
 from mavsim.cli._common import (
+    HelpFormatter,
+    Scope,
     add_format_argument,
     add_scenario_options,
+    add_seed_argument,
     check_int_option,
     check_output_path,
     check_replications,
+    check_scope,
+    check_seed,
     dumps_json,
-    format_value,
     render_rows,
 )
 from mavsim.cli.theory import TIE_POLICIES
 from mavsim.errors import InputError
+from mavsim.fmt import TEXT_WIDTH, format_number
 
 if TYPE_CHECKING:
     from mavsim import plan as planner
@@ -26,6 +32,12 @@ if TYPE_CHECKING:
 OBJECTIVES = ("min-m", "min-energy")
 #: Largest --max-m: the planner evaluates every swarm size up to it.
 MAX_PLAN_M = 10_000
+
+#: Options of the simulator, which runs only with --verify.
+SCOPES = (
+    Scope("--seed", "seed", ("with --verify R",)),
+    Scope("--engine", "engine", ("with --verify R",)),
+)
 
 EPILOG = """\
 For every m = 1..--max-m the theory gives the mission success ((1-p_m)(1-q_m))^k, the
@@ -51,7 +63,7 @@ Exit codes: 0 for any answer (also "infeasible"), 2 for bad input.
 examples:
   mavsim plan --p 0.1 --q 0.1 --k 10 --target 0.95
   mavsim plan scenarios/grid10.yaml --target 0.99 --tie random --objective min-energy
-  mavsim plan scenarios/grid10.yaml --target 0.9 --verify 400 --format json
+  mavsim plan scenarios/grid10.yaml --target 0.9 --verify 400 --seed 7 --format json
 """
 
 
@@ -64,7 +76,7 @@ def register(subparsers: Any) -> None:
         "success reaches a target, from the closed forms and the energy models; optionally "
         "confirm it with the simulator.",
         epilog=EPILOG,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        formatter_class=HelpFormatter,
     )
     parser.add_argument(
         "scenario", nargs="?", metavar="SCENARIO.yaml", help="scenario file (optional)"
@@ -119,6 +131,7 @@ def register(subparsers: Any) -> None:
         default=None,
         help="simulator engine for --verify (default: the scenario's run.engine)",
     )
+    add_seed_argument(parser, "--verify: ")
     add_scenario_options(parser)
     parser.add_argument(
         "--plot",
@@ -201,41 +214,56 @@ def _inputs(args: argparse.Namespace, scenario: Any) -> planner.PlanInputs:
     return planner.capture_warnings(inputs)
 
 
-def _joules(x: float | None) -> float | None:
-    """Energies to 0.1 J for text tables (None for undefined)."""
-    return None if x is None or not math.isfinite(x) else round(float(x), 1)
+def _j(x: float | None) -> str:
+    """An energy in joules, as every text output prints one."""
+    return format_number(x, "quantity")
 
 
-def _text(result: planner.PlanResult) -> str:
+#: Columns of the planner's table (text and csv) and of the --verify table.
+PLAN_COLUMNS = (
+    "m",
+    "success",
+    "energy_j_per_mav",
+    "energy_j_swarm",
+    "energy_j_per_success",
+    "feasible",
+)
+VERIFY_COLUMNS = ("m", "simulated", "ci95_lo", "ci95_hi", "theory", "gap", "within_ci")
+
+
+def _header(result: planner.PlanResult) -> list[str]:
     inp = result.inputs
-    lines = [
-        f"mission: k = {inp.k} segments, {format_value(inp.length_m)} m at "
-        f"{format_value(inp.speed_mps)} m/s ({inp.energy_model}), vote window "
-        f"{format_value(inp.vote_window_s)} s, battery "
-        + ("unlimited" if inp.battery_j is None else f"{format_value(inp.battery_j)} J"),
+    battery = "unlimited" if inp.battery_j is None else f"{_j(inp.battery_j)} J"
+    return [
+        f"mission: k = {inp.k} segments, {format_number(inp.length_m, 'quantity')} m at "
+        f"{format_number(inp.speed_mps, 'param')} m/s ({inp.energy_model}), vote window "
+        f"{format_number(inp.vote_window_s, 'param')} s, battery {battery}",
         f"errors: p = {inp.p:g}, q = {inp.q:g} (advice {inp.advice_scope}), ties {inp.tie}",
         f"target: mission success >= {result.target:g}, objective {result.objective}, "
         f"m = 1..{result.max_m}",
         "",
     ]
-    if result.feasible and result.m is not None:
-        row = result.row(result.m)
+
+
+def _answer(result: planner.PlanResult) -> list[str]:
+    if not (result.feasible and result.m is not None):
+        return [f"answer: infeasible: {result.reason}"]
+    row = result.row(result.m)
+    lines = [
+        f"answer: m = {result.m}  (success {format_number(row.success)}, "
+        f"{_j(row.energy_j_per_mav)} J per MAV, {_j(row.energy_j_swarm)} J for the swarm,",
+        f"        {_j(row.energy_j_per_success)} J per successful mission)",
+    ]
+    if result.min_m != result.min_energy_m:
         lines.append(
-            f"answer: m = {result.m}  (success {format_value(row.success)}, "
-            f"{format_value(_joules(row.energy_j_per_mav))} J per MAV, "
-            f"{format_value(_joules(row.energy_j_swarm))} J for the swarm, "
-            f"{format_value(_joules(row.energy_j_per_success))} J per successful mission)"
+            f"        fewest MAVs: m = {result.min_m}; least energy per success: "
+            f"m = {result.min_energy_m}"
         )
-        if result.min_m != result.min_energy_m:
-            lines.append(
-                f"        fewest MAVs: m = {result.min_m}; least energy per success: "
-                f"m = {result.min_energy_m}"
-            )
-    else:
-        lines.append(f"answer: infeasible: {result.reason}")
-    for note in result.notes:
-        lines.append(f"note: {note}")
-    lines.append("")
+    return lines
+
+
+def _table(result: planner.PlanResult, wide: bool) -> str:
+    """The sizes around the answer(s), marked."""
     focus = [m for m in (result.min_m, result.min_energy_m) if m is not None]
     if not focus:
         focus = [max(result.table, key=lambda r: (r.success, -r.m)).m]
@@ -243,75 +271,56 @@ def _text(result: planner.PlanResult) -> str:
     rows = []
     for m in show:
         r = result.row(m)
-        mark = []
-        if m == result.min_m:
-            mark.append("min-m")
-        if m == result.min_energy_m:
-            mark.append("min-energy")
+        marks = (("min-m", result.min_m), ("min-energy", result.min_energy_m))
         rows.append(
             {
                 "m": m,
                 "success": r.success,
-                "energy_j_per_mav": _joules(r.energy_j_per_mav),
-                "energy_j_swarm": _joules(r.energy_j_swarm),
-                "energy_j_per_success": _joules(r.energy_j_per_success),
+                "energy_j_per_mav": r.energy_j_per_mav,
+                "energy_j_swarm": r.energy_j_swarm,
+                "energy_j_per_success": r.energy_j_per_success,
                 "feasible": r.feasible,
-                "answer": " ".join(mark),
+                "answer": " ".join(name for name, best in marks if best == m),
             }
         )
-    lines.append(
-        render_rows(
-            rows,
-            [
-                "m",
-                "success",
-                "energy_j_per_mav",
-                "energy_j_swarm",
-                "energy_j_per_success",
-                "feasible",
-                "answer",
-            ],
-            "text",
+    return render_rows(rows, [*PLAN_COLUMNS, "answer"], "text", wide=wide, left=("answer",))
+
+
+def _verify(result: planner.PlanResult, wide: bool) -> list[str]:
+    v = result.verify
+    if v is None:
+        return []
+    lines = [
+        "",
+        f"verify: {v['replications']} replications per size, engine "
+        f"{v['engine']}, seed {v['seed']}",
+    ]
+    vrows = [
+        {
+            "m": r["m"],
+            "simulated": r["success"],
+            "ci95_lo": r["ci95"][0],
+            "ci95_hi": r["ci95"][1],
+            "theory": r["theory"],
+            "gap": r["gap"],
+            "within_ci": r["within_ci"],
+            "energy_j_per_mav_sim": r["energy_j_per_mav"],
+        }
+        for r in v["rows"]
+    ]
+    lines.append(render_rows(vrows, [*VERIFY_COLUMNS, "energy_j_per_mav_sim"], "text", wide=wide))
+    if v["conditions"]:
+        lines += textwrap.wrap(
+            "the theory does not model: " + "; ".join(v["conditions"]), TEXT_WIDTH
         )
-    )
-    if result.verify is not None:
-        v = result.verify
-        lines += [
-            "",
-            f"verify: {v['replications']} replications per size, engine "
-            f"{v['engine']}, seed {v['seed']}",
-        ]
-        vrows = [
-            {
-                "m": r["m"],
-                "simulated": r["success"],
-                "ci95_lo": r["ci95"][0],
-                "ci95_hi": r["ci95"][1],
-                "theory": r["theory"],
-                "gap": r["gap"],
-                "within_ci": r["within_ci"],
-                "energy_j_per_mav_sim": _joules(r["energy_j_per_mav"]),
-            }
-            for r in v["rows"]
-        ]
-        lines.append(
-            render_rows(
-                vrows,
-                [
-                    "m",
-                    "simulated",
-                    "ci95_lo",
-                    "ci95_hi",
-                    "theory",
-                    "gap",
-                    "within_ci",
-                    "energy_j_per_mav_sim",
-                ],
-                "text",
-            )
-        )
-        if v["conditions"]:
-            lines.append("the theory does not model: " + "; ".join(v["conditions"]))
+    return lines
+
+
+def _text(result: planner.PlanResult, wide: bool = False) -> str:
+    lines = _header(result) + _answer(result)
+    for note in result.notes:
+        lines += textwrap.wrap(f"note: {note}", TEXT_WIDTH, subsequent_indent="      ")
+    lines += ["", _table(result, wide), *_verify(result, wide)]
     return "\n".join(lines)
 
 
@@ -325,6 +334,10 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"--k: {args.k} segments; give a whole number >= 1")
     # the same cap as run.replications, named as the option (not as the scenario file)
     check_replications(args.verify, "--verify")
+    check_seed(args.seed)
+    check_scope(
+        args, SCOPES, "plan", "with --verify R" if args.verify is not None else "without --verify"
+    )
     check_int_option(args.max_m, "--max-m", 1, MAX_PLAN_M)
     if not (math.isfinite(args.target) and 0.0 < args.target < 1.0):
         raise InputError(
@@ -344,6 +357,10 @@ def run(args: argparse.Namespace) -> int:
     inputs = _inputs(args, scenario)
     result = planner.plan(inputs, args.target, args.max_m, args.objective)
     if args.verify is not None:
+        if args.seed is not None:
+            from mavsim.scenario import replace_dotted
+
+            scenario = replace_dotted(scenario, {"run.seed": args.seed})
         planner.verify(result, scenario, args.verify, engine=args.engine)
     if args.plot is not None:
         from mavsim.plot import save_figure
@@ -353,20 +370,7 @@ def run(args: argparse.Namespace) -> int:
         print(dumps_json(result.to_json()))
     elif args.format == "csv":
         table = result.to_json()["table"]
-        print(
-            render_rows(
-                table,
-                [
-                    "m",
-                    "success",
-                    "energy_j_per_mav",
-                    "energy_j_swarm",
-                    "energy_j_per_success",
-                    "feasible",
-                ],
-                "csv",
-            )
-        )
+        print(render_rows(table, list(PLAN_COLUMNS), "csv"))
     else:
-        print(_text(result))
+        print(_text(result, wide=args.wide))
     return 0

@@ -6,12 +6,38 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from mavsim.cli._common import add_scenario_options, check_output_path, parse_number_list
+from mavsim.cli._common import (
+    HelpFormatter,
+    Scope,
+    add_output_file,
+    add_scenario_options,
+    add_seed_argument,
+    check_output_path,
+    check_scope,
+    parse_number_list,
+    seed_override,
+)
 
 #: The kinds and metrics of :mod:`mavsim.plot`, repeated here so that building the parser
 #: does not import matplotlib (a test keeps them equal).
 KINDS = ("error-vs-m", "energy-vs-m", "success-vs-k", "gain", "map", "radio")
 METRICS = ("recognition", "advice", "segment", "success", "round-error", "round-accuracy")
+
+#: Which kinds each kind-dependent option applies to; any other use is an error (exit 2).
+SCOPES = (
+    Scope("RESULTS", "results", tuple(k for k in KINDS if k != "gain")),
+    Scope("--metric", "metric", ("error-vs-m", "radio")),
+    Scope("--log", "log", ("error-vs-m",)),
+    Scope("--x", "x_key", ("radio",)),
+    Scope("--m", "m", ("gain",)),
+    Scope("--tie", "tie", ("gain", "radio")),
+    Scope("--set", "overrides", ("map",)),
+    Scope("--terrain", "terrain", ("map",)),
+    Scope("--seed", "seed", ("map",)),
+    Scope("--replication", "replication", ("map",)),
+    Scope("--no-routes", "routes", ("map",), unset=True),
+    Scope("--title", "title", tuple(k for k in KINDS if k != "gain")),
+)
 
 EPILOG = """\
 kinds:
@@ -23,11 +49,14 @@ kinds:
   map           RESULTS is a scenario: terrain, landmarks, plan, routes of one replication
   radio         a decision error against radio.range_m or radio.loss (--x to choose)
 
+An option that does not apply to the chosen --kind is an error (exit 2) naming the kinds
+it applies to; each option's help starts with them.
+
 examples:
   mavsim sweep scenarios/grid10.yaml --grid swarm.size=1,3,5,7 --out sweeps/m
   mavsim plot sweeps/m --kind error-vs-m --metric recognition -o error.png
   mavsim plot --kind gain --m 2-9 -o gain.pdf
-  mavsim plot scenarios/carleton.yaml --kind map --replication 3 -o map.png
+  mavsim plot scenarios/grid10.yaml --kind map --replication 3 --seed 7 -o map.png
 """
 
 
@@ -39,7 +68,7 @@ def register(subparsers: Any) -> None:
         description="Draw one figure (PNG, PDF or SVG, by the output's extension) from a "
         "sweep folder, from the closed-form theory, or from a scenario.",
         epilog=EPILOG,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        formatter_class=HelpFormatter,
     )
     parser.add_argument(
         "results",
@@ -48,9 +77,7 @@ def register(subparsers: Any) -> None:
         help="sweep folder or summary file; a scenario YAML for --kind map",
     )
     parser.add_argument("--kind", required=True, choices=KINDS, help="what to draw")
-    parser.add_argument(
-        "-o", "--out", metavar="FILE", help="output image (.png, .pdf, .svg; default: KIND.png)"
-    )
+    add_output_file(parser, "output image (.png, .pdf, .svg; default: KIND.png)")
     parser.add_argument(
         "--metric",
         choices=METRICS,
@@ -70,11 +97,12 @@ def register(subparsers: Any) -> None:
         help="gain, radio: tie policy of the closed form",
     )
     add_scenario_options(parser, context="map: ")
-    parser.add_argument("--seed", type=int, help="map: root seed (default: the scenario's)")
+    add_seed_argument(parser, "map: ")
     parser.add_argument(
         "--replication",
         type=int,
-        default=0,
+        default=None,
+        metavar="I",
         help="map: the replication whose plan and routes to draw (default 0)",
     )
     parser.add_argument(
@@ -83,7 +111,7 @@ def register(subparsers: Any) -> None:
         action="store_false",
         help="map: draw the plan only, do not simulate",
     )
-    parser.add_argument("--title", help="figure title")
+    parser.add_argument("--title", help="all but gain: figure title")
     parser.set_defaults(func=run)
 
 
@@ -91,11 +119,13 @@ def run(args: argparse.Namespace) -> int:
     """Draw the figure and print where it went."""
     from mavsim.plot import plot_results
 
+    check_scope(args, SCOPES, "--kind", args.kind)
+    seed_override(args.seed)  # checks the seed's range
     m_values = (
         [int(m) for m in parse_number_list(args.m, integer=True, what="--m")] if args.m else None
     )
-    out = Path(args.out) if args.out else Path(f"{args.kind}.png")
-    check_output_path(out, "--out", folder=False)
+    out = Path(args.output) if args.output else Path(f"{args.kind}.png")
+    check_output_path(out, "-o/--output", folder=False)
     written = plot_results(
         args.results,
         args.kind,
@@ -107,7 +137,7 @@ def run(args: argparse.Namespace) -> int:
         x_key=args.x_key,
         overrides=args.overrides,
         terrain=args.terrain,
-        replication=args.replication,
+        replication=args.replication or 0,
         seed=args.seed,
         routes=args.routes,
         title=args.title,

@@ -8,13 +8,29 @@ from pathlib import Path
 from typing import Any
 
 from mavsim.cli._common import (
+    HelpFormatter,
+    Scope,
+    add_output_file,
     add_scenario_options,
+    add_seed_argument,
     check_int_option,
     check_output_path,
-    check_seed,
+    check_scope,
+    seed_override,
 )
 from mavsim.limits import MAX_DPI, MAX_FRAMES, MAX_REPLICATIONS, check_memory
 from mavsim.records import HEADLINE_SUCCESS
+
+#: Options of the films (.gif, .mp4); the .html viewer has its own clock and camera.
+FILMS = (".gif", ".mp4")
+SCOPES = (
+    Scope("--fps", "fps", FILMS),
+    Scope("--max-frames", "max_frames", FILMS),
+    Scope("--camera", "camera", FILMS),
+    Scope("--dpi", "dpi", FILMS),
+)
+#: Their defaults (None in the parser, so that giving one with .html is caught).
+DEFAULT_FPS, DEFAULT_MAX_FRAMES, DEFAULT_CAMERA, DEFAULT_DPI = 10.0, 150, "follow", 100
 
 EPILOG = """\
 The replication is simulated on the discrete-event engine and drawn as a time-lapse:
@@ -38,9 +54,9 @@ that shows it (mission success as in `mavsim run`) and says which.
 
 examples:
   mavsim replay scenarios/grid10.yaml --seed 7 -o flight.gif
-  mavsim replay scenarios/carleton.yaml --seed 1 --set errors.recognition=0.3 -o c.gif
-  mavsim replay scenarios/carleton.yaml --terrain ../shared/data/mavsim-java/carleton
-  mavsim replay scenarios/carleton.yaml --find split -o flight.html
+  mavsim replay scenarios/grid10.yaml --seed 1 --set errors.recognition=0.3 -o r.mp4
+  mavsim replay scenarios/java-grid10.yaml --camera fixed --fps 5 -o tour.gif
+  mavsim replay scenarios/grid10.yaml --find failure -o flight.html
 """
 
 
@@ -53,43 +69,41 @@ def register(subparsers: Any) -> None:
         "animation of it: MAVs moving along their legs, votes as they happen, splits, "
         "errors, a clock and an energy counter.",
         epilog=EPILOG,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        formatter_class=HelpFormatter,
     )
     parser.add_argument("scenario", metavar="SCENARIO", help="scenario YAML file")
-    parser.add_argument("--seed", type=int, help="root seed (default: the scenario's run.seed)")
+    add_seed_argument(parser)
     parser.add_argument(
         "--replication", type=int, default=0, help="replication index (default: 0)"
     )
-    parser.add_argument(
-        "-o",
-        "--out",
-        metavar="FILE",
-        help="output .gif, .html or .mp4 (default: <scenario name>.gif)",
-    )
+    add_output_file(parser, "output .gif, .html or .mp4 (default: <scenario name>.gif)")
     parser.add_argument(
         "--find",
         choices=("failure", "split", "wrong", "success"),
         help="replay the first replication from --replication on that shows this",
     )
     add_scenario_options(parser)
-    parser.add_argument("--fps", type=float, default=10.0, help="frames per second (default: 10)")
+    parser.add_argument(
+        "--fps", type=float, default=None, help=".gif, .mp4: frames per second (default: 10)"
+    )
     parser.add_argument(
         "--max-frames",
         type=int,
-        default=150,
-        help="number of frames of the time-lapse (default: 150)",
+        default=None,
+        metavar="N",
+        help=".gif, .mp4: number of frames of the time-lapse (default: 150)",
     )
     parser.add_argument(
         "--camera",
         choices=("follow", "fixed"),
-        default="follow",
-        help="follow the swarm, or one fixed view of the plan (default: follow)",
+        default=None,
+        help=".gif, .mp4: follow the swarm, or one fixed view of the plan (default: follow)",
     )
     parser.add_argument(
         "--dpi",
         type=int,
-        default=100,
-        help="resolution; the frame is 7.2 x 4.8 inches (default: 100)",
+        default=None,
+        help=".gif, .mp4: resolution; the frame is 7.2 x 4.8 inches (default: 100)",
     )
     parser.set_defaults(func=run)
 
@@ -100,7 +114,18 @@ def run(args: argparse.Namespace) -> int:
     from mavsim.replay import replay
     from mavsim.scenario import load_scenario
 
-    check_seed(args.seed)
+    overrides = list(args.overrides) + seed_override(args.seed)
+    out_given = Path(args.output) if args.output else None
+    suffix = out_given.suffix.lower() if out_given is not None else ".gif"
+    check_scope(args, SCOPES, "output", suffix if suffix in (*FILMS, ".html") else ".gif")
+    if args.fps is None:
+        args.fps = DEFAULT_FPS
+    if args.max_frames is None:
+        args.max_frames = DEFAULT_MAX_FRAMES
+    if args.camera is None:
+        args.camera = DEFAULT_CAMERA
+    if args.dpi is None:
+        args.dpi = DEFAULT_DPI
     check_int_option(args.replication, "--replication", 0, MAX_REPLICATIONS - 1)
     check_int_option(args.max_frames, "--max-frames", 2, MAX_FRAMES)
     check_int_option(args.dpi, "--dpi", 10, MAX_DPI)
@@ -113,10 +138,9 @@ def run(args: argparse.Namespace) -> int:
     )
     if not (math.isfinite(args.fps) and 0 < args.fps <= 1000):
         raise InputError(f"--fps {args.fps:g}: give frames per second in (0, 1000]")
-    overrides = list(args.overrides) + ([f"run.seed={args.seed}"] if args.seed is not None else [])
     scenario = load_scenario(args.scenario, overrides, terrain=args.terrain)
-    out = Path(args.out) if args.out else Path(f"{scenario.name}.gif")
-    check_output_path(out, "--out", folder=False)
+    out = out_given if out_given is not None else Path(f"{scenario.name}.gif")
+    check_output_path(out, "-o/--output", folder=False)
     if args.find:
         from mavsim.viewer.find import FIND_KINDS, find_replication
 

@@ -5,17 +5,28 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+import textwrap
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from mavsim.cli._common import add_format_argument, dumps_json, render_rows
+from mavsim.cli._common import (
+    HelpFormatter,
+    Scope,
+    add_format_argument,
+    check_scope,
+    dumps_json,
+    render_rows,
+)
+from mavsim.fmt import TEXT_WIDTH
 
 if TYPE_CHECKING:
     import pandas as pd
 
 EPILOG = """\
-columns (csv and json carry all of them; text shows the main ones as "value [95% CI]"
-and their theory beside them, or every column with --all):
+columns (csv and json carry all of them; text shows the main ones, each with its 95%
+interval (M_lo, M_hi) and its theory beside it, or every column with --all; text tables
+wrap into blocks of at most 100 columns that repeat the cell and grid keys, --wide puts
+every column on one line):
   cell, the grid keys, replications, stopped (fixed | target | cap | incomplete), seed,
   swarm_size, recognition_error, advice_error, and for each metric M (mission_success,
   recognition_decision_error, advice_decision_error, segment_error, round_accuracy,
@@ -26,8 +37,10 @@ and their theory beside them, or every column with --all):
   Every column is defined in docs/metrics.md.
 
 examples:
-  mavsim report results/grid10-sweep
-  mavsim report results/grid10-sweep --format csv > summary.csv
+  mavsim sweep scenarios/grid10.yaml --grid swarm.size=1,3,5,7 --out sweeps/m
+  mavsim report sweeps/m
+  mavsim report sweeps/m --format csv > summary.csv
+  mavsim report sweeps/m --all --wide
 """
 
 #: Metrics of the text table and their short headers (csv and json use the full names).
@@ -40,6 +53,9 @@ _TEXT_METRICS = (
     ("flight_time_s", "time_s"),
 )
 
+#: The text layout options (csv and json carry every column, unwrapped).
+SCOPES = (Scope("--all", "all", ("text",)), Scope("--wide", "wide", ("text",)))
+
 
 def register(subparsers: Any) -> None:
     """Add the ``report`` command."""
@@ -51,13 +67,13 @@ def register(subparsers: Any) -> None:
         "a folder that is still being written or was interrupted (cells not finished are\n"
         "marked incomplete). A folder of 'mavsim run --out' gives its one row.",
         epilog=EPILOG,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        formatter_class=HelpFormatter,
     )
     parser.add_argument(
         "folder", metavar="DIR", help="a sweep folder, or a run folder (with manifest.json)"
     )
     add_format_argument(parser)
-    parser.add_argument("--all", action="store_true", help="text format: show every column")
+    parser.add_argument("--all", action="store_true", help="text: show every column")
     parser.set_defaults(func=run)
 
 
@@ -69,34 +85,27 @@ def _clean(x: Any) -> Any:
     return x
 
 
-def _with_interval(value: Any, lo: Any, hi: Any) -> str | None:
-    value, lo, hi = _clean(value), _clean(lo), _clean(hi)
-    if value is None:
-        return None
-    if lo is None or hi is None:
-        return f"{value:.4g}"
-    return f"{value:.4g} [{lo:.3g}, {hi:.3g}]"
-
-
 def text_rows(
     summary: pd.DataFrame, grid_keys: list[str]
 ) -> tuple[list[dict[str, Any]], list[str]]:
-    """Rows and columns of the compact text table: value [95% interval], theory."""
+    """Rows and columns of the compact text table: value, 95% interval, theory.
+
+    A metric's columns are ``M``, ``M_lo``, ``M_hi`` and ``M_theory`` (:func:`groups`).
+    """
     raw = summary.to_dict("records")
     rows = [{k: _clean(v) for k, v in r.items()} for r in raw]
     columns = ["cell", *grid_keys, "replications", "stopped"]
     for metric, short in _TEXT_METRICS:
         if metric not in summary or summary[metric].isna().all():
             continue
-        columns.append(short)
-        for r, src in zip(rows, raw, strict=True):
-            r[short] = _with_interval(src[metric], src[f"{metric}_lo"], src[f"{metric}_hi"])
+        parts = [(short, metric), (f"{short}_lo", f"{metric}_lo"), (f"{short}_hi", f"{metric}_hi")]
         theory = f"{metric}_theory"
         if theory in summary and not summary[theory].isna().all():
-            columns.append(f"{short}_theory")
+            parts.append((f"{short}_theory", theory))
+        for column, source in parts:
+            columns.append(column)
             for r, src in zip(rows, raw, strict=True):
-                t = _clean(src[theory])
-                r[f"{short}_theory"] = None if t is None else float(f"{t:.4g}")
+                r[column] = _clean(src.get(source))
     if "theory_in_ci" in summary and not summary["theory_in_ci"].isna().all():
         columns.append("theory_in_ci")
         for r, src in zip(rows, raw, strict=True):
@@ -116,29 +125,56 @@ def theory_outside_count(summary: pd.DataFrame) -> str | None:
         return None
     checked = int(summary["theory_in_ci"].notna().sum())
     cells = ", ".join(str(c) for c in summary.loc[flagged, "cell"].tolist()[:20])
-    return (
+    text = (
         f"theory outside its 95% interval in {n} of {checked} cells with a closed form "
         f"(cells {cells}; theory_in_ci = 0)"
     )
+    return "\n".join(textwrap.wrap(text, TEXT_WIDTH, subsequent_indent="  "))
 
 
 def render_summary(
-    summary: pd.DataFrame, grid_keys: list[str], fmt: str, *, all_columns: bool = False
+    summary: pd.DataFrame,
+    grid_keys: list[str],
+    fmt: str,
+    *,
+    all_columns: bool = False,
+    wide: bool = False,
 ) -> str:
-    """The summary table as ``text``, ``csv`` or ``json`` (NaN becomes empty / null)."""
+    """The summary table as ``text``, ``csv`` or ``json`` (NaN becomes empty / null).
+
+    Text tables wrap into blocks of at most 100 columns (each repeats the cell and the
+    grid keys) unless ``wide``.
+    """
     if fmt == "json":
         return dumps_json(summary.to_dict("records"))
+    keys = 1 + len(grid_keys)
     if fmt == "csv" or all_columns:
         rows = [{k: _clean(v) for k, v in r.items()} for r in summary.to_dict("records")]
-        return render_rows(rows, list(summary.columns), fmt)
+        columns = list(summary.columns)
+        if fmt == "text":  # the cell and its grid keys first: every block repeats them
+            head = ["cell", *[k for k in grid_keys if k in columns]]
+            columns = head + [c for c in columns if c not in head]
+        return render_rows(rows, columns, fmt, wide=wide, keys=keys, groups=groups(columns))
     rows, columns = text_rows(summary, grid_keys)
-    return render_rows(rows, columns, "text")
+    return render_rows(
+        rows, columns, "text", wide=wide, keys=keys, left=("stopped",), groups=groups(columns)
+    )
+
+
+def groups(columns: list[str]) -> list[list[str]]:
+    """The columns of each metric (``M``, ``M_lo``, ``M_hi``, ``M_theory``): one block."""
+    out = []
+    for c in columns:
+        if f"{c}_lo" in columns:
+            out.append([x for x in (c, f"{c}_lo", f"{c}_hi", f"{c}_theory") if x in columns])
+    return out
 
 
 def run(args: argparse.Namespace) -> int:
     """Print the summary of a sweep folder."""
     from mavsim.batch import grid_columns, read_manifest, summarize_folder
 
+    check_scope(args, SCOPES, "--format", args.format)
     manifest = read_manifest(args.folder, kinds=("mavsim-sweep", "mavsim-run"))
     damaged: list[tuple[Path, str]] = []
     summary = summarize_folder(args.folder, damaged=damaged)
@@ -149,7 +185,7 @@ def run(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
     keys = grid_columns(manifest.get("grid", {}))
-    print(render_summary(summary, keys, args.format, all_columns=args.all))
+    print(render_summary(summary, keys, args.format, all_columns=args.all, wide=args.wide))
     outside = theory_outside_count(summary)
     if outside and args.format == "text":
         print(outside)

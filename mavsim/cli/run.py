@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 import time
 from collections.abc import Callable, Mapping
@@ -11,23 +10,32 @@ from pathlib import Path
 from typing import Any
 
 from mavsim.cli._common import (
+    HelpFormatter,
+    add_format_argument,
+    add_out_dir,
     add_scenario_options,
+    add_seed_argument,
     check_replications,
-    check_seed,
     dumps_json,
+    render_rows,
+    seed_override,
 )
+from mavsim.fmt import format_interval, format_metric, format_number
 
 EPILOG = """\
 output folder (--out, default runs/<scenario>-<UTC time>/):
   replications.parquet  one row per replication (mission success, decisions, energy, ...)
   decisions.parquet     one row per swarm decision (with --trace)
   manifest.json         resolved scenario, its hash, terrain hash, seed, versions
-  summary.json          the summary printed (the --json object)
+  summary.json          the summary printed (the --format json object)
+
+--format csv prints one row per metric: metric, value (a rate or a mean), lo, hi (its 95%
+interval) and theory. -o DIR still works for --out DIR but is deprecated (-o names a file).
 
 examples:
   mavsim run scenarios/grid10.yaml
   mavsim run scenarios/grid10.yaml --set swarm.size=7 --set errors.recognition=0.2
-  mavsim run scenarios/grid10.yaml --replications 2000 --seed 7 --json
+  mavsim run scenarios/grid10.yaml --replications 2000 --seed 7 --format json
   mavsim run scenarios/java-grid10.yaml --engine des --trace --out runs/java
 """
 
@@ -42,16 +50,10 @@ def register(subparsers: Any) -> None:
         "their closed-form values, energy, distance, flight time, messages and speed. "
         "Writes the records, manifest and summary to a run folder.",
         epilog=EPILOG,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        formatter_class=HelpFormatter,
     )
     parser.add_argument("scenario", metavar="SCENARIO", help="scenario YAML file")
-    parser.add_argument(
-        "--seed",
-        type=int,
-        default=None,
-        metavar="N",
-        help="root seed (default: run.seed of the scenario)",
-    )
+    add_seed_argument(parser)
     parser.add_argument(
         "--replications",
         "-r",
@@ -68,18 +70,8 @@ def register(subparsers: Any) -> None:
         help="des: the SimPy model; fast: the vectorised engine; auto: fast "
         "where it applies (default: run.engine of the scenario)",
     )
-    parser.add_argument(
-        "--out",
-        "-o",
-        default=None,
-        metavar="DIR",
-        help="run folder (default: runs/<scenario>-<UTC time>/)",
-    )
-    parser.add_argument(
-        "--json",
-        action="store_true",
-        help="print one JSON object on stdout instead of the text summary",
-    )
+    add_out_dir(parser, "run folder (default: runs/<scenario>-<UTC time>/)", old_o=True)
+    add_format_argument(parser, json_alias=True, wide=False)
     parser.add_argument(
         "--trace",
         action="store_true",
@@ -118,74 +110,73 @@ def _default_out(name: str) -> Path:
     return out
 
 
-def _num(x: Any, digits: int = 4) -> str:
-    if x is None or (isinstance(x, float) and not math.isfinite(x)):
-        return "-"
-    x = float(x)
-    if x != 0 and abs(x) < 1e-3:
-        return f"{x:.3e}"
-    if abs(x) >= 1e4:
-        return f"{x:,.0f}"
-    return f"{x:.{digits}g}" if abs(x) < 1 else f"{x:,.{digits}g}"
+#: The rates and means of the summary, in the order printed: (label, key).
+RATES = (
+    ("mission success", "mission_success"),
+    ("recognition decision error", "recognition_decision_error"),
+    ("advice decision error", "advice_decision_error"),
+    ("segment error", "segment_error"),
+)
+MEANS = (
+    ("energy per MAV (J)", "energy_j_per_mav"),
+    ("energy swarm (J)", "energy_j_swarm"),
+    ("distance per MAV (m)", "distance_m"),
+    ("flight time (s)", "flight_time_s"),
+)
 
 
-def _ci(ci: Any) -> str:
-    if not ci or ci[0] is None:
-        return ""
-    return f"[{_num(ci[0])}, {_num(ci[1])}]"
-
-
-def render_text(summary: Mapping[str, Any], out: Path | None) -> str:
-    """The readable summary of a run (what ``mavsim run`` prints without --json)."""
-    from mavsim.analysis import theory_outside
-
-    s = summary
-    lines = [
-        f"mavsim run: {s['scenario']} ({s['model']} model), {s['replications']} replications, "
-        f"m = {s['swarm_size']}, p = {_num(s['recognition_error'])}, "
-        f"q = {_num(s['advice_error'])}, engine {s['engine']}, seed {s['seed']}",
-    ]
-    if s.get("tie_break"):
-        lines.append(f"  ties: {s['tie_break']} ({s.get('tie_break_origin', 'scenario')})")
-    lines += [
-        "",
-        f"  {'':28}{'rate':>10}  {'95% CI':<22}{'theory':>10}",
-    ]
-    rates = [
-        ("mission success", "mission_success"),
-        ("recognition decision error", "recognition_decision_error"),
-        ("advice decision error", "advice_decision_error"),
-        ("segment error", "segment_error"),
-    ]
-    for label, key in rates:
-        r = s.get(key) or {}
-        if s["model"] == "mavsim-java" and key in ("recognition_decision_error", "segment_error"):
-            continue
-        if s["model"] == "mavsim-java" and key == "advice_decision_error":
-            label = "landmark move error"
-        lines.append(
-            f"  {label:<28}{_num(r.get('rate')):>10}  {_ci(r.get('ci95')):<22}"
-            f"{_num(r.get('theory')):>10}"
-        )
-    lines.append("")
-    means = [
-        ("energy per MAV (J)", "energy_j_per_mav"),
-        ("energy swarm (J)", "energy_j_swarm"),
-        ("distance per MAV (m)", "distance_m"),
-        ("flight time (s)", "flight_time_s"),
-    ]
+def _metrics(s: Mapping[str, Any]) -> list[tuple[str, str, str]]:
+    """(label, key, field) of every line of the summary's two tables, for this model."""
+    rates = list(RATES)
+    means = list(MEANS)
     if s["model"] == "mavsim-java":
+        rates = [("landmark move error", "advice_decision_error"), rates[0]][::-1]
         # the original's d (0.95 s^2 - 20.4 s + 130) is not joules (docs/metrics.md)
         means[:2] = [
             ("round accuracy", "round_accuracy"),
             ("d·P(s) per MAV (W·m, not J)", "energy_wm_per_mav"),
         ]
-    lines.append(f"  {'':28}{'mean':>10}  {'95% CI':<22}{'theory':>10}")
-    for label, key in means:
+    return [(label, key, "rate") for label, key in rates] + [
+        (label, key, "mean") for label, key in means
+    ]
+
+
+def summary_rows(s: Mapping[str, Any]) -> list[dict[str, Any]]:
+    """One row per metric (metric, value, lo, hi, theory): ``--format csv``."""
+    rows = []
+    for _label, key, field in _metrics(s):
         r = s.get(key) or {}
+        lo, hi = (r.get("ci95") or [None, None])[:2]
+        rows.append(
+            {"metric": key, "value": r.get(field), "lo": lo, "hi": hi, "theory": r.get("theory")}
+        )
+    return rows
+
+
+def render_text(summary: Mapping[str, Any], out: Path | None) -> str:
+    """The readable summary of a run (what ``mavsim run`` prints by default)."""
+    from mavsim.analysis import theory_outside
+
+    s = summary
+    p = format_number(s["recognition_error"], "param")
+    q = format_number(s["advice_error"], "param")
+    lines = [
+        f"mavsim run: {s['scenario']} ({s['model']} model), {s['replications']:,} "
+        f"replications, m = {s['swarm_size']}, p = {p}, q = {q}",
+        f"  engine {s['engine']}, seed {s['seed']}",
+    ]
+    if s.get("tie_break"):
+        lines.append(f"  ties: {s['tie_break']} ({s.get('tie_break_origin', 'scenario')})")
+    header = None
+    for label, key, field in _metrics(s):
+        if field != header:
+            lines += ["", f"  {'':28}{field:>10}  {'95% CI':<24}{'theory':>10}"]
+            header = field
+        r = s.get(key) or {}
+        lo, hi = (r.get("ci95") or [None, None])[:2]
         lines.append(
-            f"  {label:<28}{_num(r.get('mean'), 6):>10}  {_ci(r.get('ci95')):<22}"
-            f"{_num(r.get('theory'), 6):>10}"
+            f"  {label:<28}{format_metric(key, r.get(field)):>10}  "
+            f"{format_interval(key, lo, hi):<24}{format_metric(key, r.get('theory')):>10}"
         )
     msg = s.get("messages") or {}
     lost_by = s.get("mavs_lost_by") or {}
@@ -220,11 +211,8 @@ def run(args: argparse.Namespace) -> int:
     from mavsim.scenario import load_scenario
     from mavsim.sim.prepare import prepare
 
-    overrides = list(args.set)
-    check_seed(args.seed)
+    overrides = list(args.set) + seed_override(args.seed)
     check_replications(args.replications)
-    if args.seed is not None:
-        overrides.append(f"run.seed={args.seed}")
     if args.replications is not None:
         overrides.append(f"run.replications={args.replications}")
     scenario = load_scenario(args.scenario, overrides, terrain=args.terrain)
@@ -249,8 +237,11 @@ def run(args: argparse.Namespace) -> int:
 
     summary = output.summary
     output.write(out)
-    if args.json:
+    if args.format == "json":
         print(dumps_json(summary))
+    elif args.format == "csv":
+        print(render_rows(summary_rows(summary), ["metric", "value", "lo", "hi", "theory"], "csv"))
+    if args.format != "text":
         if not args.quiet:
             print(f"mavsim run: written to {out}", file=sys.stderr)
     else:

@@ -5,12 +5,23 @@ from __future__ import annotations
 import argparse
 import itertools
 import math
+import textwrap
 from collections import Counter
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from mavsim.cli._common import add_scenario_options, check_output_path, dumps_json
+from mavsim.cli._common import (
+    HelpFormatter,
+    add_format_argument,
+    add_scenario_options,
+    add_seed_argument,
+    check_output_path,
+    dumps_json,
+    render_rows,
+    seed_override,
+)
 from mavsim.errors import InputError
+from mavsim.fmt import TEXT_WIDTH, format_number
 
 if TYPE_CHECKING:
     from mavsim.mission import Mission
@@ -24,14 +35,17 @@ nodes, edges, landmarks and landmark-graph edges, the extent in metres, the degr
 histogram of the landmarks (in the landmark graph and in the street graph), the mission
 (segments, length in metres) and what the loaders noted.
 
---json keys: nodes, edges, landmarks, landmark_edges, extent_m [width, height],
+--format json (or --json) keys: nodes, edges, landmarks, landmark_edges, extent_m [width, height],
 mission_segments, mission_length_m, mission_kind, mission_waypoints, landmark_degrees,
-street_degrees, dropped_landmarks, terrain, terrain_hash, scenario, flight, notes.
+street_degrees, dropped_landmarks, terrain, terrain_hash, scenario, flight, notes;
+--format csv prints them as key,value rows (lists and mappings as JSON). --seed N draws
+the plan of replication 0 under that root seed.
 
 examples:
   mavsim show scenarios/grid10.yaml
   mavsim show scenarios/grid10.yaml --set mission.segments=12 --plot plan.png
-  mavsim show scenarios/carleton.yaml --terrain carleton.osm --json
+  mavsim show scenarios/grid10.yaml --seed 7 --format json
+  mavsim show scenarios/java-grid10.yaml --json
 """
 
 
@@ -43,11 +57,12 @@ def register(subparsers: Any) -> None:
         description="Load a scenario's terrain, its landmarks and the flight plan of "
         "replication 0; print their sizes and draw them.",
         epilog=EPILOG,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        formatter_class=HelpFormatter,
     )
     parser.add_argument("scenario", metavar="SCENARIO", help="scenario YAML file")
     add_scenario_options(parser)
-    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    add_seed_argument(parser)
+    add_format_argument(parser, json_alias=True, wide=False)
     parser.add_argument(
         "--plot", metavar="FILE.png", help="draw terrain, landmarks and plan (PNG, PDF, SVG)"
     )
@@ -95,31 +110,50 @@ def describe(
     }
 
 
+#: Width of the label column of the text output.
+_LABEL = 26
+
+
 def _text(facts: dict[str, Any]) -> str:
     def hist(h: dict[int, int]) -> str:
-        return ", ".join(f"{k}: {v}" for k, v in h.items()) or "-"
+        return ", ".join(f"{k}: {v:,}" for k, v in h.items()) or "-"
 
     way = facts["mission_waypoints"]
     shown = " -> ".join(way) if len(way) <= 12 else " -> ".join([*way[:6], "...", *way[-3:]])
     w_m, h_m = facts["extent_m"]
-    lines = [
-        f"scenario          {facts['scenario']}",
-        f"terrain           {facts['terrain']} ({facts['terrain_source']})",
-        f"nodes             {facts['nodes']}",
-        f"edges             {facts['edges']}",
-        f"extent            {w_m:.0f} m x {h_m:.0f} m",
-        f"landmarks         {facts['landmarks']} (select: {facts['landmark_select']})",
-        f"landmark edges    {facts['landmark_edges']}",
-        f"degrees (landmark graph)  {hist(facts['landmark_degrees'])}",
-        f"degrees (street graph)    {hist(facts['street_degrees'])}",
-        f"mission           {facts['mission_kind']}, {facts['mission_segments']} segments, "
-        f"{facts['mission_length_m']:.1f} m, flight {facts['flight']}",
-        f"plan              {shown}",
+    length = format_number(facts["mission_length_m"], "quantity")
+    pairs = [
+        ("scenario", facts["scenario"]),
+        ("terrain", f"{facts['terrain']} ({facts['terrain_source']})"),
+        ("nodes", f"{facts['nodes']:,}"),
+        ("edges", f"{facts['edges']:,}"),
+        ("extent", f"{w_m:,.0f} m x {h_m:,.0f} m"),
+        ("landmarks", f"{facts['landmarks']:,} (select: {facts['landmark_select']})"),
+        ("landmark edges", f"{facts['landmark_edges']:,}"),
+        ("degrees (landmark graph)", hist(facts["landmark_degrees"])),
+        ("degrees (street graph)", hist(facts["street_degrees"])),
+        (
+            "mission",
+            f"{facts['mission_kind']}, {facts['mission_segments']} segments, {length} m, "
+            f"flight {facts['flight']}",
+        ),
+        ("plan", shown),
     ]
     if facts["dropped_landmarks"]:
-        lines.append(f"unreachable       {len(facts['dropped_landmarks'])} landmarks dropped")
-    lines.append(f"terrain hash      {facts['terrain_hash'][:16]}")
-    lines += [f"note              {n}" for n in facts["notes"]]
+        pairs.append(("unreachable", f"{len(facts['dropped_landmarks'])} landmarks dropped"))
+    pairs.append(("terrain hash", facts["terrain_hash"][:16]))
+    pairs += [("note", n) for n in facts["notes"]]
+    if facts.get("plot"):
+        pairs.append(("plot", facts["plot"]))
+    lines = []
+    for label, value in pairs:
+        lines += textwrap.wrap(
+            str(value),
+            TEXT_WIDTH,
+            initial_indent=f"{label:<{_LABEL}}",
+            subsequent_indent=" " * _LABEL,
+            break_on_hyphens=False,
+        ) or [label]
     return "\n".join(lines)
 
 
@@ -214,7 +248,8 @@ def run(args: argparse.Namespace) -> int:
                 f"use one of {', '.join(FORMATS)}"
             )
         check_output_path(args.plot, "--plot", folder=False)
-    scenario = load_scenario(args.scenario, args.overrides, args.terrain)
+    overrides = list(args.overrides) + seed_override(args.seed)
+    scenario = load_scenario(args.scenario, overrides, args.terrain)
     prepared = prepare(scenario)
     terrain = prepared.terrain
     plan = prepared.plan(0)  # what replication 0 flies, as the run draws it
@@ -229,12 +264,16 @@ def run(args: argparse.Namespace) -> int:
     if args.plot:
         plot_plan(args.plot, scenario, terrain, lgraph, mission)
         facts["plot"] = str(args.plot)
-    if args.json:
+    if args.format == "json":
         print(dumps_json({k: _jsonable(v) for k, v in facts.items()}))
+    elif args.format == "csv":
+        rows = [
+            {"key": k, "value": v if isinstance(v, (str, int, float)) else dumps_json(v, None)}
+            for k, v in ((k, _jsonable(v)) for k, v in facts.items())
+        ]
+        print(render_rows(rows, ["key", "value"], "csv"))
     else:
         print(_text(facts))
-        if args.plot:
-            print(f"plot              {args.plot}")
     return 0
 
 

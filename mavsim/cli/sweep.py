@@ -8,12 +8,26 @@ import sys
 from typing import Any
 
 from mavsim.cli._common import (
+    HelpFormatter,
+    Scope,
     add_format_argument,
+    add_out_dir,
     add_scenario_options,
+    add_seed_argument,
     check_output_path,
+    check_scope,
     check_sweep_options,
+    seed_override,
 )
+from mavsim.cli.report import SCOPES as TEXT_SCOPES
 from mavsim.cli.report import render_summary, theory_outside_count
+
+#: Options that shape --target-ci, and the option of a local Dask cluster.
+TARGET_SCOPES = (
+    Scope("--target-metric", "target_metric", ("with --target-ci W",)),
+    Scope("--max-replications", "max_replications", ("with --target-ci W",)),
+)
+DASK_SCOPES = (Scope("--dask-workers", "dask_workers", ("with --dask local",)),)
 
 EPILOG = """\
 grid:
@@ -29,6 +43,7 @@ grid:
 reproducibility:
   Each cell's seed comes from (run.seed, the cell's values); replication i of a cell
   from (cell seed, i). Results do not depend on --workers, --dask or --chunk-size.
+  --seed N is --set run.seed=N. -o DIR still works for --out DIR but is deprecated.
 
 output folder (--out):
   manifest.json     scenario, grid, cells with their seeds, chunking, versions
@@ -45,11 +60,13 @@ output folder (--out):
   reached; the summary column 'stopped' says which (target | cap).
 
 examples:
+  mavsim sweep scenarios/grid10.yaml --grid swarm.size=1,3,5,7 --out sweeps/m
   mavsim sweep scenarios/grid10.yaml --grid swarm.size=1-9:2 --grid errors.recognition=0.1,0.2
-  mavsim sweep scenarios/grid10.yaml --grid swarm.size=1,3,5 --workers 2 --out out/m135
-  mavsim sweep scenarios/grid10.yaml --grid swarm.size=1,3,5 --dask tcp://10.0.0.5:8786
-  mavsim sweep scenarios/grid10.yaml --grid swarm.size=1-7 --target-ci 0.005
-  mavsim sweep scenarios/grid10.yaml --grid errors.recognition+errors.advice=0.1-0.3:0.1
+  mavsim sweep scenarios/grid10.yaml --grid swarm.size=1,3,5 --workers 2 --out sweeps/m135
+  mavsim sweep scenarios/grid10.yaml --grid swarm.size=1,3 -r 50 --seed 7 --format csv --out s7
+  mavsim sweep scenarios/grid10.yaml --grid swarm.size=1,3,5 --dask local --out sweeps/dask
+  mavsim sweep scenarios/grid10.yaml --grid swarm.size=1-7 --target-ci 0.005 --out sweeps/ci
+  mavsim sweep scenarios/grid10.yaml --grid errors.recognition+errors.advice=0.1-0.3:0.1 --out pq
 """
 
 
@@ -63,7 +80,7 @@ def register(subparsers: Any) -> None:
         "shard per chunk and a summary with 95% intervals and the theory per cell, and\n"
         "prints the summary. Resumable.",
         epilog=EPILOG,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        formatter_class=HelpFormatter,
     )
     parser.add_argument("scenario", metavar="SCENARIO", help="scenario YAML file")
     parser.add_argument(
@@ -104,13 +121,7 @@ def register(subparsers: Any) -> None:
         metavar="N",
         help="with --dask local: number of worker processes (default: all cores)",
     )
-    parser.add_argument(
-        "--out",
-        "-o",
-        default=None,
-        metavar="DIR",
-        help="output folder (default: <scenario name>-sweep)",
-    )
+    add_out_dir(parser, "output folder (default: <scenario name>-sweep)", old_o=True)
     parser.add_argument(
         "--resume",
         action="store_true",
@@ -127,7 +138,7 @@ def register(subparsers: Any) -> None:
         "--target-metric",
         default=None,
         metavar="NAME",
-        help="with --target-ci: the rate whose interval is driven: mission_success "
+        help="--target-ci: the rate whose interval is driven: mission_success "
         "(default), recognition_decision_error, advice_decision_error or segment_error",
     )
     parser.add_argument(
@@ -135,8 +146,7 @@ def register(subparsers: Any) -> None:
         type=int,
         default=None,
         metavar="CAP",
-        help="with --target-ci: at most this many replications per cell (default: 10 x "
-        "--replications)",
+        help="--target-ci: at most this many replications per cell (default: 10 x --replications)",
     )
     parser.add_argument(
         "--chunk-size",
@@ -147,6 +157,7 @@ def register(subparsers: Any) -> None:
         "2 s per chunk; the same command always gives the same chunks)",
     )
     add_scenario_options(parser, dest="set")
+    add_seed_argument(parser)
     parser.add_argument(
         "--engine",
         choices=("auto", "des", "fast"),
@@ -174,14 +185,18 @@ def _resume_command() -> str:
 def run(args: argparse.Namespace) -> int:
     """Run the sweep; print the summary on stdout. Exit 1 if any chunk failed."""
     from mavsim.batch import ClusterLostError, grid_columns, merge_grid, parse_grid, run_sweep
-    from mavsim.errors import InputError, OutputError
+    from mavsim.errors import OutputError
     from mavsim.scenario import load_scenario
 
-    if args.dask_workers is not None and args.dask != "local":
-        raise InputError("--dask-workers applies only with --dask local")
+    target = "with --target-ci W" if args.target_ci is not None else "without --target-ci"
+    check_scope(args, TARGET_SCOPES, "sweep", target)
+    dask = "with --dask local" if args.dask == "local" else "without --dask local"
+    check_scope(args, DASK_SCOPES, "sweep", dask)
     check_sweep_options(args)
+    check_scope(args, TEXT_SCOPES, "--format", args.format)
+    overrides = list(args.set) + seed_override(args.seed)
     cli_grid = parse_grid(args.grid)
-    scenario = load_scenario(args.scenario, overrides=args.set, terrain=args.terrain)
+    scenario = load_scenario(args.scenario, overrides=overrides, terrain=args.terrain)
     grid = merge_grid(scenario.sweep, cli_grid)
     out = args.out or _default_out(scenario.name)
     check_output_path(out, "--out", folder=True)
@@ -222,7 +237,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"mavsim sweep: {failure}", file=sys.stderr)
     if result.write_error is not None:
         raise result.write_error
-    print(render_summary(result.summary, grid_columns(grid), args.format))
+    print(render_summary(result.summary, grid_columns(grid), args.format, wide=args.wide))
     outside = theory_outside_count(result.summary)
     if outside and args.format == "text":
         print(outside)

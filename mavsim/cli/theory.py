@@ -7,7 +7,14 @@ import itertools
 import math
 from typing import Any
 
-from mavsim.cli._common import add_format_argument, parse_number_list, render_rows
+from mavsim.cli._common import (
+    HelpFormatter,
+    Scope,
+    add_format_argument,
+    check_scope,
+    parse_number_list,
+    render_rows,
+)
 from mavsim.errors import InputError
 from mavsim.limits import MAX_GRID_CELLS, check_count
 
@@ -15,6 +22,16 @@ from mavsim.limits import MAX_GRID_CELLS, check_count
 MAX_THEORY_M = 1_000_000
 
 TABLES = ("errors", "optimum", "clt")
+
+#: Default --p list (the errors and clt tables).
+DEFAULT_P = "0.1,0.2,0.3"
+
+#: Options that apply to some tables only (the optimum table is over m alone).
+SCOPES = (
+    Scope("--p", "p", ("errors", "clt")),
+    Scope("--q", "q", ("errors",)),
+    Scope("--k", "k", ("errors",)),
+)
 
 EPILOG = """\
 tables:
@@ -48,7 +65,7 @@ def register(subparsers: Any) -> None:
         "gain, the error probability where voting gains most, the normal approximation, "
         "and the success of a k-segment flight plan.",
         epilog=EPILOG,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        formatter_class=HelpFormatter,
     )
     parser.add_argument(
         "--table", choices=TABLES, default="errors", help="which table (default: errors)"
@@ -61,21 +78,22 @@ def register(subparsers: Any) -> None:
     )
     parser.add_argument(
         "--p",
-        default="0.1,0.2,0.3",
+        default=None,
         metavar="LIST",
-        help="per-MAV error probabilities in [0, 1] (default: 0.1,0.2,0.3)",
+        help=f"errors, clt: per-MAV error probabilities in [0, 1] (default: {DEFAULT_P})",
     )
     parser.add_argument(
         "--q",
         default=None,
         metavar="LIST",
-        help="advice error probabilities for plan_success (default: q = p)",
+        help="errors: advice error probabilities for plan_success (default: q = p)",
     )
     parser.add_argument(
         "--k",
         type=int,
         default=None,
-        help="segments of the flight plan: adds the plan_success column",
+        metavar="K",
+        help="errors: segments of the flight plan; adds the plan_success column",
     )
     parser.add_argument(
         "--tie",
@@ -121,6 +139,7 @@ def build_rows(args: argparse.Namespace) -> tuple[list[dict[str, Any]], list[str
     """The rows and columns of the requested table (no printing)."""
     from mavsim import theory  # imports scipy: only when a table is asked for
 
+    check_scope(args, SCOPES, "--table", args.table)
     ms = _sizes(args.m)
     if args.table == "optimum":
         rows = []
@@ -136,7 +155,7 @@ def build_rows(args: argparse.Namespace) -> tuple[list[dict[str, Any]], list[str
             )
         return rows, ["m", "p_opt", "gain_opt", "majority_error_at_opt"]
 
-    ps = _probabilities(args.p, "--p")
+    ps = _probabilities(DEFAULT_P if args.p is None else args.p, "--p")
     _check_rows(len(ms), len(ps))
     if args.table == "clt":
         if args.tie != "optimistic":
@@ -190,5 +209,6 @@ def build_rows(args: argparse.Namespace) -> tuple[list[dict[str, Any]], list[str
 def run(args: argparse.Namespace) -> int:
     """Print the table."""
     rows, columns = build_rows(args)
-    print(render_rows(rows, columns, args.format))
+    keys = columns.index("majority_error") if "majority_error" in columns else 1
+    print(render_rows(rows, columns, args.format, wide=args.wide, keys=keys))
     return 0

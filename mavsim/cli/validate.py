@@ -6,7 +6,7 @@ import argparse
 import sys
 from typing import Any
 
-from mavsim.cli._common import add_scenario_options
+from mavsim.cli._common import HelpFormatter, add_scenario_options
 from mavsim.errors import InputError, Problem, ScenarioError
 
 EPILOG = """\
@@ -21,7 +21,7 @@ caught; terrains that would be downloaded are not fetched.
 examples:
   mavsim validate scenarios/*.yaml
   mavsim validate scenarios/grid10.yaml --set swarm.size=7 --set mission.segments=12
-  mavsim validate scenarios/carleton.yaml --terrain carleton.osm
+  mavsim validate scenarios/carleton.yaml --terrain ../shared/data/mavsim-java/carleton
 """
 
 
@@ -33,7 +33,7 @@ def register(subparsers: Any) -> None:
         description="Check scenario files and report every problem with its file, line, "
         "column and dotted key, without running anything.",
         epilog=EPILOG,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        formatter_class=HelpFormatter,
     )
     parser.add_argument("files", nargs="+", metavar="FILE", help="scenario YAML files")
     add_scenario_options(parser)

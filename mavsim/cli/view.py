@@ -6,15 +6,19 @@ import argparse
 from pathlib import Path
 from typing import Any
 
+from mavsim.cli._common import HelpFormatter, add_output_file
+
 EPILOG = """\
 The page holds, for every cell of the folder, the flights of the chosen replications,
 each rebuilt from the folder's manifest (the scenario, the cell's values and its seed),
 and the folder's summary row of each cell; pick a cell and a replication in its panel.
 
 examples:
+  mavsim run scenarios/grid10.yaml --out runs/grid10
   mavsim view runs/grid10 -o view.html
-  mavsim view sweeps/m-p --replication 0,1 -o sweep.html
-  mavsim view sweeps/m-p --cell 3 --replication 0-4 -o cell3.html
+  mavsim sweep scenarios/grid10.yaml --grid swarm.size=1,3,5,7 --out sweeps/m
+  mavsim view sweeps/m --replication 0,1 -o sweep.html
+  mavsim view sweeps/m --cell 3 --replication 0-4 -o cell3.html
 """
 
 
@@ -44,10 +48,10 @@ def register(subparsers: Any) -> None:
         description="Write one self-contained HTML page to watch the replications of a "
         "run or sweep folder, cell by cell, beside the folder's summary rows.",
         epilog=EPILOG,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        formatter_class=HelpFormatter,
     )
     parser.add_argument("folder", metavar="RUN_OR_SWEEP_DIR", help="a mavsim run or sweep folder")
-    parser.add_argument("-o", "--out", metavar="FILE", default="view.html", help="output .html")
+    add_output_file(parser, "output .html (default: view.html)", default="view.html")
     parser.add_argument(
         "--replication",
         default="0",
@@ -64,12 +68,12 @@ def run(args: argparse.Namespace) -> int:
     from mavsim.errors import InputError
     from mavsim.viewer.sweep import write_sweep_html
 
-    if Path(args.out).suffix.lower() != ".html":
-        raise InputError(f"{args.out}: mavsim view writes .html")
+    if Path(args.output).suffix.lower() != ".html":
+        raise InputError(f"-o/--output {args.output}: mavsim view writes .html")
     if not Path(args.folder).is_dir():
         raise InputError(f"{args.folder}: no such folder")
-    check_output_path(args.out, "--out", folder=False)
+    check_output_path(args.output, "-o/--output", folder=False)
     reps = _replications(args.replication)
-    path = write_sweep_html(args.folder, args.out, replications=reps, cell=args.cell)
+    path = write_sweep_html(args.folder, args.output, replications=reps, cell=args.cell)
     print(f"{path}: {args.folder}, replications {args.replication} per cell")
     return 0

@@ -343,7 +343,7 @@ def _highway_only(g: Any, notes: list[str], network_type: str) -> Any:
     if drop or lonely:
         notes.append(
             f"kept highway ways of network type {network_type} only: dropped {len(drop)} "
-            f"other edges and {len(lonely)} nodes on none"
+            f"edges of other ways and {len(lonely)} nodes that lie on no kept way"
         )
     if g.number_of_nodes() == 0:
         raise TerrainError("no highway ways in the OpenStreetMap data")

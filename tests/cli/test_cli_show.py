@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 import struct
 import subprocess
 import sys
@@ -125,9 +126,22 @@ def test_terrain_from_graphml_and_legacy_folder(
 def test_text_output(scenario: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["show", str(scenario)]) == 0
     out = capsys.readouterr().out
-    assert "nodes             48" in out
-    assert "extent            350 m x 250 m" in out
-    assert "path, 4 segments, 200.0 m" in out
+    assert re.search(r"^nodes +48$", out, re.M)
+    assert re.search(r"^extent +350 m x 250 m$", out, re.M)
+    assert "path, 4 segments, 200 m" in out
+
+
+def test_text_columns_are_aligned(scenario: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """Every value starts in the same column, the degree lines too (they did not)."""
+    assert main(["show", str(scenario)]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    first = lines[0]
+    column = len(first) - len(first.removeprefix("scenario").lstrip())
+    assert column > len("degrees (landmark graph)")
+    for line in lines:
+        assert line[column - 1] == " ", line
+        assert line[column] != " ", line
+    assert any(line.startswith("degrees (landmark graph)") for line in lines)
 
 
 def test_plot_writes_a_png(

@@ -78,32 +78,38 @@ def test_yaml_sweep_section_and_grid_merge_with_the_command_line_winning(
     assert summary["replications"].tolist() == [4] * 8
     assert summary["advice_error"].tolist() == [0.0, 0.0, 0.2, 0.2] * 2
     lines = table_lines(out)
-    assert lines[0].split()[:7] == [
+    assert lines[0].split()[:6] == [
         "cell",
         "swarm.size",
         "errors.advice",
         "swarm.speed_mps",
         "replications",
         "stopped",
-        "success",
     ]
+    assert "success  success_lo  success_hi" in out  # in a block of its own, 100 columns
     assert len(lines) == 9
     assert all(line.split()[5] == "fixed" for line in lines[1:])
 
 
 def table_lines(out: str) -> list[str]:
-    """The summary table's lines, after checking the count line that may follow it.
+    """The first block of the summary table, after checking the count line that may follow.
 
-    The text summary ends with a count of the cells whose closed form lies outside its
+    The text table wraps into blocks of at most 100 columns (an empty line between them);
+    the summary ends with a count of the cells whose closed form lies outside its
     interval (those marked NO in theory_in_ci), when there are any.
     """
-    lines = out.splitlines()
-    flagged = sum(1 for line in lines[1:] if line.split()[-1] == "NO")
+    text, sep, count = out.partition("theory outside its 95% interval in ")
+    blocks = [b.splitlines() for b in text.strip("\n").split("\n\n")]
+    assert all(len(line) <= 100 for b in blocks for line in b)
+    last = blocks[-1]
+    flagged = 0
+    if last[0].split()[-1] == "theory_in_ci":
+        flagged = sum(1 for line in last[1:] if line.split()[-1] == "NO")
     if flagged:
-        assert lines[-1].startswith(f"theory outside its 95% interval in {flagged} of ")
-        return lines[:-1]
-    assert not lines[-1].startswith("theory outside")
-    return lines
+        assert count.startswith(f"{flagged} of ")
+    else:
+        assert not sep
+    return blocks[0]
 
 
 def test_tied_keys_sweep_p_equal_q(capsys, scenario_file, tmp_path):
@@ -191,9 +197,9 @@ def test_report_on_a_folder_being_written_marks_missing_cells(capsys, scenario_f
         (["--grid", "swarm.size=0,1"], "swarm.size=0: swarm.size: 0 is out of range"),
         (["--grid", "swarm.size"], "expected KEY=V1,V2"),
         (["--grid", "swarm.size=1", "--grid", "swarm.size=3"], "given twice"),
-        (["--max-replications", "50"], "only with --target-ci"),
+        (["--max-replications", "50"], "applies only to sweep with --target-ci W"),
         (["--target-ci", "0.7"], "half-width in (0, 0.5)"),
-        (["--dask-workers", "2"], "only with --dask local"),
+        (["--dask-workers", "2"], "applies only to sweep with --dask local"),
         (["--set", "swarm.size=-1"], "swarm.size"),
     ],
 )

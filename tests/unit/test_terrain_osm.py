@@ -77,7 +77,10 @@ def test_fixture_tags_and_notes(blocks: object) -> None:
     }
     notes = " | ".join(t.notes)
     assert "dropped 3 nodes outside the largest component" in notes  # the footway
-    assert "network type all only: dropped 8 other edges and 4 nodes on none" in notes
+    assert (
+        "network type all only: dropped 8 edges of other ways and 4 nodes that lie on no "
+        "kept way" in notes
+    )
     assert "consolidated intersections within 10 m: 17 -> 16 nodes" in notes
     assert t.name == "blocks"
 
