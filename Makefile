@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: install install-browser run test test-slow lint format bench bench-quick paper docs clean
+.PHONY: install install-browser run test test-slow lint format bench bench-quick paper docs notebooks clean
 
 install: $(STAMP)
 
@@ -50,6 +50,10 @@ bench-quick: $(STAMP)
 
 paper: $(STAMP)
 	$(BIN)/mavsim paper --out paper $(if $(QUICK),--quick,)
+
+## notebooks: JupyterLab on notebooks/, in the project's environment (its kernel is .venv's)
+notebooks: $(STAMP)
+	$(BIN)/jupyter lab notebooks/
 
 docs: $(STAMP)
 	$(BIN)/python -m mavsim.scenario > docs/scenarios.md

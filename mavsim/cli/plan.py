@@ -247,7 +247,9 @@ def _header(result: planner.PlanResult) -> list[str]:
 
 def _answer(result: planner.PlanResult) -> list[str]:
     if not (result.feasible and result.m is not None):
-        return [f"answer: infeasible: {result.reason}"]
+        return textwrap.wrap(
+            f"answer: infeasible: {result.reason}", TEXT_WIDTH, subsequent_indent=" " * 8
+        )
     row = result.row(result.m)
     lines = [
         f"answer: m = {result.m}  (success {format_number(row.success)}, "

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import ast
 import json
+import shutil
 import sys
 import time
 from pathlib import Path
@@ -88,14 +89,18 @@ def test_notebook_executes(
 ) -> None:
     monkeypatch.setenv("JUPYTER_PATH", str(jupyter_path))
     monkeypatch.setenv("MPLBACKEND", "Agg")
-    book = nbformat.read(path, as_version=4)
+    # a copy in a folder outside the repository, run from there: the notebooks find
+    # their scenarios through the package, not through ../scenarios
+    copy = tmp_path / "elsewhere" / path.name
+    copy.parent.mkdir()
+    shutil.copy(path, copy)
+    book = nbformat.read(copy, as_version=4)
+    assert "../scenarios" not in "".join(c.source for c in book.cells)
     client = NotebookClient(
         book,
         kernel_name=KERNEL,
         timeout=120,
-        # a working folder outside the repository: the notebooks find their scenarios
-        # through the package, not through ../scenarios
-        resources={"metadata": {"path": str(tmp_path)}},
+        resources={"metadata": {"path": str(copy.parent)}},
     )
     t0 = time.perf_counter()
     client.execute()  # raises CellExecutionError on the first failing cell
@@ -117,3 +122,23 @@ def test_notebook_executes(
     ]
     assert not errors
     assert wall < 60, f"{path.name} took {wall:.0f} s"
+
+
+def test_make_notebooks_opens_jupyterlab_of_the_environment() -> None:
+    """`make notebooks` runs the environment's own JupyterLab, which the extra installs."""
+    import importlib.util
+    import re
+    import tomllib
+
+    makefile = (REPO / "Makefile").read_text()
+    recipe = re.search(r"^notebooks: .*\n\t(.+)$", makefile, re.M)
+    assert recipe is not None, "no notebooks target"
+    assert recipe.group(1).strip() == "$(BIN)/jupyter lab notebooks/"
+    extra = tomllib.loads((REPO / "pyproject.toml").read_text())["project"][
+        "optional-dependencies"
+    ]["notebooks"]
+    assert any(req.startswith("jupyterlab") for req in extra)
+    if importlib.util.find_spec("jupyterlab") is None:
+        pytest.skip("jupyterlab is not installed in this environment (make install adds it)")
+    jupyter = Path(sys.executable).parent / "jupyter"
+    assert jupyter.is_file()
