@@ -328,8 +328,6 @@ def _text(result: planner.PlanResult, wide: bool = False) -> str:
 
 def run(args: argparse.Namespace) -> int:
     """Plan, optionally verify and plot, and print."""
-    from mavsim import plan as planner
-
     _check_probability(args.p, "--p")
     _check_probability(args.q, "--q")
     if args.k is not None and args.k < 1:
@@ -355,6 +353,8 @@ def run(args: argparse.Namespace) -> int:
         if not args.plot.lower().endswith(tuple(FORMATS)):
             raise InputError(f"--plot {args.plot}: use one of {', '.join(FORMATS)}")
         check_output_path(args.plot, "--plot", folder=False)  # before --verify simulates
+    from mavsim import plan as planner  # scipy: only once the options are known good
+
     scenario = _scenario(args)
     inputs = _inputs(args, scenario)
     result = planner.plan(inputs, args.target, args.max_m, args.objective)

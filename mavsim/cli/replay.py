@@ -19,7 +19,6 @@ from mavsim.cli._common import (
     seed_override,
 )
 from mavsim.limits import MAX_DPI, MAX_FRAMES, MAX_REPLICATIONS, check_memory
-from mavsim.records import HEADLINE_SUCCESS
 
 #: Options of the films (.gif, .mp4); the .html viewer has its own clock and camera.
 FILMS = (".gif", ".mp4")
@@ -111,7 +110,6 @@ def register(subparsers: Any) -> None:
 def run(args: argparse.Namespace) -> int:
     """Write the animation and print a one-line summary."""
     from mavsim.errors import InputError
-    from mavsim.replay import replay
     from mavsim.scenario import load_scenario
 
     overrides = list(args.overrides) + seed_override(args.seed)
@@ -146,6 +144,8 @@ def run(args: argparse.Namespace) -> int:
 
         args.replication = find_replication(scenario, args.find, args.replication)
         print(f"--find {args.find}: replication {args.replication} shows {FIND_KINDS[args.find]}")
+    from mavsim.replay import replay  # matplotlib: only once the input is known good
+
     if out.suffix.lower() == ".html":
         from mavsim.replay import reconstruct
         from mavsim.viewer import write_html
@@ -162,6 +162,8 @@ def run(args: argparse.Namespace) -> int:
             dpi=args.dpi,
             camera=args.camera,
         )
+    from mavsim.records import HEADLINE_SUCCESS
+
     rec = flight.record
     assert rec is not None
     print(

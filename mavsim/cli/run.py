@@ -207,9 +207,7 @@ def _lost_by(lost_by: Mapping[str, int]) -> str:
 def run(args: argparse.Namespace) -> int:
     """Run the scenario; print the summary; write the run folder."""
     from mavsim._atomic import check_writable
-    from mavsim.api import simulate_scenario
     from mavsim.scenario import load_scenario
-    from mavsim.sim.prepare import prepare
 
     overrides = list(args.set) + seed_override(args.seed)
     check_replications(args.replications)
@@ -219,6 +217,10 @@ def run(args: argparse.Namespace) -> int:
     engine = args.engine  # auto falls back to des for --trace (fast keeps no decisions)
     out = Path(args.out) if args.out else _default_out(scenario.name)
     check_writable(out)  # before simulating: a long run must not die on its write
+
+    # the simulator (pandas, pyarrow, simpy) loads only for input that passed the checks
+    from mavsim.api import simulate_scenario
+    from mavsim.sim.prepare import prepare
 
     prepared = prepare(scenario)
     if not args.quiet:

@@ -137,11 +137,11 @@ def _finite(x: float) -> float | None:
 
 def build_rows(args: argparse.Namespace) -> tuple[list[dict[str, Any]], list[str]]:
     """The rows and columns of the requested table (no printing)."""
-    from mavsim import theory  # imports scipy: only when a table is asked for
-
     check_scope(args, SCOPES, "--table", args.table)
     ms = _sizes(args.m)
     if args.table == "optimum":
+        from mavsim import theory  # imports scipy: only once the input is known good
+
         rows = []
         for m in ms:
             r = theory.optimal_error(m, args.tie)
@@ -162,6 +162,8 @@ def build_rows(args: argparse.Namespace) -> tuple[list[dict[str, Any]], list[str
             raise InputError(
                 "--table clt approximates the paper's formula: use --tie optimistic (the default)"
             )
+        from mavsim import theory
+
         rows = []
         for m, p in itertools.product(ms, ps):
             exact = float(theory.majority_error(m, p))
@@ -187,6 +189,8 @@ def build_rows(args: argparse.Namespace) -> tuple[list[dict[str, Any]], list[str
     if args.q is not None:
         qs = list(_probabilities(args.q, "--q"))
         _check_rows(len(ms), len(ps), len(qs))
+    from mavsim import theory
+
     columns = ["m", "p"] + (["q"] if args.q is not None else [])
     columns += ["majority_error", "fractional_gain"]
     if args.k is not None:
