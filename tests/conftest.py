@@ -76,3 +76,12 @@ def grid_paper_scenario(
         decision=DecisionSpec(rule=rule, tie_break=tie),
         run=RunSpec(seed=seed),
     )
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """Mark the tests of :data:`tests.slow_tier.SLOW_TIER` slow (before ``-m`` selects)."""
+    from slow_tier import SLOW_TIER, base_id
+
+    for item in items:
+        if base_id(item.nodeid) in SLOW_TIER:
+            item.add_marker(pytest.mark.slow)

@@ -1,0 +1,35 @@
+"""Tests that run in the slow tier only (``make test-slow``), each with the cheaper test
+of the default tier that guards the same fault.
+
+A test is listed here, rather than marked in its own file, when it is an end-to-end
+variant of a check the default tier already makes more cheaply: ``tests/conftest.py``
+marks every test listed here ``slow`` at collection, and ``tests/unit/test_slow_tier.py``
+checks that each sibling exists and stays in the default tier.
+"""
+
+from __future__ import annotations
+
+#: node id (without parameters) -> (sibling node id in the default tier, what it keeps).
+SLOW_TIER: dict[str, tuple[str, str]] = {
+    "tests/regression/test_sweep_integrity.py::"
+    "test_a_second_sweep_on_a_locked_folder_exits_2_naming_the_pid": (
+        "tests/unit/test_batch.py::test_the_folder_lock_is_exclusive_and_released",
+        "the folder lock refuses a second holder, names the pid, is released (in process; "
+        "the slow test adds two real processes, 4,000 replications and kill -9)",
+    ),
+    "tests/regression/test_paper.py::test_fresh_clone_compares_the_regenerated_grids": (
+        "tests/regression/test_paper.py::test_reproduce_smoke",
+        "reproduce() writes every artefact from real sweeps (one map; the slow test runs "
+        "both regenerated grids without the shared data)",
+    ),
+    "tests/regression/test_sweep_cluster.py::test_a_worker_killed_mid_sweep_changes_no_row": (
+        "tests/regression/test_sweep_dask.py::test_dask_reschedules_a_chunk_whose_worker_died",
+        "a Dask worker that dies mid-chunk changes no row (a local cluster; the slow test "
+        "kills the worker process of an external cluster from outside)",
+    ),
+}
+
+
+def base_id(nodeid: str) -> str:
+    """A node id without its parameters (``test_x[a]`` -> ``test_x``)."""
+    return nodeid.split("[", 1)[0]
