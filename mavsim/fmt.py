@@ -218,6 +218,7 @@ def render_table(
     kinds: Mapping[str, Kind] | None = None,
     left: Sequence[str] = (),
     groups: Sequence[Sequence[str]] = (),
+    headers: Mapping[str, str] | None = None,
 ) -> str:
     """Rows as an aligned text table, wrapped into blocks that fit ``width`` columns.
 
@@ -239,6 +240,9 @@ def render_table(
     groups : sequence of sequences of str
         Columns that stay in one block (a value, its interval and its theory); any other
         column is a group of its own.
+    headers : mapping, optional
+        Headers shown instead of some column names (e.g. ``lo`` beside its metric); the
+        names still choose the digits.
 
     Returns
     -------
@@ -249,7 +253,8 @@ def render_table(
     cells = [
         [format_number(r.get(c), chosen.get(c) or metric_kind(c)) for c in columns] for r in rows
     ]
-    widths = [max([len(c)] + [len(row[i]) for row in cells]) for i, c in enumerate(columns)]
+    shown = [(headers or {}).get(c, c) for c in columns]
+    widths = [max([len(h)] + [len(row[i]) for row in cells]) for i, h in enumerate(shown)]
     index = {c: i for i, c in enumerate(columns)}
     grouped = {c for g in groups for c in g}
     parts: list[list[int]] = []
@@ -273,7 +278,7 @@ def render_table(
     for block in blocks:
         if out:
             out.append("")
-        out.append(line(list(columns), block))
+        out.append(line(shown, block))
         out += [line(row, block) for row in cells]
     return "\n".join(out)
 

@@ -105,6 +105,7 @@ def render_rows(
     keys: int = 1,
     left: Sequence[str] = (),
     groups: Sequence[Sequence[str]] = (),
+    headers: Mapping[str, str] | None = None,
 ) -> str:
     """Render rows as ``text`` (aligned, wrapped to 100 columns unless ``wide``), ``csv``
     or ``json`` (a list of objects); numbers of the text go through :mod:`mavsim.fmt`."""
@@ -120,7 +121,9 @@ def render_rows(
             w.writerow(["" if r.get(c) is None else r.get(c) for c in columns])
         return buf.getvalue().rstrip("\n")
     width = None if wide else TEXT_WIDTH
-    return render_table(rows, columns, keys=keys, width=width, left=left, groups=groups)
+    return render_table(
+        rows, columns, keys=keys, width=width, left=left, groups=groups, headers=headers
+    )
 
 
 def dumps_json(obj: Any, indent: int | None = 2) -> str:

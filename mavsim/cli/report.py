@@ -24,7 +24,7 @@ if TYPE_CHECKING:
 
 EPILOG = """\
 columns (csv and json carry all of them; text shows the main ones, each with its 95%
-interval (M_lo, M_hi) and its theory beside it, or every column with --all; text tables
+interval (lo, hi: M_lo, M_hi) and its theory beside it, or every column with --all; tables
 wrap into blocks of at most 100 columns that repeat the cell and grid keys, --wide puts
 every column on one line):
   cell, the grid keys, replications, stopped (fixed | target | cap | incomplete), seed,
@@ -156,8 +156,17 @@ def render_summary(
             columns = head + [c for c in columns if c not in head]
         return render_rows(rows, columns, fmt, wide=wide, keys=keys, groups=groups(columns))
     rows, columns = text_rows(summary, grid_keys)
+    # beside its metric, an interval bound or the theory needs no more than lo, hi, theory
+    short = {c: c.rsplit("_", 1)[1] for c in columns if c.endswith(("_lo", "_hi", "_theory"))}
     return render_rows(
-        rows, columns, "text", wide=wide, keys=keys, left=("stopped",), groups=groups(columns)
+        rows,
+        columns,
+        "text",
+        wide=wide,
+        keys=keys,
+        left=("stopped",),
+        groups=groups(columns),
+        headers=short,
     )
 
 

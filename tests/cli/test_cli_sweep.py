@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -86,7 +87,7 @@ def test_yaml_sweep_section_and_grid_merge_with_the_command_line_winning(
         "replications",
         "stopped",
     ]
-    assert "success  success_lo  success_hi" in out  # in a block of its own, 100 columns
+    assert re.search(r"  success +lo +hi +theory\n", out)  # in a block of its own
     assert len(lines) == 9
     assert all(line.split()[5] == "fixed" for line in lines[1:])
 
@@ -162,7 +163,7 @@ def test_report_prints_text_csv_and_json(capsys, scenario_file, tmp_path):
     assert rows[1]["recognition_decision_error_theory"] == pytest.approx(0.104)
     assert main(["report", str(out_dir)]) == 0
     text = capsys.readouterr()[0]
-    assert "rec_err_theory" in text
+    assert re.search(r"  rec_err +lo +hi +theory\n", text)
     assert main(["report", str(out_dir), "--all"]) == 0
     assert "flight_time_s_hi" in capsys.readouterr()[0]
 

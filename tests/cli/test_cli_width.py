@@ -50,8 +50,8 @@ def test_sweep_and_report_fit(
 ) -> None:
     folder, printed = sweep_folder
     assert widest_line(printed) <= TEXT_WIDTH, printed
-    assert "success_lo" in printed
-    assert "rec_err_theory" in printed  # the wrapped blocks carry every metric
+    assert re.search(r"  success +lo +hi +theory\n", printed)
+    assert re.search(r"  rec_err +lo +hi +theory\n", printed)  # every metric, wrapped
     report = _out(capsys, "report", str(folder))
     assert widest_line(report) <= TEXT_WIDTH, report
     every = _out(capsys, "report", str(folder), "--all")
