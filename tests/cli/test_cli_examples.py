@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 from conftest import HAVE_SHARED, SCENARIOS, SHARED_DATA
 
-from mavsim.cli import COMMANDS, build_parser, help_examples, main
+from mavsim.cli import COMMANDS, build_parser, main
 
 #: Examples that take minutes, start a cluster or read the big reference maps: the slow
 #: tier runs them.
@@ -62,6 +62,8 @@ def _argv(line: str) -> list[str] | None:
 def _run_examples(name: str, slow: bool, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> int:
     (tmp_path / "scenarios").symlink_to(SCENARIOS)
     monkeypatch.chdir(tmp_path)
+    from mavsim.cli import help_examples
+
     ran = 0
     for line in help_examples(_epilog(name)):
         if any(mark in line for mark in SLOW) != slow:
