@@ -80,8 +80,8 @@ def grid_paper_scenario(
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
     """Mark the tests of :data:`tests.slow_tier.SLOW_TIER` slow (before ``-m`` selects)."""
-    from slow_tier import SLOW_TIER, base_id
+    from slow_tier import in_slow_tier
 
     for item in items:
-        if base_id(item.nodeid) in SLOW_TIER:
+        if in_slow_tier(item.nodeid):
             item.add_marker(pytest.mark.slow)

@@ -9,7 +9,8 @@ checks that each sibling exists and stays in the default tier.
 
 from __future__ import annotations
 
-#: node id (without parameters) -> (sibling node id in the default tier, what it keeps).
+#: node id (a whole test, or one case ``test_x[case]``) -> (its sibling in the default
+#: tier, what the sibling keeps guarding).
 SLOW_TIER: dict[str, tuple[str, str]] = {
     "tests/regression/test_sweep_integrity.py::"
     "test_a_second_sweep_on_a_locked_folder_exits_2_naming_the_pid": (
@@ -27,7 +28,31 @@ SLOW_TIER: dict[str, tuple[str, str]] = {
         "a Dask worker that dies mid-chunk changes no row (a local cluster; the slow test "
         "kills the worker process of an external cluster from outside)",
     ),
+    "tests/regression/test_sweep_cluster.py::"
+    "test_losing_the_scheduler_ends_the_sweep_within_30_s_with_a_resume_hint": (
+        "tests/regression/test_sweep_cluster.py::"
+        "test_losing_every_worker_ends_the_sweep_with_a_resume_hint",
+        "a cluster that goes away ends the sweep with the resume hint, the finished chunks "
+        "kept (the slow test loses the scheduler itself and times the end)",
+    ),
+    "tests/regression/test_sweep_dask.py::test_dask_scheduler_address_gives_identical_rows": (
+        "tests/regression/test_sweep_dask.py::test_dask_local_cluster_gives_identical_rows",
+        "a Dask sweep gives the rows of the process pool (the same executor; the slow test "
+        "starts its own cluster and connects by address)",
+    ),
+    "tests/regression/test_sweep_integrity.py::"
+    "test_a_damaged_shard_is_named_by_report_and_run_again_by_resume[truncated]": (
+        "tests/regression/test_sweep_integrity.py::"
+        "test_a_damaged_shard_is_named_by_report_and_run_again_by_resume",
+        "an unreadable shard is named by report and run again by resume (its garbage and "
+        "wrong-schema cases stay in the default tier; truncation fails the same read)",
+    ),
 }
+
+
+def in_slow_tier(nodeid: str) -> bool:
+    """Whether a test (or one case of a parametrized test) is listed in :data:`SLOW_TIER`."""
+    return nodeid in SLOW_TIER or base_id(nodeid) in SLOW_TIER
 
 
 def base_id(nodeid: str) -> str:
