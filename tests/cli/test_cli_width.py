@@ -123,8 +123,12 @@ def test_run_prints_rates_and_energies_in_their_digits(
     assert theory == "7.762e-05", theory
     energy = rows["energy per MAV (J)"][0]
     assert re.fullmatch(r"\d{1,3}(,\d{3})+", energy), energy
-    flight = rows["flight time (s)"][0]
-    assert len(flight.replace(".", "").lstrip("0")) <= 4, flight
+    # the bundled scenario as it is: its mean flight time printed 105.116 beside 477.6
+    text = _out(capsys, "run", GRID10, "-q", "--out", str(tmp_path / "r2"))
+    rows = {line[2:30].strip(): line[30:].split() for line in text.splitlines()[3:]}
+    for label in ("flight time (s)", "distance per MAV (m)"):
+        value = rows[label][0]
+        assert len(value.replace(".", "").lstrip("0")) <= 4, (label, value)
 
 
 def test_cli_modules_have_no_number_formatter_of_their_own() -> None:
