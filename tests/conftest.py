@@ -76,3 +76,12 @@ def grid_paper_scenario(
         decision=DecisionSpec(rule=rule, tie_break=tie),
         run=RunSpec(seed=seed),
     )
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """Mark the tests of :data:`tests.slow_tier.SLOW_TIER` slow (before ``-m`` selects)."""
+    from slow_tier import in_slow_tier
+
+    for item in items:
+        if in_slow_tier(item.nodeid):
+            item.add_marker(pytest.mark.slow)
