@@ -20,7 +20,7 @@ from __future__ import annotations
 import itertools
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -31,7 +31,7 @@ if TYPE_CHECKING:
     from mavsim.terrain import Terrain
     from mavsim.terrain.landmarks import LandmarkGraph
 
-__all__ = ["Mission", "make_mission", "plan_replication"]
+__all__ = ["Mission", "make_mission"]
 
 #: Sources per batch of breadth-first searches while looking for a k-hop pair.
 _BATCH = 128
@@ -208,33 +208,3 @@ def make_mission(
     if spec.kind == "tour":
         return _tour_mission(lgraph, spec.segments, rng)
     raise InputError(f"mission.kind: unknown value {spec.kind!r}; allowed: path, explicit, tour")
-
-
-def plan_replication(
-    scenario: Any,
-    terrain: Terrain,
-    replication: int = 0,
-) -> tuple[tuple[str, ...], LandmarkGraph, Mission]:
-    """Landmarks, landmark graph and mission of one replication of ``scenario``.
-
-    A shorthand for ``prepare(scenario, terrain=terrain).plan(replication)``
-    (:meth:`mavsim.sim.prepare.Prepared.plan`, the one owner of what a replication flies);
-    callers that plan many replications should keep the :class:`Prepared` instead.
-
-    Parameters
-    ----------
-    scenario : Scenario
-    terrain : Terrain
-        ``load_terrain(scenario.terrain)``.
-    replication : int
-
-    Returns
-    -------
-    landmarks : tuple of str
-    lgraph : LandmarkGraph
-    mission : Mission
-    """
-    from mavsim.sim.prepare import prepare
-
-    plan = prepare(scenario, terrain=terrain, draw_mission=False).plan(replication)
-    return plan.landmarks, plan.lgraph, plan.mission

@@ -42,7 +42,7 @@ from matplotlib.lines import Line2D
 
 from mavsim._atomic import atomic_path
 from mavsim.errors import InputError
-from mavsim.style import PALETTE, new_figure, plot_style
+from mavsim.style import AXIS_LABELS, PALETTE, new_figure, plot_style
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -108,16 +108,6 @@ _SYMBOLS: dict[str, str] = {
     "decision.tie_break": "ties",
     "decision.rule": "rule",
     "model": "model",
-}
-
-#: Axis labels of grid keys that can be an x axis.
-_AXIS_LABELS: dict[str, str] = {
-    "swarm_size": "swarm size m (MAVs)",
-    "swarm.size": "swarm size m (MAVs)",
-    "mission.segments": "plan length k (segments)",
-    "radio.range_m": "radio range (m)",
-    "radio.loss": "packet loss probability",
-    "radio.latency_s": "radio latency (s)",
 }
 
 
@@ -415,7 +405,7 @@ def draw_error_vs_m(
     x = _x_column(df, ["swarm_size", "swarm.size"], kind, "the swarm size (swarm.size)")
     column, label, flip = _metric(df, metric, kind)
     any_theory = _draw_metric(ax, _curves(df, x), x, column, flip)
-    ax.set_xlabel(_AXIS_LABELS["swarm_size"])
+    ax.set_xlabel(AXIS_LABELS["swarm_size"])
     ax.set_ylabel(label)
     _x_ticks(ax, df[x].to_numpy(dtype=float))
     if log_y:
@@ -517,7 +507,7 @@ def draw_energy_vs_m(
         ax.plot(xs, v / scale, "o-", color=colour, label=curve.label)
         if np.isfinite(th).any():  # the closed form, dashed as for the errors
             ax.plot(xs, th / scale, "--", color=colour, lw=1.0)
-    ax.set_xlabel(_AXIS_LABELS["swarm_size"])
+    ax.set_xlabel(AXIS_LABELS["swarm_size"])
     ax.set_ylabel(f"{ENERGY_QUANTITIES[quantity]} ({unit})")
     ax.set_ylim(bottom=0.0)
     _x_ticks(ax, df[x].to_numpy(dtype=float))
@@ -626,7 +616,7 @@ def success_vs_k_figure(df: pd.DataFrame, *, title: str | None = None) -> Figure
         fig = new_figure(4.4, 3.1)
         ax = fig.add_subplot()
         any_theory = _draw_metric(ax, curves, x, column, flip)
-        ax.set_xlabel(_AXIS_LABELS["mission.segments"])
+        ax.set_xlabel(AXIS_LABELS["mission.segments"])
         ax.set_ylabel(label)
         ax.set_ylim(0.0, 1.02)
         _x_ticks(ax, df[x].to_numpy(dtype=float))
@@ -728,7 +718,7 @@ def radio_figure(
         xs_all = df[x].to_numpy(dtype=float)
         if x == "radio.range_m" and xs_all.min() > 0 and xs_all.max() / xs_all.min() >= 20:
             ax.set_xscale("log")
-        ax.set_xlabel(_AXIS_LABELS.get(x, x))
+        ax.set_xlabel(AXIS_LABELS.get(x, x))
         ax.set_ylabel(label)
         ax.set_ylim(bottom=0.0)
         if title:

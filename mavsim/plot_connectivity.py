@@ -102,8 +102,7 @@ def connectivity_figure(
     import matplotlib as mpl
     from matplotlib.lines import Line2D
 
-    from mavsim.plot import _AXIS_LABELS
-    from mavsim.style import PALETTE, new_figure, plot_style
+    from mavsim.style import AXIS_LABELS, PALETTE, new_figure, plot_style
 
     kind = "connectivity"
     if QUORUM_KEY not in df.columns:
@@ -141,7 +140,7 @@ def connectivity_figure(
             drawn = _ideal(ax, rows, x, segments, tie) or drawn
             if x == "radio.range_m" and rows[x].min() > 0 and rows[x].max() / rows[x].min() >= 20:
                 ax.set_xscale("log")
-            ax.set_xlabel(_AXIS_LABELS.get(x, x))
+            ax.set_xlabel(AXIS_LABELS.get(x, x))
             ax.set_ylabel("mission success")
             ax.set_ylim(0.0, 1.02)
             if note:

@@ -16,7 +16,7 @@ from cycler import cycler
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-__all__ = ["PALETTE", "STYLE", "new_figure", "plot_style"]
+__all__ = ["AXIS_LABELS", "PALETTE", "STYLE", "new_figure", "plot_style"]
 
 #: Okabe-Ito colours: distinguishable with every common colour-vision deficiency and in
 #: greyscale print, which a paper figure must survive.
@@ -71,3 +71,14 @@ def new_figure(width_in: float, height_in: float) -> Figure:
     fig = Figure(figsize=(width_in, height_in), layout="constrained")
     FigureCanvasAgg(fig)
     return fig
+
+
+#: Axis labels of grid keys that can be an x axis.
+AXIS_LABELS: dict[str, str] = {
+    "swarm_size": "swarm size m (MAVs)",
+    "swarm.size": "swarm size m (MAVs)",
+    "mission.segments": "plan length k (segments)",
+    "radio.range_m": "radio range (m)",
+    "radio.loss": "packet loss probability",
+    "radio.latency_s": "radio latency (s)",
+}

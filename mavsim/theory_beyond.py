@@ -36,8 +36,7 @@ from typing import Any
 import numpy as np
 from scipy import optimize, special, stats
 
-from mavsim.errors import InputError
-from mavsim.theory import (
+from mavsim._binomial import (
     _as_m,
     _as_prob,
     _binom_pmf,
@@ -46,6 +45,7 @@ from mavsim.theory import (
     _tails,
     fractional_gain,
 )
+from mavsim.errors import InputError
 
 __all__ = [
     "BYZANTINE_STRATEGIES",

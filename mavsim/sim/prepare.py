@@ -50,7 +50,7 @@ if TYPE_CHECKING:
     from mavsim.terrain import Terrain
     from mavsim.terrain.landmarks import LandmarkGraph
 
-__all__ = ["Prepared", "ReplicationPlan", "StreetIndex", "prepare"]
+__all__ = ["Prepared", "ReplicationPlan", "StreetIndex", "plan_replication", "prepare"]
 
 
 @dataclass(eq=False)
@@ -436,3 +436,31 @@ def prepare(
     if draw_mission and lgraph is not None and mission_shared(scenario):
         prepared.mission = prepared.plan(0).mission
     return prepared
+
+
+def plan_replication(
+    scenario: Any,
+    terrain: Terrain,
+    replication: int = 0,
+) -> tuple[tuple[str, ...], LandmarkGraph, Mission]:
+    """Landmarks, landmark graph and mission of one replication of ``scenario``.
+
+    A shorthand for ``prepare(scenario, terrain=terrain).plan(replication)``
+    (:meth:`Prepared.plan`, the one owner of what a replication flies);
+    callers that plan many replications should keep the :class:`Prepared` instead.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    terrain : Terrain
+        ``load_terrain(scenario.terrain)``.
+    replication : int
+
+    Returns
+    -------
+    landmarks : tuple of str
+    lgraph : LandmarkGraph
+    mission : Mission
+    """
+    plan = prepare(scenario, terrain=terrain, draw_mission=False).plan(replication)
+    return plan.landmarks, plan.lgraph, plan.mission

@@ -10,8 +10,9 @@ import numpy as np
 import pytest
 
 from mavsim.errors import InputError
-from mavsim.mission import Mission, make_mission, plan_replication
+from mavsim.mission import Mission, make_mission
 from mavsim.scenario import LandmarkSpec, MissionSpec
+from mavsim.sim.prepare import plan_replication
 from mavsim.terrain.grid import grid_terrain
 from mavsim.terrain.landmarks import build_landmark_graph, select_landmarks
 from mavsim.terrain.legacy import load_legacy
