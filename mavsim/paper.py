@@ -1,5 +1,8 @@
 """The paper reproduced end to end: tables, figures and a report (``mavsim paper``).
 
+(Over 800 lines on purpose: the paper end to end, in the order it is read, one function
+per table, figure and report section.)
+
 Barbeau, Garcia-Alfaro, Kranakis and Santos, "GPS-Free, Error Tolerant Path Planning for
 Swarms of Micro Aerial Vehicles with Quality Amplification", Sensors 21(14):4731, 2021.
 :func:`reproduce` writes into one folder:

@@ -1,5 +1,8 @@
 """Figures of mavsim: theory, sweep results and maps (docs/model.md 1, 5, 7).
 
+(Over 800 lines on purpose: one function per figure kind, sharing the sweep readers and
+the style; the connectivity kind and the maps live in their own modules.)
+
 Every figure function returns a :class:`matplotlib.figure.Figure` built without pyplot
 (no global figure registry, no GUI backend) inside :func:`plot_style`, the one style of
 every mavsim figure; :func:`save_figure` writes it as PNG, PDF or SVG (by the file's

@@ -1,5 +1,8 @@
 """Closed forms beyond independent, identical, honest MAVs (docs/theory.md, "Beyond").
 
+(Over 800 lines on purpose: four families of closed forms that share their tails, checks
+and tie rules; each family is one section.)
+
 The paper's amplification assumes that the ``m`` MAVs err independently with one common
 probability and that all of them are honest. This module drops each assumption in turn
 and keeps the theory exact:

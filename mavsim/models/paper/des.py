@@ -1,5 +1,8 @@
 """One replication of the ``paper`` model on SimPy (docs/model.md 3.3).
 
+(Just over 800 lines: the event loop and a group's steps, which are read together; the
+MAV process, recovery and formation live in their own modules.)
+
 The swarm starts at the plan's first landmark v0 as one group. The plan is flown one
 landmark-graph hop per segment: a tour's consecutive stops are joined by shortest landmark
 paths, and the record's ``segments`` counts those hops. Every decision point of a
