@@ -111,11 +111,12 @@ def _groups_around(flight: Flight, time_s: float) -> tuple[np.ndarray, np.ndarra
 
 def _quorum(flight: Flight, d: DecisionRecord) -> dict[str, Any]:
     scn = flight.scenario
-    how = str(getattr(scn.decision, "quorum", "planned"))
-    n = flight.swarm_size if how == "planned" else int(d.group_size)
+    how = str(scn.decision.quorum)
     rule = str(scn.decision.rule)
-    need = math.ceil(n / 2)
-    return {"how": how, "of": n, "need": need, "rule": rule}
+    if how == "heard":  # each MAV counts the votes it received: no one number for the group
+        return {"how": how, "of": None, "need": None, "rule": rule}
+    n = flight.swarm_size if how == "planned" else int(d.group_size)
+    return {"how": how, "of": n, "need": math.ceil(n / 2), "rule": rule}
 
 
 def _decisions(flight: Flight, names: dict[str, str], node_ix: dict[str, int]) -> list[Any]:

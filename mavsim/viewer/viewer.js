@@ -389,7 +389,8 @@
     }
     box.appendChild(tbl);
     const q = d.quorum;
-    add("div", "quorum: " + q.need + " of " + q.of + " (" + q.how + ", " + q.rule + ")");
+    const need = q.of === null ? "a majority of the votes each MAV heard" : q.need + " of " + q.of;
+    add("div", "quorum: " + need + " (" + q.how + ", " + q.rule + ")");
     add("div", "outcome: " + d.chosen + (d.correct ? ": correct" : ": WRONG, the correct value was " +
       d.correct_value), d.correct ? "ok" : "bad");
     for (const [where, who] of d.went) add("div", "MAV " + who.join(", ") + " \u2192 " + where);

@@ -190,3 +190,20 @@ def test_view_a_sweep_folder(tmp_path: Path, capsys: pytest.CaptureFixture[str])
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1
         assert not bad.exists()
+
+
+def test_heard_quorum_is_not_shown_as_one_number_for_the_group() -> None:
+    # Under decision.quorum: heard each MAV takes the majority of the votes it received, so
+    # the page must not claim "ceil(group/2) of group" (what it showed before).
+    for how, expect_of in (("heard", None), ("alive", 5), ("planned", 5)):
+        scn = load_scenario(
+            GRID10, ["swarm.size=5", "mission.segments=2", f"decision.quorum={how}"]
+        )
+        data = flight_data(replay.reconstruct(scn, 0))
+        quorums = [d["quorum"] for d in data["decisions"]]
+        assert quorums, "the flight should decide at least once"
+        assert all(q["how"] == how for q in quorums)
+        if expect_of is None:
+            assert all(q["of"] is None and q["need"] is None for q in quorums)
+        else:
+            assert all(q["of"] == expect_of and q["need"] == 3 for q in quorums)
