@@ -264,23 +264,7 @@ class JavaReplication:
                     if move != hop:
                         self.decisions_wrong += 1
                     if trace is not None or observer is not None:
-                        decision = DecisionRecord(
-                            replication=self.replication,
-                            time_s=float(env.now),
-                            group=0,
-                            landmark=self.ids[v],
-                            kind="move",
-                            segment=leg,
-                            votes=encode_votes({self.ids[k]: c for k, c in counts.items()}),
-                            chosen=self.ids[move],
-                            correct_value=self.ids[hop],
-                            correct=move == hop,
-                            group_size=alive,
-                        )
-                        if trace is not None:
-                            trace.append(decision)
-                        if observer is not None:
-                            observer.on_vote(decision)
+                        self._report_vote(v, leg, counts, move, hop, alive)
                 else:
                     move = hop
                 rounds += 1
@@ -310,6 +294,28 @@ class JavaReplication:
             if clean:
                 self.clean_legs += 1
         self._finish(rounds, correct, completed=True)
+
+    def _report_vote(
+        self, v: int, leg: int, counts: dict[int, int], move: int, hop: int, alive: int
+    ) -> None:
+        """The round's vote at landmark `v` as a decision, to the trace and the observer."""
+        decision = DecisionRecord(
+            replication=self.replication,
+            time_s=float(self.env.now),
+            group=0,
+            landmark=self.ids[v],
+            kind="move",
+            segment=leg,
+            votes=encode_votes({self.ids[k]: c for k, c in counts.items()}),
+            chosen=self.ids[move],
+            correct_value=self.ids[hop],
+            correct=move == hop,
+            group_size=alive,
+        )
+        if self.trace is not None:
+            self.trace.append(decision)
+        if self.observer is not None:
+            self.observer.on_vote(decision)
 
     def _finish(self, rounds: int, correct: int, *, completed: bool) -> None:
         self.rounds, self.rounds_correct = rounds, correct
