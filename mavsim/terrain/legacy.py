@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from mavsim.errors import TerrainError
 from mavsim.terrain import Terrain, regular_file
@@ -66,6 +66,65 @@ def fit_axis_scales(dx: np.ndarray, dy: np.ndarray, weight_m: np.ndarray) -> tup
     return math.sqrt(cx), math.sqrt(cy)
 
 
+def _read_vertices(vpath: Path, g: Any) -> tuple[set[str], dict[str, tuple[float, float]]]:
+    """Add ``vertices.txt``'s nodes to `g`; the marked landmarks and the raw positions."""
+    flags: set[str] = set()
+    raw: dict[str, tuple[float, float]] = {}
+    for line_no, parts in _read_lines(vpath):
+        if len(parts) != 3:
+            raise TerrainError(f"{vpath}:{line_no}: expected 'name x y', got {' '.join(parts)!r}")
+        name = parts[0]
+        if name.startswith("l"):
+            name = name[1:]
+            flags.add(name)
+        try:
+            raw[name] = (float(parts[1]), float(parts[2]))
+        except ValueError:
+            raise TerrainError(
+                f"{vpath}:{line_no}: coordinates are not numbers: {' '.join(parts[1:])!r}"
+            ) from None
+        if not all(math.isfinite(c) for c in raw[name]):
+            raise TerrainError(
+                f"{vpath}:{line_no}: coordinates must be finite numbers, got "
+                f"{' '.join(parts[1:])!r}"
+            )
+        if name in g:
+            raise TerrainError(f"{vpath}:{line_no}: vertex {name!r} listed twice")
+        g.add_node(name, line=len(g))
+    return flags, raw
+
+
+def _read_edges(epath: Path, g: Any) -> int:
+    """Add ``edges.txt``'s edges to `g`; how many were listed twice."""
+    duplicates = 0
+    for line_no, parts in _read_lines(epath):
+        if len(parts) != 3:
+            raise TerrainError(
+                f"{epath}:{line_no}: expected 'from to weight', got {' '.join(parts)!r}"
+            )
+        u, v = parts[0].removeprefix("l"), parts[1].removeprefix("l")
+        for n in (u, v):
+            if n not in g:
+                raise TerrainError(f"{epath}:{line_no}: vertex {n!r} is not in vertices.txt")
+        try:
+            w = float(parts[2])
+        except ValueError:
+            raise TerrainError(
+                f"{epath}:{line_no}: weight is not a number: {parts[2]!r}"
+            ) from None
+        if not (w > 0 and math.isfinite(w)):
+            raise TerrainError(
+                f"{epath}:{line_no}: weight must be a positive length in metres, got {parts[2]!r}"
+            )
+        if u == v:
+            raise TerrainError(f"{epath}:{line_no}: self-loop at {u!r}")
+        if g.has_edge(u, v):
+            duplicates += 1
+            continue
+        g.add_edge(u, v, length_m=w)
+    return duplicates
+
+
 def load_legacy(folder: str | Path) -> Terrain:
     """Read a Java MAVSIM map folder.
 
@@ -98,55 +157,8 @@ def load_legacy(folder: str | Path) -> Terrain:
             )
         regular_file(p, "legacy text file")
     g = nx.Graph()
-    flags: set[str] = set()
-    raw: dict[str, tuple[float, float]] = {}
-    for line_no, parts in _read_lines(vpath):
-        if len(parts) != 3:
-            raise TerrainError(f"{vpath}:{line_no}: expected 'name x y', got {' '.join(parts)!r}")
-        name = parts[0]
-        if name.startswith("l"):
-            name = name[1:]
-            flags.add(name)
-        try:
-            raw[name] = (float(parts[1]), float(parts[2]))
-        except ValueError:
-            raise TerrainError(
-                f"{vpath}:{line_no}: coordinates are not numbers: {' '.join(parts[1:])!r}"
-            ) from None
-        if not all(math.isfinite(c) for c in raw[name]):
-            raise TerrainError(
-                f"{vpath}:{line_no}: coordinates must be finite numbers, got "
-                f"{' '.join(parts[1:])!r}"
-            )
-        if name in g:
-            raise TerrainError(f"{vpath}:{line_no}: vertex {name!r} listed twice")
-        g.add_node(name, line=len(g))
-    duplicates = 0
-    for line_no, parts in _read_lines(epath):
-        if len(parts) != 3:
-            raise TerrainError(
-                f"{epath}:{line_no}: expected 'from to weight', got {' '.join(parts)!r}"
-            )
-        u, v = parts[0].removeprefix("l"), parts[1].removeprefix("l")
-        for n in (u, v):
-            if n not in g:
-                raise TerrainError(f"{epath}:{line_no}: vertex {n!r} is not in vertices.txt")
-        try:
-            w = float(parts[2])
-        except ValueError:
-            raise TerrainError(
-                f"{epath}:{line_no}: weight is not a number: {parts[2]!r}"
-            ) from None
-        if not (w > 0 and math.isfinite(w)):
-            raise TerrainError(
-                f"{epath}:{line_no}: weight must be a positive length in metres, got {parts[2]!r}"
-            )
-        if u == v:
-            raise TerrainError(f"{epath}:{line_no}: self-loop at {u!r}")
-        if g.has_edge(u, v):
-            duplicates += 1
-            continue
-        g.add_edge(u, v, length_m=w)
+    flags, raw = _read_vertices(vpath, g)
+    duplicates = _read_edges(epath, g)
     if g.number_of_edges() == 0:
         raise TerrainError(f"legacy terrain {root}: edges.txt has no edges")
     edges = list(g.edges(data="length_m"))
