@@ -206,14 +206,12 @@ class Prepared:
     streets: StreetIndex
     _terrain_hash: str | None = field(default=None, repr=False)
     _positions: dict[str, tuple[float, float]] | None = field(default=None, repr=False)
-    _lg_pred: dict[str, dict[str, str]] = field(default_factory=dict, repr=False)
     _hop_arrays: dict[int, array[int]] = field(default_factory=dict, repr=False)
 
     def __getstate__(self) -> dict[str, Any]:
         # Caches are rebuilt lazily where the object lands (e.g. a worker process).
         state = dict(self.__dict__)
         state["_positions"] = None
-        state["_lg_pred"] = {}
         state["_hop_arrays"] = {}
         return state
 
@@ -241,19 +239,9 @@ class Prepared:
         """The next landmark after `x` on a shortest landmark path to `target`.
 
         Shortest by the landmark graph's ``length_m``; among equally short next hops, the
-        smallest id. The predecessor tree of each target is cached when `lgraph` is the
-        prepared (fixed) landmark graph.
+        smallest id (:meth:`LandmarkGraph.next_hop`, which caches its trees).
         """
-        if x == target:
-            return target
-        if lgraph is self.lgraph:
-            nxt = self._lg_pred.get(target)
-            if nxt is None:
-                nxt = _next_hop_tree(lgraph, target)
-                self._lg_pred[target] = nxt
-        else:
-            nxt = _next_hop_tree(lgraph, target)
-        return nxt[x]
+        return lgraph.next_hop(x, target)
 
     @property
     def terrain_hash(self) -> str:
@@ -372,14 +360,6 @@ class Prepared:
         return (
             self.mission is not None or scenario.mission.per_replication or (self.lgraph is None)
         )
-
-
-def _next_hop_tree(lgraph: LandmarkGraph, target: str) -> dict[str, str]:
-    """Landmark -> its next landmark on a shortest path to `target` (lowest id on ties)."""
-    import networkx as nx
-
-    pred, _ = nx.dijkstra_predecessor_and_distance(lgraph.graph, target, weight="length_m")
-    return {v: min(p) for v, p in pred.items() if p}
 
 
 def prepare(

@@ -27,6 +27,7 @@ import numpy as np
 from mavsim.errors import InputError
 from mavsim.limits import check_memory
 from mavsim.terrain import Terrain
+from mavsim.terrain.csgraph import BoundedCache, adjacent_pairs, next_hop_ranks
 
 if TYPE_CHECKING:
     from mavsim.scenario import LandmarkSpec
@@ -163,6 +164,12 @@ def _restricted_dijkstra(
 #: Landmark graphs up to this size keep an all-pairs hop table (at most 72 MB of floats).
 _ALL_PAIRS_MAX = 3000
 
+#: Bytes of next-hop trees a landmark graph keeps (4 bytes per landmark and target): 32 MiB
+#: hold every target of a 2,900-landmark graph, or 90 targets at 90,000 landmarks, more
+#: than the stops of the missions being flown at once (a tree costs one Dijkstra, a few
+#: ms at that size, so a miss is cheap; an all-pairs table would be 32 GB).
+NEXT_HOP_CACHE_BYTES = 32 * 2**20
+
 
 @dataclass(eq=False)
 class LandmarkGraph:
@@ -197,6 +204,9 @@ class LandmarkGraph:
     _street: tuple[dict[str, int], np.ndarray] | None = field(default=None, repr=False)
     _hops: tuple[dict[str, int], Any] | None = field(default=None, repr=False)
     _all_hops: np.ndarray | None = field(default=None, repr=False)
+    _weights: Any = field(default=None, repr=False)
+    _next: BoundedCache | None = field(default=None, repr=False)
+    _rank: dict[str, int] = field(default_factory=dict, repr=False)
 
     def candidates(self, v: str) -> tuple[str, ...]:
         """The neighbours of landmark ``v`` in the landmark graph, sorted (cached)."""
@@ -227,6 +237,40 @@ class LandmarkGraph:
             self._paths[key] = nodes
             self._paths[(v, u)] = nodes[::-1]
         return list(self._paths[key])
+
+    def next_hop(self, x: str, target: str) -> str:
+        """The next landmark after `x` on a shortest landmark path to `target`.
+
+        Shortest by ``length_m``; among equally short next hops (exact float ties, as
+        networkx's ``dijkstra_predecessor_and_distance`` reports them), the smallest id.
+        One Dijkstra tree per target (scipy), kept in an LRU cache bounded by
+        :data:`NEXT_HOP_CACHE_BYTES`, never an all-pairs table.
+
+        Raises
+        ------
+        InputError
+            `target` is not reachable from `x`.
+        """
+        if x == target:
+            return target
+        if self._next is None:
+            self._next = BoundedCache(NEXT_HOP_CACHE_BYTES)
+        if not self._rank:
+            self._rank = {n: i for i, n in enumerate(self.landmarks)}
+        index = self._rank
+        tree = self._next.get(target, lambda: next_hop_ranks(self._weight_matrix(), index[target]))
+        got = int(tree[index[x]])
+        if got < 0:
+            raise InputError(f"landmark {target!r} is not reachable from landmark {x!r}")
+        return self.landmarks[got]
+
+    def _weight_matrix(self) -> Any:
+        """The landmark graph as a CSR matrix of ``length_m``, rows in landmark order."""
+        if self._weights is None:
+            self._weights = nx.to_scipy_sparse_array(
+                self.graph, nodelist=list(self.landmarks), weight="length_m", format="csr"
+            )
+        return self._weights
 
     def street_distance_m(self, u: str, v: str) -> float:
         """Shortest street-path length between two landmarks (m), through any node.
@@ -313,8 +357,9 @@ def _landmark_adjacency(
 
     One directed graph serves every search: landmark nodes only receive edges (a search
     stops at the first landmark it meets), and each landmark has a source copy with its
-    outgoing edges. scipy's Dijkstra from the copies, in batches, gives the street length
-    of the shortest landmark-free path to every landmark it reaches.
+    outgoing edges. :func:`mavsim.terrain.csgraph.adjacent_pairs` searches it from the
+    copies, in batches, each on the subgraph its searches can reach, and keeps the pairs
+    whose landmark-free length is that of a shortest street path.
     """
     from scipy.sparse import csr_array
 
@@ -333,49 +378,17 @@ def _landmark_adjacency(
             cols.append(index[b])
             vals.append(float(w))
     size = len(nodes) + len(marks)
-    # two dense batches of distances (restricted and free) of `batch` rows over every node
-    _check_table_memory(terrain, 2 * 8.0 * min(batch, len(marks)) * size, len(marks))
     matrix = csr_array((vals, (rows, cols)), shape=(size, size))
     matrix.sum_duplicates()  # parallel edges cannot occur in nx.Graph; kept for safety
-    mark_cols = np.array([index[m] for m in marks])
     free = csr_array(nx.to_scipy_sparse_array(g, nodelist=nodes, weight="length_m", format="csr"))
     bar = _build_progress(terrain, len(marks), batch)
+    sources = np.array([copy[m] for m in marks], dtype=np.int64)
+    targets = np.array([index[m] for m in marks], dtype=np.int64)
     try:
-        yield from _adjacent_pairs(matrix, free, marks, copy, index, mark_cols, batch, bar)
+        for i, j, street_m in adjacent_pairs(matrix, free, sources, targets, bar.update):
+            yield marks[i], marks[j], street_m
     finally:
         bar.close()
-
-
-def _adjacent_pairs(
-    matrix: Any,
-    free: Any,
-    marks: Sequence[str],
-    copy: dict[str, int],
-    index: dict[str, int],
-    mark_cols: np.ndarray,
-    batch: int,
-    bar: Any,
-) -> Iterator[tuple[str, str, float]]:
-    """The batched searches of :func:`_landmark_adjacency`."""
-    from scipy.sparse.csgraph import dijkstra
-
-    for lo in range(0, len(marks), batch):
-        part = marks[lo : lo + batch]
-        dist = dijkstra(matrix, directed=True, indices=[copy[m] for m in part], min_only=False)
-        reach = np.asarray(dist)[:, mark_cols]
-        # Unrestricted street distances: a pair is adjacent only when a *shortest* street
-        # path avoids every other landmark; with sparse landmarks almost any two could be
-        # joined by some detour, which would make the landmark graph nearly complete.
-        best = np.asarray(dijkstra(free, directed=False, indices=[index[m] for m in part]))[
-            :, mark_cols
-        ]
-        direct = np.isfinite(reach) & (reach <= best * (1 + 1e-9) + 1e-9)
-        for i, s in enumerate(part):
-            for j in np.flatnonzero(direct[i]):
-                t = marks[int(j)]
-                if t > s:
-                    yield s, t, float(reach[i, j])
-        bar.update(len(part))
 
 
 def build_landmark_graph(

@@ -1,0 +1,152 @@
+"""The compiled landmark searches equal the networkx results they replace (docs/model.md 3.1).
+
+References, all networkx or pure Python: the adjacency from a pure-Python landmark-bounded
+Dijkstra per landmark plus networkx's unrestricted Dijkstra (same tolerance), and the next
+hop from ``networkx.dijkstra_predecessor_and_distance`` with the lowest id among the
+predecessors (the previous implementation's tie rule, kept). Grids have many equal-length
+paths: the next hop must be the same one, not just any shortest.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import networkx as nx
+import numpy as np
+import pytest
+
+from mavsim.terrain import Terrain
+from mavsim.terrain.csgraph import BoundedCache
+from mavsim.terrain.grid import grid_terrain
+from mavsim.terrain.landmarks import (
+    LandmarkGraph,
+    _restricted_dijkstra,
+    build_landmark_graph,
+)
+from mavsim.terrain.legacy import load_legacy
+
+LEGACY = ("carleton", "grid10", "grid25", "paris", "unicamp")
+
+
+def random_terrain(seed: int, n: int = 60, m: int = 110) -> Terrain:
+    """A random graph (possibly disconnected); half the edges at their straight length."""
+    rng = np.random.default_rng(seed)
+    g0 = nx.gnm_random_graph(n, m, seed=seed)
+    g = nx.Graph()
+    for v in g0.nodes:
+        g.add_node(f"v{v:02d}", x=float(rng.integers(0, 10)), y=float(rng.integers(0, 10)))
+    for u, v in g0.edges:
+        a, b = g.nodes[f"v{u:02d}"], g.nodes[f"v{v:02d}"]
+        straight = math.hypot(a["x"] - b["x"], a["y"] - b["y"])
+        stretch = 1.0 if rng.random() < 0.5 else float(rng.integers(1, 4))
+        g.add_edge(f"v{u:02d}", f"v{v:02d}", length_m=max(straight, 1.0) * stretch)
+    return Terrain(f"random{seed}", g)
+
+
+def reference_pairs(t: Terrain, marks: list[str]) -> dict[tuple[str, str], float]:
+    """Adjacent pairs by the previous pure-Python/networkx searches."""
+    stops = set(marks)
+    out = {}
+    for s in marks:
+        reach, _ = _restricted_dijkstra(t.graph._adj, s, stops)
+        best = nx.single_source_dijkstra_path_length(t.graph, s, weight="length_m")
+        for v, r in reach.items():
+            if v in stops and v > s and r <= best[v] * (1 + 1e-9) + 1e-9:
+                out[(s, v)] = r
+    return out
+
+
+def reference_next(lg: LandmarkGraph, target: str) -> dict[str, str]:
+    pred, _ = nx.dijkstra_predecessor_and_distance(lg.graph, target, weight="length_m")
+    return {v: min(p) for v, p in pred.items() if p}
+
+
+def check_adjacency(t: Terrain, marks: list[str]) -> LandmarkGraph:
+    lg = build_landmark_graph(t, marks, "streets")
+    ref = reference_pairs(t, sorted(marks))
+    keep = set(lg.landmarks)
+    want = {k: v for k, v in ref.items() if k[0] in keep and k[1] in keep}
+    got = {(min(u, v), max(u, v)): d["street_m"] for u, v, d in lg.graph.edges(data=True)}
+    assert got.keys() == want.keys()
+    for key, street_m in want.items():
+        assert got[key] == street_m, key  # the same float sums: exact
+    return lg
+
+
+def check_next_hops(lg: LandmarkGraph, targets: list[str]) -> int:
+    """Every landmark's next hop toward each of `targets`; returns how many were compared."""
+    compared = 0
+    for target in targets:
+        ref = reference_next(lg, target)
+        for x in lg.landmarks:
+            if x != target:
+                assert lg.next_hop(x, target) == ref[x], (x, target)
+                compared += 1
+    return compared
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_random_graphs_adjacency_and_next_hops(seed: int) -> None:
+    t = random_terrain(seed)
+    rng = np.random.default_rng(seed)
+    nodes = sorted(t.graph.nodes)
+    for marks in (nodes, sorted(rng.choice(nodes, size=20, replace=False).tolist())):
+        check_adjacency(t, marks)
+        for flight in ("straight", "streets"):
+            lgf = build_landmark_graph(t, marks, flight)
+            assert check_next_hops(lgf, list(lgf.landmarks)) > 0
+
+
+@pytest.mark.parametrize(("rows", "fraction"), [(9, 1.0), (12, 0.3), (15, 0.1)])
+def test_grids_with_ties(rows: int, fraction: float) -> None:
+    t = grid_terrain(rows, rows + 2, 100.0)
+    nodes = sorted(t.graph.nodes)
+    rng = np.random.default_rng(rows)
+    count = max(2, round(fraction * len(nodes)))
+    marks = sorted(rng.choice(nodes, size=count, replace=False).tolist())
+    check_adjacency(t, marks)
+    for flight in ("straight", "streets"):
+        lg = build_landmark_graph(t, marks, flight)
+        assert check_next_hops(lg, list(lg.landmarks)) > 0
+
+
+@pytest.mark.parametrize("name", LEGACY)
+def test_legacy_maps(shared_data: Path, name: str) -> None:
+    t = load_legacy(shared_data / "mavsim-java" / name)
+    nodes = sorted(t.graph.nodes)
+    marks = sorted(t.landmark_flags) or [n for n in nodes if t.graph.degree(n) != 2]
+    lg = check_adjacency(t, marks)
+    rng = np.random.default_rng(7)
+    targets = rng.choice(list(lg.landmarks), size=min(12, len(lg.landmarks)), replace=False)
+    assert check_next_hops(lg, [str(x) for x in targets]) > 0
+    lgs = build_landmark_graph(t, marks, "streets")
+    assert check_next_hops(lgs, [str(x) for x in targets[:4]]) > 0
+
+
+def test_next_hop_cache_is_bounded() -> None:
+    t = grid_terrain(10, 10, 100.0)
+    lg = build_landmark_graph(t, sorted(t.graph.nodes))
+    tree_bytes = 4 * len(lg.landmarks)
+    lg._next = BoundedCache(3 * tree_bytes)
+    for target in lg.landmarks[:20]:
+        lg.next_hop(lg.landmarks[-1], target)
+    assert len(lg._next) == 3
+    assert lg._next.bytes == 3 * tree_bytes
+
+
+def test_bounded_cache_evicts_the_least_recently_used() -> None:
+    cache = BoundedCache(2 * 8)
+    made: list[int] = []
+
+    def make(k: int) -> np.ndarray:
+        made.append(k)
+        return np.zeros(1, dtype=np.float64) + k
+
+    cache.get(1, lambda: make(1))
+    cache.get(2, lambda: make(2))
+    cache.get(1, lambda: make(1))  # hit: 1 is now the newest
+    cache.get(3, lambda: make(3))  # evicts 2
+    cache.get(1, lambda: make(1))
+    cache.get(2, lambda: make(2))
+    assert made == [1, 2, 3, 2]
