@@ -8,6 +8,8 @@ here on numeric arrays:
   landmarks costs one multi-source search (``min_only=True``) that finds the region its
   searches can reach, and dense searches on that region's subgraph alone, so the work is
   local to the landmarks, not ``landmarks x nodes`` as one dense row per landmark would be.
+- :func:`nodes_at_hops`, :func:`hop_rows`: the landmarks exactly k hops from each
+  landmark, and hop counts bounded by k, by the same local batches (no all-pairs table).
 - :func:`next_hop_ranks`: the next landmark toward a target on a shortest landmark path
   (ties: the lowest id), one Dijkstra tree per target, kept in a byte-bounded LRU cache
   (:class:`BoundedCache`) rather than in an all-pairs table.
@@ -22,7 +24,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["BoundedCache", "adjacent_pairs", "next_hop_ranks"]
+__all__ = ["BoundedCache", "adjacent_pairs", "hop_rows", "next_hop_ranks", "nodes_at_hops"]
 
 #: Dense distances of one batch of searches on its region stay under this many entries
 #: (8 MiB entries = 64 MiB of float64): the batch is halved until they do.
@@ -36,11 +38,20 @@ _BATCH = 512
 _REL, _ABS = 1e-9, 1e-9
 
 
-def _reached(matrix: Any, sources: NDArray[np.int64], directed: bool, limit: float) -> Any:
+def _reached(
+    matrix: Any, sources: NDArray[np.int64], directed: bool, limit: float, unweighted: bool = False
+) -> Any:
     """Nodes any of `sources` reaches within `limit` (one multi-source search), sorted."""
     from scipy.sparse.csgraph import dijkstra
 
-    near = dijkstra(matrix, directed=directed, indices=sources, min_only=True, limit=limit)
+    near = dijkstra(
+        matrix,
+        directed=directed,
+        indices=sources,
+        min_only=True,
+        limit=limit,
+        unweighted=unweighted,
+    )
     return np.flatnonzero(np.isfinite(near))
 
 
@@ -50,6 +61,7 @@ def _local_dist(
     sources: NDArray[np.int64],
     directed: bool,
     limit: float,
+    unweighted: bool = False,
 ) -> NDArray[np.float64]:
     """Distances from `sources` to the nodes of `region` inside the subgraph on `region`.
 
@@ -60,7 +72,9 @@ def _local_dist(
 
     sub = matrix[region][:, region]
     local = np.searchsorted(region, sources)
-    return np.asarray(dijkstra(sub, directed=directed, indices=local, limit=limit))
+    return np.asarray(
+        dijkstra(sub, directed=directed, indices=local, limit=limit, unweighted=unweighted)
+    )
 
 
 def adjacent_pairs(
@@ -209,3 +223,39 @@ class BoundedCache:
             _, old = self._items.popitem(last=False)
             self.bytes -= old.nbytes
         return got
+
+
+def nodes_at_hops(matrix: Any, k: int) -> list[NDArray[np.int64]]:
+    """For every node of the undirected graph `matrix`, the nodes exactly `k` hops away.
+
+    Batches of nodes are searched on the subgraph of the nodes within `k` hops of the
+    batch (found by one multi-source search): every path of at most `k` hops stays in it.
+
+    Returns
+    -------
+    list of numpy.ndarray of int
+        Sorted node indices, one array per node.
+    """
+    n = matrix.shape[0]
+    out: list[NDArray[np.int64]] = []
+    lo, step = 0, _BATCH
+    while lo < n:
+        part = np.arange(lo, min(lo + step, n))
+        ball = _reached(matrix, part, False, float(k), unweighted=True)
+        if part.size > 1 and part.size * ball.size > _DENSE_MAX:
+            step = max(1, part.size // 2)
+            continue
+        hops = _local_dist(matrix, ball, part, False, float(k), unweighted=True)
+        out.extend(ball[np.flatnonzero(row == k)].astype(np.int64) for row in hops)
+        lo += part.size
+        step = _BATCH
+    return out
+
+
+def hop_rows(matrix: Any, sources: list[int], k: int) -> NDArray[np.float64]:
+    """Hop counts from each of `sources` to every node, ``inf`` beyond `k` hops."""
+    from scipy.sparse.csgraph import dijkstra
+
+    return np.asarray(
+        dijkstra(matrix, directed=False, indices=sources, unweighted=True, limit=float(k))
+    )

@@ -202,7 +202,7 @@ class LandmarkGraph:
     _paths: dict[tuple[str, str], list[str]] = field(default_factory=dict, repr=False)
     _candidates: dict[str, tuple[str, ...]] = field(default_factory=dict, repr=False)
     _street: tuple[dict[str, int], np.ndarray] | None = field(default=None, repr=False)
-    _hops: tuple[dict[str, int], Any] | None = field(default=None, repr=False)
+    _hops: Any = field(default=None, repr=False)
     _all_hops: np.ndarray | None = field(default=None, repr=False)
     _weights: Any = field(default=None, repr=False)
     _next: BoundedCache | None = field(default=None, repr=False)
@@ -255,9 +255,7 @@ class LandmarkGraph:
             return target
         if self._next is None:
             self._next = BoundedCache(NEXT_HOP_CACHE_BYTES)
-        if not self._rank:
-            self._rank = {n: i for i, n in enumerate(self.landmarks)}
-        index = self._rank
+        index = self._rank_index()
         tree = self._next.get(target, lambda: next_hop_ranks(self._weight_matrix(), index[target]))
         got = int(tree[index[x]])
         if got < 0:
@@ -282,19 +280,27 @@ class LandmarkGraph:
         index, matrix = self._street
         return float(matrix[index[u], index[v]])
 
+    def hop_matrix(self) -> Any:
+        """The landmark graph as an unweighted CSR matrix, rows in :attr:`landmarks` order
+        (built once: missions are drawn per replication)."""
+        if self._hops is None:
+            self._hops = nx.to_scipy_sparse_array(
+                self.graph, nodelist=list(self.landmarks), weight=None, format="csr"
+            )
+        return self._hops
+
+    def _rank_index(self) -> dict[str, int]:
+        if not self._rank:
+            self._rank = {n: i for i, n in enumerate(self.landmarks)}
+        return self._rank
+
     def hop_distances(self, sources: Sequence[str]) -> np.ndarray:
         """Hop counts from each of ``sources`` to every landmark (rows; columns in
         :attr:`landmarks` order; ``inf`` where unreachable)."""
         from scipy.sparse.csgraph import shortest_path
 
-        if self._hops is None:  # built once: missions are drawn per replication
-            self._hops = (
-                {n: i for i, n in enumerate(self.landmarks)},
-                nx.to_scipy_sparse_array(
-                    self.graph, nodelist=list(self.landmarks), weight=None, format="csr"
-                ),
-            )
-        index, matrix = self._hops
+        matrix = self.hop_matrix()
+        index = self._rank_index()
         rows = [index[s] for s in sources]
         if len(self.landmarks) <= _ALL_PAIRS_MAX:
             # Missions are drawn per replication: one all-pairs table (L x L hops) is

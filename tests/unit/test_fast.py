@@ -311,6 +311,7 @@ def test_path_sampler_plans_equal_make_mission(select: str, k: int) -> None:
     lg = pr.lgraph
     sampler = paper_fast._PathSampler.build(lg, k)
     index = {n: i for i, n in enumerate(lg.landmarks)}
+    hops = lg.hop_distances(list(lg.landmarks))
     for r in range(60):
         mission = make_mission(pr.terrain, lg, sc.mission, Streams(sc.run.seed, r).get("mission"))
         s, t = index[mission.waypoints[0]], index[mission.waypoints[-1]]
@@ -321,10 +322,10 @@ def test_path_sampler_plans_equal_make_mission(select: str, k: int) -> None:
     for _ in range(200):
         plan = sampler.draw(rng)
         assert len(plan.waypoints) == k + 1
-        assert sampler.hops[index[plan.waypoints[0]], index[plan.waypoints[-1]]] == k
+        assert hops[index[plan.waypoints[0]], index[plan.waypoints[-1]]] == k
     plans, (legs, n_adv, n_rec) = sampler.draw_many(rng.random((300, 2)))
     for i, plan in enumerate(plans):
-        assert sampler.hops[index[plan.waypoints[0]], index[plan.waypoints[-1]]] == k
+        assert hops[index[plan.waypoints[0]], index[plan.waypoints[-1]]] == k
         assert np.array_equal(legs[i], plan.leg_m)
         assert np.array_equal(n_adv[i], plan.n_adv)
         assert np.array_equal(n_rec[i], plan.n_rec)

@@ -111,45 +111,52 @@ class _PathSampler:
     lexicographically smallest prefix, layer by layer). The sampler draws the same
     source and target distribution with two integers from the ``mission`` stream and
     caches each source's layered least-length paths, so a plan costs microseconds.
+
+    Nothing here is all-pairs: the k-hop target lists come from local searches
+    (:func:`mavsim.terrain.csgraph.nodes_at_hops`), the hop rows of a plan's endpoints
+    from one bounded search when the plan is first met, and the plan ids of the endpoint
+    pairs met so far sit in a sorted key array. Any landmark graph size is served.
     """
 
     lgraph: LandmarkGraph
     k: int
     sources: tuple[int, ...]
-    targets: dict[int, IntArray]
-    hops: FloatArray
+    targets: list[IntArray]
     index: dict[str, int]
     _plans: dict[tuple[int, int], _Plan]
     # vectorised draws: sources, padded target lists, plan ids and per-plan arrays
     _src: IntArray
-    _tpad: IntArray
+    _tpad: NDArray[np.int32]
     _tcnt: IntArray
-    _pid: NDArray[np.int32]
+    _keys: IntArray  # source * L + target of each plan met, sorted
+    _kid: IntArray  # plan id of each key
     _list: list[_Plan]
     _tables: tuple[FloatArray, IntArray, IntArray] | None = None
 
     @classmethod
     def build(cls, lgraph: LandmarkGraph, k: int) -> _PathSampler:
+        from mavsim.terrain.csgraph import nodes_at_hops
+
         marks = lgraph.landmarks
-        hops = np.asarray(lgraph.hop_distances(list(marks)), dtype=np.float64)
-        targets = {i: np.flatnonzero(hops[i] == k) for i in range(len(marks))}
-        sources = tuple(i for i in range(len(marks)) if targets[i].size)
-        if not sources:
+        n = len(marks)
+        targets = nodes_at_hops(lgraph.hop_matrix(), k)
+        sources = tuple(i for i in range(n) if targets[i].size)
+        if not sources:  # an error: the old all-pairs count of the diameter is affordable
+            hops = np.asarray(lgraph.hop_distances(list(marks)), dtype=np.float64)
             finite = hops[np.isfinite(hops)]
             raise InputError(
                 f"mission.segments: {k} segments asked, but the landmark graph allows at "
                 f"most {int(finite.max()) if finite.size else 0} (its diameter in hops, "
-                f"{len(marks)} landmarks); lower mission.segments or choose more landmarks"
+                f"{n} landmarks); lower mission.segments or choose more landmarks"
             )
-        index = {n: i for i, n in enumerate(marks)}
-        n = len(marks)
-        tcnt = np.array([targets[i].size for i in range(n)], dtype=np.int64)
-        tpad = np.zeros((n, max(1, int(tcnt.max()))), dtype=np.int64)
-        for i in range(n):
+        index = {name: i for i, name in enumerate(marks)}
+        tcnt = np.array([t.size for t in targets], dtype=np.int64)
+        tpad = np.zeros((n, max(1, int(tcnt.max()))), dtype=np.int32)
+        for i in sources:
             tpad[i, : tcnt[i]] = targets[i]
         src = np.array(sources, dtype=np.int64)
-        pid = np.full((n, n), -1, dtype=np.int32)
-        return cls(lgraph, k, sources, targets, hops, index, {}, src, tpad, tcnt, pid, [])
+        empty = np.zeros(0, dtype=np.int64)
+        return cls(lgraph, k, sources, targets, index, {}, src, tpad, tcnt, empty, empty, [])
 
     def _path(self, s: int, t: int) -> tuple[str, ...]:
         """The least-length k-hop path from s to t, ties to the smallest prefix.
@@ -158,10 +165,12 @@ class _PathSampler:
         the landmarks on some k-hop path from s to t (``hops[s, v] + hops[v, t] == k``):
         every predecessor chain of t lies among them, so ``best[t]`` is the same.
         """
+        from mavsim.terrain.csgraph import hop_rows
+
         marks = self.lgraph.landmarks
         g = self.lgraph.graph
-        row = self.hops[s]
-        on_path = (row + self.hops[t]) == self.k
+        row, back = hop_rows(self.lgraph.hop_matrix(), [s, t], self.k)
+        on_path = (row + back) == self.k
         best: dict[str, tuple[float, tuple[str, ...]]] = {marks[s]: (0.0, (marks[s],))}
         for level in range(1, self.k + 1):
             for j in np.flatnonzero(on_path & (row == level)):
@@ -175,6 +184,13 @@ class _PathSampler:
                     best[v] = min(options)
         return best[marks[t]][1]
 
+    def _ids(self, keys: IntArray) -> IntArray:
+        """Plan ids of endpoint keys, -1 for pairs not met yet."""
+        pos = np.searchsorted(self._keys, keys)
+        safe = np.minimum(pos, max(self._keys.size - 1, 0))
+        hit = (pos < self._keys.size) & (self._keys[safe] == keys) if self._keys.size else pos < 0
+        return np.where(hit, self._kid[safe] if self._kid.size else -1, -1)
+
     def draw_many(
         self, u: FloatArray
     ) -> tuple[list[_Plan], tuple[FloatArray, IntArray, IntArray]]:
@@ -185,20 +201,29 @@ class _PathSampler:
         endpoints have been seen.
         """
         ns = self._src.size
+        n = len(self.lgraph.landmarks)
         s = self._src[np.minimum((u[:, 0] * ns).astype(np.int64), ns - 1)]
         cnt = self._tcnt[s]
-        t = self._tpad[s, np.minimum((u[:, 1] * cnt).astype(np.int64), cnt - 1)]
-        ids = self._pid[s, t]
+        t = self._tpad[s, np.minimum((u[:, 1] * cnt).astype(np.int64), cnt - 1)].astype(np.int64)
+        keys = s * n + t
+        ids = self._ids(keys)
         missing = np.flatnonzero(ids < 0)
         if missing.size:
-            for a, b in sorted(set(zip(s[missing].tolist(), t[missing].tolist(), strict=True))):
+            new_keys, new_ids = [], []
+            for key in np.unique(keys[missing]).tolist():
+                a, b = divmod(int(key), n)
                 plan = self._plans.get((a, b))
                 if plan is None:
                     plan = self._plans[(a, b)] = _make_plan(self.lgraph, self._path(a, b))
-                self._pid[a, b] = len(self._list)
+                new_keys.append(key)
+                new_ids.append(len(self._list))
                 self._list.append(plan)
+            all_keys = np.concatenate([self._keys, np.array(new_keys, dtype=np.int64)])
+            all_ids = np.concatenate([self._kid, np.array(new_ids, dtype=np.int64)])
+            order = np.argsort(all_keys, kind="stable")
+            self._keys, self._kid = all_keys[order], all_ids[order]
             self._tables = None
-            ids = self._pid[s, t]
+            ids = self._ids(keys)
         if self._tables is None:
             self._tables = (
                 np.stack([pl.leg_m for pl in self._list]),
@@ -222,16 +247,11 @@ class _PathSampler:
 
 _SAMPLERS: weakref.WeakKeyDictionary[Any, dict[int, _PathSampler]] = weakref.WeakKeyDictionary()
 
-#: Above this many landmarks the all-pairs hop matrix is not worth it; plans then come
-#: from :func:`mavsim.mission.make_mission` one by one.
-_SAMPLER_MAX_LANDMARKS = 2500
-
 
 def _paper_plans(
     ctx: _RunContext, scenario: Scenario, reps: list[int], bulk: _BulkStreams
 ) -> tuple[list[_Plan], tuple[FloatArray, IntArray, IntArray] | None]:
     """The flight plan of each replication, and their stacked arrays when at hand."""
-    from mavsim.mission import make_mission
     from mavsim.sim.prepare import landmarks_per_replication
 
     spec = scenario.mission
@@ -247,11 +267,6 @@ def _paper_plans(
             plans.append(made[key])
         return plans, None
     lgraph = _fixed_lgraph(ctx)
-    if len(lgraph.landmarks) > _SAMPLER_MAX_LANDMARKS:
-        return [
-            _make_plan(lgraph, make_mission(ctx.terrain, lgraph, spec, gen).waypoints)
-            for gen in bulk.each("mission")
-        ], None
     per_graph = _SAMPLERS.setdefault(lgraph, {})
     k = int(spec.segments or 0)
     sampler = per_graph.get(k)
