@@ -3,7 +3,11 @@
 (a) swarm size m from 1 to 1000, paper model (k = 10, p = q = 0.2, 10 x 10 grid);
 (b) grid size n x n from 10 x 10 to 100 x 100, paper model (m = 11, k = 10);
 (c) grid size for the mavsim-java model (tours of 20 landmarks, 25% random landmarks per
-    replication, m = 10, p = q = 0.1), time per round.
+    replication, m = 10, p = q = 0.1), time per round;
+(d) issue 18's command, ``mavsim run scenarios/grid10.yaml --set terrain.rows=N --set
+    terrain.cols=N --replications 200 --engine des`` (all landmarks, 5 segments), each in
+    a fresh interpreter: wall and peak RSS, for this tree and, in the same run, for the
+    commit before the compiled graph searches (:data:`BASE_COMMIT`, from ``git archive``).
 
 Preparation (terrain, landmark graph) is excluded and reported apart; each engine gets a
 warm-up call first. The DES runs as many replications as fit in about a second.
@@ -11,7 +15,110 @@ warm-up call first. The DES runs as many replications as fit in about a second.
 
 from __future__ import annotations
 
-from bench_util import Ratio, Section, java_scenario, paper_scenario, timed
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from bench_util import REPO, Ratio, Section, java_scenario, paper_scenario, timed
+
+#: The commit before landmark adjacency and next hops moved to scipy.sparse.csgraph
+#: (issue 18): the "before" column of item 5d.
+BASE_COMMIT = "731ad6a"
+
+#: Runs the command line in a child and prints its peak RSS as the last line.
+_CHILD = (
+    "import json, resource, sys\n"
+    "from mavsim.cli import main\n"
+    "rc = main(sys.argv[1:])\n"
+    "rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024\n"
+    "print(json.dumps({'rc': rc, 'rss_mb': rss}))\n"
+)
+
+
+def _cli_run(tree: Path, n: int, engine: str, reps: int) -> tuple[float, float]:
+    """Wall (s, interpreter start included) and peak RSS (MB) of the issue's command."""
+    args = [
+        "run",
+        str(REPO / "scenarios" / "grid10.yaml"),
+        "--set",
+        f"terrain.rows={n}",
+        "--set",
+        f"terrain.cols={n}",
+        "--replications",
+        str(reps),
+        "--engine",
+        engine,
+        "--quiet",
+    ]
+    env = dict(os.environ, PYTHONPATH=str(tree))
+    t0 = time.perf_counter()
+    proc = subprocess.run(
+        [sys.executable, "-c", _CHILD, *args],
+        capture_output=True,
+        text=True,
+        env=env,
+        cwd=str(tree),
+        timeout=1800,
+        check=False,
+    )
+    wall = time.perf_counter() - t0
+    if proc.returncode != 0:
+        raise RuntimeError(f"mavsim {' '.join(args)} failed:\n{proc.stderr[-2000:]}")
+    return wall, float(json.loads(proc.stdout.strip().splitlines()[-1])["rss_mb"])
+
+
+def _base_tree(into: Path) -> Path | None:
+    """An export of :data:`BASE_COMMIT` under `into`, or None when git cannot give it."""
+    try:
+        data = subprocess.run(
+            ["git", "-C", str(REPO), "archive", BASE_COMMIT],
+            capture_output=True,
+            check=True,
+            timeout=120,
+        ).stdout
+        subprocess.run(["tar", "-x", "-C", str(into)], input=data, check=True, timeout=120)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return into
+
+
+def city_grids(quick: bool) -> Section:
+    """Item 5d: the issue's command at growing grid sizes, before and after."""
+    sd = Section("5d", "issue 18's command: grid N x N, all landmarks, 200 DES replications")
+    sizes = (50, 100) if quick else (50, 100, 150, 300)
+    before_sizes = (50,) if quick else (50, 100)  # 150 x 150 took about 3 minutes before
+    with tempfile.TemporaryDirectory(prefix="mavsim-base-") as tmp:
+        base = _base_tree(Path(tmp))
+        for n in sizes:
+            row: dict[str, object] = {"grid": f"{n}x{n}", "nodes": n * n}
+            wall, rss = _cli_run(REPO, n, "des", 200)
+            row.update(wall_s=round(wall, 1), rss_mb=round(rss))
+            fast_wall, fast_rss = _cli_run(REPO, n, "fast", 200)
+            row.update(fast_wall_s=round(fast_wall, 1), fast_rss_mb=round(fast_rss))
+            if base is not None and n in before_sizes:
+                b_wall, b_rss = _cli_run(base, n, "des", 200)
+                row.update(before_wall_s=round(b_wall, 1), before_rss_mb=round(b_rss))
+                sd.ratios.append(Ratio("5d", f"before / after wall, {n}x{n} des", b_wall / wall))
+            sd.rows.append(row)
+            if n == 150:
+                sd.ratios.append(Ratio("5d", "150x150 des wall", wall, 10.0, False, "s"))
+                sd.ratios.append(Ratio("5d", "150x150 des peak RSS", rss, 600.0, False, "MB"))
+            if n == 300:
+                sd.ratios.append(Ratio("5d", "300x300 des wall", wall, 60.0, False, "s"))
+                sd.ratios.append(Ratio("5d", "300x300 des peak RSS", rss, 2048.0, False, "MB"))
+    sd.notes.append(
+        "Wall includes interpreter start, terrain and landmark-graph build (prepare) and "
+        "writing nothing (--quiet). 'before' runs the export of commit "
+        f"{BASE_COMMIT} (networkx next-hop trees, dense per-landmark adjacency rows, the "
+        "fast engine's per-replication make_mission above 2,500 landmarks) in the same run"
+        + ("" if base is not None else "; skipped here: git could not export it")
+        + "."
+    )
+    return sd
 
 
 def _per_rep(sc, pr, engine: str, reps: int, offset: int = 0) -> tuple[float, int]:
@@ -80,9 +187,8 @@ def run(quick: bool) -> list[Section]:
             }
         )
     sb.notes.append(
-        "fast draws k-hop plans from an all-pairs hop matrix up to 2,500 landmarks; the "
-        "100x100 grid (10,000 landmarks) falls back to mavsim.mission.make_mission per "
-        "replication, which then dominates its time."
+        "fast draws k-hop plans from the plan sampler on every size (local k-hop searches, "
+        "no all-pairs hop matrix, no per-replication make_mission)."
     )
     out.append(sb)
 
@@ -112,4 +218,5 @@ def run(quick: bool) -> list[Section]:
         "the next-hop table of the timed run may still be computed in it."
     )
     out.append(sc_)
+    out.append(city_grids(quick))
     return out

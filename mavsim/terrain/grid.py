@@ -67,16 +67,29 @@ def grid_terrain(rows: int, cols: int, spacing_m: float) -> Terrain:
     )
 
 
-#: Bytes per grid node of the street graph itself (networkx dicts, positions, edges).
-_NODE_BYTES = 1500
+#: Bytes per grid node of the street graph itself (networkx dicts, positions, edges) and
+#: of its integer index (the prepared replications' street tables).
+_NODE_BYTES = 2000
+
+#: Bytes per landmark of the landmark graph (a networkx graph like the street graph, its
+#: CSR copies and rank tables); measured about 3 KB per node for both graphs on a
+#: 300 x 300 grid with all landmarks.
+_LANDMARK_BYTES = 2500
+
+#: Bounded working memory of the landmark searches: two batches of dense distances
+#: (:data:`mavsim.terrain.csgraph._DENSE_MAX` entries each), the next-hop cache and the
+#: all-pairs hop table kept up to 3,000 landmarks.
+_SEARCH_BYTES = 2 * 64 * 2**20 + 32 * 2**20 + 8 * 3000**2
 
 
 def check_grid_memory(values: Mapping[str, Any]) -> None:
     """Refuse a grid terrain whose landmark tables would not fit in memory.
 
-    The landmark graph and the street distances between landmarks take one row of
-    8-byte distances per landmark over every street node (docs/model.md 3.1): about
-    ``8 L N`` bytes for ``L`` landmarks on ``N`` nodes, plus the graph itself.
+    The landmark graph is built by local searches in bounded batches (docs/model.md
+    3.1): the street graph, the landmark graph and a fixed working set. Tours
+    (``mission.kind: tour``, the ``mavsim-java`` model) also keep the street distances
+    between landmarks, one row of 8-byte distances per landmark over every street node:
+    about ``8 L N`` bytes for ``L`` landmarks on ``N`` nodes.
 
     Parameters
     ----------
@@ -100,7 +113,9 @@ def check_grid_memory(values: Mapping[str, Any]) -> None:
     else:
         marks = nodes
         which = f"{select} landmarks" if select != "all" else "all nodes as landmarks"
-    needed = 8.0 * marks * nodes + _NODE_BYTES * nodes
+    needed = float(_NODE_BYTES * nodes + _LANDMARK_BYTES * marks + _SEARCH_BYTES)
+    if values.get("mission.kind") not in ("path", "explicit"):  # a tour, or not yet known
+        needed += 8.0 * marks * nodes
     check_memory(
         needed,
         f"a {rows} x {cols} grid with {which}",

@@ -37,7 +37,7 @@ SCENARIOS: dict[str, str | bytes] = {
     "size_bool.yaml": "swarm: {size: true}\n",
     "size_bigint.yaml": "swarm: {size: " + "9" * 400 + "}\n",
     "rows_1000.yaml": "terrain: {rows: 1000, cols: 1000}\n",
-    "rows_300.yaml": "terrain: {rows: 300, cols: 300}\n",
+    "rows_300.yaml": "terrain: {rows: 300, cols: 300}\nmission: {kind: tour}\n",
     "rows_zero.yaml": "terrain: {rows: 0}\n",
     "rows_huge.yaml": "terrain: {rows: 100000000000000000000}\n",
     "spacing_negative.yaml": "terrain: {spacing_m: -1}\n",
