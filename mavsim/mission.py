@@ -78,7 +78,7 @@ def _plan_between(lgraph: LandmarkGraph, s: str, t: str, hops: np.ndarray) -> li
     of least length (ties: the smallest sequence of ids).
     """
     order = lgraph.landmarks
-    index = {n: i for i, n in enumerate(order)}
+    index = lgraph._rank_index()  # built once per landmark graph, not per plan
     k = int(hops[index[t]])
     back = lgraph.hop_distances([t])[0]
     layers: list[list[str]] = [[] for _ in range(k + 1)]
@@ -102,12 +102,12 @@ def _plan_between(lgraph: LandmarkGraph, s: str, t: str, hops: np.ndarray) -> li
 
 def _path_mission(lgraph: LandmarkGraph, k: int, rng: np.random.Generator) -> Mission:
     order = lgraph.landmarks
-    sources = [order[int(i)] for i in rng.permutation(len(order))]
+    perm = rng.permutation(len(order))  # the draw; ids are looked up lazily (big graphs)
     diameter = 0
     # a small first batch: on most graphs the first source already has k-hop targets
-    bounds = [0, min(8, len(sources)), *range(8 + _BATCH, len(sources) + _BATCH, _BATCH)]
+    bounds = [0, min(8, len(perm)), *range(8 + _BATCH, len(perm) + _BATCH, _BATCH)]
     for lo, hi in itertools.pairwise(bounds):
-        batch = sources[lo:hi]
+        batch = [order[int(i)] for i in perm[lo:hi]]
         hops = lgraph.hop_distances(batch)
         for s, row in zip(batch, hops, strict=True):
             finite = row[np.isfinite(row)]

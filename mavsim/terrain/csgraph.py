@@ -24,7 +24,14 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["BoundedCache", "adjacent_pairs", "hop_rows", "next_hop_ranks", "nodes_at_hops"]
+__all__ = [
+    "BoundedCache",
+    "adjacent_pairs",
+    "entry_rows",
+    "hop_rows",
+    "next_hop_ranks",
+    "nodes_at_hops",
+]
 
 #: Dense distances of one batch of searches on its region stay under this many entries
 #: (8 MiB entries = 64 MiB of float64): the batch is halved until they do.
@@ -160,13 +167,16 @@ def _batch_pairs(
     )
 
 
-def next_hop_ranks(matrix: Any, target: int) -> NDArray[np.int32]:
+def next_hop_ranks(matrix: Any, rows: NDArray[np.int64], target: int) -> NDArray[np.int32]:
     """Next landmark (rank) of every landmark toward `target` on a shortest path.
 
     Parameters
     ----------
     matrix : scipy.sparse.csr_array
-        The landmark graph, symmetric, ``length_m`` weights, rows in rank (sorted-id) order.
+        The landmark graph, symmetric, ``length_m`` weights, rows in rank (sorted-id) order,
+        columns sorted within rows.
+    rows : numpy.ndarray of int
+        :func:`entry_rows` of `matrix`.
     target : int
         Rank of the target.
 
@@ -182,14 +192,22 @@ def next_hop_ranks(matrix: Any, target: int) -> NDArray[np.int32]:
 
     d = np.asarray(dijkstra(matrix, directed=False, indices=target), dtype=np.float64)
     n = matrix.shape[0]
-    rows = np.repeat(np.arange(n, dtype=np.int64), np.diff(matrix.indptr))
-    cols = matrix.indices.astype(np.int64)
+    cols = matrix.indices
     on_tree = np.isfinite(d[rows]) & (d[cols] + matrix.data == d[rows])
-    on_tree &= rows != target
-    out = np.full(n, n, dtype=np.int64)
-    np.minimum.at(out, rows[on_tree], cols[on_tree])
-    out[out == n] = -1
-    return out.astype(np.int32)
+    on_tree[matrix.indptr[target] : matrix.indptr[target + 1]] = False
+    hits = np.flatnonzero(on_tree)
+    # columns are sorted within each row: a row's first hit is its lowest rank
+    first_rows, first = np.unique(rows[hits], return_index=True)
+    out = np.full(n, -1, dtype=np.int32)
+    out[first_rows] = cols[hits[first]]
+    return out
+
+
+def entry_rows(matrix: Any) -> NDArray[np.int64]:
+    """The row of every stored entry of the CSR `matrix`, whose columns it sorts in place
+    (:func:`next_hop_ranks` takes both)."""
+    matrix.sort_indices()
+    return np.repeat(np.arange(matrix.shape[0], dtype=np.int64), np.diff(matrix.indptr))
 
 
 class BoundedCache:

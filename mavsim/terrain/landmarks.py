@@ -27,7 +27,7 @@ import numpy as np
 from mavsim.errors import InputError
 from mavsim.limits import check_memory
 from mavsim.terrain import Terrain
-from mavsim.terrain.csgraph import BoundedCache, adjacent_pairs, next_hop_ranks
+from mavsim.terrain.csgraph import BoundedCache, adjacent_pairs, entry_rows, next_hop_ranks
 
 if TYPE_CHECKING:
     from mavsim.scenario import LandmarkSpec
@@ -256,18 +256,21 @@ class LandmarkGraph:
         if self._next is None:
             self._next = BoundedCache(NEXT_HOP_CACHE_BYTES)
         index = self._rank_index()
-        tree = self._next.get(target, lambda: next_hop_ranks(self._weight_matrix(), index[target]))
+        matrix, rows = self._weight_matrix()
+        tree = self._next.get(target, lambda: next_hop_ranks(matrix, rows, index[target]))
         got = int(tree[index[x]])
         if got < 0:
             raise InputError(f"landmark {target!r} is not reachable from landmark {x!r}")
         return self.landmarks[got]
 
-    def _weight_matrix(self) -> Any:
-        """The landmark graph as a CSR matrix of ``length_m``, rows in landmark order."""
+    def _weight_matrix(self) -> tuple[Any, np.ndarray]:
+        """The landmark graph as a CSR matrix of ``length_m``, rows in landmark order, and
+        the row of each entry."""
         if self._weights is None:
-            self._weights = nx.to_scipy_sparse_array(
+            matrix = nx.to_scipy_sparse_array(
                 self.graph, nodelist=list(self.landmarks), weight="length_m", format="csr"
             )
+            self._weights = (matrix, entry_rows(matrix))
         return self._weights
 
     def street_distance_m(self, u: str, v: str) -> float:
