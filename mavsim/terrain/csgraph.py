@@ -122,7 +122,11 @@ def adjacent_pairs(
         if part.size > 1 and part.size * region.size > _DENSE_MAX:
             step = max(1, part.size // 2)  # too wide a region: fewer landmarks at a time
             continue
-        yield from _batch_pairs(restricted, free, sources, targets, rank_of, part, region)
+        pairs = _batch_pairs(restricted, free, sources, targets, rank_of, part, region)
+        if pairs is None:  # the unrestricted ball is too wide: fewer landmarks at a time
+            step = max(1, part.size // 2)
+            continue
+        yield from pairs
         if on_batch is not None:
             on_batch(part.size)
         lo += part.size
@@ -137,8 +141,10 @@ def _batch_pairs(
     rank_of: NDArray[np.int64],
     part: NDArray[np.int64],
     region: NDArray[np.int64],
-) -> Iterator[tuple[int, int, float]]:
-    """The adjacent pairs of one batch `part` of landmarks (see :func:`adjacent_pairs`)."""
+) -> list[tuple[int, int, float]] | None:
+    """The adjacent pairs of one batch `part` of landmarks (see :func:`adjacent_pairs`),
+    or None when its dense distances would exceed `_DENSE_MAX` entries (several
+    landmarks)."""
     # landmark-free street lengths to the landmarks each search reaches
     reach_all = _local_dist(restricted, region, sources[part], True, np.inf)
     in_region = region < free.shape[0]
@@ -149,11 +155,13 @@ def _batch_pairs(
     col_rank = col_rank[is_mark]
     finite = np.isfinite(reach)
     if not finite.any():
-        return
+        return []
     # the unrestricted street distance of those pairs: no shortest path is longer than
     # the longest landmark-free one, so searches bounded by it see every shortest path
     limit = float(reach[finite].max()) * (1 + _REL) + _ABS
     ball = _reached(free, targets[part], False, limit)
+    if part.size > 1 and part.size * ball.size > _DENSE_MAX:
+        return None
     best_all = _local_dist(free, ball, targets[part], False, limit)
     best = best_all[:, np.searchsorted(ball, targets[col_rank])]
     direct = finite & (reach <= best * (1 + _REL) + _ABS)
@@ -162,8 +170,8 @@ def _batch_pairs(
     keep = ranks_j > ranks_i
     ranks_i, ranks_j, lengths = ranks_i[keep], ranks_j[keep], reach[rows[keep], js[keep]]
     order = np.lexsort((ranks_j, ranks_i))
-    yield from zip(
-        ranks_i[order].tolist(), ranks_j[order].tolist(), lengths[order].tolist(), strict=True
+    return list(
+        zip(ranks_i[order].tolist(), ranks_j[order].tolist(), lengths[order].tolist(), strict=True)
     )
 
 

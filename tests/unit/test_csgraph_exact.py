@@ -150,3 +150,16 @@ def test_bounded_cache_evicts_the_least_recently_used() -> None:
     cache.get(1, lambda: make(1))
     cache.get(2, lambda: make(2))
     assert made == [1, 2, 3, 2]
+
+
+@pytest.mark.parametrize("dense_max", [1, 40, 400])
+def test_adjacency_in_halved_batches(monkeypatch: pytest.MonkeyPatch, dense_max: int) -> None:
+    """Batches split by the dense-size bound (down to one landmark) give the same graph."""
+    from mavsim.terrain import csgraph
+
+    monkeypatch.setattr(csgraph, "_DENSE_MAX", dense_max)
+    t = random_terrain(3)
+    rng = np.random.default_rng(3)
+    check_adjacency(t, sorted(rng.choice(sorted(t.graph.nodes), size=25, replace=False).tolist()))
+    g = grid_terrain(8, 9, 100.0)
+    check_adjacency(g, sorted(g.graph.nodes)[::3])
