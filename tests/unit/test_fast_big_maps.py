@@ -90,3 +90,17 @@ def test_fast_engine_uses_the_sampler_above_2500_landmarks(
         near = nx.single_source_shortest_path_length(pr.lgraph.graph, plan.waypoints[0], 10)
         assert near[plan.waypoints[-1]] == 10  # a k-hop plan, as make_mission draws
     assert pr.lgraph._all_hops is None  # no all-pairs hop table was built
+
+
+def test_a_300_by_300_path_grid_is_not_refused_but_a_tour_is() -> None:
+    """The landmark graph no longer needs landmark x node rows; tours still do."""
+    from mavsim.errors import InputError
+    from mavsim.scenario import scenario_from_dict
+
+    big = {"terrain": {"kind": "grid", "rows": 300, "cols": 300}, "landmarks": {"select": "all"}}
+    sc = scenario_from_dict({**big, "mission": {"kind": "path", "segments": 5}})
+    assert sc.terrain.rows == 300
+    with pytest.raises(InputError, match="300 x 300 grid"):
+        scenario_from_dict({**big, "mission": {"kind": "tour"}})
+    with pytest.raises(InputError, match="1000 x 1000 grid"):
+        scenario_from_dict({"terrain": {"kind": "grid", "rows": 1000, "cols": 1000}})
