@@ -80,7 +80,7 @@ def _plan_between(lgraph: LandmarkGraph, s: str, t: str, hops: np.ndarray) -> li
     order = lgraph.landmarks
     index = lgraph._rank_index()  # built once per landmark graph, not per plan
     k = int(hops[index[t]])
-    back = lgraph.hop_distances([t])[0]
+    back = lgraph.hop_distances([t], max_hops=k)[0]
     layers: list[list[str]] = [[] for _ in range(k + 1)]
     for i in np.flatnonzero(hops + back == k):
         layers[int(hops[i])].append(order[int(i)])
@@ -108,7 +108,9 @@ def _path_mission(lgraph: LandmarkGraph, k: int, rng: np.random.Generator) -> Mi
     bounds = [0, min(8, len(perm)), *range(8 + _BATCH, len(perm) + _BATCH, _BATCH)]
     for lo, hi in itertools.pairwise(bounds):
         batch = [order[int(i)] for i in perm[lo:hi]]
-        hops = lgraph.hop_distances(batch)
+        # bounded at k hops: if no source has a landmark k hops away, every row is whole
+        # (eccentricity < k), so `diameter` below is exact
+        hops = lgraph.hop_distances(batch, max_hops=k)
         for s, row in zip(batch, hops, strict=True):
             finite = row[np.isfinite(row)]
             diameter = max(diameter, int(finite.max()))

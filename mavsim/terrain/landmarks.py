@@ -27,7 +27,13 @@ import numpy as np
 from mavsim.errors import InputError
 from mavsim.limits import check_memory
 from mavsim.terrain import Terrain
-from mavsim.terrain.csgraph import BoundedCache, adjacent_pairs, entry_rows, next_hop_ranks
+from mavsim.terrain.csgraph import (
+    BoundedCache,
+    adjacent_pairs,
+    entry_rows,
+    hop_rows,
+    next_hop_ranks,
+)
 
 if TYPE_CHECKING:
     from mavsim.scenario import LandmarkSpec
@@ -297,9 +303,12 @@ class LandmarkGraph:
             self._rank = {n: i for i, n in enumerate(self.landmarks)}
         return self._rank
 
-    def hop_distances(self, sources: Sequence[str]) -> np.ndarray:
+    def hop_distances(self, sources: Sequence[str], max_hops: int | None = None) -> np.ndarray:
         """Hop counts from each of ``sources`` to every landmark (rows; columns in
-        :attr:`landmarks` order; ``inf`` where unreachable)."""
+        :attr:`landmarks` order; ``inf`` where unreachable).
+
+        With `max_hops`, counts above it may be ``inf`` (a bounded search on graphs too
+        big for the all-pairs table): enough for k-hop missions, and much cheaper."""
         from scipy.sparse.csgraph import shortest_path
 
         matrix = self.hop_matrix()
@@ -313,6 +322,8 @@ class LandmarkGraph:
                     shortest_path(matrix, method="D", directed=False, unweighted=True)
                 )
             return self._all_hops[rows]
+        if max_hops is not None:
+            return hop_rows(matrix, rows, max_hops)
         return np.asarray(
             shortest_path(matrix, method="D", directed=False, unweighted=True, indices=rows)
         )

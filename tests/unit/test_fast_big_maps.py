@@ -104,3 +104,31 @@ def test_a_300_by_300_path_grid_is_not_refused_but_a_tour_is() -> None:
         scenario_from_dict({**big, "mission": {"kind": "tour"}})
     with pytest.raises(InputError, match="1000 x 1000 grid"):
         scenario_from_dict({"terrain": {"kind": "grid", "rows": 1000, "cols": 1000}})
+
+
+@pytest.mark.parametrize("select", ["all", "random"])
+def test_missions_from_bounded_hop_rows_equal_the_all_pairs_ones(
+    monkeypatch: pytest.MonkeyPatch, select: str
+) -> None:
+    """Above the all-pairs size make_mission searches k hops only: the same missions."""
+    from mavsim.mission import make_mission
+    from mavsim.terrain import landmarks
+
+    t = grid_terrain(9, 11, 100.0)
+    rng = np.random.default_rng(5)
+    nodes = sorted(t.graph.nodes)
+    marks = nodes if select == "all" else sorted(rng.choice(nodes, 50, replace=False).tolist())
+    spec = MissionSpec(kind="path", segments=4)
+    whole = build_landmark_graph(t, marks)
+    want = [make_mission(t, whole, spec, np.random.default_rng(s)) for s in range(30)]
+    monkeypatch.setattr(landmarks, "_ALL_PAIRS_MAX", 0)
+    bounded = build_landmark_graph(t, marks)
+    got = [make_mission(t, bounded, spec, np.random.default_rng(s)) for s in range(30)]
+    assert got == want
+    assert bounded._all_hops is None
+    full = whole.hop_distances(list(whole.landmarks))
+    diameter = int(full[np.isfinite(full)].max())
+    from mavsim.errors import InputError
+
+    with pytest.raises(InputError, match=f"allows at most {diameter} "):
+        make_mission(t, bounded, MissionSpec(kind="path", segments=60), np.random.default_rng(0))
