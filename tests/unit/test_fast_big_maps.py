@@ -132,3 +132,13 @@ def test_missions_from_bounded_hop_rows_equal_the_all_pairs_ones(
 
     with pytest.raises(InputError, match=f"allows at most {diameter} "):
         make_mission(t, bounded, MissionSpec(kind="path", segments=60), np.random.default_rng(0))
+
+
+def test_sampler_refuses_k_above_the_diameter_with_the_diameter() -> None:
+    from mavsim.errors import InputError
+
+    t = grid_terrain(4, 7, 100.0)  # hop diameter 3 + 6 = 9
+    lg = build_landmark_graph(t, sorted(t.graph.nodes))
+    assert paper_fast._PathSampler.build(lg, 9).sources
+    with pytest.raises(InputError, match="allows at most 9 "):
+        paper_fast._PathSampler.build(lg, 10)

@@ -141,12 +141,10 @@ class _PathSampler:
         n = len(marks)
         targets = nodes_at_hops(lgraph.hop_matrix(), k)
         sources = tuple(i for i in range(n) if targets[i].size)
-        if not sources:  # an error: the old all-pairs count of the diameter is affordable
-            hops = np.asarray(lgraph.hop_distances(list(marks)), dtype=np.float64)
-            finite = hops[np.isfinite(hops)]
+        if not sources:
             raise InputError(
                 f"mission.segments: {k} segments asked, but the landmark graph allows at "
-                f"most {int(finite.max()) if finite.size else 0} (its diameter in hops, "
+                f"most {_diameter(lgraph, k)} (its diameter in hops, "
                 f"{n} landmarks); lower mission.segments or choose more landmarks"
             )
         index = {name: i for i, name in enumerate(marks)}
@@ -243,6 +241,24 @@ class _PathSampler:
         if plan is None:
             plan = self._plans[(s, t)] = _make_plan(self.lgraph, self._path(s, t))
         return plan
+
+
+def _diameter(lgraph: LandmarkGraph, k: int) -> int:
+    """The hop diameter of a landmark graph whose eccentricities are all below `k`.
+
+    Bounded searches (k hops) in batches of at most 4 Mi entries: exact here, since no
+    landmark has another k hops away, and never an L x L table.
+    """
+    from mavsim.terrain.csgraph import hop_rows
+
+    n = len(lgraph.landmarks)
+    step = max(1, 2**22 // n)
+    most = 0
+    for lo in range(0, n, step):
+        rows = hop_rows(lgraph.hop_matrix(), list(range(lo, min(lo + step, n))), k)
+        finite = rows[np.isfinite(rows)]
+        most = max(most, int(finite.max()) if finite.size else 0)
+    return most
 
 
 _SAMPLERS: weakref.WeakKeyDictionary[Any, dict[int, _PathSampler]] = weakref.WeakKeyDictionary()
