@@ -224,11 +224,13 @@ def _decision_errors(scenario: Scenario) -> tuple[float, float] | None:
 
     m = scenario.swarm.size
     tie = scenario.decision.tie_break
-    p_m = float(majority_error(m, scenario.errors.recognition, tie))
+    # correlated errors: the beta-binomial majority error (rho = 0 keeps the binomial)
+    rho = scenario.errors.correlation or None
+    p_m = float(majority_error(m, scenario.errors.recognition, tie, rho=rho))
     if scenario.errors.advice_scope == "shared":
         q_m = float(scenario.errors.advice)  # one wrong sign for all: voting cannot help
     else:
-        q_m = float(majority_error(m, scenario.errors.advice, tie))
+        q_m = float(majority_error(m, scenario.errors.advice, tie, rho=rho))
     return p_m, q_m
 
 
@@ -312,8 +314,9 @@ def theory_for(scenario: Scenario, segments: int | None = None) -> dict[str, flo
     Returns
     -------
     dict
-        metric -> value or None. ``recognition_decision_error`` is p_m,
-        ``advice_decision_error`` q_m (q for ``advice_scope: shared``), ``segment_error``
+        metric -> value or None. ``recognition_decision_error`` is p_m (the beta-binomial
+        majority error with ``errors.correlation``), ``advice_decision_error`` q_m (q for
+        ``advice_scope: shared``), ``segment_error``
         ``1 - (1 - p_m)(1 - q_m)`` and ``mission_success`` ``((1 - p_m)(1 - q_m))^k``
         (``mavsim.theory.plan_success`` for per-MAV advice).
     """
@@ -332,11 +335,20 @@ def theory_for(scenario: Scenario, segments: int | None = None) -> dict[str, flo
 
 
 def _mission_success(scenario: Scenario, k: int, p_m: float, q_m: float) -> float:
-    if scenario.errors.advice_scope == "shared":
+    s = scenario
+    if s.errors.advice_scope == "shared":
         return ((1.0 - p_m) * (1.0 - q_m)) ** k
+    if s.errors.correlation > 0:
+        from mavsim.theory_beyond import correlated_plan_success
+
+        e = s.errors
+        return float(
+            correlated_plan_success(
+                k, s.swarm.size, e.recognition, e.advice, e.correlation, s.decision.tie_break
+            )
+        )
     from mavsim.theory import plan_success
 
-    s = scenario
     return float(
         plan_success(k, s.swarm.size, s.errors.recognition, s.errors.advice, s.decision.tie_break)
     )

@@ -1,4 +1,4 @@
-"""Checks across keys: terrain sources, landmark and mission modes, grid memory."""
+"""Checks across keys: terrain sources, landmark and mission modes, grid memory, model keys."""
 
 from __future__ import annotations
 
@@ -46,6 +46,7 @@ def _cross_checks(
     _terrain_checks(values, source, at, sound)
     _landmark_checks(values, source, at, sound)
     _mission_checks(values, at, sound)
+    _model_checks(values, at, sound)
     return problems
 
 
@@ -167,3 +168,15 @@ def _check_file(file: str, source: TerrainSource, at: At) -> None:
         at("terrain.file", f"no such file: {file}")
     elif not os.access(p, os.R_OK):
         at("terrain.file", f"cannot read {file} (permission denied)")
+
+
+def _model_checks(values: Mapping[str, Any], at: At, sound: Sound) -> None:
+    """Keys that only the ``paper`` model simulates."""
+    rho = values["errors.correlation"]
+    if values["model"] != "paper" and rho > 0 and sound("model", "errors.correlation"):
+        at(
+            "errors.correlation",
+            f"correlated errors are simulated by model paper only, got {rho:g} with model "
+            f"{values['model']}; allowed: 0",
+            "model",
+        )

@@ -189,6 +189,15 @@ class ErrorsSpec:
         "per_mav: independent errors; shared: the sign itself is wrong for everyone.",
         choices=("per_mav", "shared"),
     )
+    correlation: float = _f(
+        0.0,
+        "rho: intra-class correlation of the MAVs' errors (paper model). At each decision "
+        "the group draws a common error probability from a Beta of mean p (or q) with "
+        "rho = 1/(a+b+1) and each MAV errs independently with it; 0: independent errors, "
+        "1: all MAVs err together.",
+        lo=0,
+        hi=1,
+    )
 
 
 @dataclass(frozen=True)

@@ -33,6 +33,7 @@ STREAM_ID: Mapping[str, int] = MappingProxyType(
         "landmarks": 4,
         "ties": 5,
         "faults": 6,
+        "correlation": 7,
     }
 )
 
@@ -112,7 +113,7 @@ class Streams:
         ----------
         name : str
             One of :data:`STREAM_ID`: ``advice``, ``recognition``, ``radio``, ``mission``,
-            ``landmarks``, ``ties``, ``faults``.
+            ``landmarks``, ``ties``, ``faults``, ``correlation``.
 
         Raises
         ------

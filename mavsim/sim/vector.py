@@ -158,11 +158,16 @@ def settle_groups(
     return chosen, keep_own
 
 
-def _wrong_value(u: FloatArray, prob: float, n_alt: IntArray) -> IntArray:
+def _wrong_value(u: FloatArray, prob: float | FloatArray, n_alt: IntArray) -> IntArray:
     """Map a uniform below `prob` to one of `n_alt` wrong values ``1..n_alt``.
 
     ``u / prob`` is uniform on [0, 1) given ``u < prob``, so one uniform decides both
-    whether a reading is wrong and which wrong value it takes.
+    whether a reading is wrong and which wrong value it takes. `prob` may be an array
+    broadcast against `u` (one error probability per decision, correlated errors).
     """
-    frac = u / prob if prob > 0 else np.zeros_like(u)
+    if np.ndim(prob) == 0:
+        frac = u / prob if prob > 0 else np.zeros_like(u)
+    else:
+        prob_a = np.asarray(prob)
+        frac = np.divide(u, prob_a, out=np.zeros_like(u), where=prob_a > 0)
     return 1 + np.minimum((frac * n_alt).astype(np.int64), np.maximum(n_alt - 1, 0))

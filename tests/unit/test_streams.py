@@ -19,7 +19,16 @@ from mavsim.sim.streams import (
     plan_stream,
 )
 
-NAMES = ("advice", "recognition", "radio", "mission", "landmarks", "ties", "faults")
+NAMES = (
+    "advice",
+    "recognition",
+    "radio",
+    "mission",
+    "landmarks",
+    "ties",
+    "faults",
+    "correlation",
+)
 
 
 def test_stream_names_are_the_contract():

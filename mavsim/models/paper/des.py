@@ -70,6 +70,7 @@ import simpy
 
 from mavsim.errors import EngineError
 from mavsim.models.paper import recovery
+from mavsim.models.paper.correlation import common_error_prob
 from mavsim.models.paper.mav import FATE_ACTIVE, FATE_DONE, FATE_LOST, Mav, mav_process
 from mavsim.models.paper.recovery import ADVICE, RECHECK, RECOGNITION
 from mavsim.physics.formation import formation_offsets
@@ -106,6 +107,7 @@ class Group:
         "correct",
         "decide_at_s",
         "deciders",
+        "err_prob",
         "id",
         "ideal",
         "idx",
@@ -185,6 +187,7 @@ class Group:
             mav.inbox.clear()
         self.readers: list[Mav] = []
         self.coin = rep.u_ties()
+        self.err_prob = rep.error_prob(self.phase)
         window = rep.window_s
         self.decide_at_s = now + window
         self.window_end = env.timeout(window)
@@ -208,12 +211,12 @@ class Group:
         x = self.x
         correct = self.correct
         if self.phase == ADVICE:
-            reading = rep.read_advice(x, correct)
+            reading = rep.read_advice(x, correct, self.err_prob)
             rep.advice_readings += 1
             if reading != correct:
                 rep.advice_readings_wrong += 1
         else:
-            reading = rep.read_recognition(x)
+            reading = rep.read_recognition(x, self.err_prob)
             rep.recognition_readings += 1
             if reading != correct:
                 rep.recognition_readings_wrong += 1
@@ -439,6 +442,9 @@ class Replication:
         self.u_advice = Uniforms(streams.get("advice"))
         self.u_recog = Uniforms(streams.get("recognition"))
         self.u_ties = Uniforms(streams.get("ties"))
+        # correlated errors: one common error probability per decision (rho = 0 draws none)
+        self.rho = float(s.errors.correlation)
+        self.u_corr = Uniforms(streams.get("correlation")) if self.rho > 0 else None
         radio_spec = s.radio
         self.radio = make_radio(radio_spec, streams.get("radio"), s.faults.blackouts)
         self.ideal_radio = (
@@ -494,8 +500,23 @@ class Replication:
             plan.append(self.prepared.landmark_next_hop(self.lgraph, plan[-1], target))
         return tuple(plan)
 
-    def read_advice(self, x: str, correct: str) -> str:
-        """One MAV's advice reading at `x` whose correct value is `correct`."""
+    def error_prob(self, phase: int) -> float:
+        """The error probability of a decision opening in `phase` (docs/model.md 3.3).
+
+        ``p`` or ``q``; with ``errors.correlation`` the decision's common error probability,
+        drawn from the ``correlation`` stream (:mod:`mavsim.models.paper.correlation`).
+        """
+        mean = self.q if phase == ADVICE else self.p
+        if self.u_corr is None:
+            return mean
+        return float(common_error_prob(mean, self.rho, self.u_corr()))
+
+    def read_advice(self, x: str, correct: str, prob: float) -> str:
+        """One MAV's advice reading at `x` whose correct value is `correct`.
+
+        `prob` is the decision's error probability (:meth:`error_prob`); a shared sign is
+        wrong with probability q whatever it is.
+        """
         if self.shared_advice:
             key = (x, correct)
             sign = self._signs.get(key)
@@ -505,7 +526,7 @@ class Replication:
                     sign = self._wrong_choice(x, correct, self.u_advice)
                 self._signs[key] = sign
             return sign
-        if self.u_advice() >= self.q:
+        if self.u_advice() >= prob:
             return correct
         if self.binary:
             key = (x, correct)
@@ -522,9 +543,9 @@ class Replication:
             return correct  # a dead end: no wrong way to read the sign
         return others[min(int(u() * len(others)), len(others) - 1)]
 
-    def read_recognition(self, x: str) -> str:
-        """One MAV's recognition of landmark `x`."""
-        if self.u_recog() >= self.p:
+    def read_recognition(self, x: str, prob: float) -> str:
+        """One MAV's recognition of landmark `x`, wrong with probability `prob`."""
+        if self.u_recog() >= prob:
             return x
         if self.binary:
             wrong = self._confusion.get(x)

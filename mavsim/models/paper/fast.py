@@ -24,6 +24,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from mavsim.errors import EngineError, InputError
+from mavsim.models.paper.correlation import common_error_prob
 from mavsim.sim.bulk import _BulkStreams, _LazyTies
 from mavsim.sim.context import _fixed_lgraph, _records, _RunContext
 from mavsim.sim.rules import model_problems, require
@@ -305,6 +306,25 @@ def _value_ranks(
     return out
 
 
+def _decision_probs(
+    bulk: _BulkStreams, k: int, q: float, p: float, rho: float
+) -> tuple[FloatArray, FloatArray] | None:
+    """Each decision's error probability, (R, k, 1) for advice and for recognition.
+
+    None when ``rho = 0`` (no draw: every decision has q or p); else the common error
+    probabilities of :func:`~mavsim.models.paper.correlation.common_error_prob`, from the
+    ``correlation`` stream in the order the DES opens the decisions (advice of segment i,
+    then its recognition).
+    """
+    if rho <= 0.0:
+        return None
+    u = bulk.uniforms("correlation", (k, 2))
+    return (
+        common_error_prob(q, rho, u[:, :, 0:1]),
+        common_error_prob(p, rho, u[:, :, 1:2]),
+    )
+
+
 def _paper_kernel(
     plans: list[_Plan],
     scenario: Scenario,
@@ -346,6 +366,7 @@ def _paper_kernel(
     u_adv_all = bulk.uniforms("advice", (k, adv_cols + extra))
     u_rec_all = bulk.uniforms("recognition", (k, m + extra))
     u_adv, u_rec = u_adv_all[:, :, :adv_cols], u_rec_all[:, :, :m]
+    probs = _decision_probs(bulk, k, q, p, float(err.correlation))
     if policy.ordered:
         ranks["advice"] = np.stack(
             [
@@ -386,7 +407,9 @@ def _paper_kernel(
     zero_correct = np.zeros(n_rep, np.int64)
     planned_n = np.full(n_rep, m)
 
-    def decide(kind: str, i: int, u: FloatArray, prob: float, n_alt: IntArray) -> None:
+    def decide(
+        kind: str, i: int, u: FloatArray, prob: float | FloatArray, n_alt: IntArray
+    ) -> None:
         # rows whose group is gone take part with no voter: every update below is zero
         o = on
         n = o.sum(axis=1)
@@ -455,12 +478,16 @@ def _paper_kernel(
         on[:] = stay
 
     for i in range(k):
-        decide("advice", i, u_adv[:, i, :], q, n_adv[:, i])
+        # a shared sign is wrong with probability q whatever the decision's error probability
+        q_i = q if probs is None or shared else probs[0][:, i]
+        decide("advice", i, u_adv[:, i, :], q_i, n_adv[:, i])
         flying = on.any(axis=1)
         e_on[flying] += leg_j[flying, i]
         d_on[flying] += legs[flying, i]
         t_on[flying] += legs[flying, i] / speed
-        decide("recognition", i, u_rec[:, i, :], p, n_rec[:, i])
+        decide(
+            "recognition", i, u_rec[:, i, :], p if probs is None else probs[1][:, i], n_rec[:, i]
+        )
         # the DES counts leading segments that some group flew with every decision
         # correct; under abort the MAVs still on the plan are such a group
         seg_ok += on.any(axis=1)

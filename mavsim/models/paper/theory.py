@@ -20,7 +20,9 @@ def theory_conditions(scenario: Scenario) -> list[str]:
     failures, no battery limit, binary alternatives, majority rule, ``abort`` on error
     and an ``optimistic`` or ``random`` tie policy. Advice errors must be per MAV for the
     advice vote's q_m; with ``advice_scope: shared`` the advice error stays q (see
-    :func:`mavsim.analysis.theory_for`), which is not listed here.
+    :func:`mavsim.analysis.theory_for`), which is not listed here. Correlated errors
+    (``errors.correlation``) keep them: each decision's number of wrong MAVs is then
+    beta-binomial and p_m, q_m are ``mavsim.theory.majority_error(..., rho=)``.
     """
     s = scenario
     reasons = []
