@@ -224,6 +224,8 @@ def _decision_errors(scenario: Scenario) -> tuple[float, float] | None:
 
     m = scenario.swarm.size
     tie = scenario.decision.tie_break
+    if scenario.swarm.byzantine > 0:
+        return _byzantine_errors(scenario)
     # correlated errors: the beta-binomial majority error (rho = 0 keeps the binomial)
     rho = scenario.errors.correlation or None
     p_m = float(majority_error(m, scenario.errors.recognition, tie, rho=rho))
@@ -231,6 +233,25 @@ def _decision_errors(scenario: Scenario) -> tuple[float, float] | None:
         q_m = float(scenario.errors.advice)  # one wrong sign for all: voting cannot help
     else:
         q_m = float(majority_error(m, scenario.errors.advice, tie, rho=rho))
+    return p_m, q_m
+
+
+def _byzantine_errors(scenario: Scenario) -> tuple[float, float]:
+    """(p_m, q_m) with ``swarm.byzantine`` liars (binary alternatives, exact).
+
+    A shared sign misleads every honest MAV with probability q; else the honest MAVs read
+    it right and only the liars vote wrong.
+    """
+    from mavsim.theory_beyond import byzantine_majority_error
+
+    s = scenario
+    m, f, tie = s.swarm.size, s.swarm.byzantine, s.decision.tie_break
+    p_m = float(byzantine_majority_error(m, f, s.errors.recognition, tie))
+    q = float(s.errors.advice)
+    if s.errors.advice_scope == "shared":
+        q_m = q + (1.0 - q) * float(byzantine_majority_error(m, f, 0.0, tie))
+    else:
+        q_m = float(byzantine_majority_error(m, f, q, tie))
     return p_m, q_m
 
 
@@ -338,20 +359,19 @@ def _mission_success(scenario: Scenario, k: int, p_m: float, q_m: float) -> floa
     s = scenario
     if s.errors.advice_scope == "shared":
         return ((1.0 - p_m) * (1.0 - q_m)) ** k
-    if s.errors.correlation > 0:
+    m, e, tie = s.swarm.size, s.errors, s.decision.tie_break
+    # the closed forms of each case, from the success tails (precise when p_m is tiny)
+    if s.swarm.byzantine > 0:
+        from mavsim.theory_beyond import byzantine_plan_success
+
+        return float(byzantine_plan_success(k, m, s.swarm.byzantine, e.recognition, e.advice, tie))
+    if e.correlation > 0:
         from mavsim.theory_beyond import correlated_plan_success
 
-        e = s.errors
-        return float(
-            correlated_plan_success(
-                k, s.swarm.size, e.recognition, e.advice, e.correlation, s.decision.tie_break
-            )
-        )
+        return float(correlated_plan_success(k, m, e.recognition, e.advice, e.correlation, tie))
     from mavsim.theory import plan_success
 
-    return float(
-        plan_success(k, s.swarm.size, s.errors.recognition, s.errors.advice, s.decision.tie_break)
-    )
+    return float(plan_success(k, m, e.recognition, e.advice, tie))
 
 
 # -- summary --------------------------------------------------------------------------------

@@ -32,6 +32,7 @@ from mavsim.scenario.presets import JAVA_PRESET, JAVA_PRESET_BY_TERRAIN, PRESETS
 from mavsim.scenario.schema import SECTIONS, KeyInfo, schema
 from mavsim.scenario.spec import (
     BlackoutSpec,
+    ByzantineSpec,
     DecisionSpec,
     EnergySpec,
     ErrorsSpec,
@@ -52,6 +53,7 @@ __all__ = [
     "PRESETS",
     "SECTIONS",
     "BlackoutSpec",
+    "ByzantineSpec",
     "DecisionSpec",
     "EnergySpec",
     "ErrorsSpec",

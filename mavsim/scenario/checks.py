@@ -180,3 +180,19 @@ def _model_checks(values: Mapping[str, Any], at: At, sound: Sound) -> None:
             f"{values['model']}; allowed: 0",
             "model",
         )
+    f = values["swarm.byzantine"]
+    if values["model"] != "paper" and f > 0 and sound("model", "swarm.byzantine"):
+        at(
+            "swarm.byzantine",
+            f"Byzantine MAVs are simulated by model paper only, got {f} with model "
+            f"{values['model']}; allowed: 0",
+            "model",
+        )
+    m = values["swarm.size"]
+    if f > m and sound("swarm.byzantine", "swarm.size"):
+        at(
+            "swarm.byzantine",
+            f"{f} Byzantine MAVs in a swarm of {m}; allowed: an integer in [0, swarm.size]",
+            "swarm.size",
+            "swarm",
+        )

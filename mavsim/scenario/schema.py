@@ -18,6 +18,7 @@ SECTIONS: tuple[str, ...] = (
     "mission",
     "swarm",
     "errors",
+    "byzantine",
     "decision",
     "radio",
     "energy",

@@ -167,6 +167,13 @@ class SwarmSpec:
         lo=0,
         lo_open=True,
     )
+    byzantine: int = _f(
+        0,
+        "f: MAVs (chosen per replication) that fly with the swarm but broadcast a wrong "
+        "value (paper model, byzantine.strategy); honest MAVs do not know who they are.",
+        lo=0,
+        hi=MAX_SWARM_SIZE,
+    )
 
 
 @dataclass(frozen=True)
@@ -197,6 +204,19 @@ class ErrorsSpec:
         "1: all MAVs err together.",
         lo=0,
         hi=1,
+    )
+
+
+@dataclass(frozen=True)
+class ByzantineSpec:
+    """What the swarm.byzantine MAVs broadcast (docs/model.md 3.3)."""
+
+    strategy: str = _f(
+        "collude",
+        "collude: every Byzantine MAV sends the same wrong option of the decision point "
+        "(the worst case under binary alternatives); random: each sends a uniformly random "
+        "wrong option. Under binary alternatives there is one wrong option, so both agree.",
+        choices=("collude", "random"),
     )
 
 
@@ -341,6 +361,7 @@ class Scenario:
     mission: MissionSpec = _f(None, "Mission.", factory=MissionSpec)  # noqa: RUF009
     swarm: SwarmSpec = _f(None, "Swarm.", factory=SwarmSpec)  # noqa: RUF009
     errors: ErrorsSpec = _f(None, "Errors.", factory=ErrorsSpec)  # noqa: RUF009
+    byzantine: ByzantineSpec = _f(None, "Byzantine MAVs.", factory=ByzantineSpec)  # noqa: RUF009
     decision: DecisionSpec = _f(None, "Decision rule.", factory=DecisionSpec)  # noqa: RUF009
     radio: RadioSpec = _f(None, "Radio.", factory=RadioSpec)  # noqa: RUF009
     energy: EnergySpec = _f(None, "Energy.", factory=EnergySpec)  # noqa: RUF009

@@ -34,6 +34,7 @@ STREAM_ID: Mapping[str, int] = MappingProxyType(
         "ties": 5,
         "faults": 6,
         "correlation": 7,
+        "byzantine": 8,
     }
 )
 
@@ -113,7 +114,7 @@ class Streams:
         ----------
         name : str
             One of :data:`STREAM_ID`: ``advice``, ``recognition``, ``radio``, ``mission``,
-            ``landmarks``, ``ties``, ``faults``, ``correlation``.
+            ``landmarks``, ``ties``, ``faults``, ``correlation``, ``byzantine``.
 
         Raises
         ------

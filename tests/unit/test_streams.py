@@ -28,6 +28,7 @@ NAMES = (
     "ties",
     "faults",
     "correlation",
+    "byzantine",
 )
 
 

@@ -210,7 +210,9 @@ class Group:
         rep = self.rep
         x = self.x
         correct = self.correct
-        if self.phase == ADVICE:
+        if mav.byzantine:  # a lie, not a reading: the reading counters are the honest ones
+            reading = rep.lie(x, correct, self.phase)
+        elif self.phase == ADVICE:
             reading = rep.read_advice(x, correct, self.err_prob)
             rep.advice_readings += 1
             if reading != correct:
@@ -479,6 +481,14 @@ class Replication:
             fails = [math.inf] * m
         root = Group(self, 0, [], self.mission.waypoints[0])
         self.mavs = [Mav(i, root, float(fails[i])) for i in range(m)]
+        self.byzantine_random = s.byzantine.strategy == "random"
+        n_byz = int(s.swarm.byzantine)
+        self.u_byz: Uniforms | None = None
+        if n_byz > 0:  # who lies: drawn from its own stream, so nothing else moves
+            byz_rng = streams.get("byzantine")
+            for i in byz_rng.choice(m, size=n_byz, replace=False).tolist():
+                self.mavs[i].byzantine = True
+            self.u_byz = Uniforms(byz_rng)
         root.members = list(self.mavs)
 
     # -- helpers used by groups ---------------------------------------------------------
@@ -510,6 +520,30 @@ class Replication:
         if self.u_corr is None:
             return mean
         return float(common_error_prob(mean, self.rho, self.u_corr()))
+
+    def lie(self, x: str, correct: str, phase: int) -> str:
+        """What a Byzantine MAV broadcasts at `x`, whose correct value is `correct`.
+
+        ``collude``: the decision point's one wrong option, the same for every liar (under
+        ``binary`` the very option an honest error reads); ``random``: a uniformly random
+        wrong option per liar (under ``binary`` the same one option). A dead end has no
+        wrong option: the liar sends `correct`.
+        """
+        if self.byzantine_random and not self.binary:  # binary: one wrong option to send
+            assert self.u_byz is not None
+            return self._wrong_choice(x, correct, self.u_byz)
+        if phase == ADVICE:
+            key = (x, correct)
+            wrong = self._wrong_advice.get(key)
+            if wrong is None:
+                wrong = self._wrong_choice(x, correct, self.u_advice)
+                self._wrong_advice[key] = wrong
+            return wrong
+        wrong = self._confusion.get(x)
+        if wrong is None:
+            wrong = self._wrong_choice(x, x, self.u_recog)
+            self._confusion[x] = wrong
+        return wrong
 
     def read_advice(self, x: str, correct: str, prob: float) -> str:
         """One MAV's advice reading at `x` whose correct value is `correct`.

@@ -58,6 +58,11 @@ def paper_fast_problems(scenario: Scenario) -> list[str]:
         reasons.append("radio.latency_s exceeds radio.vote_window_s (votes arrive too late)")
     if dec.on_error != "abort":
         reasons.append(f"decision.on_error is {dec.on_error!r} (fast needs 'abort')")
+    if scenario.swarm.byzantine > 0 and scenario.errors.alternatives != "binary":
+        reasons.append(
+            "swarm.byzantine with errors.alternatives neighbours (fast has Byzantine MAVs "
+            "under binary alternatives only)"
+        )
     if scenario.mission.kind not in ("path", "explicit"):
         reasons.append(
             f"mission.kind is {scenario.mission.kind!r} (fast flies 'path' or 'explicit' "
@@ -307,22 +312,64 @@ def _value_ranks(
 
 
 def _decision_probs(
-    bulk: _BulkStreams, k: int, q: float, p: float, rho: float
-) -> tuple[FloatArray, FloatArray] | None:
-    """Each decision's error probability, (R, k, 1) for advice and for recognition.
+    bulk: _BulkStreams, k: int, q: float, p: float, rho: float, shared: bool
+) -> tuple[list[float | FloatArray], list[float | FloatArray]]:
+    """Each decision's error probability: per segment, advice and recognition.
 
-    None when ``rho = 0`` (no draw: every decision has q or p); else the common error
+    q and p themselves when ``rho = 0`` (no draw); else (R, 1) arrays of the common error
     probabilities of :func:`~mavsim.models.paper.correlation.common_error_prob`, from the
     ``correlation`` stream in the order the DES opens the decisions (advice of segment i,
     then its recognition).
     """
     if rho <= 0.0:
-        return None
+        return [q] * k, [p] * k
     u = bulk.uniforms("correlation", (k, 2))
-    return (
-        common_error_prob(q, rho, u[:, :, 0:1]),
-        common_error_prob(p, rho, u[:, :, 1:2]),
-    )
+    q_all = common_error_prob(q, rho, u[:, :, 0:1])
+    p_all = common_error_prob(p, rho, u[:, :, 1:2])
+    # a shared sign is wrong with probability q whatever the decision's error probability
+    q_at: list[float | FloatArray] = [q] * k if shared else [q_all[:, i] for i in range(k)]
+    return q_at, [p_all[:, i] for i in range(k)]
+
+
+def _read_values(
+    u: FloatArray,
+    prob: float | FloatArray,
+    n_alt: IntArray,
+    binary: bool,
+    shape: tuple[int, ...],
+) -> tuple[BoolArray, Any]:
+    """The MAVs' readings of one decision: (wrong or not, value index), of `shape`.
+
+    Value 0 is the correct one; a dead end (``n_alt = 0``) has no wrong option. One
+    column (shared advice) is one reading for everyone.
+    """
+    wrong_read = u < prob
+    if binary:
+        if n_alt.min() <= 0:  # a dead end has no wrong option
+            wrong_read &= (n_alt > 0)[:, None]
+        value: Any = wrong_read.view(np.int8)  # the single wrong option is value 1
+    else:
+        wrong_read = wrong_read & (n_alt > 0)[:, None]
+        alt = _wrong_value(u, prob, np.broadcast_to(n_alt[:, None], u.shape))
+        value = np.where(wrong_read, alt, 0)
+    if value.shape[1] == 1:  # shared advice: one reading for everyone
+        wrong_read = np.broadcast_to(wrong_read, shape)
+        value = np.broadcast_to(value, shape)
+    return wrong_read, value
+
+
+def _with_liars(
+    wrong_read: BoolArray, on: BoolArray, liar: BoolArray, n_alt: IntArray
+) -> tuple[BoolArray, BoolArray, IntArray]:
+    """Binary readings with the Byzantine MAVs' lies: (wrong sent, honest wrong, honest n).
+
+    A liar sends the one wrong option wherever there is one (not at a dead end); the
+    reading counters keep the honest MAVs only, as the DES counts them.
+    """
+    honest_wrong = wrong_read & on & ~liar
+    n_read = (on & ~liar).sum(axis=1)
+    sent_wrong = wrong_read | (liar[None, :] & (n_alt > 0)[:, None])
+    return sent_wrong, honest_wrong, n_read
 
 
 def _paper_kernel(
@@ -366,7 +413,7 @@ def _paper_kernel(
     u_adv_all = bulk.uniforms("advice", (k, adv_cols + extra))
     u_rec_all = bulk.uniforms("recognition", (k, m + extra))
     u_adv, u_rec = u_adv_all[:, :, :adv_cols], u_rec_all[:, :, :m]
-    probs = _decision_probs(bulk, k, q, p, float(err.correlation))
+    q_at, p_at = _decision_probs(bulk, k, q, p, float(err.correlation), shared)
     if policy.ordered:
         ranks["advice"] = np.stack(
             [
@@ -387,6 +434,10 @@ def _paper_kernel(
         return ties.draw(live[rows])
 
     on = np.ones((n_rep, m), dtype=bool)
+    # Byzantine MAVs: with the ideal radio fast needs, the MAVs are exchangeable, so the
+    # liars may be the first f columns; under binary both strategies send the one wrong option
+    liar = np.arange(m) < int(scenario.swarm.byzantine)
+    has_liars = bool(liar.any())
     zeros = np.zeros(n_rep, dtype=np.int64)
     decisions = {"advice": zeros.copy(), "recognition": zeros.copy()}
     wrong = {"advice": zeros.copy(), "recognition": zeros.copy()}
@@ -416,18 +467,11 @@ def _paper_kernel(
         alive = n > 0
         if not alive.any():
             return
-        wrong_read = u < prob
-        if binary:
-            if n_alt.min() <= 0:  # a dead end has no wrong option
-                wrong_read &= (n_alt > 0)[:, None]
-            value = wrong_read.view(np.int8)  # the single wrong option is value 1
-        else:
-            wrong_read = wrong_read & (n_alt > 0)[:, None]
-            alt = _wrong_value(u, prob, np.broadcast_to(n_alt[:, None], u.shape))
-            value = np.where(wrong_read, alt, 0)
-        if value.shape[1] == 1:  # shared advice: one reading for everyone
-            wrong_read = np.broadcast_to(wrong_read, o.shape)
-            value = np.broadcast_to(value, o.shape)
+        wrong_read, value = _read_values(u, prob, n_alt, binary, o.shape)
+        honest_wrong, n_read = wrong_read & o, n
+        if has_liars:  # binary only (paper_fast_problems): a lie is the wrong option 1
+            wrong_read, honest_wrong, n_read = _with_liars(wrong_read, o, liar, n_alt)
+            value = wrong_read.view(np.int8)
         n_wrong = (wrong_read & o).sum(axis=1)
         if width == 2:  # two values: the counts are n - w and w
             counts = np.stack([n - n_wrong, n_wrong], axis=1)
@@ -460,8 +504,8 @@ def _paper_kernel(
         # one decision per deciding MAV; the MAVs that leave the plan decided wrong
         decisions[kind] += n
         wrong[kind] += np.where(alive, lost, 0)
-        readings[kind] += n
-        readings_wrong[kind] += n_wrong
+        readings[kind] += n_read  # honest readings only, as the DES counts them
+        readings_wrong[kind] += honest_wrong.sum(axis=1)
         pairs = n * (n - 1)  # ideal radio: every reading reaches every other member
         sent[:] += pairs
         delivered[:] += pairs
@@ -478,16 +522,12 @@ def _paper_kernel(
         on[:] = stay
 
     for i in range(k):
-        # a shared sign is wrong with probability q whatever the decision's error probability
-        q_i = q if probs is None or shared else probs[0][:, i]
-        decide("advice", i, u_adv[:, i, :], q_i, n_adv[:, i])
+        decide("advice", i, u_adv[:, i, :], q_at[i], n_adv[:, i])
         flying = on.any(axis=1)
         e_on[flying] += leg_j[flying, i]
         d_on[flying] += legs[flying, i]
         t_on[flying] += legs[flying, i] / speed
-        decide(
-            "recognition", i, u_rec[:, i, :], p if probs is None else probs[1][:, i], n_rec[:, i]
-        )
+        decide("recognition", i, u_rec[:, i, :], p_at[i], n_rec[:, i])
         # the DES counts leading segments that some group flew with every decision
         # correct; under abort the MAVs still on the plan are such a group
         seg_ok += on.any(axis=1)

@@ -68,6 +68,7 @@ class Mav:
 
     __slots__ = (
         "battery_out",
+        "byzantine",
         "distance_m",
         "drop_at_s",
         "energy_j",
@@ -108,6 +109,7 @@ class Mav:
         self.lost_reason = ""
         self.seg_open = False
         self.seg_wrong = False
+        self.byzantine = False  # broadcasts a wrong value at every decision (swarm.byzantine)
 
     def position(self, time_s: float) -> tuple[float, float]:
         """Where the MAV is at `time_s` (m): along its current leg, or where it hovers."""

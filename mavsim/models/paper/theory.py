@@ -22,7 +22,9 @@ def theory_conditions(scenario: Scenario) -> list[str]:
     advice vote's q_m; with ``advice_scope: shared`` the advice error stays q (see
     :func:`mavsim.analysis.theory_for`), which is not listed here. Correlated errors
     (``errors.correlation``) keep them: each decision's number of wrong MAVs is then
-    beta-binomial and p_m, q_m are ``mavsim.theory.majority_error(..., rho=)``.
+    beta-binomial and p_m, q_m are ``mavsim.theory.majority_error(..., rho=)``; so do
+    ``swarm.byzantine`` liars (binary alternatives, either strategy), with the exact
+    :func:`mavsim.theory_beyond.byzantine_majority_error`, but not both at once.
     """
     s = scenario
     reasons = []
@@ -45,6 +47,8 @@ def theory_conditions(scenario: Scenario) -> list[str]:
         reasons.append(f"decision.rule is {s.decision.rule}, not majority")
     if s.decision.on_error != "abort":
         reasons.append(f"decision.on_error is {s.decision.on_error}, not abort")
+    if s.errors.correlation > 0 and s.swarm.byzantine > 0:
+        reasons.append("errors.correlation and swarm.byzantine together (no closed form)")
     if s.decision.tie_break not in THEORY_TIES:
         reasons.append(f"decision.tie_break is {s.decision.tie_break}")
     return reasons
