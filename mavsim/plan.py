@@ -87,6 +87,10 @@ class PlanInputs:
         Tie policy of the votes (:data:`mavsim.theory.TIE_POLICIES`).
     advice_scope : str
         ``per_mav`` (voting fixes advice errors) or ``shared`` (it cannot).
+    byzantine : int
+        Byzantine MAVs f among the m (``swarm.byzantine``): they vote wrong at every
+        decision (:func:`mavsim.theory_beyond.byzantine_majority_success`); a swarm of
+        fewer than f + 1 MAVs has no honest member and never succeeds.
     notes : tuple of str
         Where the inputs came from, and caveats.
     """
@@ -102,6 +106,7 @@ class PlanInputs:
     tie: str = "optimistic"
     advice_scope: str = "per_mav"
     notes: tuple[str, ...] = ()
+    byzantine: int = 0
 
     def __post_init__(self) -> None:
         for name in ("p", "q"):
@@ -125,6 +130,9 @@ class PlanInputs:
             )
         if self.advice_scope not in ("per_mav", "shared"):
             raise InputError(f"errors.advice_scope: unknown value {self.advice_scope!r}")
+        f = self.byzantine
+        if isinstance(f, bool) or not isinstance(f, int | np.integer) or f < 0:
+            raise InputError(f"swarm.byzantine: {f!r}; give a whole number >= 0")
 
 
 @dataclass(frozen=True)
@@ -239,8 +247,25 @@ def mission_energy_j(inputs: PlanInputs) -> tuple[float, float]:
     return flight, hover
 
 
+def _byzantine_success(inputs: PlanInputs, m: np.ndarray) -> np.ndarray:
+    """Plan success with ``inputs.byzantine`` liars: 0 where m <= f (no honest majority)."""
+    from mavsim.theory_beyond import byzantine_majority_success
+
+    f, tie = inputs.byzantine, inputs.tie
+    m_ok = np.maximum(m, f)  # the theory needs f <= m; smaller swarms are masked below
+    s_p = np.asarray(byzantine_majority_success(m_ok, f, inputs.p, tie))
+    if inputs.advice_scope == "shared":  # the sign misleads everyone, else only liars
+        s_q = (1.0 - inputs.q) * np.asarray(byzantine_majority_success(m_ok, f, 0.0, tie))
+    else:
+        s_q = np.asarray(byzantine_majority_success(m_ok, f, inputs.q, tie))
+    out = np.power(s_p * s_q, inputs.k)
+    return np.asarray(np.where(m > f, out, 0.0), dtype=float)
+
+
 def _success(inputs: PlanInputs, m: Any) -> np.ndarray:
     m = np.asarray(m)
+    if inputs.byzantine > 0:
+        return _byzantine_success(inputs, m)
     if inputs.advice_scope == "shared":
         s_p = theory.majority_success(m, inputs.p, inputs.tie)
         return np.asarray(np.power(np.asarray(s_p) * (1.0 - inputs.q), inputs.k), dtype=float)
@@ -470,6 +495,11 @@ def inputs_from_scenario(
         notes.append(
             "the closed forms do not model: " + "; ".join(caveats) + " (verify measures the gap)"
         )
+    if s.errors.correlation > 0:
+        notes.append(
+            f"errors.correlation = {s.errors.correlation:g} is not in the planner's closed "
+            "forms, which take the errors as independent (verify measures the gap)"
+        )
     if s.mission.kind == "explicit" and s.mission.landmarks:
         k = len(s.mission.landmarks) - 1
     else:
@@ -500,6 +530,7 @@ def inputs_from_scenario(
         tie=tie,
         advice_scope=s.errors.advice_scope,
         notes=tuple(notes),
+        byzantine=int(s.swarm.byzantine),
     )
 
 
@@ -569,7 +600,14 @@ def verify(
     rows = []
     used_engine = None
     for m in sizes:
-        cell = replace_dotted(scenario, {"swarm.size": int(m), "run.replications": replications})
+        cell = replace_dotted(
+            scenario,
+            {
+                "swarm.size": int(m),
+                "swarm.byzantine": result.inputs.byzantine,
+                "run.replications": replications,
+            },
+        )
         try:
             run = simulate(cell, engine=engine)
         except ImportError as exc:

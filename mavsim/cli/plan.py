@@ -119,6 +119,14 @@ def register(subparsers: Any) -> None:
         default=None,
         help="simulator engine for --verify (default: the scenario's run.engine)",
     )
+    parser.add_argument(
+        "--byzantine",
+        type=int,
+        default=None,
+        metavar="F",
+        help="F of the MAVs vote wrong at every decision (default: the scenario's "
+        "swarm.byzantine, else 0)",
+    )
     add_scenario_options(parser)
     parser.add_argument(
         "--plot",
@@ -213,7 +221,8 @@ def _text(result: planner.PlanResult) -> str:
         f"{format_value(inp.speed_mps)} m/s ({inp.energy_model}), vote window "
         f"{format_value(inp.vote_window_s)} s, battery "
         + ("unlimited" if inp.battery_j is None else f"{format_value(inp.battery_j)} J"),
-        f"errors: p = {inp.p:g}, q = {inp.q:g} (advice {inp.advice_scope}), ties {inp.tie}",
+        f"errors: p = {inp.p:g}, q = {inp.q:g} (advice {inp.advice_scope}), ties {inp.tie}"
+        + (f", Byzantine MAVs f = {inp.byzantine}" if inp.byzantine else ""),
         f"target: mission success >= {result.target:g}, objective {result.objective}, "
         f"m = 1..{result.max_m}",
         "",
@@ -340,8 +349,13 @@ def run(args: argparse.Namespace) -> int:
         if not args.plot.lower().endswith(tuple(FORMATS)):
             raise InputError(f"--plot {args.plot}: use one of {', '.join(FORMATS)}")
         check_output_path(args.plot, "--plot", folder=False)  # before --verify simulates
+    check_int_option(args.byzantine, "--byzantine", 0, MAX_PLAN_M)
     scenario = _scenario(args)
     inputs = _inputs(args, scenario)
+    if args.byzantine is not None:
+        from dataclasses import replace
+
+        inputs = replace(inputs, byzantine=args.byzantine)
     result = planner.plan(inputs, args.target, args.max_m, args.objective)
     if args.verify is not None:
         planner.verify(result, scenario, args.verify, engine=args.engine)

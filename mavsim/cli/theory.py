@@ -14,7 +14,7 @@ from mavsim.limits import MAX_GRID_CELLS, check_count
 #: Largest swarm size of a closed form: they sum over m + 1 binomial terms.
 MAX_THEORY_M = 1_000_000
 
-TABLES = ("errors", "optimum", "clt")
+TABLES = ("errors", "optimum", "clt", "byzantine")
 
 EPILOG = """\
 tables:
@@ -25,11 +25,14 @@ tables:
            there and p_m there (empty where the gain is constant: m = 1, m = 2 random)
   clt      one row per (m, p): exact p_m beside its normal approximation (continuity
            corrected) and their absolute and relative errors
+  byzantine  one row per (m, p): the largest number of colluding Byzantine MAVs whose
+           majority error stays within --target, the error there and with one more
 
 examples:
   mavsim theory --m 1-7 --p 0.1,0.2,0.3
   mavsim theory --table optimum --m 2-11 --format csv
   mavsim theory --m 1-21:2 --p 0.2 --k 10 --q 0.1 --tie random --format json
+  mavsim theory --table byzantine --m 3-15:2 --p 0.05,0.1 --target 0.01
 """
 
 
@@ -83,6 +86,12 @@ def register(subparsers: Any) -> None:
         default="optimistic",
         help="exact ties for even m: optimistic (the paper: a tie counts "
         "as correct), random (fair coin), pessimistic (default: optimistic)",
+    )
+    parser.add_argument(
+        "--target",
+        type=float,
+        default=0.01,
+        help="--table byzantine: the largest acceptable majority error (default: 0.01)",
     )
     add_format_argument(parser)
     parser.set_defaults(func=run)
@@ -138,6 +147,12 @@ def build_rows(args: argparse.Namespace) -> tuple[list[dict[str, Any]], list[str
 
     ps = _probabilities(args.p, "--p")
     _check_rows(len(ms), len(ps))
+    if args.table == "byzantine":
+        from mavsim.tolerance import BYZANTINE_COLUMNS, byzantine_table
+
+        if not (math.isfinite(args.target) and 0.0 <= args.target <= 1.0):
+            raise InputError(f"--target: {args.target:g} is not a probability; give [0, 1]")
+        return byzantine_table(ms, ps, args.target, args.tie), list(BYZANTINE_COLUMNS)
     if args.table == "clt":
         if args.tie != "optimistic":
             raise InputError(
