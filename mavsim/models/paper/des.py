@@ -70,8 +70,8 @@ import simpy
 
 from mavsim.errors import EngineError
 from mavsim.models.paper import recovery
-from mavsim.models.paper.correlation import common_error_prob
 from mavsim.models.paper.mav import FATE_ACTIVE, FATE_DONE, FATE_LOST, Mav, mav_process
+from mavsim.models.paper.readings import Readings
 from mavsim.models.paper.recovery import ADVICE, RECHECK, RECOGNITION
 from mavsim.physics.formation import formation_offsets
 from mavsim.physics.radio import make_radio
@@ -378,7 +378,7 @@ class Group:
             rep.finish_group(sub)
 
 
-class Replication:
+class Replication(Readings):
     """The state of one replication of the ``paper`` model (plain attributes)."""
 
     def __init__(
@@ -509,85 +509,6 @@ class Replication:
         while plan[-1] != target:
             plan.append(self.prepared.landmark_next_hop(self.lgraph, plan[-1], target))
         return tuple(plan)
-
-    def error_prob(self, phase: int) -> float:
-        """The error probability of a decision opening in `phase` (docs/model.md 3.3).
-
-        ``p`` or ``q``; with ``errors.correlation`` the decision's common error probability,
-        drawn from the ``correlation`` stream (:mod:`mavsim.models.paper.correlation`).
-        """
-        mean = self.q if phase == ADVICE else self.p
-        if self.u_corr is None:
-            return mean
-        return float(common_error_prob(mean, self.rho, self.u_corr()))
-
-    def lie(self, x: str, correct: str, phase: int) -> str:
-        """What a Byzantine MAV broadcasts at `x`, whose correct value is `correct`.
-
-        ``collude``: the decision point's one wrong option, the same for every liar (under
-        ``binary`` the very option an honest error reads); ``random``: a uniformly random
-        wrong option per liar (under ``binary`` the same one option). A dead end has no
-        wrong option: the liar sends `correct`.
-        """
-        if self.byzantine_random and not self.binary:  # binary: one wrong option to send
-            assert self.u_byz is not None
-            return self._wrong_choice(x, correct, self.u_byz)
-        if phase == ADVICE:
-            key = (x, correct)
-            wrong = self._wrong_advice.get(key)
-            if wrong is None:
-                wrong = self._wrong_choice(x, correct, self.u_advice)
-                self._wrong_advice[key] = wrong
-            return wrong
-        wrong = self._confusion.get(x)
-        if wrong is None:
-            wrong = self._wrong_choice(x, x, self.u_recog)
-            self._confusion[x] = wrong
-        return wrong
-
-    def read_advice(self, x: str, correct: str, prob: float) -> str:
-        """One MAV's advice reading at `x` whose correct value is `correct`.
-
-        `prob` is the decision's error probability (:meth:`error_prob`); a shared sign is
-        wrong with probability q whatever it is.
-        """
-        if self.shared_advice:
-            key = (x, correct)
-            sign = self._signs.get(key)
-            if sign is None:
-                sign = correct
-                if self.u_advice() < self.q:
-                    sign = self._wrong_choice(x, correct, self.u_advice)
-                self._signs[key] = sign
-            return sign
-        if self.u_advice() >= prob:
-            return correct
-        if self.binary:
-            key = (x, correct)
-            wrong = self._wrong_advice.get(key)
-            if wrong is None:
-                wrong = self._wrong_choice(x, correct, self.u_advice)
-                self._wrong_advice[key] = wrong
-            return wrong
-        return self._wrong_choice(x, correct, self.u_advice)
-
-    def _wrong_choice(self, x: str, correct: str, u: Uniforms) -> str:
-        others = [c for c in self.lgraph.candidates(x) if c != correct]
-        if not others:
-            return correct  # a dead end: no wrong way to read the sign
-        return others[min(int(u() * len(others)), len(others) - 1)]
-
-    def read_recognition(self, x: str, prob: float) -> str:
-        """One MAV's recognition of landmark `x`, wrong with probability `prob`."""
-        if self.u_recog() >= prob:
-            return x
-        if self.binary:
-            wrong = self._confusion.get(x)
-            if wrong is None:
-                wrong = self._wrong_choice(x, x, self.u_recog)
-                self._confusion[x] = wrong
-            return wrong
-        return self._wrong_choice(x, x, self.u_recog)
 
     def broadcast(self, sender: Mav, members: list[Mav], reading: str) -> None:
         """Send `reading` from `sender` to the other members through the radio."""
