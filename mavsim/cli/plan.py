@@ -132,6 +132,14 @@ def register(subparsers: Any) -> None:
         help="simulator engine for --verify (default: the scenario's run.engine)",
     )
     add_seed_argument(parser, "--verify: ")
+    parser.add_argument(
+        "--byzantine",
+        type=int,
+        default=None,
+        metavar="F",
+        help="F of the MAVs vote wrong at every decision (default: the scenario's "
+        "swarm.byzantine, else 0)",
+    )
     add_scenario_options(parser)
     parser.add_argument(
         "--plot",
@@ -238,7 +246,8 @@ def _header(result: planner.PlanResult) -> list[str]:
         f"mission: k = {inp.k} segments, {format_number(inp.length_m, 'quantity')} m at "
         f"{format_number(inp.speed_mps, 'param')} m/s ({inp.energy_model}), vote window "
         f"{format_number(inp.vote_window_s, 'param')} s, battery {battery}",
-        f"errors: p = {inp.p:g}, q = {inp.q:g} (advice {inp.advice_scope}), ties {inp.tie}",
+        f"errors: p = {inp.p:g}, q = {inp.q:g} (advice {inp.advice_scope}), ties {inp.tie}"
+        + (f", Byzantine MAVs f = {inp.byzantine}" if inp.byzantine else ""),
         f"target: mission success >= {result.target:g}, objective {result.objective}, "
         f"m = 1..{result.max_m}",
         "",
@@ -353,10 +362,15 @@ def run(args: argparse.Namespace) -> int:
         if not args.plot.lower().endswith(tuple(FORMATS)):
             raise InputError(f"--plot {args.plot}: use one of {', '.join(FORMATS)}")
         check_output_path(args.plot, "--plot", folder=False)  # before --verify simulates
+    check_int_option(args.byzantine, "--byzantine", 0, MAX_PLAN_M)
     from mavsim import plan as planner  # scipy: only once the options are known good
 
     scenario = _scenario(args)
     inputs = _inputs(args, scenario)
+    if args.byzantine is not None:
+        from dataclasses import replace
+
+        inputs = replace(inputs, byzantine=args.byzantine)
     result = planner.plan(inputs, args.target, args.max_m, args.objective)
     if args.verify is not None:
         if args.seed is not None:

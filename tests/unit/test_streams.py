@@ -19,7 +19,17 @@ from mavsim.sim.streams import (
     plan_stream,
 )
 
-NAMES = ("advice", "recognition", "radio", "mission", "landmarks", "ties", "faults")
+NAMES = (
+    "advice",
+    "recognition",
+    "radio",
+    "mission",
+    "landmarks",
+    "ties",
+    "faults",
+    "correlation",
+    "byzantine",
+)
 
 
 def test_stream_names_are_the_contract():

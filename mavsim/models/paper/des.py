@@ -1,8 +1,5 @@
 """One replication of the ``paper`` model on SimPy (docs/model.md 3.3).
 
-(Just over 800 lines: the event loop and a group's steps, which are read together; the
-MAV process, recovery and formation live in their own modules.)
-
 The swarm starts at the plan's first landmark v0 as one group. The plan is flown one
 landmark-graph hop per segment: a tour's consecutive stops are joined by shortest landmark
 paths, and the record's ``segments`` counts those hops. Every decision point of a
@@ -74,6 +71,7 @@ import simpy
 from mavsim.errors import EngineError
 from mavsim.models.paper import recovery
 from mavsim.models.paper.mav import FATE_ACTIVE, FATE_DONE, FATE_LOST, Mav, mav_process
+from mavsim.models.paper.readings import Readings
 from mavsim.models.paper.recovery import ADVICE, RECHECK, RECOGNITION
 from mavsim.physics.formation import formation_offsets
 from mavsim.physics.radio import make_radio
@@ -109,6 +107,7 @@ class Group:
         "correct",
         "decide_at_s",
         "deciders",
+        "err_prob",
         "id",
         "ideal",
         "idx",
@@ -188,6 +187,7 @@ class Group:
             mav.inbox.clear()
         self.readers: list[Mav] = []
         self.coin = rep.u_ties()
+        self.err_prob = rep.error_prob(self.phase)
         window = rep.window_s
         self.decide_at_s = now + window
         self.window_end = env.timeout(window)
@@ -210,13 +210,15 @@ class Group:
         rep = self.rep
         x = self.x
         correct = self.correct
-        if self.phase == ADVICE:
-            reading = rep.read_advice(x, correct)
+        if mav.byzantine:  # a lie, not a reading: the reading counters are the honest ones
+            reading = rep.lie(x, correct, self.phase)
+        elif self.phase == ADVICE:
+            reading = rep.read_advice(x, correct, self.err_prob)
             rep.advice_readings += 1
             if reading != correct:
                 rep.advice_readings_wrong += 1
         else:
-            reading = rep.read_recognition(x)
+            reading = rep.read_recognition(x, self.err_prob)
             rep.recognition_readings += 1
             if reading != correct:
                 rep.recognition_readings_wrong += 1
@@ -376,7 +378,7 @@ class Group:
             rep.finish_group(sub)
 
 
-class Replication:
+class Replication(Readings):
     """The state of one replication of the ``paper`` model (plain attributes)."""
 
     def __init__(
@@ -442,6 +444,9 @@ class Replication:
         self.u_advice = Uniforms(streams.get("advice"))
         self.u_recog = Uniforms(streams.get("recognition"))
         self.u_ties = Uniforms(streams.get("ties"))
+        # correlated errors: one common error probability per decision (rho = 0 draws none)
+        self.rho = float(s.errors.correlation)
+        self.u_corr = Uniforms(streams.get("correlation")) if self.rho > 0 else None
         radio_spec = s.radio
         self.radio = make_radio(radio_spec, streams.get("radio"), s.faults.blackouts)
         self.ideal_radio = (
@@ -476,6 +481,14 @@ class Replication:
             fails = [math.inf] * m
         root = Group(self, 0, [], self.mission.waypoints[0])
         self.mavs = [Mav(i, root, float(fails[i])) for i in range(m)]
+        self.byzantine_random = s.byzantine.strategy == "random"
+        n_byz = int(s.swarm.byzantine)
+        self.u_byz: Uniforms | None = None
+        if n_byz > 0:  # who lies: drawn from its own stream, so nothing else moves
+            byz_rng = streams.get("byzantine")
+            for i in byz_rng.choice(m, size=n_byz, replace=False).tolist():
+                self.mavs[i].byzantine = True
+            self.u_byz = Uniforms(byz_rng)
         root.members = list(self.mavs)
 
     # -- helpers used by groups ---------------------------------------------------------
@@ -496,46 +509,6 @@ class Replication:
         while plan[-1] != target:
             plan.append(self.prepared.landmark_next_hop(self.lgraph, plan[-1], target))
         return tuple(plan)
-
-    def read_advice(self, x: str, correct: str) -> str:
-        """One MAV's advice reading at `x` whose correct value is `correct`."""
-        if self.shared_advice:
-            key = (x, correct)
-            sign = self._signs.get(key)
-            if sign is None:
-                sign = correct
-                if self.u_advice() < self.q:
-                    sign = self._wrong_choice(x, correct, self.u_advice)
-                self._signs[key] = sign
-            return sign
-        if self.u_advice() >= self.q:
-            return correct
-        if self.binary:
-            key = (x, correct)
-            wrong = self._wrong_advice.get(key)
-            if wrong is None:
-                wrong = self._wrong_choice(x, correct, self.u_advice)
-                self._wrong_advice[key] = wrong
-            return wrong
-        return self._wrong_choice(x, correct, self.u_advice)
-
-    def _wrong_choice(self, x: str, correct: str, u: Uniforms) -> str:
-        others = [c for c in self.lgraph.candidates(x) if c != correct]
-        if not others:
-            return correct  # a dead end: no wrong way to read the sign
-        return others[min(int(u() * len(others)), len(others) - 1)]
-
-    def read_recognition(self, x: str) -> str:
-        """One MAV's recognition of landmark `x`."""
-        if self.u_recog() >= self.p:
-            return x
-        if self.binary:
-            wrong = self._confusion.get(x)
-            if wrong is None:
-                wrong = self._wrong_choice(x, x, self.u_recog)
-                self._confusion[x] = wrong
-            return wrong
-        return self._wrong_choice(x, x, self.u_recog)
 
     def broadcast(self, sender: Mav, members: list[Mav], reading: str) -> None:
         """Send `reading` from `sender` to the other members through the radio."""
