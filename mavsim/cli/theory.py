@@ -28,10 +28,14 @@ DEFAULT_P = "0.1,0.2,0.3"
 
 #: Options that apply to some tables only (the optimum table is over m alone).
 SCOPES = (
-    Scope("--p", "p", ("errors", "clt")),
+    Scope("--p", "p", ("errors", "clt", "byzantine")),
     Scope("--q", "q", ("errors",)),
     Scope("--k", "k", ("errors",)),
+    Scope("--target", "target", ("byzantine",)),
 )
+
+#: The largest acceptable majority error of ``--table byzantine`` when --target is not given.
+DEFAULT_TARGET = 0.01
 
 EPILOG = """\
 tables:
@@ -108,7 +112,7 @@ def register(subparsers: Any) -> None:
     parser.add_argument(
         "--target",
         type=float,
-        default=0.01,
+        default=None,
         help="--table byzantine: the largest acceptable majority error (default: 0.01)",
     )
     add_format_argument(parser)
@@ -169,9 +173,10 @@ def build_rows(args: argparse.Namespace) -> tuple[list[dict[str, Any]], list[str
     if args.table == "byzantine":
         from mavsim.tolerance import BYZANTINE_COLUMNS, byzantine_table
 
-        if not (math.isfinite(args.target) and 0.0 <= args.target <= 1.0):
-            raise InputError(f"--target: {args.target:g} is not a probability; give [0, 1]")
-        return byzantine_table(ms, ps, args.target, args.tie), list(BYZANTINE_COLUMNS)
+        target = DEFAULT_TARGET if args.target is None else args.target
+        if not (math.isfinite(target) and 0.0 <= target <= 1.0):
+            raise InputError(f"--target: {target:g} is not a probability; give [0, 1]")
+        return byzantine_table(ms, ps, target, args.tie), list(BYZANTINE_COLUMNS)
     if args.table == "clt":
         if args.tie != "optimistic":
             raise InputError(

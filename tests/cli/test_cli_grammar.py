@@ -161,6 +161,7 @@ _VALUES = {
     "--target-metric": "mission_success",
     "--max-replications": "50",
     "--dask-workers": "2",
+    "--target": "0.05",
     "--log": None,
     "--no-routes": None,
     "--all": None,

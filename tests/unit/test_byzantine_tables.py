@@ -88,6 +88,11 @@ def test_theory_cli_byzantine_table(capsys: pytest.CaptureFixture[str]) -> None:
     assert [r["max_byzantine"] for r in rows] == byzantine_table_f([3, 5, 7, 9, 11], 0.05, 0.01)
     assert main([*argv, "1.5"]) == 2
     assert "--target: 1.5 is not a probability" in capsys.readouterr().err
+    # the default target is 0.01, and --target belongs to the byzantine table alone
+    assert main([*argv[:-1], "--format", "json"]) == 0
+    assert json.loads(capsys.readouterr().out) == rows
+    assert main(["theory", "--table", "errors", "--target", "0.1"]) == 2
+    assert "--target applies only to --table byzantine" in capsys.readouterr().err
 
 
 def byzantine_table_f(ms: list[int], p: float, target: float) -> list[int | None]:
