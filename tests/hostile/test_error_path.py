@@ -136,16 +136,17 @@ def _stderr_on_a_terminal(
 
 def test_a_large_landmark_graph_shows_progress(tmp_path: Path) -> None:
     scenario = tmp_path / "s.yaml"
-    # 40 x 40 = 1600 landmarks: seven batches of searches, a few seconds
+    # 200 x 200 = 40,000 landmarks: the compiled searches take about a second, longer
+    # than the bar's first redraw (a 40 x 40 grid now builds before any bar is drawn)
     scenario.write_text(
-        "terrain: {rows: 40, cols: 40}\nswarm: {size: 3}\nmission: {segments: 2}\n"
+        "terrain: {rows: 200, cols: 200}\nswarm: {size: 3}\nmission: {segments: 2}\n"
     )
     code, drawn = _stderr_on_a_terminal(
         ["show", str(scenario)], {"MAVSIM_CACHE_DIR": str(tmp_path / "c")}, 120
     )
     assert code == 0, drawn
-    assert "building the landmark graph of grid40x40" in drawn
-    assert "/1600 landmarks" in drawn
+    assert "building the landmark graph of grid200x200" in drawn
+    assert "/40000 landmarks" in drawn
 
 
 def test_a_download_shows_progress_and_stops_at_the_deadline(tmp_path: Path) -> None:
