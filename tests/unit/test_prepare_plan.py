@@ -27,6 +27,8 @@ def _java(marks_per_rep: bool, mission_per_rep: bool) -> Scenario:
     return scenario_from_dict(data, "<java>")
 
 
+# p = q = 0 once cast -inf to an integer in the fast walk (a RuntimeWarning, the value unused)
+@pytest.mark.filterwarnings("error::RuntimeWarning")
 @pytest.mark.parametrize(("marks_per_rep", "mission_per_rep"), [(True, False), (True, True)])
 def test_fast_java_flies_the_des_tours(marks_per_rep: bool, mission_per_rep: bool) -> None:
     """A landmark set per replication with ``mission.per_replication: false``: the fast

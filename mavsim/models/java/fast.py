@@ -409,7 +409,9 @@ def _java_walk(
             u = adv.take(reps)
             acc = acc_by_dm1[dm1]  # (n, 1)
             right = u < acc
-            frac = (u - acc) / np.maximum(1.0 - acc, 1e-300)  # uniform on [0, 1) if wrong
+            # uniform on [0, 1) if wrong; 0 for right votes, whose j is unused (with p = q = 0,
+            # (u - 1) / 1e-300 * dm1 overflows to -inf, which has no integer)
+            frac = np.where(right, 0.0, (u - acc) / np.maximum(1.0 - acc, 1e-300))
             j = np.minimum((frac * dm1).astype(np.int64), dm1 - 1)
             vote = np.where(right, nhl[:, None], j + (j >= nhl[:, None]))
             counts = vote_counts(vote, d_max)
