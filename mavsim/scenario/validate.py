@@ -81,39 +81,49 @@ def _check_value(
         ctx.add(path, key, f"wrong type: got {_show(value)}; {_allowed_text(tp, meta)}")
         return _MISSING
 
-    out: Any
-    if inner is bool:
-        if not isinstance(value, bool):
-            return bad_type()
-        out = value
-    elif inner is int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            return bad_type()
-        out = value
-    elif inner is float:
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            return bad_type()
-        try:
-            out = float(value)
-        except OverflowError:
-            ctx.add(path, key, f"{_show(value)} is too large; {_allowed_text(tp, meta)}")
+    is_scalar = _scalar_type(inner, value)
+    if is_scalar is False:
+        return bad_type()
+    if is_scalar:
+        out = _to_float(tp, meta, value, ctx, path, key) if inner is float else value
+        if out is _MISSING:
             return _MISSING
-        if not math.isfinite(out):
-            ctx.add(path, key, f"{_show(value)} is not a finite number; {_allowed_text(tp, meta)}")
-            return _MISSING
-    elif inner is str:
-        if not isinstance(value, str):
-            return bad_type()
-        out = value
-    elif typing.get_origin(inner) is tuple:
+        return _check_constraints(tp, meta, out, ctx, path, key, shown=value)
+    if typing.get_origin(inner) is tuple:
         return _check_tuple(tp, inner, meta, value, ctx, path, key)
-    elif is_dataclass(inner):
+    if is_dataclass(inner):
         if not isinstance(value, dict):
             return bad_type()
         return _check_record(inner, value, ctx, path, key)
-    else:
-        return value
-    return _check_constraints(tp, meta, out, ctx, path, key, shown=value)
+    return value
+
+
+def _scalar_type(inner: Any, value: Any) -> bool | None:
+    """Whether `value` has the scalar type `inner` (a bool is no number); None when `inner`
+    is not a scalar type."""
+    if inner is bool:
+        return isinstance(value, bool)
+    if inner in (int, float):
+        kinds = int if inner is int else int | float
+        return isinstance(value, kinds) and not isinstance(value, bool)
+    if inner is str:
+        return isinstance(value, str)
+    return None
+
+
+def _to_float(
+    tp: Any, meta: dict[str, Any], value: Any, ctx: _Ctx, path: TreePath, key: str
+) -> Any:
+    """`value` (an int or float) as a finite float, else ``_MISSING`` (and why)."""
+    try:
+        out = float(value)
+    except OverflowError:
+        ctx.add(path, key, f"{_show(value)} is too large; {_allowed_text(tp, meta)}")
+        return _MISSING
+    if not math.isfinite(out):
+        ctx.add(path, key, f"{_show(value)} is not a finite number; {_allowed_text(tp, meta)}")
+        return _MISSING
+    return out
 
 
 def _check_constraints(
