@@ -8,7 +8,7 @@ and on what else runs on it: the load average before and after is recorded.
 Items: 1 DES overhead over raw SimPy; 2 fast vs des (paper); 3 the carleton tour vs the
 original Java MAVSIM (time per round, peak memory); 4 the full paper sweep; 5 scaling with
 m and map size; P the DES profile; S bulk seeding, public against ctypes; and the sweep
-engineer's ``bench_batch`` when present.
+``bench_batch`` module when present.
 """
 
 from __future__ import annotations
@@ -37,7 +37,7 @@ ITEMS: dict[str, str] = {
     "scaling": "bench_scaling",  # item 5
     "profile": "bench_profile",
     "seeding": "bench_seeding",  # item S: the ctypes seeding path against the public one
-    "batch": "bench_batch",  # the sweep engineer's, when present
+    "batch": "bench_batch",  # when present
 }
 
 PACKAGES = (
@@ -157,7 +157,7 @@ def _ratio_row(r: Ratio) -> dict[str, Any]:
 
 
 def _as_sections(obj: Any, item: str) -> list[Section]:
-    """Accept what another engineer's ``run(quick)`` returns: sections, dicts or text."""
+    """Accept what a benchmark module's ``run(quick)`` returns: sections, dicts or text."""
     if isinstance(obj, Section):
         return [obj]
     if isinstance(obj, list | tuple):
