@@ -138,7 +138,7 @@ def test_make_notebooks_opens_jupyterlab_of_the_environment() -> None:
         "optional-dependencies"
     ]["notebooks"]
     assert any(req.startswith("jupyterlab") for req in extra)
-    if importlib.util.find_spec("jupyterlab") is None:
-        pytest.skip("jupyterlab is not installed in this environment (make install adds it)")
+    # make install always installs the notebooks extra: a missing JupyterLab is a fault
+    assert importlib.util.find_spec("jupyterlab") is not None, "make install adds jupyterlab"
     jupyter = Path(sys.executable).parent / "jupyter"
     assert jupyter.is_file()
