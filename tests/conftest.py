@@ -85,3 +85,26 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
     for item in items:
         if in_slow_tier(item.nodeid):
             item.add_marker(pytest.mark.slow)
+
+
+def success_majority_rate(sc: Any, engine: str, n: int) -> float:
+    """The share of `n` replications of `sc` (engine `engine`) that end in majority success."""
+    import numpy as np
+
+    from mavsim.sim import simulate
+    from mavsim.sim.prepare import prepare
+
+    res = simulate(sc, range(n), engine=engine, prepared=prepare(sc))
+    assert res.engine == engine
+    return float(np.mean([r.success_majority for r in res.records]))
+
+
+def assert_within_se(observed: float, expected: float, n: int, what: str, z: float) -> None:
+    """`observed` (a rate over `n` trials) lies within `z` standard errors of the exact
+    `expected` rate."""
+    import math
+
+    se = math.sqrt(max(expected * (1.0 - expected), 1e-12) / n)
+    assert abs(observed - expected) <= z * se, (
+        f"{what}: simulated {observed:.4f}, theory {expected:.4f} (z se = {z * se:.4f})"
+    )

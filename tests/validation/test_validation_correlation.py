@@ -14,15 +14,13 @@ import math
 
 import numpy as np
 import pytest
-from conftest import grid_paper_scenario
+from conftest import assert_within_se, grid_paper_scenario, success_majority_rate
 
 from mavsim import theory
 from mavsim.analysis import theory_for
 from mavsim.cli import main
 from mavsim.models.paper.correlation import common_error_prob
 from mavsim.scenario import Scenario, replace_dotted
-from mavsim.sim import simulate
-from mavsim.sim.prepare import prepare
 from mavsim.theory_beyond import correlated_majority_success, correlated_plan_success
 
 Z = 4.5
@@ -35,17 +33,11 @@ def correlated(m: int, p: float, q: float, k: int, rho: float, tie: str = "rando
 
 
 def success_rate(sc: Scenario, engine: str) -> tuple[float, int]:
-    n = N[engine]
-    res = simulate(sc, range(n), engine=engine, prepared=prepare(sc))
-    assert res.engine == engine
-    return float(np.mean([r.success_majority for r in res.records])), n
+    return success_majority_rate(sc, engine, N[engine]), N[engine]
 
 
 def within(observed: float, expected: float, n: int, what: str) -> None:
-    se = math.sqrt(max(expected * (1.0 - expected), 1e-12) / n)
-    assert abs(observed - expected) <= Z * se, (
-        f"{what}: simulated {observed:.4f}, theory {expected:.4f} (Z se = {Z * se:.4f})"
-    )
+    assert_within_se(observed, expected, n, what, Z)
 
 
 @pytest.mark.parametrize("engine", ["des", "fast"])
