@@ -355,7 +355,13 @@ def test_java_jumps_between_stops_change_nothing() -> None:
         tours, masks = java_fast._java_tours(ctx, sc, st, streams)
         outs.append(
             java_fast._java_walk(
-                st, tours, masks, 4, 0.3, 0.3, "random", streams, pr.streets, 1.0, None, jumps
+                st,
+                tours,
+                masks,
+                java_fast._JavaSwarm(4, 0.3, 0.3, "random"),
+                streams,
+                pr.streets,
+                fixed_landmarks=jumps,
             )
         )
     by_round, jumped = outs

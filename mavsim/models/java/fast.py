@@ -226,6 +226,41 @@ class _JavaOutcome:
     theory_miss: FloatArray
 
 
+@dataclass(frozen=True)
+class _JavaSwarm:
+    """The swarm every walk of a batch flies (docs/model.md 3.4).
+
+    Attributes
+    ----------
+    size : int
+        MAVs ``m``.
+    recognition_error, advice_error : float
+        ``p`` and ``q``.
+    tie_break : str
+        The tie policy's name.
+    energy_j_per_m : float
+        Flight energy per metre of every MAV.
+    battery_j : float or None
+        Each MAV's battery (None: unlimited).
+    hash_rank : ndarray of int, shape (V,), optional
+        ``legacy_hash`` ties: each node's bucket in the original's HashMap (its
+        ``vertices.txt`` line mod 16), see :func:`_legacy_hash_order`.
+    """
+
+    size: int
+    recognition_error: float
+    advice_error: float
+    tie_break: str
+    energy_j_per_m: float = 1.0
+    battery_j: float | None = None
+    hash_rank: IntArray | None = None
+
+    @property
+    def range_m(self) -> float:
+        """The distance after which the (equal) battery of every MAV is spent."""
+        return math.inf if self.battery_j is None else self.battery_j / self.energy_j_per_m
+
+
 class _BlockDraws:
     """Per-replication uniforms drawn in fixed blocks from that replication's stream."""
 
@@ -251,22 +286,292 @@ def _take_rows(draws: _BlockDraws, reps: IntArray, rows: IntArray) -> FloatArray
     return draws.take(reps[rows])
 
 
+@dataclass(eq=False)
+class _Walk:
+    """Where each replication's swarm is on its tour, and what it has counted so far.
+
+    Arrays have one entry per replication (``by_degree`` ones: per degree); ``active``
+    holds the replications still flying.
+    """
+
+    tours: IntArray
+    cap: int  # the DES's bound: a tour that needs more rounds than this is abandoned
+    range_m: float
+    cur: IntArray
+    stop: IntArray  # index in the tour of the stop flown to
+    tgt: IntArray
+    rounds: IntArray
+    rounds_ok: IntArray
+    lm_rounds: IntArray
+    lm_wrong: IntArray
+    readings: IntArray
+    off_hop: IntArray
+    legs_ok: IntArray
+    clean: BoolArray  # no wrong move since the start of the tour
+    dist: FloatArray
+    finished: BoolArray
+    battery_out: BoolArray
+    theory_miss: FloatArray
+    deg_rounds: IntArray
+    deg_wrong: IntArray
+    active: IntArray
+    steps: int = 0
+
+    @classmethod
+    def start(cls, tours: IntArray, n_nodes: int, range_m: float, d_max: int) -> _Walk:
+        """Every swarm at the first stop of its tour, flying to the second."""
+        n_rep, n_stop = tours.shape
+        zeros_i = np.zeros(n_rep, dtype=np.int64)
+        return cls(
+            tours=tours,
+            cap=1000 * n_nodes + 100 * n_stop,
+            range_m=range_m,
+            cur=tours[:, 0].copy(),
+            stop=np.ones(n_rep, dtype=np.int64),
+            tgt=tours[:, 1].copy(),
+            rounds=zeros_i.copy(),
+            rounds_ok=zeros_i.copy(),
+            lm_rounds=zeros_i.copy(),
+            lm_wrong=zeros_i.copy(),
+            readings=zeros_i.copy(),
+            off_hop=zeros_i.copy(),
+            legs_ok=zeros_i.copy(),
+            clean=np.ones(n_rep, dtype=bool),
+            dist=np.zeros(n_rep, dtype=np.float64),
+            finished=np.zeros(n_rep, dtype=bool),
+            battery_out=np.zeros(n_rep, dtype=bool),
+            theory_miss=np.zeros(n_rep, dtype=np.float64),
+            deg_rounds=np.zeros(d_max + 1, dtype=np.int64),
+            deg_wrong=np.zeros(d_max + 1, dtype=np.int64),
+            active=np.arange(n_rep, dtype=np.int64),
+        )
+
+    def arrive(self, ar: IntArray) -> None:
+        """The swarms `ar` reached their stop: on to the next one, or done."""
+        self.legs_ok[ar] += self.clean[ar]
+        self.stop[ar] += 1
+        done = self.stop[ar] >= self.tours.shape[1]
+        self.finished[ar[done]] = True
+        going = ar[~done]
+        self.tgt[going] = self.tours[going, self.stop[going]]
+        self.active = self.active[~self.finished[self.active]]
+
+    def within_cap(self) -> bool:
+        """Drop the swarms at the round cap (the DES stops at exactly it); any left?"""
+        self.active = self.active[self.rounds[self.active] < self.cap]
+        return bool(self.active.size)
+
+    def outcome(self) -> _JavaOutcome:
+        """The counts of the walks, as the records read them."""
+        return _JavaOutcome(
+            rounds=self.rounds,
+            rounds_correct=self.rounds_ok,
+            landmark_rounds=self.lm_rounds,
+            landmark_wrong=self.lm_wrong,
+            readings=self.readings,
+            votes_off_hop=self.off_hop,
+            battery_out=self.battery_out,
+            distance_m=self.dist,
+            legs_done=self.stop - 1,
+            legs_correct=self.legs_ok,
+            finished=self.finished,
+            steps=self.steps,
+            by_degree_rounds=self.deg_rounds,
+            by_degree_wrong=self.deg_wrong,
+            theory_miss=self.theory_miss,
+        )
+
+
+@dataclass(eq=False)
+class _Route:
+    """The street tables a batch walks on: next hops toward its targets, its landmarks."""
+
+    st: _StreetTables
+    is_landmark: BoolArray  # (R, V)
+    row_of: IntArray  # node -> row of its target tables (-1: not a target)
+    nhl: NDArray[np.int16]  # (T, V) next hops, :meth:`_StreetTables.next_hop_local`
+    #: ``(node, hops, length_m)`` of :meth:`_StreetTables.jumps` when the landmarks are
+    #: the same for all replications, else None
+    jumps: tuple[IntArray, IntArray, FloatArray] | None = None
+
+    def next_hop(self, tgt: IntArray, cur: IntArray) -> NDArray[np.int16]:
+        """The local index of the exact next hop from each `cur` toward `tgt`."""
+        return self.nhl[self.row_of[tgt], cur]
+
+
+def _fly_jumps(walk: _Walk, route: _Route) -> None:
+    """Fly the swarms off a landmark along exact next hops to their next stop at once.
+
+    A swarm that the round cap or its battery would stop on the way is left to the
+    vote round, which ends it exactly.
+    """
+    assert route.jumps is not None
+    j_node, j_hops, j_len = route.jumps
+    off = walk.active[~route.is_landmark[walk.active, walk.cur[walk.active]]]
+    if not off.size:
+        return
+    tr = route.row_of[walk.tgt[off]]
+    h = j_hops[tr, walk.cur[off]]
+    ln = j_len[tr, walk.cur[off]]
+    ok = (walk.rounds[off] + h <= walk.cap) & (walk.dist[off] + ln <= walk.range_m)
+    off, tr, h, ln = off[ok], tr[ok], h[ok], ln[ok]
+    walk.rounds[off] += h
+    walk.rounds_ok[off] += h
+    walk.dist[off] += ln
+    walk.cur[off] = j_node[tr, walk.cur[off]]
+    reached = off[walk.cur[off] == walk.tgt[off]]
+    if reached.size:
+        walk.arrive(reached)
+
+
+def _fly_edges(walk: _Walk, route: _Route) -> None:
+    """Fly the swarms off a landmark along exact next hops, an edge per pass.
+
+    Landmarks differ per replication, so there are no jump tables; targets are
+    landmarks, so every walk stops at one. A swarm that the round cap or its battery
+    would stop is left to the vote round, which ends it exactly.
+    """
+    st = route.st
+    off = walk.active[~route.is_landmark[walk.active, walk.cur[walk.active]]]
+    while off.size:
+        c = walk.cur[off]
+        edge = st.indptr[c] + route.next_hop(walk.tgt[off], c)
+        nd = walk.dist[off] + st.length_m[edge]
+        ok = (nd <= walk.range_m) & (walk.rounds[off] < walk.cap)
+        if not ok.all():
+            off, edge, nd = off[ok], edge[ok], nd[ok]
+        nxt = st.indices[edge]
+        walk.rounds[off] += 1
+        walk.rounds_ok[off] += 1
+        walk.dist[off] = nd
+        walk.cur[off] = nxt
+        reached = off[nxt == walk.tgt[off]]
+        if reached.size:
+            walk.arrive(reached)
+        off = off[~route.is_landmark[off, nxt]]
+
+
+class _Voter:
+    """The swarm's plurality vote at a landmark, for many replications at once."""
+
+    def __init__(self, st: _StreetTables, swarm: _JavaSwarm, streams: list[Streams]):
+        self.st = st
+        self.m = swarm.size
+        self.d_max = int(st.degree.max())
+        self.hash_rank = swarm.hash_rank
+        self.adv = _BlockDraws([s.get("advice") for s in streams], (self.m,), _JAVA_BLOCK)
+        self.ties = _BlockDraws([s.get("ties") for s in streams], (), _JAVA_BLOCK)
+        # the mavsim-java swarm moves by plurality (check_java_scenario)
+        self.plurality, self.policy = require("plurality", swarm.tie_break, vectorised=True)
+        p, q = swarm.recognition_error, swarm.advice_error
+        # single-vote accuracy by degree - 1 (mavsim.theory.single_vote_accuracy); 1 at d = 1
+        dm1 = np.arange(self.d_max, dtype=np.float64)
+        self.acc_by_dm1 = np.where(dm1 > 0, (1 - p) * (1 - q) + p * q / np.maximum(dm1, 1), 1.0)
+        # the swarm's exact plurality accuracy by degree - 1 (NaN without a closed form)
+        self.miss_by_dm1 = np.array(
+            [
+                1.0 - plurality_theory(self.m, d + 1, p, q, swarm.tie_break)
+                for d in range(self.d_max)
+            ]
+        )
+
+    def votes(self, reps: IntArray, dm1: IntArray, nhl: IntArray) -> IntArray:
+        """Each MAV's vote (local neighbour index) at its landmark, shape (n, m).
+
+        A vote is the designated hop with probability a = (1-p)(1-q) + pq/(d-1) and each
+        other neighbour with (1-a)/(d-1) (DES: advice read with error q, then followed or
+        not with error p); the DES records only the votes, so one uniform per MAV draws
+        the vote itself from that distribution.
+        """
+        u = self.adv.take(reps)
+        acc = self.acc_by_dm1[dm1]  # (n, 1)
+        right = u < acc
+        # uniform on [0, 1) if wrong; 0 for right votes, whose j is unused (with p = q = 0,
+        # (u - 1) / 1e-300 * dm1 overflows to -inf, which has no integer)
+        frac = np.where(right, 0.0, (u - acc) / np.maximum(1.0 - acc, 1e-300))
+        j = np.minimum((frac * dm1).astype(np.int64), dm1 - 1)
+        return np.where(right, nhl[:, None], j + (j >= nhl[:, None]))
+
+    def decide(self, walk: _Walk, reps: IntArray, cv: IntArray, nhl: IntArray) -> IntArray:
+        """The move the swarms `reps` vote at landmarks `cv`; counts it in `walk`.
+
+        `nhl` is the designated (correct) next hop of each; returns the local index of
+        the neighbour each swarm moves to.
+        """
+        dm1 = (self.st.degree[cv] - 1)[:, None]
+        vote = self.votes(reps, dm1, nhl)
+        counts = vote_counts(vote, self.d_max)
+        order = None
+        if self.policy.needs_legacy_terrain:
+            if self.hash_rank is None:
+                raise EngineError("legacy_hash ties need the vertex lines of a legacy map")
+            order = _legacy_hash_order(self.st, cv, vote, self.hash_rank, self.d_max)
+        qualify = self.plurality.qualify_many(counts, counts.sum(axis=1))
+        tie_fn = functools.partial(_take_rows, self.ties, reps)
+        chosen, _ = settle_groups(qualify, counts, self.policy, tie_fn, nhl, order)
+        self._count(walk, reps, dm1[:, 0], chosen == nhl, counts[np.arange(reps.size), nhl])
+        return chosen
+
+    def _count(
+        self, walk: _Walk, reps: IntArray, dm1: IntArray, ok: BoolArray, on_hop: IntArray
+    ) -> None:
+        """Count one landmark round of each of `reps` (distinct) in `walk`."""
+        walk.lm_rounds[reps] += 1
+        walk.theory_miss[reps] += self.miss_by_dm1[dm1]
+        walk.lm_wrong[reps] += ~ok
+        walk.off_hop[reps] += self.m - on_hop
+        walk.readings[reps] += self.m
+        walk.clean[reps] &= ok
+        n_deg = self.d_max + 1
+        walk.deg_rounds += np.bincount(dm1 + 1, minlength=n_deg)
+        walk.deg_wrong += np.bincount(dm1 + 1, weights=~ok, minlength=n_deg).astype(np.int64)
+
+
+def _vote_round(walk: _Walk, route: _Route, voter: _Voter) -> None:
+    """One round of every active swarm: a vote where it is at a landmark, then one edge."""
+    walk.steps += 1
+    st = route.st
+    active = walk.active
+    c = walk.cur[active]
+    t = walk.tgt[active]
+    nh = route.next_hop(t, c).astype(np.int64)
+    move = nh.copy()
+    li = np.flatnonzero(route.is_landmark[active, c])
+    if li.size:
+        move[li] = voter.decide(walk, active[li], c[li], nh[li])
+    edge = st.indptr[c] + move
+    nxt = st.indices[edge]
+    walk.rounds[active] += 1
+    walk.rounds_ok[active] += move == nh
+    new_dist = walk.dist[active] + st.length_m[edge]
+    dry = new_dist > walk.range_m
+    if dry.any():  # every MAV runs dry on this edge at the same moment
+        out_r = active[dry]
+        walk.battery_out[out_r] = True
+        walk.dist[out_r] = walk.range_m
+        keep = ~dry
+        active, nxt, t, new_dist = active[keep], nxt[keep], t[keep], new_dist[keep]
+        walk.active = active
+    walk.dist[active] = new_dist
+    walk.cur[active] = nxt
+    arrived = nxt == t
+    if arrived.any():
+        walk.arrive(active[arrived])
+
+
 def _java_walk(
     st: _StreetTables,
     tours: IntArray,
     is_landmark: BoolArray,
-    m: int,
-    p: float,
-    q: float,
-    tie: str,
+    swarm: _JavaSwarm,
     streams: list[Streams],
     streets: Any = None,
-    energy_per_m: float = 1.0,
-    battery_j: float | None = None,
     fixed_landmarks: bool = False,
-    hash_rank: IntArray | None = None,
 ) -> _JavaOutcome:
     """Lockstep walks of ``R`` swarms along their tours (docs/model.md 3.4).
+
+    Each pass flies the vote-free stretches of every swarm off a landmark, then one
+    round of every swarm: a plurality vote where it is at a landmark, and one edge.
 
     Parameters
     ----------
@@ -275,200 +580,32 @@ def _java_walk(
         Node indices of each replication's tour; the swarm starts at ``tours[r, 0]``.
     is_landmark : ndarray of bool, shape (R, V)
         The landmarks of each replication.
-    m, p, q, tie
-        Swarm size, recognition and advice error, tie policy.
+    swarm : _JavaSwarm
+        Size, error rates, tie policy and energy of the swarms.
     streams : list of Streams
         One per replication.
     streets : StreetIndex, optional
         The Prepared's street index, whose cached next-hop tables are reused.
-    energy_per_m, battery_j : float
-        Flight energy per metre of every MAV, and its battery (None: unlimited).
     fixed_landmarks : bool
         Every replication has the same landmarks (``is_landmark`` rows equal): the
         vote-free stretches are then flown in one step each (:meth:`_StreetTables.jumps`).
-    hash_rank : ndarray of int, shape (V,), optional
-        ``legacy_hash`` ties: each node's bucket in the original's HashMap (its
-        ``vertices.txt`` line mod 16), see :func:`_legacy_hash_order`.
     """
-    n_rep, n_stop = tours.shape
     targets = np.unique(tours[:, 1:])
     row_of = np.full(len(st.nodes), -1, dtype=np.int64)
     row_of[targets] = np.arange(targets.size)
-    nhl_table = st.next_hop_local(targets, streets)  # (T, V) int16
-    d_max = int(st.degree.max())
-    adv = _BlockDraws([s.get("advice") for s in streams], (m,), _JAVA_BLOCK)
-    ties = _BlockDraws([s.get("ties") for s in streams], (), _JAVA_BLOCK)
-    # the mavsim-java swarm moves by plurality (check_java_scenario)
-    plurality, policy = require("plurality", tie, vectorised=True)
-    # single-vote accuracy by degree - 1 (mavsim.theory.single_vote_accuracy); 1 at d = 1
-    dm1_all = np.arange(d_max, dtype=np.float64)
-    acc_by_dm1 = np.where(dm1_all > 0, (1 - p) * (1 - q) + p * q / np.maximum(dm1_all, 1), 1.0)
-    # the swarm's exact plurality accuracy by degree - 1 (NaN without a closed form)
-    miss_by_dm1 = np.array([1.0 - plurality_theory(m, d + 1, p, q, tie) for d in range(d_max)])
-    theory_miss = np.zeros(n_rep, dtype=np.float64)
-
-    cur = tours[:, 0].copy()
-    stop = np.ones(n_rep, dtype=np.int64)
-    tgt = tours[:, 1].copy()
-    zeros_i = np.zeros(n_rep, dtype=np.int64)
-    rounds, rounds_ok = zeros_i.copy(), zeros_i.copy()
-    lm_rounds, lm_wrong = zeros_i.copy(), zeros_i.copy()
-    readings = zeros_i.copy()
-    off_hop = zeros_i.copy()
-    legs_ok = zeros_i.copy()
-    clean = np.ones(n_rep, dtype=bool)  # no wrong move since the start of the tour
-    dist = np.zeros(n_rep, dtype=np.float64)
-    finished = np.zeros(n_rep, dtype=bool)
-    battery_out = np.zeros(n_rep, dtype=bool)
-    # the distance after which the (equal) battery of every MAV is spent
-    range_m = math.inf if battery_j is None else battery_j / energy_per_m
-    active = np.arange(n_rep, dtype=np.int64)
-    # the DES's bound: a tour that needs more rounds than this is abandoned
-    cap = 1000 * len(st.nodes) + 100 * n_stop
-    deg_rounds = np.zeros(d_max + 1, dtype=np.int64)
-    deg_wrong = np.zeros(d_max + 1, dtype=np.int64)
-    # one landmark set for all: the vote-free stretches between stops are taken at once
-    fixed_marks = fixed_landmarks and n_rep > 0
-    if fixed_marks:
-        j_node, j_hops, j_len = st.jumps(targets, nhl_table, is_landmark[0])
-
-    def arrive(ar: IntArray) -> None:
-        nonlocal active
-        legs_ok[ar] += clean[ar]
-        stop[ar] += 1
-        done = stop[ar] >= n_stop
-        finished[ar[done]] = True
-        going = ar[~done]
-        tgt[going] = tours[going, stop[going]]
-        active = active[~finished[active]]
-
-    steps = 0
-    while active.size:
-        active = active[rounds[active] < cap]
-        if not active.size:
+    route = _Route(st, is_landmark, row_of, st.next_hop_local(targets, streets))
+    fly = _fly_edges
+    if fixed_landmarks and tours.shape[0] > 0:
+        route.jumps = st.jumps(targets, route.nhl, is_landmark[0])
+        fly = _fly_jumps
+    voter = _Voter(st, swarm, streams)
+    walk = _Walk.start(tours, len(st.nodes), swarm.range_m, voter.d_max)
+    while walk.within_cap():
+        fly(walk, route)
+        if not walk.within_cap():  # a stretch may have used up the round cap
             break
-        if fixed_marks:
-            # off a landmark (after a vote): fly the exact next hops to the next stop,
-            # unless the round cap or the battery would end the flight on the way
-            off = active[~is_landmark[active, cur[active]]]
-            if off.size:
-                tr = row_of[tgt[off]]
-                h = j_hops[tr, cur[off]]
-                ln = j_len[tr, cur[off]]
-                ok_j = (rounds[off] + h <= cap) & (dist[off] + ln <= range_m)
-                off, tr, h, ln = off[ok_j], tr[ok_j], h[ok_j], ln[ok_j]
-                rounds[off] += h
-                rounds_ok[off] += h
-                dist[off] += ln
-                cur[off] = j_node[tr, cur[off]]
-                reached = off[cur[off] == tgt[off]]
-                if reached.size:
-                    arrive(reached)
-                if not active.size:
-                    break
-        else:
-            # landmarks differ per replication: step the vote-free rounds in a lean inner
-            # loop (targets are landmarks, so every walk stops at one)
-            off = active[~is_landmark[active, cur[active]]]
-            while off.size:
-                c = cur[off]
-                edge = st.indptr[c] + nhl_table[row_of[tgt[off]], c]
-                nd = dist[off] + st.length_m[edge]
-                ok_s = (nd <= range_m) & (rounds[off] < cap)
-                if not ok_s.all():  # left to the main loop, which ends them exactly
-                    off, edge, nd = off[ok_s], edge[ok_s], nd[ok_s]
-                nxt = st.indices[edge]
-                rounds[off] += 1
-                rounds_ok[off] += 1
-                dist[off] = nd
-                cur[off] = nxt
-                reached = off[nxt == tgt[off]]
-                if reached.size:
-                    arrive(reached)
-                off = off[~is_landmark[off, nxt]]
-        # a stretch may have used up the round cap: the DES stops at exactly the cap
-        active = active[rounds[active] < cap]
-        if not active.size:
-            break
-        steps += 1
-        c = cur[active]
-        t = tgt[active]
-        nh = nhl_table[row_of[t], c].astype(np.int64)
-        move = nh.copy()
-        lmk = is_landmark[active, c]
-        li = np.flatnonzero(lmk)
-        if li.size:
-            reps = active[li]
-            cv = c[li]
-            nhl = nh[li]
-            dm1 = (st.degree[cv] - 1)[:, None]
-            # A vote is the designated hop with probability a = (1-p)(1-q) + pq/(d-1)
-            # and each other neighbour with (1-a)/(d-1) (DES: advice read with error q,
-            # then followed or not with error p); the DES records only the votes, so
-            # one uniform per MAV draws the vote itself from that distribution.
-            u = adv.take(reps)
-            acc = acc_by_dm1[dm1]  # (n, 1)
-            right = u < acc
-            # uniform on [0, 1) if wrong; 0 for right votes, whose j is unused (with p = q = 0,
-            # (u - 1) / 1e-300 * dm1 overflows to -inf, which has no integer)
-            frac = np.where(right, 0.0, (u - acc) / np.maximum(1.0 - acc, 1e-300))
-            j = np.minimum((frac * dm1).astype(np.int64), dm1 - 1)
-            vote = np.where(right, nhl[:, None], j + (j >= nhl[:, None]))
-            counts = vote_counts(vote, d_max)
-            tie_fn = functools.partial(_take_rows, ties, reps)
-            order = None
-            if policy.needs_legacy_terrain:
-                if hash_rank is None:
-                    raise EngineError("legacy_hash ties need the vertex lines of a legacy map")
-                order = _legacy_hash_order(st, cv, vote, hash_rank, d_max)
-            qualify = plurality.qualify_many(counts, counts.sum(axis=1))
-            chosen, _ = settle_groups(qualify, counts, policy, tie_fn, nhl, order)
-            move[li] = chosen
-            ok = chosen == nhl
-            lm_rounds[reps] += 1  # reps are distinct
-            theory_miss[reps] += miss_by_dm1[dm1[:, 0]]
-            lm_wrong[reps] += ~ok
-            off_hop[reps] += m - counts[np.arange(reps.size), nhl]
-            readings[reps] += m
-            clean[reps] &= ok
-            deg_rounds += np.bincount(dm1[:, 0] + 1, minlength=d_max + 1)
-            deg_wrong += np.bincount(dm1[:, 0] + 1, weights=~ok, minlength=d_max + 1).astype(
-                np.int64
-            )
-        edge = st.indptr[c] + move
-        nxt = st.indices[edge]
-        rounds[active] += 1
-        rounds_ok[active] += move == nh
-        new_dist = dist[active] + st.length_m[edge]
-        dry = new_dist > range_m
-        if dry.any():  # every MAV runs dry on this edge at the same moment
-            out_r = active[dry]
-            battery_out[out_r] = True
-            dist[out_r] = range_m
-            keep = ~dry
-            active, nxt, t, new_dist = active[keep], nxt[keep], t[keep], new_dist[keep]
-        dist[active] = new_dist
-        cur[active] = nxt
-        arrived = nxt == t
-        if arrived.any():
-            arrive(active[arrived])
-    return _JavaOutcome(
-        rounds=rounds,
-        rounds_correct=rounds_ok,
-        landmark_rounds=lm_rounds,
-        landmark_wrong=lm_wrong,
-        readings=readings,
-        votes_off_hop=off_hop,
-        battery_out=battery_out,
-        distance_m=dist,
-        legs_done=stop - 1,
-        legs_correct=legs_ok,
-        finished=finished,
-        steps=steps,
-        by_degree_rounds=deg_rounds,
-        by_degree_wrong=deg_wrong,
-        theory_miss=theory_miss,
-    )
+        _vote_round(walk, route, voter)
+    return walk.outcome()
 
 
 def _legacy_hash_order(
@@ -552,21 +689,17 @@ def _java_outcome(
                 "decision.tie_break legacy_hash needs a legacy map (vertices.txt line "
                 "numbers); use tie_break: random on other terrains"
             ) from None
-    out = _java_walk(
-        st,
-        tours,
-        masks,
-        m,
-        float(err.recognition),
-        float(err.advice),
-        scenario.decision.tie_break,
-        streams,
-        ctx.streets,
-        float(ctx.power.flight_energy_j(1.0, float(scenario.swarm.speed_mps))),
-        scenario.swarm.battery_j,
-        ctx.prepared.landmarks is not None,  # a fixed landmark set
-        hash_rank,
+    swarm = _JavaSwarm(
+        size=m,
+        recognition_error=float(err.recognition),
+        advice_error=float(err.advice),
+        tie_break=scenario.decision.tie_break,
+        energy_j_per_m=float(ctx.power.flight_energy_j(1.0, float(scenario.swarm.speed_mps))),
+        battery_j=scenario.swarm.battery_j,
+        hash_rank=hash_rank,
     )
+    fixed = ctx.prepared.landmarks is not None  # a fixed landmark set
+    out = _java_walk(st, tours, masks, swarm, streams, ctx.streets, fixed)
     return out, tours
 
 
