@@ -15,6 +15,7 @@ from PIL import Image
 
 from mavsim import paper, plot, published, theory
 from mavsim.cli import main
+from mavsim.fmt import SIGNIFICANT, format_interval, format_metric, format_number
 from mavsim.scenario import load_scenario, replace_dotted
 from mavsim.sim import simulate
 
@@ -154,7 +155,7 @@ HANDFUL_REPLICATIONS = 100
 def _cell_stats(name: str, m: int, p: float, **over: str) -> dict[str, published.Stat]:
     (pmap,) = paper.paper_maps(paper.shared_data_dir(), [name])
     assert pmap.source == "legacy"
-    scn = paper._java_scenario(pmap, p, HANDFUL_REPLICATIONS)
+    scn = paper.java_scenario(pmap, p, HANDFUL_REPLICATIONS)
     scn = replace_dotted(scn, {"swarm.size": m, **over})
     recs = simulate(scn).records
     out = {}
@@ -216,6 +217,61 @@ def _check_report(out: Path, maps: list[str]) -> str:
     return report
 
 
+#: A number with a decimal point in a report table (thousands separators allowed), and the
+#: mantissa of one in scientific form.
+_DECIMAL = re.compile(r"(?<![\w.])-?(\d[\d,]*\.\d+)(?:e[+-]\d+)?")
+
+
+def _significant_digits(number: str) -> int:
+    """Significant digits of a decimal as printed: ``0.0061`` has 2, ``1.0500`` has 5."""
+    return len(number.replace(",", "").replace(".", "").lstrip("0"))
+
+
+def _check_report_numbers(report: str, result: paper.PaperResult) -> None:
+    """REPORT.md prints its numbers as mavsim.fmt does, not in formats of its own."""
+    rows = [line for line in report.splitlines() if line.startswith("| ")]
+    assert rows
+    # no table number carries more digits than the formatter gives a rate or quantity
+    for line in rows:
+        for number in _DECIMAL.findall(line):
+            assert _significant_digits(number) <= SIGNIFICANT, (number, line)
+
+    def row(*cells: str) -> str:
+        return "| " + " | ".join(cells) + " |"
+
+    for g in paper.gain_table():
+        gains = [format_metric(f"m={m}", g[f"m={m}"]) for m in range(2, 8)]
+        assert row(format_number(g["p"], "param"), *gains) in rows
+    opt = {r["m"]: r for r in paper.optimum_table()}[5]
+    printed = paper.PAPER_PRINTED["optimum_gain"][5]
+    assert (
+        row(
+            "5",
+            *(format_metric(c, opt[c]) for c in ("p_opt", "gain_opt", "p_m_at_opt")),
+            format_metric("gain_opt_fair", opt["gain_opt_fair"]),
+            format_metric("paper", printed),
+            format_metric("difference", opt["gain_opt"] - printed),
+        )
+        in rows
+    )
+    # the paper model's cell at m = 5, p = q = 0.2: rate, interval and closed form
+    model = result.summaries[("paper", "grid10")]
+    cell = model[(model["swarm_size"] == 5) & np.isclose(model["recognition_error"], 0.2)]
+    c = cell.iloc[0]
+    seg = (
+        f"{format_metric('segment_error', c['segment_error'])} "
+        f"{format_interval('segment_error', c['segment_error_lo'], c['segment_error_hi'])} "
+        f"({format_metric('segment_error_theory', c['segment_error_theory'])})"
+    )
+    assert f" | {seg} | " in report
+    kj = format_number(c["energy_j_per_mav"] / 1e3, "quantity")
+    assert any(line.startswith("| 5 | ") and f" | {kj} |" in line for line in rows), kj
+    # the original's published accuracy at m = 5, p = 0.2, beside mavsim's
+    acc = published.published_cells()[("grid10", 0.2, 5)]["accuracy"]
+    assert f"| {format_number(acc.mean)} ± {format_number(acc.se)} |" in report
+    assert f"in {format_metric('wall_s', result.wall_s)} s," in report
+
+
 def test_reproduce_smoke(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     """One map, three replications per cell: every artefact, numbers from real sweeps."""
     figure3_m: list[list[int]] = []
@@ -228,6 +284,7 @@ def test_reproduce_smoke(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Non
     monkeypatch.setattr(plot, "gain_figure", recording_gain_figure)
     result = paper.reproduce(tmp_path, maps=["grid10"], replications=3, workers=1)
     report = _check_report(tmp_path, ["grid10"])
+    _check_report_numbers(report, result)
     assert figure3_m == [list(range(2, 22))]
     # three replications are a smoke run: no agreement is claimed
     assert "Smoke run" in report
