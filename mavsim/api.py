@@ -389,7 +389,8 @@ def _grid(grid: Mapping[str, Sequence[Any]] | Sequence[str] | None) -> dict[str,
     return parse_grid(grid)
 
 
-def sweep(
+# one keyword per `mavsim sweep` option, as notebooks and docs/api.md call it (PLR0913)
+def sweep(  # noqa: PLR0913
     scenario_or_path: ScenarioLike,
     grid: Mapping[str, Sequence[Any]] | Sequence[str] | None = None,
     *,
