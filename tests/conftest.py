@@ -45,7 +45,8 @@ def effective_counts(records: Any, wrong: str, total: str) -> tuple[float, float
     return (sums.rate * n_eff if n_eff else 0.0), n_eff
 
 
-def grid_paper_scenario(
+# the tests name each changed key as a keyword of its own, with the rest at defaults
+def grid_paper_scenario(  # noqa: PLR0913
     m: int,
     p: float = 0.2,
     q: float = 0.2,
