@@ -18,6 +18,7 @@ from mavsim.cli._common import (
     check_scope,
     seed_override,
 )
+from mavsim.fmt import format_metric
 from mavsim.limits import MAX_DPI, MAX_FRAMES, MAX_REPLICATIONS, check_memory
 
 #: Options of the films (.gif, .mp4); the .html viewer has its own clock and camera.
@@ -168,7 +169,8 @@ def run(args: argparse.Namespace) -> int:
     assert rec is not None
     print(
         f"{path}: replication {args.replication}, seed {scenario.run.seed}, "
-        f"{rec.flight_time_s:.1f} s simulated, {len(flight.decisions)} decisions, "
+        f"{format_metric('flight_time_s', rec.flight_time_s)} s simulated, "
+        f"{len(flight.decisions)} decisions, "
         f"{rec.splits} splits, success {'yes' if getattr(rec, HEADLINE_SUCCESS) else 'no'}"
     )
     return 0

@@ -188,8 +188,9 @@ def render_text(summary: Mapping[str, Any], out: Path | None) -> str:
         + (f", rounds: {s['rounds']:,}" if s.get("rounds") is not None else "")
         + f", splits: {s.get('splits') or 0:,}, MAVs lost: {s.get('mavs_lost') or 0:,}"
         + _lost_by(lost_by),
-        f"  wall time {s['wall_s']:.2f} s, {s['events']:,} events "
-        f"({s['events_per_s']:,.0f} events/s)",
+        f"  wall time {format_metric('wall_s', s['wall_s'])} s, "
+        f"{format_number(s['events'], 'count')} events "
+        f"({format_metric('events_per_s', s['events_per_s'])} events/s)",
     ]
     outside = theory_outside(s)
     if outside:

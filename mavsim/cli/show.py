@@ -127,7 +127,7 @@ def _text(facts: dict[str, Any]) -> str:
         ("terrain", f"{facts['terrain']} ({facts['terrain_source']})"),
         ("nodes", f"{facts['nodes']:,}"),
         ("edges", f"{facts['edges']:,}"),
-        ("extent", f"{w_m:,.0f} m x {h_m:,.0f} m"),
+        ("extent", f"{format_number(w_m, 'quantity')} m x {format_number(h_m, 'quantity')} m"),
         ("landmarks", f"{facts['landmarks']:,} (select: {facts['landmark_select']})"),
         ("landmark edges", f"{facts['landmark_edges']:,}"),
         ("degrees (landmark graph)", hist(facts["landmark_degrees"])),

@@ -21,6 +21,7 @@ from mavsim.cli._common import (
 )
 from mavsim.cli.report import SCOPES as TEXT_SCOPES
 from mavsim.cli.report import render_summary, theory_outside_count
+from mavsim.fmt import format_metric
 
 #: Options that shape --target-ci, and the option of a local Dask cluster.
 TARGET_SCOPES = (
@@ -250,7 +251,7 @@ def run(args: argparse.Namespace) -> int:
         print(
             f"mavsim sweep: {len(result.summary)} cells, {result.replications_run} "
             f"replications run in {result.chunks_run} chunks ({result.chunks_skipped} "
-            f"already done), {result.wall_s:.1f} s; results in {out}",
+            f"already done), {format_metric('wall_s', result.wall_s)} s; results in {out}",
             file=sys.stderr,
         )
     if result.failures:

@@ -15,6 +15,7 @@ from PIL import Image
 from mavsim import replay
 from mavsim.cli import main
 from mavsim.errors import InputError
+from mavsim.fmt import format_metric
 from mavsim.scenario import load_scenario
 from mavsim.sim import simulate
 
@@ -163,7 +164,13 @@ def test_cli_replay(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
         ]
     )
     assert code == 0
-    assert "replication 0, seed 7" in capsys.readouterr().out
+    printed = capsys.readouterr().out
+    assert "replication 0, seed 7" in printed
+    # the simulated time in the one formatter's digits ("110 s", not a format of its own)
+    flight = replay.reconstruct(load_scenario(GRID10, ["swarm.size=3", "run.seed=7"]), 0)
+    assert flight.record is not None
+    simulated = format_metric("flight_time_s", flight.record.flight_time_s)
+    assert f", {simulated} s simulated, " in printed
     with Image.open(out) as im:
         assert im.n_frames == 10
     assert main(["replay", str(tmp_path / "none.yaml"), "-o", str(out)]) == 2
