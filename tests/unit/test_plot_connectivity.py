@@ -11,7 +11,7 @@ from conftest import SCENARIOS
 from mavsim import batch, plot, theory
 from mavsim.cli import main
 from mavsim.errors import InputError
-from mavsim.plot_connectivity import connectivity_figure
+from mavsim.plot.connectivity import connectivity_figure
 from mavsim.scenario import load_scenario
 
 

@@ -1,8 +1,7 @@
 """The ``connectivity`` figure: mission success under partial connectivity, per quorum rule.
 
-Kept out of :mod:`mavsim.plot` (already near its size limit); :func:`mavsim.plot.plot_results`
-dispatches here. The input is a sweep summary over ``decision.quorum`` and at least one of
-``radio.range_m`` and ``swarm.size``. One panel per swept key:
+The input is a sweep summary over ``decision.quorum`` and at least one of ``radio.range_m``
+and ``swarm.size``. One panel per swept key:
 
 - against radio range, at the largest swept m: where the range leaves MAVs out of each
   other's reach, the paper's ``planned`` quorum collapses toward one MAV alone, while
