@@ -29,8 +29,9 @@ Metric definitions
     group got, which can exceed what ``mission_success`` (a majority of the MAVs at
     the target) suggests; under the theory's conditions the swarm never splits and the
     two agree.
-Means (``energy_j_per_mav``, ``energy_j_swarm``, ``distance_m``, ``flight_time_s``,
-``round_accuracy``) carry a normal-approximation 95% interval (:func:`mean_ci`).
+Means (``energy_j_per_mav``, ``energy_j_swarm``, ``energy_radio_j_per_mav``,
+``distance_m``, ``flight_time_s``, ``round_accuracy``) carry a normal-approximation 95%
+interval (:func:`mean_ci`).
 """
 
 from __future__ import annotations
@@ -73,6 +74,7 @@ MEAN_METRICS: tuple[str, ...] = (
     "round_accuracy",
     "energy_j_per_mav",
     "energy_j_swarm",
+    "energy_radio_j_per_mav",
     "energy_wm_per_mav",
     "distance_m",
     "flight_time_s",
@@ -535,6 +537,12 @@ def summarize(
     if e_theory.size and not np.isnan(e_theory).any():
         theory["energy_j_per_mav"] = float(e_theory.mean())
         theory["energy_j_swarm"] = float(e_theory.mean()) * scenario.swarm.size
+    # off, the radio energy is 0 by construction: no closed form worth checking
+    radio = scenario.energy.radio
+    r_theory = c["energy_radio_j_per_mav_theory"].astype(float)
+    radio_on = radio.preset is not None or radio.send_j > 0 or radio.receive_j > 0
+    if radio_on and r_theory.size and not np.isnan(r_theory).any():
+        theory["energy_radio_j_per_mav"] = float(r_theory.mean())
 
     counts_rounds = get_model(scenario.model).rounds
     out: dict[str, Any] = {

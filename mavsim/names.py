@@ -17,6 +17,7 @@ __all__ = [
     "MODELS",
     "POWER_MODELS",
     "QUORUM_RULES",
+    "RADIO_ENERGY_PRESETS",
     "RADIO_MODELS",
     "TIE_POLICIES",
 ]
@@ -36,6 +37,9 @@ RADIO_MODELS: tuple[str, ...] = ("ideal", "disk", "log_distance")
 
 #: ``energy.model``: :class:`mavsim.physics.energy.PowerModel` subclasses.
 POWER_MODELS: tuple[str, ...] = ("difranco2016", "zeng2019", "legacy_quadratic")
+
+#: ``energy.radio.preset``: the measured radio costs of :mod:`mavsim.physics.radio_energy`.
+RADIO_ENERGY_PRESETS: tuple[str, ...] = ("feeney2001", "cc2420")
 
 #: ``swarm.formation``: the shapes of :mod:`mavsim.physics.formation`.
 FORMATIONS: tuple[str, ...] = ("line", "grid", "hex")

@@ -69,6 +69,9 @@ class ReplicationRecord:
     or recognition wrong), ``segment_groups`` the group decisions that started them.
     ``energy_j_per_mav_theory`` is the closed form of ``energy_j_per_mav`` for this
     replication's plan (``mavsim.analysis.energy_theory_j``; NaN where it does not hold).
+    ``energy_radio_j_per_mav`` is the part of ``energy_j_per_mav`` spent sending and
+    receiving vote messages (``energy.radio``; 0 when it is off, NaN for ``mavsim-java``),
+    ``energy_radio_j_per_mav_theory`` its closed form (0 when off).
     ``mavs_lost`` splits by reason into ``mavs_lost_wrong`` (a wrong decision under
     ``abort``), ``mavs_lost_retries`` (out of ``decision.max_retries``), ``mavs_lost_legs``
     (the leg bound), ``mavs_lost_separated`` (left alone by a split, out of radio range of
@@ -121,6 +124,10 @@ class ReplicationRecord:
     mavs_lost_separated: int
     events: int
     engine: str
+    # last, with a default: added after the others, so records built without radio
+    # energy (its default, off) keep their meaning
+    energy_radio_j_per_mav: float = 0.0
+    energy_radio_j_per_mav_theory: float = 0.0
 
 
 @dataclass(slots=True)

@@ -136,6 +136,8 @@ def _metrics(s: Mapping[str, Any]) -> list[tuple[str, str, str]]:
             ("round accuracy", "round_accuracy"),
             ("d·P(s) per MAV (W·m, not J)", "energy_wm_per_mav"),
         ]
+    elif (s.get("energy_radio_j_per_mav") or {}).get("mean"):  # energy.radio is on
+        means.insert(2, ("radio energy per MAV (J)", "energy_radio_j_per_mav"))
     return [(label, key, "rate") for label, key in rates] + [
         (label, key, "mean") for label, key in means
     ]

@@ -47,6 +47,7 @@ def _cross_checks(
     _landmark_checks(values, source, at, sound)
     _mission_checks(values, at, sound)
     _model_checks(values, at, sound)
+    _radio_energy_checks(values, at, sound)
     return problems
 
 
@@ -195,4 +196,38 @@ def _model_checks(values: Mapping[str, Any], at: At, sound: Sound) -> None:
             f"{f} Byzantine MAVs in a swarm of {m}; allowed: an integer in [0, swarm.size]",
             "swarm.size",
             "swarm",
+        )
+
+
+def _radio_energy_checks(values: Mapping[str, Any], at: At, sound: Sound) -> None:
+    """``energy.radio``: a preset or explicit costs, not both; the model that counts them."""
+    preset = values["energy.radio.preset"]
+    for key in ("energy.radio.send_j", "energy.radio.receive_j"):
+        if preset is not None and values[key] != 0 and sound(key, "energy.radio.preset"):
+            at(
+                key,
+                f"{values[key]:g} J with energy.radio.preset {preset}, which sets it; allowed: "
+                "0 with a preset, or energy.radio.preset null",
+                "energy.radio.preset",
+            )
+    size = values["energy.radio.message_bytes"]
+    if preset == "cc2420" and size > 127 and sound("energy.radio.message_bytes"):
+        at(
+            "energy.radio.message_bytes",
+            f"{size} bytes with energy.radio.preset cc2420; allowed: at most 127 (the "
+            "802.15.4 frame)",
+            "energy.radio.preset",
+        )
+    set_keys = [
+        k
+        for k in ("energy.radio.preset", "energy.radio.send_j", "energy.radio.receive_j")
+        if values[k] not in (None, 0)
+    ]
+    if set_keys and values["model"] != "paper" and sound("model", *set_keys):
+        at(
+            set_keys[0],
+            f"radio energy is counted by model paper only (model {values['model']} has no "
+            "per-MAV messages and counts energy in W·m); allowed: energy.radio.preset null, "
+            "energy.radio.send_j and energy.radio.receive_j 0",
+            "model",
         )

@@ -40,7 +40,16 @@ def _build(
     top_hints = typing.get_type_hints(Scenario)
     for section in SECTIONS:
         cls = top_hints[section]
-        sections[section] = cls(**{f.name: values[f"{section}.{f.name}"] for f in fields(cls)})
+        hints = typing.get_type_hints(cls)
+        kwargs: dict[str, Any] = {}
+        for f in fields(cls):
+            key = f"{section}.{f.name}"
+            sub: Any = hints[f.name]
+            if is_dataclass(sub):  # a sub-section (energy.radio): built from its own keys
+                kwargs[f.name] = sub(**{g.name: values[f"{key}.{g.name}"] for g in fields(sub)})
+            else:
+                kwargs[f.name] = values[key]
+        sections[section] = cls(**kwargs)
     return Scenario(
         name=values["name"],
         description=values["description"],
@@ -321,8 +330,11 @@ def replace_dotted(scenario: Scenario, mapping: Mapping[str, Any]) -> Scenario:
             problems.append(Problem(source, None, None, key, f"unknown key{hint}"))
             continue
         if "." in key:
-            section, leaf = key.split(".", 1)
-            data[section][leaf] = _plain(value)
+            *parents, leaf = key.split(".")
+            node = data
+            for part in parents:  # energy.radio.send_j lives in data["energy"]["radio"]
+                node = node[part]
+            node[leaf] = _plain(value)
         else:
             data[key] = _plain(value)
     if problems:

@@ -87,12 +87,30 @@ def schema() -> dict[str, KeyInfo]:
         hints = typing.get_type_hints(cls)
         for f in fields(cls):
             dotted = f"{section}.{f.name}"
-            keys[dotted] = KeyInfo(dotted, hints[f.name], _field_default(f), dict(f.metadata))
+            tp = hints[f.name]
+            if is_dataclass(tp):  # a sub-section: its keys are section.sub.key
+                sub_hints = typing.get_type_hints(tp)
+                for g in fields(tp):
+                    key = f"{dotted}.{g.name}"
+                    keys[key] = KeyInfo(
+                        key, sub_hints[g.name], _field_default(g), dict(g.metadata)
+                    )
+                continue
+            keys[dotted] = KeyInfo(dotted, tp, _field_default(f), dict(f.metadata))
     return keys
 
 
 def _section_fields(section: str) -> tuple[str, ...]:
     return tuple(k.split(".", 1)[1] for k in schema() if k.startswith(section + "."))
+
+
+def subsections(section: str) -> tuple[str, ...]:
+    """The sub-sections of `section` (``("radio",)`` for ``energy``: ``energy.radio.*``)."""
+    return tuple(
+        dict.fromkeys(
+            k.split(".")[1] for k in schema() if k.count(".") == 2 and k.startswith(section + ".")
+        )
+    )
 
 
 # ------------------------------------------------------------------ value descriptions

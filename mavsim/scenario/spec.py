@@ -17,6 +17,7 @@ from mavsim.names import (
     MODELS,
     POWER_MODELS,
     QUORUM_RULES,
+    RADIO_ENERGY_PRESETS,
     RADIO_MODELS,
     TIE_POLICIES,
 )
@@ -290,6 +291,30 @@ class RadioSpec:
 
 
 @dataclass(frozen=True)
+class RadioEnergySpec:
+    """The energy of the vote messages (docs/model.md 3.6); off (0 J) by default."""
+
+    preset: str | None = _f(
+        None,
+        "Measured costs per message, from message_bytes: feeney2001 (802.11 broadcast, "
+        "Feeney and Nilsson 2001) or cc2420 (802.15.4, CC2420 datasheet); null: send_j "
+        "and receive_j as given.",
+        choices=RADIO_ENERGY_PRESETS,
+    )
+    send_j: float = _f(0.0, "Energy to broadcast one message (J); 0 with a preset.", lo=0)
+    receive_j: float = _f(
+        0.0, "Energy to receive one message (J), per receiving MAV; 0 with a preset.", lo=0
+    )
+    message_bytes: int = _f(
+        32,
+        "preset: size of one vote message (bytes; feeney2001 the UDP payload, cc2420 the "
+        "MAC frame, at most 127).",
+        lo=1,
+        hi=2304,
+    )
+
+
+@dataclass(frozen=True)
 class EnergySpec:
     """Flight and hover power (docs/model.md 3.6)."""
 
@@ -297,6 +322,10 @@ class EnergySpec:
         "difranco2016",
         "Power model P(s).",
         choices=POWER_MODELS,
+    )
+    # a frozen dataclass: the shared default cannot be mutated
+    radio: RadioEnergySpec = _f(  # noqa: RUF009
+        None, "Energy of the radio messages (keys energy.radio.*).", factory=RadioEnergySpec
     )
 
 

@@ -23,6 +23,7 @@ from mavsim.scenario.schema import (
     _show,
     _strip_optional,
     schema,
+    subsections,
 )
 from mavsim.scenario.spec import BlackoutSpec
 
@@ -291,6 +292,9 @@ def _collect(
                 continue
             allowed = _section_fields(name)
             for sub, item in value.items():
+                if sub in subsections(name):
+                    _collect_subsection(f"{name}.{sub}", item, ctx, explicit, where)
+                    continue
                 if sub not in allowed:
                     _unknown_key(ctx, (name, sub), f"{name}.", sub, allowed)
                     continue
@@ -302,6 +306,34 @@ def _collect(
             _put(keys[name], value, ctx, path, explicit, where)
         else:
             _unknown_key(ctx, path, "", name, top_allowed)
+
+
+def _collect_subsection(
+    prefix: str,
+    value: Any,
+    ctx: _Ctx,
+    explicit: dict[str, Any],
+    where: dict[str, tuple[str, int | None, int | None]],
+) -> None:
+    """The keys of a sub-section mapping such as ``energy: {radio: {send_j: ...}}``."""
+    path: TreePath = tuple(prefix.split("."))
+    if value is None:
+        return  # an empty sub-section: all defaults
+    keys = schema()
+    allowed = [k.rsplit(".", 1)[1] for k in keys if k.startswith(prefix + ".")]
+    if not isinstance(value, dict):
+        ctx.add(
+            path,
+            prefix,
+            f"expected a mapping of {prefix} keys, got {_show(value)}; allowed keys: "
+            f"{', '.join(allowed)}",
+        )
+        return
+    for leaf, item in value.items():
+        if leaf not in allowed:
+            _unknown_key(ctx, (*path, leaf), f"{prefix}.", leaf, allowed)
+            continue
+        _put(keys[f"{prefix}.{leaf}"], item, ctx, (*path, leaf), explicit, where)
 
 
 def _put(

@@ -30,7 +30,8 @@ from mavsim.scenario import replace_dotted, scenario_from_dict
 SUMMARY_KEYS = [
     "scenario", "model", "replications", "swarm_size", "recognition_error", "advice_error",
     "mission_success", "recognition_decision_error", "advice_decision_error", "segment_error",
-    "round_accuracy", "energy_j_per_mav", "energy_j_swarm", "energy_wm_per_mav", "distance_m",
+    "round_accuracy", "energy_j_per_mav", "energy_j_swarm", "energy_radio_j_per_mav",
+    "energy_wm_per_mav", "distance_m",
     "flight_time_s", "messages", "decisions", "rounds", "splits", "mavs_lost", "mavs_lost_by",
 ]  # fmt: skip
 

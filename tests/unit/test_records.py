@@ -77,6 +77,8 @@ REPLICATION_CONTRACT = [
     "mavs_lost_separated",
     "events",
     "engine",
+    "energy_radio_j_per_mav",
+    "energy_radio_j_per_mav_theory",
 ]
 DECISION_CONTRACT = [
     "replication",

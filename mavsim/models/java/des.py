@@ -372,6 +372,8 @@ class JavaReplication:
             energy_j_per_mav=math.nan,
             energy_j_per_mav_theory=math.nan,
             energy_j_swarm=math.nan,
+            energy_radio_j_per_mav=math.nan,  # refused by the scenario checks
+            energy_radio_j_per_mav_theory=math.nan,
             energy_wm_per_mav=self.energy_j,
             distance_m=self.distance_m,
             flight_time_s=float(env.now),

@@ -615,6 +615,8 @@ def _run_java(ctx: _RunContext, scenario: Scenario, reps: Sequence[int]) -> list
         "energy_j_per_mav": math.nan,
         "energy_j_per_mav_theory": math.nan,
         "energy_j_swarm": math.nan,
+        "energy_radio_j_per_mav": math.nan,  # refused by the scenario checks
+        "energy_radio_j_per_mav_theory": math.nan,
         "energy_wm_per_mav": per_mav,
         "distance_m": out.distance_m,
         "flight_time_s": out.distance_m / speed,

@@ -75,6 +75,7 @@ from mavsim.models.paper.readings import Readings
 from mavsim.models.paper.recovery import ADVICE, RECHECK, RECOGNITION
 from mavsim.physics.formation import formation_offsets
 from mavsim.physics.radio import make_radio
+from mavsim.physics.radio_energy import radio_costs_j
 from mavsim.records import DecisionRecord, ReplicationRecord, encode_votes
 from mavsim.sim.des import Uniforms, run_until_empty
 from mavsim.sim.rules import engine_problems, model_problems
@@ -225,12 +226,20 @@ class Group:
         mav.reading = reading
         self.readers.append(mav)
         self.tally[reading] = self.tally.get(reading, 0) + 1
+        # a broadcast costs its sender whether or not anyone hears it (energy.radio)
+        mav.radio_j += rep.send_j
+        rep.radio_sends += 1
         others = len(self.members) - 1
         if others <= 0:
             return
         if self.ideal:
             rep.messages_sent += others
             rep.messages_delivered += others
+            rep.radio_receptions += others
+            if rep.receive_j > 0:
+                for other in self.members:
+                    if other is not mav:
+                        other.radio_j += rep.receive_j
             return
         rep.broadcast(mav, self.members, reading)
 
@@ -469,6 +478,9 @@ class Replication(Readings):
         self.advice_readings = self.advice_readings_wrong = 0
         self.recognition_readings = self.recognition_readings_wrong = 0
         self.messages_sent = self.messages_delivered = self.messages_lost = 0
+        # radio energy: one send per broadcast, one reception per delivered copy
+        self.send_j, self.receive_j = radio_costs_j(s.energy.radio)
+        self.radio_sends = self.radio_receptions = 0
         self.splits = self.merges = 0
         self.segments_correct = 0
         self.advice_group_decisions = self.recognition_group_decisions = 0
@@ -519,6 +531,12 @@ class Replication(Readings):
         self.messages_sent += len(receivers)
         self.messages_delivered += delivered
         self.messages_lost += len(receivers) - delivered
+        # a message delivered after the window is received (and paid for), not counted
+        self.radio_receptions += delivered
+        if self.receive_j > 0:
+            for m, got in zip(receivers, ok.tolist(), strict=True):
+                if got:
+                    m.radio_j += self.receive_j
         if not self.latency_ok:
             return  # delivered after the vote window: too late to count
         for m, got in zip(receivers, ok.tolist(), strict=True):
@@ -536,7 +554,7 @@ class Replication(Readings):
     ) -> None:
         end = now + duration_s
         drop = mav.fail_at_s
-        room = self.battery_j - mav.energy_j
+        room = self.battery_j - mav.energy_j - mav.radio_j
         if energy_j > room:
             frac = max(room, 0.0) / energy_j
             drop = min(drop, now + frac * duration_s)
@@ -696,6 +714,24 @@ class Replication(Readings):
         legs_j = [self.leg_m(a, b) * self.energy_per_m for a, b in itertools.pairwise(plan)]
         return energy_theory_j(legs_j, self.hover_window_j, *errs)
 
+    def radio_theory_j(self) -> float:
+        """The closed form of this plan's radio energy per MAV (NaN where it does not hold).
+
+        Where the energy closed form holds the swarm never splits, so each of its vote
+        windows costs every MAV ``send_j + (m - 1) receive_j`` (ideal radio); the windows
+        are counted as :meth:`energy_theory_j` counts the hover windows.
+        """
+        from mavsim.analysis import decision_errors, energy_theory_j
+
+        if self.send_j == 0 and self.receive_j == 0:
+            return 0.0  # no radio energy: exactly known
+        errs = decision_errors(self.scenario)
+        # a lost message (loss, range, blackout) is not received: the count is random
+        if errs is None or not self.ideal_radio or self.scenario.faults.blackouts:
+            return math.nan
+        window_j = self.send_j + (self.planned_size - 1) * self.receive_j
+        return energy_theory_j([0.0] * (len(self.plan) - 1), window_j, *errs)
+
     # -- run ----------------------------------------------------------------------------
     def run(self) -> ReplicationRecord:
         """Simulate the replication and return its record."""
@@ -711,7 +747,9 @@ class Replication(Readings):
         for mav in self.mavs:
             if mav.lost_reason:
                 reasons[mav.lost_reason] += 1
-        swarm_j = float(sum(energy))
+        radio_j = float(sum(mav.radio_j for mav in self.mavs))
+        swarm_j = float(sum(energy)) + radio_j  # + 0.0 without energy.radio: unchanged
+        radio_theory_j = self.radio_theory_j()
         return ReplicationRecord(
             replication=self.replication,
             seed=int(self.scenario.run.seed),
@@ -740,8 +778,10 @@ class Replication(Readings):
             round_accuracy=math.nan,
             round_accuracy_theory=math.nan,
             energy_j_per_mav=swarm_j / m,
-            energy_j_per_mav_theory=self.energy_theory_j(),
+            energy_j_per_mav_theory=self.energy_theory_j() + radio_theory_j,
             energy_j_swarm=swarm_j,
+            energy_radio_j_per_mav=radio_j / m,
+            energy_radio_j_per_mav_theory=radio_theory_j,
             energy_wm_per_mav=math.nan,
             distance_m=float(sum(mav.distance_m for mav in self.mavs)) / m,
             flight_time_s=float(env.now),

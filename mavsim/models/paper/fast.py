@@ -25,6 +25,7 @@ from numpy.typing import NDArray
 
 from mavsim.errors import EngineError, InputError
 from mavsim.models.paper.correlation import common_error_prob
+from mavsim.physics.radio_energy import radio_costs_j
 from mavsim.sim.bulk import _BulkStreams, _LazyTies
 from mavsim.sim.context import _fixed_lgraph, _records, _RunContext
 from mavsim.sim.rules import model_problems, require
@@ -596,6 +597,24 @@ def _energy_theory(scenario: Scenario, leg_j: FloatArray, hover_j: float) -> Flo
     return (reach * (hover_j + (1.0 - q_m) * (leg_j + hover_j))).sum(axis=1)
 
 
+def _radio_energy(
+    scenario: Scenario, out: _PaperOutcome, k: int
+) -> tuple[FloatArray, FloatArray | float]:
+    """The swarm's radio energy per replication and its closed form per MAV (J).
+
+    The ideal radio fast needs delivers every message: each deciding MAV sends one and
+    receives the ``n - 1`` of the others of its group (``messages_delivered``). Without
+    ``energy.radio`` both are exactly 0, so the energy columns keep their values.
+    """
+    send_j, receive_j = radio_costs_j(scenario.energy.radio)
+    sends = out.decisions["advice"] + out.decisions["recognition"]
+    swarm_j = sends * send_j + out.messages_delivered * receive_j
+    if send_j == 0 and receive_j == 0:
+        return swarm_j.astype(float), 0.0
+    window_j = send_j + (int(scenario.swarm.size) - 1) * receive_j
+    return swarm_j.astype(float), _energy_theory(scenario, np.zeros((len(sends), k)), window_j)
+
+
 def _run_paper(ctx: _RunContext, scenario: Scenario, reps: Sequence[int]) -> list[Any]:
     reps = [int(r) for r in reps]
     seed = int(scenario.run.seed)
@@ -621,6 +640,7 @@ def _run_paper(ctx: _RunContext, scenario: Scenario, reps: Sequence[int]) -> lis
         )
         n = len(idx)
         n_fin = out.on_plan
+        radio_j, radio_theory = _radio_energy(scenario, out, len(plans[idx[0]].leg_m))
         cols: dict[str, Any] = {
             "replication": sub,
             "seed": seed,
@@ -648,9 +668,11 @@ def _run_paper(ctx: _RunContext, scenario: Scenario, reps: Sequence[int]) -> lis
             "rounds_correct": 0,
             "round_accuracy": math.nan,
             "round_accuracy_theory": math.nan,
-            "energy_j_per_mav": out.energy_j_swarm / m,
-            "energy_j_per_mav_theory": out.energy_theory_j,
-            "energy_j_swarm": out.energy_j_swarm,
+            "energy_j_per_mav": (out.energy_j_swarm + radio_j) / m,
+            "energy_j_per_mav_theory": out.energy_theory_j + radio_theory,
+            "energy_j_swarm": out.energy_j_swarm + radio_j,
+            "energy_radio_j_per_mav": radio_j / m,
+            "energy_radio_j_per_mav_theory": radio_theory,
             "energy_wm_per_mav": math.nan,
             "distance_m": out.distance_m_total / m,
             "flight_time_s": out.flight_time_s,

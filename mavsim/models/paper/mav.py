@@ -40,7 +40,9 @@ class Mav:
     fail_at_s : float
         Time of its random failure (``inf`` without faults).
     energy_j, distance_m : float
-        Energy spent and distance flown so far.
+        Energy spent flying and hovering, and distance flown, so far.
+    radio_j : float
+        Energy spent sending and receiving vote messages so far (``energy.radio``).
     fate : int
         :data:`FATE_ACTIVE`, :data:`FATE_DONE` or :data:`FATE_LOST`.
     success : bool
@@ -80,6 +82,7 @@ class Mav:
         "inbox",
         "leg",
         "lost_reason",
+        "radio_j",
         "reading",
         "seg_open",
         "seg_wrong",
@@ -94,6 +97,7 @@ class Mav:
         self.group = group
         self.fail_at_s = fail_at_s
         self.energy_j = 0.0
+        self.radio_j = 0.0
         self.distance_m = 0.0
         self.fate = FATE_ACTIVE
         self.success = False
