@@ -45,7 +45,7 @@ def _build(
         for f in fields(cls):
             key = f"{section}.{f.name}"
             sub: Any = hints[f.name]
-            if is_dataclass(sub):  # a sub-section (energy.radio): built from its own keys
+            if isinstance(sub, type) and is_dataclass(sub):  # a sub-section (energy.radio)
                 kwargs[f.name] = sub(**{g.name: values[f"{key}.{g.name}"] for g in fields(sub)})
             else:
                 kwargs[f.name] = values[key]
