@@ -52,6 +52,7 @@ __all__ = [
     "plan",
     "plan_figure",
     "plan_table",
+    "radio_crossover_for",
     "smallest_odd_reaching",
     "verify",
 ]
@@ -245,6 +246,22 @@ def mission_energy_j(inputs: PlanInputs) -> tuple[float, float]:
     flight = float(power.flight_energy_j(inputs.length_m, inputs.speed_mps))
     hover = float(power.hover_energy_j(2 * inputs.k * inputs.vote_window_s))
     return flight, hover
+
+
+def radio_crossover_for(inputs: PlanInputs, send_j: float, receive_j: float) -> Any:
+    """Where the radio's m² outgrows what voting saves, for these inputs.
+
+    :func:`mavsim.theory_beyond.radio_crossover` with the planner's success (shared
+    advice and Byzantine MAVs included) and its per-MAV mission energy (flight and hover,
+    :func:`mission_energy_j`), plus ``send_j + (m - 1) receive_j`` per decision.
+    Returns a :class:`mavsim.theory_beyond.RadioCrossover`.
+    """
+    from mavsim.theory_beyond import radio_crossover
+
+    flight, hover = mission_energy_j(inputs)
+    return radio_crossover(
+        lambda m: _success(inputs, m), inputs.k, flight + hover, send_j, receive_j
+    )
 
 
 def _byzantine_success(inputs: PlanInputs, m: np.ndarray) -> np.ndarray:

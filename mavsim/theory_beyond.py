@@ -21,7 +21,9 @@ Byzantine MAVs
     ``f`` of the ``m`` MAVs broadcast a wrong value (:func:`byzantine_majority_error`).
 Radio energy
     Every MAV broadcasts its reading to the ``m - 1`` others at each decision
-    (:func:`messages_per_decision`, :func:`radio_energy_per_decision_j`).
+    (:func:`messages_per_decision`, :func:`radio_energy_per_decision_j`); the swarm
+    size beyond which that m² outgrows what voting saves in failed missions
+    (:func:`radio_crossover`).
 
 The tie policies are those of :mod:`mavsim.theory` (``optimistic``, ``random``,
 ``pessimistic``). Every function is pure, accepts scalars or numpy arrays that broadcast
@@ -53,6 +55,7 @@ from mavsim.errors import InputError
 __all__ = [
     "BYZANTINE_STRATEGIES",
     "CorrelationTolerance",
+    "RadioCrossover",
     "RadioMessages",
     "byzantine_majority_error",
     "byzantine_majority_success",
@@ -62,12 +65,14 @@ __all__ = [
     "correlated_majority_error",
     "correlated_majority_success",
     "correlated_plan_success",
+    "energy_per_success_j",
     "max_byzantine",
     "max_correlation",
     "messages_per_decision",
     "poisson_binomial_majority_error",
     "poisson_binomial_majority_success",
     "poisson_binomial_pmf",
+    "radio_crossover",
     "radio_energy_per_decision_j",
     "weighted_vote_error",
     "weighted_vote_success",
@@ -909,3 +914,174 @@ def radio_energy_per_decision_j(
     send, receive = energies
     per_mav_j = send + (m_arr - 1) * receive
     return _out(per_mav_j if per_mav else m_arr * per_mav_j)
+
+
+@dataclass(frozen=True)
+class RadioCrossover:
+    """Where the radio's m² outgrows what voting saves (:func:`radio_crossover`).
+
+    Attributes
+    ----------
+    m : int
+        The crossover: the smallest m with the least expected swarm energy per successful
+        mission, flight and radio; no larger swarm is cheaper per success.
+    energy_j_per_success : float
+        That least energy (J).
+    m_without_radio : int
+        The same size with the radio free (send_j = receive_j = 0).
+    energy_j_per_success_without_radio : float
+        Its energy per successful mission (J).
+    """
+
+    m: int
+    energy_j_per_success: float
+    m_without_radio: int
+    energy_j_per_success_without_radio: float
+
+
+def energy_per_success_j(
+    m: Any,
+    success: Any,
+    mission_j: float,
+    decisions: int,
+    send_j: float,
+    receive_j: float,
+) -> float | np.ndarray:
+    """Expected swarm energy per successful mission, flight and radio (J).
+
+    ``J(m) = m (mission_j + decisions (send_j + (m - 1) receive_j)) / success``: every MAV
+    launched is charged the complete mission (``mission_j``, flight and hover) and the
+    radio of its ``decisions`` exchanges under the ideal radio (one send, ``m - 1``
+    receptions each), and a success costs ``1 / success`` launches of the swarm.
+
+    Parameters
+    ----------
+    m : int or array_like of int
+        Swarm size, >= 1.
+    success : float or array_like
+        The mission success at each m, in [0, 1] (0 gives ``inf``).
+    mission_j : float
+        Flight and hover energy of one MAV for the complete mission (J), >= 0.
+    decisions : int
+        Decisions (vote exchanges) of the complete mission, >= 0: 2k for k segments.
+    send_j, receive_j : float
+        Joules per message sent and received, >= 0.
+
+    Returns
+    -------
+    float or ndarray
+
+    Examples
+    --------
+    >>> float(energy_per_success_j(3, 0.5, 100.0, 2, 1.0, 0.5))
+    624.0
+    """
+    m_arr = _as_m(m)
+    s = np.asarray(_as_prob(success, "success"), dtype=float)
+    for value, name in ((mission_j, "mission_j"), (send_j, "send_j"), (receive_j, "receive_j")):
+        if not math.isfinite(value) or value < 0:
+            raise InputError(f"{name} must be a finite energy >= 0 J, got {value!r}")
+    if decisions < 0:
+        raise InputError(f"decisions must be >= 0, got {decisions!r}")
+    swarm_j = m_arr * (mission_j + decisions * (send_j + (m_arr - 1) * receive_j))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out = np.where(s > 0, swarm_j / np.where(s > 0, s, 1.0), math.inf)
+    return _out(out)
+
+
+def _least_per_success(
+    success_of: Any,
+    mission_j: float,
+    decisions: int,
+    send_j: float,
+    receive_j: float,
+    limit: int,
+) -> tuple[int, float]:
+    """The smallest minimiser of :func:`energy_per_success_j` over m >= 1, exactly.
+
+    ``J(m) >= m (mission_j + decisions (send_j + (m - 1) receive_j))`` (success <= 1), a
+    bound that grows with m: once it exceeds the best J found, no larger m can beat it.
+    """
+    best_m, best_j = 0, math.inf
+    block = 256
+    start = 1
+    while start <= limit:
+        ms = np.arange(start, min(start + block, limit + 1))
+        js = np.asarray(
+            energy_per_success_j(ms, success_of(ms), mission_j, decisions, send_j, receive_j),
+            dtype=float,
+        )
+        i = int(np.argmin(js))
+        if js[i] < best_j:  # strictly: the smallest minimiser stays
+            best_m, best_j = int(ms[i]), float(js[i])
+        nxt = float(ms[-1] + 1)
+        bound = nxt * (mission_j + decisions * (send_j + (nxt - 1) * receive_j))
+        if math.isfinite(best_j) and bound > best_j:
+            return best_m, best_j
+        if best_j == 0.0:
+            return best_m, best_j  # nothing costs anything: the smallest swarm
+        start += block
+        block = min(block * 2, 1 << 16)
+    raise InputError(
+        f"the energy per successful mission still falls at m = {limit}; raise the limit"
+        if math.isfinite(best_j)
+        else f"no swarm of at most {limit} MAVs succeeds (success 0)"
+    )
+
+
+def radio_crossover(
+    success: Any,
+    k: int,
+    mission_j: float,
+    send_j: float,
+    receive_j: float,
+    *,
+    limit: int = 10**7,
+) -> RadioCrossover:
+    """The swarm size beyond which adding MAVs raises the energy per successful mission.
+
+    ``J(m)`` (:func:`energy_per_success_j`, ``2k`` decisions) falls while voting's gain in
+    success pays for the extra MAVs and their messages, and rises once the radio's
+    ``m (m - 1)`` receptions per decision (and the extra MAVs' flight) outgrow it. The
+    crossover is the smallest m of least J(m) over all m >= 1: no larger swarm is cheaper
+    per success. It is found exactly (a lower bound on J stops the search), beside the
+    same size with the radio free, which the radio can only lower or keep.
+
+    Parameters
+    ----------
+    success : callable
+        ``success(m_array) -> success array``: the exact mission success at each m, e.g.
+        ``lambda m: mavsim.theory.plan_success(k, m, p, q, tie)``.
+    k : int
+        Segments of the plan, >= 0 (2k decisions).
+    mission_j : float
+        Flight and hover energy of one MAV for the complete mission (J).
+    send_j, receive_j : float
+        Joules per message sent and received.
+    limit : int
+        Largest m searched.
+
+    Returns
+    -------
+    RadioCrossover
+
+    Raises
+    ------
+    InputError
+        For bad inputs, or when no size up to `limit` succeeds or the minimum lies beyond.
+
+    Examples
+    --------
+    >>> from mavsim.theory import plan_success
+    >>> c = radio_crossover(
+    ...     lambda m: plan_success(10, m, 0.3, 0.3, "random"), 10, 30_000.0, 100.0, 100.0
+    ... )
+    >>> (c.m, c.m_without_radio)
+    (17, 23)
+    """
+    if int(k) < 0:
+        raise InputError(f"k must be >= 0, got {k!r}")
+    decisions = 2 * int(k)
+    m_c, j_c = _least_per_success(success, mission_j, decisions, send_j, receive_j, limit)
+    m_0, j_0 = _least_per_success(success, mission_j, decisions, 0.0, 0.0, limit)
+    return RadioCrossover(m_c, j_c, m_0, j_0)

@@ -382,11 +382,50 @@ def run(args: argparse.Namespace) -> int:
         from mavsim.plot import save_figure
 
         save_figure(planner.plan_figure(result), args.plot)
+    radio = _radio_crossover(planner, inputs, scenario)
     if args.format == "json":
-        print(dumps_json(result.to_json()))
+        print(dumps_json({**result.to_json(), **({"radio_crossover": radio} if radio else {})}))
     elif args.format == "csv":
         table = result.to_json()["table"]
         print(render_rows(table, list(PLAN_COLUMNS), "csv"))
     else:
-        print(_text(result, wide=args.wide))
+        text = _text(result, wide=args.wide)
+        print(text + ("\n\n" + _radio_line(radio) if radio else ""))
     return 0
+
+
+def _radio_crossover(planner: Any, inputs: Any, scenario: Any) -> dict[str, Any] | None:
+    """The radio crossover of the scenario's ``energy.radio`` (None when it is off)."""
+    from mavsim.physics.radio_energy import radio_costs_j
+
+    send_j, receive_j = radio_costs_j(scenario.energy.radio)
+    if send_j == 0 and receive_j == 0:
+        return None
+    out: dict[str, Any] = {"send_j": send_j, "receive_j": receive_j}
+    try:
+        c = planner.radio_crossover_for(inputs, send_j, receive_j)
+    except InputError as exc:
+        return {**out, "m": None, "reason": str(exc)}
+    return {
+        **out,
+        "m": c.m,
+        "energy_j_per_success": c.energy_j_per_success,
+        "m_without_radio": c.m_without_radio,
+        "energy_j_per_success_without_radio": c.energy_j_per_success_without_radio,
+    }
+
+
+def _radio_line(radio: dict[str, Any]) -> str:
+    """``radio crossover: m = 17 ...``: beyond it the energy per success only rises."""
+    head = f"radio ({_j(radio['send_j'])} J per send, {_j(radio['receive_j'])} J per receipt): "
+    if radio["m"] is None:
+        text = head + f"no crossover: {radio['reason']}"
+    else:
+        text = (
+            head + f"crossover m = {radio['m']}: the energy per successful mission, flight "
+            f"and radio ({_j(radio['energy_j_per_success'])} J), is least there and no larger "
+            f"swarm is cheaper; with the radio free m = {radio['m_without_radio']} "
+            f"({_j(radio['energy_j_per_success_without_radio'])} J). The table above counts "
+            "flight and hover only."
+        )
+    return "\n".join(textwrap.wrap(text, TEXT_WIDTH, subsequent_indent="      "))

@@ -15,7 +15,14 @@ if TYPE_CHECKING:
     import pandas as pd
     from matplotlib.axes import Axes
 
-__all__ = ["ENERGY_QUANTITIES", "ON_ERROR_NOTES", "draw_energy_vs_m", "energy_vs_m_figure"]
+__all__ = [
+    "ENERGY_QUANTITIES",
+    "ON_ERROR_NOTES",
+    "draw_energy_vs_m",
+    "energy_vs_m_figure",
+    "has_radio_energy",
+    "radio_crossover_m",
+]
 
 
 def _energy_unit(values: np.ndarray, base: str = "J") -> tuple[float, str]:
@@ -74,12 +81,17 @@ def draw_energy_vs_m(
         series.append((r[x].to_numpy(dtype=float), v, lo, hi, th))
     base = _ENERGY_BASE_UNITS.get(quantity, "J")
     scale, unit = _energy_unit(np.concatenate([s[1] for s in series]), base)
+    radio = has_radio_energy(df)
     for i, (curve, (xs, v, lo, hi, th)) in enumerate(zip(curves, series, strict=True)):
         colour = PALETTE[i % len(PALETTE)]
         ax.fill_between(xs, lo / scale, hi / scale, color=colour, alpha=0.18, lw=0)
         ax.plot(xs, v / scale, "o-", color=colour, label=curve.label)
         if np.isfinite(th).any():  # the closed form, dashed as for the errors
             ax.plot(xs, th / scale, "--", color=colour, lw=1.0)
+        if radio and quantity == "energy_j_per_mav":
+            _draw_radio_part(ax, curve.rows, xs, scale, colour)
+        if radio and quantity == "per_success":
+            _mark_crossover(ax, xs, v, scale, colour)
     ax.set_xlabel(AXIS_LABELS["swarm_size"])
     ax.set_ylabel(f"{ENERGY_QUANTITIES[quantity]} ({unit})")
     ax.set_ylim(bottom=0.0)
@@ -87,6 +99,65 @@ def draw_energy_vs_m(
     if legend:
         _legend(ax, False, loc="best")
     return scale, unit
+
+
+def has_radio_energy(df: pd.DataFrame) -> bool:
+    """The summary has radio energy (``energy.radio`` was on in some cell)."""
+    col = "energy_radio_j_per_mav"
+    return col in df.columns and bool((df[col].fillna(0.0) > 0).any())
+
+
+def radio_crossover_m(xs: np.ndarray, per_success: np.ndarray) -> int | None:
+    """The crossover in the data: the smallest m of least energy per successful mission.
+
+    None when that least value is at the largest m measured (the energy may still fall
+    beyond it) or nothing succeeded.
+    """
+    ok = np.isfinite(per_success)
+    if not ok.any():
+        return None
+    order = np.argsort(xs, kind="stable")
+    xs, v = np.asarray(xs)[order], np.asarray(per_success)[order]
+    i = int(np.nanargmin(np.where(np.isfinite(v), v, np.nan)))
+    return None if i == len(xs) - 1 else int(xs[i])
+
+
+def _draw_radio_part(
+    ax: Axes, rows: pd.DataFrame, xs: np.ndarray, scale: float, colour: str
+) -> None:
+    """The radio part of the energy per MAV, dotted (``energy_radio_j_per_mav``)."""
+    v, _, _, th = _series(rows, "energy_radio_j_per_mav", False)
+    ax.plot(xs, v / scale, ":", marker=".", color=colour, label="radio part", gid="radio-energy")
+    if np.isfinite(th).any():
+        ax.plot(xs, th / scale, "--", color=colour, lw=0.8, gid="radio-energy-theory")
+
+
+def _mark_crossover(
+    ax: Axes, xs: np.ndarray, per_success: np.ndarray, scale: float, colour: str
+) -> None:
+    """A star at the radio crossover (:func:`radio_crossover_m`), or a note of its absence."""
+    m = radio_crossover_m(xs, per_success)
+    if m is None:
+        ax.annotate(
+            f"no crossover up to m = {int(np.nanmax(xs))}",
+            xy=(0.02, 0.95),
+            xycoords="axes fraction",
+            fontsize="small",
+            va="top",
+            gid="radio-no-crossover",
+        )
+        return
+    v = float(per_success[list(xs).index(m)])
+    ax.axvline(m, color=colour, lw=0.8, ls=":", gid="radio-crossover-line")
+    ax.plot(
+        [m],
+        [v / scale],
+        "*",
+        ms=11,
+        color=colour,
+        label=f"crossover m = {m}",
+        gid="radio-crossover",
+    )
 
 
 def _only_wm(df: pd.DataFrame) -> bool:
@@ -115,7 +186,10 @@ def energy_vs_m_figure(
 ) -> Figure:
     """Energy per MAV, for the swarm, and per successful mission against swarm size.
 
-    The closed form (``M_theory``, where it holds) is dashed. The figure states the
+    The closed form (``M_theory``, where it holds) is dashed. With radio energy
+    (``energy_radio_j_per_mav`` above 0) the first panel adds its radio part, dotted, and
+    the per-success panel marks the crossover (:func:`radio_crossover_m`) with a star and
+    legends it, or says that none lies within the swept sizes. The figure states the
     ``decision.on_error`` policy that produced it (a column of `df` when swept, else
     `on_error`), since under ``abort`` the energy per MAV falls with the error rate.
 
@@ -147,7 +221,8 @@ def energy_vs_m_figure(
         fig = new_figure(2.6 * len(quantities) + 0.4, 2.8)
         axes = fig.subplots(1, len(quantities), squeeze=False)[0]
         for i, (ax, quantity) in enumerate(zip(axes, quantities, strict=True)):
-            draw_energy_vs_m(ax, df, quantity, legend=i == 0)
+            # the crossover star is legended on its own panel
+            draw_energy_vs_m(ax, df, quantity, legend=i == 0 or quantity == "per_success")
         note = _on_error_note(df, on_error)
         if title or note:
             fig.suptitle("\n".join(t for t in (title, note) if t), fontsize="medium")
