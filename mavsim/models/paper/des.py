@@ -750,6 +750,9 @@ class Replication(Readings):
         radio_j = float(sum(mav.radio_j for mav in self.mavs))
         swarm_j = float(sum(energy)) + radio_j  # + 0.0 without energy.radio: unchanged
         radio_theory_j = self.radio_theory_j()
+        energy_theory_j = self.energy_theory_j()
+        if radio_theory_j != 0.0:  # off, the value (a NaN too) stays the very same object
+            energy_theory_j += radio_theory_j
         return ReplicationRecord(
             replication=self.replication,
             seed=int(self.scenario.run.seed),
@@ -778,7 +781,7 @@ class Replication(Readings):
             round_accuracy=math.nan,
             round_accuracy_theory=math.nan,
             energy_j_per_mav=swarm_j / m,
-            energy_j_per_mav_theory=self.energy_theory_j() + radio_theory_j,
+            energy_j_per_mav_theory=energy_theory_j,
             energy_j_swarm=swarm_j,
             energy_radio_j_per_mav=radio_j / m,
             energy_radio_j_per_mav_theory=radio_theory_j,
