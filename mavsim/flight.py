@@ -63,7 +63,8 @@ class Flight:
         MAV index -> ``(time_s, kind, x_m, y_m)`` with kind in :data:`END_KINDS`.
     energy_pieces : numpy.ndarray
         Rows ``(t0_s, t1_s, energy_j)``: energy spent uniformly over [t0, t1] by one MAV
-        (legs and hover windows); their sum is the swarm's energy.
+        (legs and hover windows; vote messages at an instant, t0 = t1, with
+        ``energy.radio``); their sum is the swarm's energy.
     simulated : bool
         False when only the plan was drawn (no flight).
     energy_mav : numpy.ndarray
@@ -199,6 +200,10 @@ class _FlightLog(Observer):
         keys.append((end_s, *to_xy_m, group))
         d = (end_s - start_s) * self.speed_mps
         self.energy.append((start_s, end_s, self.power.flight_energy_j(d, self.speed_mps)))
+        self.energy_mav.append(mav)
+
+    def on_radio(self, mav: int, time_s: float, energy_j: float) -> None:
+        self.energy.append((time_s, time_s, energy_j))  # an instant: a message
         self.energy_mav.append(mav)
 
     def on_split(self, time_s: float, parent: int, child: int, landmark: str) -> None:

@@ -3,8 +3,9 @@
 A :class:`Observer` passed to a replication (``Replication(..., observer=obs)`` of the
 ``paper`` model, ``JavaReplication(..., observer=obs)`` of ``mavsim-java``) is told of
 events as they happen: the ``paper`` model reports every swarm decision, hover window,
-leg, split and end; ``mavsim-java`` its decisions (:meth:`Observer.on_vote`) and every
-street edge its swarm takes (:meth:`Observer.on_move`). It only reads:
+leg, message energy, split and end; ``mavsim-java`` its decisions
+(:meth:`Observer.on_vote`) and every street edge its swarm takes
+(:meth:`Observer.on_move`). It only reads:
 the replication draws and schedules exactly what it does without one, so its record is
 the same. Replays (:mod:`mavsim.replay`) and any other consumer subclass it and override
 the events they need; every method does nothing by default.
@@ -61,6 +62,12 @@ class Observer:
 
         `end_s` is when it arrives; on an edge where the battery runs out the replication
         ends before that.
+        """
+
+    def on_radio(self, mav: int, time_s: float, energy_j: float) -> None:
+        """MAV `mav` spent `energy_j` at `time_s` sending or receiving a vote message.
+
+        Reported only where ``energy.radio`` gives the message a cost (``paper`` model).
         """
 
     def on_split(self, time_s: float, parent: int, child: int, landmark: str) -> None:

@@ -240,3 +240,19 @@ def test_summary_and_run_text_report_it(capsys: pytest.CaptureFixture[str]) -> N
     assert summarize(simulate(off, range(2), engine="des").records, off)[
         "energy_radio_j_per_mav"
     ]["theory"] is None  # fmt: skip
+
+
+def test_replay_counts_the_message_energy() -> None:
+    from mavsim import replay
+
+    s = scenario(3, errors={"recognition": 0.2, "advice": 0.2}, decision={"on_error": "reroute"})
+    plain = simulate(s, [1], engine="des").records[0]
+    flight = replay.reconstruct(s, 1)
+    # the observer changes nothing (NaN equal to NaN)
+    for got, want in zip(astuple(flight.record), astuple(plain), strict=True):
+        assert got == want or (got != got and want != want), (got, want)
+    assert plain.energy_radio_j_per_mav > 0
+    end = float(flight.energy_pieces[:, 1].max())
+    assert flight.energy_j(end) == pytest.approx(plain.energy_j_swarm)
+    instants = flight.energy_pieces[flight.energy_pieces[:, 0] == flight.energy_pieces[:, 1]]
+    assert instants[:, 2].sum() == pytest.approx(swarm_radio_j(plain))

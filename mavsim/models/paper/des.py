@@ -227,19 +227,18 @@ class Group:
         self.readers.append(mav)
         self.tally[reading] = self.tally.get(reading, 0) + 1
         # a broadcast costs its sender whether or not anyone hears it (energy.radio)
-        mav.radio_j += rep.send_j
-        rep.radio_sends += 1
+        if rep.send_j > 0:
+            rep.charge_radio(mav, rep.send_j)
         others = len(self.members) - 1
         if others <= 0:
             return
         if self.ideal:
             rep.messages_sent += others
             rep.messages_delivered += others
-            rep.radio_receptions += others
             if rep.receive_j > 0:
                 for other in self.members:
                     if other is not mav:
-                        other.radio_j += rep.receive_j
+                        rep.charge_radio(other, rep.receive_j)
             return
         rep.broadcast(mav, self.members, reading)
 
@@ -480,7 +479,6 @@ class Replication(Readings):
         self.messages_sent = self.messages_delivered = self.messages_lost = 0
         # radio energy: one send per broadcast, one reception per delivered copy
         self.send_j, self.receive_j = radio_costs_j(s.energy.radio)
-        self.radio_sends = self.radio_receptions = 0
         self.splits = self.merges = 0
         self.segments_correct = 0
         self.advice_group_decisions = self.recognition_group_decisions = 0
@@ -532,16 +530,21 @@ class Replication(Readings):
         self.messages_delivered += delivered
         self.messages_lost += len(receivers) - delivered
         # a message delivered after the window is received (and paid for), not counted
-        self.radio_receptions += delivered
         if self.receive_j > 0:
             for m, got in zip(receivers, ok.tolist(), strict=True):
                 if got:
-                    m.radio_j += self.receive_j
+                    self.charge_radio(m, self.receive_j)
         if not self.latency_ok:
             return  # delivered after the vote window: too late to count
         for m, got in zip(receivers, ok.tolist(), strict=True):
             if got:
                 m.inbox[reading] = m.inbox.get(reading, 0) + 1
+
+    def charge_radio(self, mav: Mav, energy_j: float) -> None:
+        """`mav` spends `energy_j` on a vote message now (it drains its battery too)."""
+        mav.radio_j += energy_j
+        if self.observer is not None:
+            self.observer.on_radio(mav.id, float(self.env.now), energy_j)
 
     def hover(self, mav: Mav, now: float, duration_s: float) -> None:
         """Charge hover energy for a window; set the MAV's drop time if it ends in it."""
