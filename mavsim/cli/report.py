@@ -30,7 +30,8 @@ every column on one line):
   cell, the grid keys, replications, stopped (fixed | target | cap | incomplete), seed,
   swarm_size, recognition_error, advice_error, and for each metric M (mission_success,
   recognition_decision_error, advice_decision_error, segment_error, round_accuracy,
-  energy_j_per_mav, energy_j_swarm, energy_wm_per_mav, distance_m, flight_time_s): M,
+  energy_j_per_mav, energy_j_swarm, energy_radio_j_per_mav, energy_wm_per_mav, distance_m,
+  flight_time_s): M,
   M_lo, M_hi (95% interval: Wilson on the effective trials for rates, normal for means)
   and M_theory (empty where no theory applies), and theory_in_ci (1: every closed form
   of the cell lies in its interval, 0: one does not; the text output counts those cells).
