@@ -315,6 +315,35 @@ def energy_theory_j(legs_j: Sequence[float], hover_j: float, p_m: float, q_m: fl
     return total
 
 
+def radio_energy_theory_j(scenario: Scenario, segments: int) -> float:
+    """The closed form of ``energy_radio_j_per_mav`` for a plan of `segments` (J).
+
+    0 when ``energy.radio`` is off (exactly known). Where the energy closed form holds
+    (:func:`decision_errors`) the swarm never splits, so each of its vote windows costs
+    every MAV ``send_j + (m - 1) receive_j`` when the radio delivers every message (ideal
+    radio, loss 0, no blackouts); the windows are counted as :func:`energy_theory_j`
+    counts the hover windows. NaN elsewhere: a lost message is not received, so the count
+    is random.
+    """
+    from mavsim.physics.radio_energy import radio_costs_j
+
+    send_j, receive_j = radio_costs_j(scenario.energy.radio)
+    if send_j == 0 and receive_j == 0:
+        return 0.0
+    errs = decision_errors(scenario)
+    r = scenario.radio
+    delivers_all = (
+        r.model == "ideal"
+        and r.loss == 0
+        and r.latency_s <= r.vote_window_s
+        and not scenario.faults.blackouts
+    )
+    if errs is None or not delivers_all:
+        return math.nan
+    window_j = send_j + (scenario.swarm.size - 1) * receive_j
+    return energy_theory_j([0.0] * segments, window_j, *errs)
+
+
 def decision_errors(scenario: Scenario) -> tuple[float, float] | None:
     """(p_m, q_m) of the energy closed form, or None where it does not apply."""
     if energy_theory_conditions(scenario):
@@ -745,6 +774,7 @@ __all__ = [
     "energy_theory_conditions",
     "energy_theory_j",
     "mean_ci",
+    "radio_energy_theory_j",
     "rate_interval",
     "rate_sums",
     "rate_sums_columns",

@@ -256,3 +256,52 @@ def test_replay_counts_the_message_energy() -> None:
     assert flight.energy_j(end) == pytest.approx(plain.energy_j_swarm)
     instants = flight.energy_pieces[flight.energy_pieces[:, 0] == flight.energy_pieces[:, 1]]
     assert instants[:, 2].sum() == pytest.approx(swarm_radio_j(plain))
+
+
+CONFIGS = {
+    "disk-loss": {"radio": {"model": "disk", "range_m": 3.0, "loss": 0.3, "latency_s": 2.0}},
+    "backtrack": {"decision": {"on_error": "backtrack"}},
+    "merge": {"decision": {"on_error": "reroute", "merge": True, "tie_break": "random"}},
+    "merge-lossy": {
+        "decision": {"on_error": "reroute", "merge": True, "tie_break": "random"},
+        "radio": {"loss": 0.2},
+    },
+}
+
+
+@pytest.mark.parametrize("config", sorted(CONFIGS))
+def test_every_delivered_copy_is_paid_once(config: str) -> None:
+    # receive_j = 1, send_j = 0: the swarm's radio energy is the number of receptions,
+    # which is every copy the radio delivered (late ones too), merges included
+    from mavsim.models.paper.des import Replication
+    from mavsim.sim.prepare import prepare
+
+    changes = {
+        "swarm": {"size": 7, "formation": "line"},
+        "errors": {"recognition": 0.3, "advice": 0.3, "alternatives": "neighbours"},
+        "energy": {"radio": {"send_j": 0.0, "receive_j": 1.0}},
+        **CONFIGS[config],
+    }
+    s = scenario(7, **changes)
+    prepared = prepare(s)
+    merges = 0
+    for r in range(8):
+        rep = Replication(prepared, s, r)
+        record = rep.run()
+        merges += rep.merges
+        assert swarm_radio_j(record) == pytest.approx(record.messages_delivered, abs=1e-9)
+        assert record.messages_delivered + record.messages_lost == record.messages_sent
+    if config.startswith("merge"):
+        assert merges > 0  # the re-broadcast to newcomers is exercised
+
+
+def test_every_reading_is_one_broadcast() -> None:
+    # send_j = 1, receive_j = 0: one send per reading (no merges, no Byzantine MAVs)
+    s = scenario(
+        5,
+        errors={"recognition": 0.3, "advice": 0.3},
+        decision={"on_error": "backtrack"},
+        energy={"radio": {"send_j": 1.0, "receive_j": 0.0}},
+    )
+    for r in simulate(s, range(6), engine="des").records:
+        assert swarm_radio_j(r) == r.advice_readings + r.recognition_readings

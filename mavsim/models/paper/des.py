@@ -69,7 +69,7 @@ from typing import TYPE_CHECKING, Any
 import simpy
 
 from mavsim.errors import EngineError
-from mavsim.models.paper import recovery
+from mavsim.models.paper import exchange, recovery
 from mavsim.models.paper.mav import FATE_ACTIVE, FATE_DONE, FATE_LOST, Mav, mav_process
 from mavsim.models.paper.readings import Readings
 from mavsim.models.paper.recovery import ADVICE, RECHECK, RECOGNITION
@@ -226,21 +226,7 @@ class Group:
         mav.reading = reading
         self.readers.append(mav)
         self.tally[reading] = self.tally.get(reading, 0) + 1
-        # a broadcast costs its sender whether or not anyone hears it (energy.radio)
-        if rep.send_j > 0:
-            rep.charge_radio(mav, rep.send_j)
-        others = len(self.members) - 1
-        if others <= 0:
-            return
-        if self.ideal:
-            rep.messages_sent += others
-            rep.messages_delivered += others
-            if rep.receive_j > 0:
-                for other in self.members:
-                    if other is not mav:
-                        rep.charge_radio(other, rep.receive_j)
-            return
-        rep.broadcast(mav, self.members, reading)
+        exchange.send_reading(rep, self, mav)
 
     def vote(self, mav: Mav) -> bool:
         """`mav` votes; returns True if it must wait for the others, False if it closed."""
@@ -520,32 +506,6 @@ class Replication(Readings):
             plan.append(self.prepared.landmark_next_hop(self.lgraph, plan[-1], target))
         return tuple(plan)
 
-    def broadcast(self, sender: Mav, members: list[Mav], reading: str) -> None:
-        """Send `reading` from `sender` to the other members through the radio."""
-        now = self.env.now
-        receivers = [m for m in members if m is not sender]
-        ok = self.radio.deliver_many((sender.x, sender.y), [(m.x, m.y) for m in receivers], now)
-        delivered = int(ok.sum())
-        self.messages_sent += len(receivers)
-        self.messages_delivered += delivered
-        self.messages_lost += len(receivers) - delivered
-        # a message delivered after the window is received (and paid for), not counted
-        if self.receive_j > 0:
-            for m, got in zip(receivers, ok.tolist(), strict=True):
-                if got:
-                    self.charge_radio(m, self.receive_j)
-        if not self.latency_ok:
-            return  # delivered after the vote window: too late to count
-        for m, got in zip(receivers, ok.tolist(), strict=True):
-            if got:
-                m.inbox[reading] = m.inbox.get(reading, 0) + 1
-
-    def charge_radio(self, mav: Mav, energy_j: float) -> None:
-        """`mav` spends `energy_j` on a vote message now (it drains its battery too)."""
-        mav.radio_j += energy_j
-        if self.observer is not None:
-            self.observer.on_radio(mav.id, float(self.env.now), energy_j)
-
     def hover(self, mav: Mav, now: float, duration_s: float) -> None:
         """Charge hover energy for a window; set the MAV's drop time if it ends in it."""
         self._spend(mav, now, duration_s, self.hover_w * duration_s, 0.0)
@@ -717,24 +677,6 @@ class Replication(Readings):
         legs_j = [self.leg_m(a, b) * self.energy_per_m for a, b in itertools.pairwise(plan)]
         return energy_theory_j(legs_j, self.hover_window_j, *errs)
 
-    def radio_theory_j(self) -> float:
-        """The closed form of this plan's radio energy per MAV (NaN where it does not hold).
-
-        Where the energy closed form holds the swarm never splits, so each of its vote
-        windows costs every MAV ``send_j + (m - 1) receive_j`` (ideal radio); the windows
-        are counted as :meth:`energy_theory_j` counts the hover windows.
-        """
-        from mavsim.analysis import decision_errors, energy_theory_j
-
-        if self.send_j == 0 and self.receive_j == 0:
-            return 0.0  # no radio energy: exactly known
-        errs = decision_errors(self.scenario)
-        # a lost message (loss, range, blackout) is not received: the count is random
-        if errs is None or not self.ideal_radio or self.scenario.faults.blackouts:
-            return math.nan
-        window_j = self.send_j + (self.planned_size - 1) * self.receive_j
-        return energy_theory_j([0.0] * (len(self.plan) - 1), window_j, *errs)
-
     # -- run ----------------------------------------------------------------------------
     def run(self) -> ReplicationRecord:
         """Simulate the replication and return its record."""
@@ -752,7 +694,9 @@ class Replication(Readings):
                 reasons[mav.lost_reason] += 1
         radio_j = float(sum(mav.radio_j for mav in self.mavs))
         swarm_j = float(sum(energy)) + radio_j  # + 0.0 without energy.radio: unchanged
-        radio_theory_j = self.radio_theory_j()
+        from mavsim.analysis import radio_energy_theory_j  # analysis loads the models
+
+        radio_theory_j = radio_energy_theory_j(self.scenario, len(self.plan) - 1)
         energy_theory_j = self.energy_theory_j()
         if radio_theory_j != 0.0:  # off, the value (a NaN too) stays the very same object
             energy_theory_j += radio_theory_j

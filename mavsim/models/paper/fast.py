@@ -597,22 +597,19 @@ def _energy_theory(scenario: Scenario, leg_j: FloatArray, hover_j: float) -> Flo
     return (reach * (hover_j + (1.0 - q_m) * (leg_j + hover_j))).sum(axis=1)
 
 
-def _radio_energy(
-    scenario: Scenario, out: _PaperOutcome, k: int
-) -> tuple[FloatArray, FloatArray | float]:
+def _radio_energy(scenario: Scenario, out: _PaperOutcome, k: int) -> tuple[FloatArray, float]:
     """The swarm's radio energy per replication and its closed form per MAV (J).
 
     The ideal radio fast needs delivers every message: each deciding MAV sends one and
     receives the ``n - 1`` of the others of its group (``messages_delivered``). Without
     ``energy.radio`` both are exactly 0, so the energy columns keep their values.
     """
+    from mavsim.analysis import radio_energy_theory_j
+
     send_j, receive_j = radio_costs_j(scenario.energy.radio)
     sends = out.decisions["advice"] + out.decisions["recognition"]
     swarm_j = sends * send_j + out.messages_delivered * receive_j
-    if send_j == 0 and receive_j == 0:
-        return swarm_j.astype(float), 0.0
-    window_j = send_j + (int(scenario.swarm.size) - 1) * receive_j
-    return swarm_j.astype(float), _energy_theory(scenario, np.zeros((len(sends), k)), window_j)
+    return swarm_j.astype(float), radio_energy_theory_j(scenario, k)
 
 
 def _run_paper(ctx: _RunContext, scenario: Scenario, reps: Sequence[int]) -> list[Any]:

@@ -34,6 +34,8 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
+from mavsim.models.paper import exchange
+
 if TYPE_CHECKING:
     from mavsim.models.paper.des import Group, Replication
 
@@ -143,12 +145,7 @@ def join_open_exchange(rep: Replication, group: Group) -> Group | None:
             host.deciders += 1
             host.pending += 1
     # everyone who has read in the exchange sends its reading to the newcomers
-    for mav in host.readers:
-        if host.ideal:
-            rep.messages_sent += len(newcomers)
-            rep.messages_delivered += len(newcomers)
-        else:
-            rep.broadcast(mav, newcomers, mav.reading)
+    exchange.resend_to(rep, host, newcomers)
     rep.merges += 1
     group.members = []
     return host
