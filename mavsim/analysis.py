@@ -29,8 +29,9 @@ Metric definitions
     group got, which can exceed what ``mission_success`` (a majority of the MAVs at
     the target) suggests; under the theory's conditions the swarm never splits and the
     two agree.
-Means (``energy_j_per_mav``, ``energy_j_swarm``, ``distance_m``, ``flight_time_s``,
-``round_accuracy``) carry a normal-approximation 95% interval (:func:`mean_ci`).
+Means (``energy_j_per_mav``, ``energy_j_swarm``, ``energy_radio_j_per_mav``,
+``distance_m``, ``flight_time_s``, ``round_accuracy``) carry a normal-approximation 95%
+interval (:func:`mean_ci`).
 """
 
 from __future__ import annotations
@@ -73,6 +74,7 @@ MEAN_METRICS: tuple[str, ...] = (
     "round_accuracy",
     "energy_j_per_mav",
     "energy_j_swarm",
+    "energy_radio_j_per_mav",
     "energy_wm_per_mav",
     "distance_m",
     "flight_time_s",
@@ -313,6 +315,35 @@ def energy_theory_j(legs_j: Sequence[float], hover_j: float, p_m: float, q_m: fl
     return total
 
 
+def radio_energy_theory_j(scenario: Scenario, segments: int) -> float:
+    """The closed form of ``energy_radio_j_per_mav`` for a plan of `segments` (J).
+
+    0 when ``energy.radio`` is off (exactly known). Where the energy closed form holds
+    (:func:`decision_errors`) the swarm never splits, so each of its vote windows costs
+    every MAV ``send_j + (m - 1) receive_j`` when the radio delivers every message (ideal
+    radio, loss 0, no blackouts); the windows are counted as :func:`energy_theory_j`
+    counts the hover windows. NaN elsewhere: a lost message is not received, so the count
+    is random.
+    """
+    from mavsim.physics.radio_energy import radio_costs_j
+
+    send_j, receive_j = radio_costs_j(scenario.energy.radio)
+    if send_j == 0 and receive_j == 0:
+        return 0.0
+    errs = decision_errors(scenario)
+    r = scenario.radio
+    delivers_all = (
+        r.model == "ideal"
+        and r.loss == 0
+        and r.latency_s <= r.vote_window_s
+        and not scenario.faults.blackouts
+    )
+    if errs is None or not delivers_all:
+        return math.nan
+    window_j = send_j + (scenario.swarm.size - 1) * receive_j
+    return energy_theory_j([0.0] * segments, window_j, *errs)
+
+
 def decision_errors(scenario: Scenario) -> tuple[float, float] | None:
     """(p_m, q_m) of the energy closed form, or None where it does not apply."""
     if energy_theory_conditions(scenario):
@@ -535,6 +566,12 @@ def summarize(
     if e_theory.size and not np.isnan(e_theory).any():
         theory["energy_j_per_mav"] = float(e_theory.mean())
         theory["energy_j_swarm"] = float(e_theory.mean()) * scenario.swarm.size
+    # off, the radio energy is 0 by construction: no closed form worth checking
+    radio = scenario.energy.radio
+    r_theory = c["energy_radio_j_per_mav_theory"].astype(float)
+    radio_on = radio.preset is not None or radio.send_j > 0 or radio.receive_j > 0
+    if radio_on and r_theory.size and not np.isnan(r_theory).any():
+        theory["energy_radio_j_per_mav"] = float(r_theory.mean())
 
     counts_rounds = get_model(scenario.model).rounds
     out: dict[str, Any] = {
@@ -737,6 +774,7 @@ __all__ = [
     "energy_theory_conditions",
     "energy_theory_j",
     "mean_ci",
+    "radio_energy_theory_j",
     "rate_interval",
     "rate_sums",
     "rate_sums_columns",

@@ -69,12 +69,13 @@ from typing import TYPE_CHECKING, Any
 import simpy
 
 from mavsim.errors import EngineError
-from mavsim.models.paper import recovery
+from mavsim.models.paper import exchange, recovery
 from mavsim.models.paper.mav import FATE_ACTIVE, FATE_DONE, FATE_LOST, Mav, mav_process
 from mavsim.models.paper.readings import Readings
 from mavsim.models.paper.recovery import ADVICE, RECHECK, RECOGNITION
 from mavsim.physics.formation import formation_offsets
 from mavsim.physics.radio import make_radio
+from mavsim.physics.radio_energy import radio_costs_j
 from mavsim.records import DecisionRecord, ReplicationRecord, encode_votes
 from mavsim.sim.des import Uniforms, run_until_empty
 from mavsim.sim.rules import engine_problems, model_problems
@@ -225,14 +226,7 @@ class Group:
         mav.reading = reading
         self.readers.append(mav)
         self.tally[reading] = self.tally.get(reading, 0) + 1
-        others = len(self.members) - 1
-        if others <= 0:
-            return
-        if self.ideal:
-            rep.messages_sent += others
-            rep.messages_delivered += others
-            return
-        rep.broadcast(mav, self.members, reading)
+        exchange.send_reading(rep, self, mav)
 
     def vote(self, mav: Mav) -> bool:
         """`mav` votes; returns True if it must wait for the others, False if it closed."""
@@ -469,6 +463,8 @@ class Replication(Readings):
         self.advice_readings = self.advice_readings_wrong = 0
         self.recognition_readings = self.recognition_readings_wrong = 0
         self.messages_sent = self.messages_delivered = self.messages_lost = 0
+        # radio energy: one send per broadcast, one reception per delivered copy
+        self.send_j, self.receive_j = radio_costs_j(s.energy.radio)
         self.splits = self.merges = 0
         self.segments_correct = 0
         self.advice_group_decisions = self.recognition_group_decisions = 0
@@ -510,21 +506,6 @@ class Replication(Readings):
             plan.append(self.prepared.landmark_next_hop(self.lgraph, plan[-1], target))
         return tuple(plan)
 
-    def broadcast(self, sender: Mav, members: list[Mav], reading: str) -> None:
-        """Send `reading` from `sender` to the other members through the radio."""
-        now = self.env.now
-        receivers = [m for m in members if m is not sender]
-        ok = self.radio.deliver_many((sender.x, sender.y), [(m.x, m.y) for m in receivers], now)
-        delivered = int(ok.sum())
-        self.messages_sent += len(receivers)
-        self.messages_delivered += delivered
-        self.messages_lost += len(receivers) - delivered
-        if not self.latency_ok:
-            return  # delivered after the vote window: too late to count
-        for m, got in zip(receivers, ok.tolist(), strict=True):
-            if got:
-                m.inbox[reading] = m.inbox.get(reading, 0) + 1
-
     def hover(self, mav: Mav, now: float, duration_s: float) -> None:
         """Charge hover energy for a window; set the MAV's drop time if it ends in it."""
         self._spend(mav, now, duration_s, self.hover_w * duration_s, 0.0)
@@ -536,7 +517,7 @@ class Replication(Readings):
     ) -> None:
         end = now + duration_s
         drop = mav.fail_at_s
-        room = self.battery_j - mav.energy_j
+        room = self.battery_j - mav.energy_j - mav.radio_j
         if energy_j > room:
             frac = max(room, 0.0) / energy_j
             drop = min(drop, now + frac * duration_s)
@@ -711,7 +692,14 @@ class Replication(Readings):
         for mav in self.mavs:
             if mav.lost_reason:
                 reasons[mav.lost_reason] += 1
-        swarm_j = float(sum(energy))
+        radio_j = float(sum(mav.radio_j for mav in self.mavs))
+        swarm_j = float(sum(energy)) + radio_j  # + 0.0 without energy.radio: unchanged
+        from mavsim.analysis import radio_energy_theory_j  # analysis loads the models
+
+        radio_theory_j = radio_energy_theory_j(self.scenario, len(self.plan) - 1)
+        energy_theory_j = self.energy_theory_j()
+        if radio_theory_j != 0.0:  # off, the value (a NaN too) stays the very same object
+            energy_theory_j += radio_theory_j
         return ReplicationRecord(
             replication=self.replication,
             seed=int(self.scenario.run.seed),
@@ -740,8 +728,10 @@ class Replication(Readings):
             round_accuracy=math.nan,
             round_accuracy_theory=math.nan,
             energy_j_per_mav=swarm_j / m,
-            energy_j_per_mav_theory=self.energy_theory_j(),
+            energy_j_per_mav_theory=energy_theory_j,
             energy_j_swarm=swarm_j,
+            energy_radio_j_per_mav=radio_j / m,
+            energy_radio_j_per_mav_theory=radio_theory_j,
             energy_wm_per_mav=math.nan,
             distance_m=float(sum(mav.distance_m for mav in self.mavs)) / m,
             flight_time_s=float(env.now),
