@@ -30,7 +30,7 @@ readers and curve drawing they share), :mod:`~mavsim.plot.output` (the files) an
 """
 
 from mavsim.plot.connectivity import connectivity_figure
-from mavsim.plot.dispatch import KINDS, plot_results
+from mavsim.plot.dispatch import KINDS, PlotOptions, plot_results
 from mavsim.plot.energy_vs_m import (
     ENERGY_QUANTITIES,
     ON_ERROR_NOTES,
@@ -53,6 +53,7 @@ __all__ = [
     "METRICS",
     "ON_ERROR_NOTES",
     "PALETTE",
+    "PlotOptions",
     "connectivity_figure",
     "draw_energy_vs_m",
     "draw_error_vs_m",
