@@ -17,10 +17,20 @@ from mavsim.cli._common import (
     parse_number_list,
     seed_override,
 )
+from mavsim.errors import InputError
 
 #: The kinds and metrics of :mod:`mavsim.plot`, repeated here so that building the parser
 #: does not import matplotlib (a test keeps them equal).
-KINDS = ("error-vs-m", "energy-vs-m", "success-vs-k", "gain", "map", "radio", "connectivity")
+KINDS = (
+    "error-vs-m",
+    "energy-vs-m",
+    "success-vs-k",
+    "gain",
+    "map",
+    "radio",
+    "connectivity",
+    "correlation",
+)
 METRICS = ("recognition", "advice", "segment", "success", "round-error", "round-accuracy")
 
 #: Which kinds each kind-dependent option applies to; any other use is an error (exit 2).
@@ -29,8 +39,9 @@ SCOPES = (
     Scope("--metric", "metric", ("error-vs-m", "radio")),
     Scope("--log", "log", ("error-vs-m",)),
     Scope("--x", "x_key", ("radio",)),
-    Scope("--m", "m", ("gain",)),
-    Scope("--tie", "tie", ("gain", "radio")),
+    Scope("--m", "m", ("gain", "correlation")),
+    Scope("--p", "p", ("correlation",)),
+    Scope("--tie", "tie", ("gain", "radio", "correlation")),
     Scope("--set", "overrides", ("map",)),
     Scope("--terrain", "terrain", ("map",)),
     Scope("--seed", "seed", ("map",)),
@@ -49,6 +60,9 @@ kinds:
   map           RESULTS is a scenario: terrain, landmarks, plan, routes of one replication
   radio         a decision error against radio.range_m or radio.loss (--x to choose)
   connectivity  mission success per decision.quorum against radio.range_m and/or m
+  correlation   fractional gain against the error correlation rho, one curve per m (--m)
+                and panel per p (--p), each curve's largest useful rho stated; no
+                RESULTS needed, a sweep over errors.correlation adds simulated points
 
 An option that does not apply to the chosen --kind is an error (exit 2) naming the kinds
 it applies to; each option's help starts with them.
@@ -57,6 +71,7 @@ examples:
   mavsim sweep scenarios/grid10.yaml --grid swarm.size=1,3,5,7 --out sweeps/m
   mavsim plot sweeps/m --kind error-vs-m --metric recognition -o error.png
   mavsim plot --kind gain --m 2-9 -o gain.pdf
+  mavsim plot --kind correlation --m 3,5,7,11,51 --p 0.1,0.3 -o correlation.png
   mavsim plot scenarios/grid10.yaml --kind map --replication 3 --seed 7 -o map.png
 """
 
@@ -91,11 +106,21 @@ def register(subparsers: Any) -> None:
         metavar="KEY",
         help="radio: the swept key on the x axis (radio.range_m, radio.loss)",
     )
-    parser.add_argument("--m", metavar="LIST", help="gain: swarm sizes (default: 2-7)")
+    parser.add_argument(
+        "--m",
+        metavar="LIST",
+        help="gain, correlation: swarm sizes (default: 2-7; correlation 3,4,5,7,11,51)",
+    )
+    parser.add_argument(
+        "--p",
+        metavar="LIST",
+        help="correlation: error probabilities of one MAV in (0, 1), a panel each "
+        "(default: 0.1,0.3)",
+    )
     parser.add_argument(
         "--tie",
         choices=("optimistic", "random", "pessimistic"),
-        help="gain, radio: tie policy of the closed form",
+        help="gain, radio, correlation: tie policy of the closed form",
     )
     add_scenario_options(parser, context="map: ")
     add_seed_argument(parser, "map: ")
@@ -116,6 +141,23 @@ def register(subparsers: Any) -> None:
     parser.set_defaults(func=run)
 
 
+def _p_values(args: argparse.Namespace) -> list[float] | None:
+    """The --p list of --kind correlation, checked (and refused beside RESULTS)."""
+    if args.kind == "correlation" and args.results is not None and (args.m or args.p):
+        flags = " and ".join(f for f, v in (("--m", args.m), ("--p", args.p)) if v)
+        raise InputError(
+            f"{flags}: with RESULTS the swarm sizes and p of --kind correlation are the "
+            "sweep's (swarm.size, errors.recognition); give RESULTS or them"
+        )
+    if not args.p:
+        return None
+    values = [float(p) for p in parse_number_list(args.p, integer=False, what="--p")]
+    bad = [p for p in values if not 0.0 < p < 1.0]
+    if bad:
+        raise InputError(f"--p: {bad[0]:g} is not in (0, 1); give error probabilities in (0, 1)")
+    return values
+
+
 def run(args: argparse.Namespace) -> int:
     """Draw the figure and print where it went."""
     from mavsim.plot import plot_results
@@ -125,6 +167,7 @@ def run(args: argparse.Namespace) -> int:
     m_values = (
         [int(m) for m in parse_number_list(args.m, integer=True, what="--m")] if args.m else None
     )
+    p_values = _p_values(args)
     out = Path(args.output) if args.output else Path(f"{args.kind}.png")
     check_output_path(out, "-o/--output", folder=False)
     written = plot_results(
@@ -134,6 +177,7 @@ def run(args: argparse.Namespace) -> int:
         metric=args.metric,
         log_y=args.log,
         m_values=m_values,
+        p_values=p_values,
         tie=args.tie,
         x_key=args.x_key,
         overrides=args.overrides,

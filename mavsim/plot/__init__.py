@@ -26,10 +26,15 @@ readers and curve drawing they share), :mod:`~mavsim.plot.output` (the files) an
 ``radio``
     a decision error against ``radio.range_m`` or ``radio.loss``;
 ``connectivity``
-    mission success per ``decision.quorum`` against radio range and swarm size.
+    mission success per ``decision.quorum`` against radio range and swarm size;
+``correlation``
+    the fractional gain against the error correlation rho, one curve per m and one panel
+    per p, each curve's largest useful rho stated (theory; a sweep over
+    ``errors.correlation`` adds its simulated points).
 """
 
 from mavsim.plot.connectivity import connectivity_figure
+from mavsim.plot.correlation import correlation_figure
 from mavsim.plot.dispatch import KINDS, PlotOptions, plot_results
 from mavsim.plot.energy_vs_m import (
     ENERGY_QUANTITIES,
@@ -55,6 +60,7 @@ __all__ = [
     "PALETTE",
     "PlotOptions",
     "connectivity_figure",
+    "correlation_figure",
     "draw_energy_vs_m",
     "draw_error_vs_m",
     "energy_vs_m_figure",

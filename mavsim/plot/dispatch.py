@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING, Any, TypedDict, Unpack
 
 from mavsim.errors import InputError
 from mavsim.plot.connectivity import connectivity_figure
+from mavsim.plot.correlation import correlation_figure
 from mavsim.plot.energy_vs_m import energy_vs_m_figure
 from mavsim.plot.error_vs_m import error_vs_m_figure
 from mavsim.plot.gain import gain_figure
@@ -40,6 +41,7 @@ class PlotKwargs(TypedDict, total=False):
     metric: str | None
     log_y: bool
     m_values: Sequence[int] | None
+    p_values: Sequence[float] | None
     tie: str | None
     x_key: str | None
     overrides: Sequence[str]
@@ -61,10 +63,13 @@ class PlotOptions:
     log_y : bool
         ``error-vs-m``: logarithmic error axis.
     m_values : sequence of int or None
-        ``gain``: the swarm sizes (default 2-7).
+        ``gain``, ``correlation``: the swarm sizes (default 2-7 for ``gain``; see
+        :func:`~mavsim.plot.correlation.correlation_figure`).
+    p_values : sequence of float or None
+        ``correlation``: the error probabilities of its panels.
     tie : str or None
-        ``gain``, ``radio``, ``connectivity``: tie policy of the closed form (default: the
-        sweep's ``decision.tie_break``, else optimistic).
+        ``gain``, ``radio``, ``connectivity``, ``correlation``: tie policy of the closed
+        form (default: the sweep's ``decision.tie_break``, else optimistic).
     x_key : str or None
         ``radio``: the swept radio key on the x axis.
     overrides, terrain, replication, seed, routes
@@ -77,6 +82,7 @@ class PlotOptions:
     metric: str | None = None
     log_y: bool = False
     m_values: Sequence[int] | None = None
+    p_values: Sequence[float] | None = None
     tie: str | None = None
     x_key: str | None = None
     overrides: Sequence[str] = ()
@@ -158,6 +164,16 @@ def _draw_connectivity(results: Results, o: PlotOptions) -> Figure:
     )
 
 
+def _draw_correlation(results: Results, o: PlotOptions) -> Figure:
+    if results is None:  # the closed form alone
+        tie = o.tie or "optimistic"
+        return correlation_figure(o.m_values, o.p_values, tie=tie, title=o.title)
+    df, resolved = _sweep(results, "correlation")
+    return correlation_figure(
+        o.m_values, o.p_values, tie=_tie(o, resolved), summary=df, title=o.title
+    )
+
+
 #: Each kind's drawer, in the order ``mavsim plot`` lists the kinds.
 _DRAWERS: dict[str, Callable[[Results, PlotOptions], Figure]] = {
     "error-vs-m": _draw_error_vs_m,
@@ -167,6 +183,7 @@ _DRAWERS: dict[str, Callable[[Results, PlotOptions], Figure]] = {
     "map": _draw_map,
     "radio": _draw_radio,
     "connectivity": _draw_connectivity,
+    "correlation": _draw_correlation,
 }
 
 #: Plot kinds of ``mavsim plot``.
@@ -181,7 +198,8 @@ def plot_results(
     Parameters
     ----------
     results : path-like or None
-        A sweep folder or summary file; for ``map`` a scenario YAML; unused by ``gain``.
+        A sweep folder or summary file; for ``map`` a scenario YAML; unused by ``gain``
+        and optional for ``correlation``.
     kind : str
         One of :data:`KINDS`.
     out : path-like
