@@ -5,7 +5,8 @@ A thin layer over :mod:`mavsim.theory` and :mod:`mavsim.physics.energy` (docs/mo
 
 - the mission success ``((1 - p_m)(1 - q_m))^k`` (:func:`mavsim.theory.plan_success`;
   with ``advice_scope: shared`` the advice error stays q, since voting cannot fix a wrong
-  sign);
+  sign; with ``errors.correlation`` rho > 0 p_m and q_m are the beta-binomial majority
+  errors of :func:`mavsim.theory_beyond.correlated_plan_success`);
 - the energy of one MAV for the complete mission: flight ``P(s) d / s`` over the mission
   length d, plus hover power over the vote windows of every decision (2 per segment,
   advice and recognition, each ``radio.vote_window_s``); the swarm spends m times that;
@@ -33,6 +34,7 @@ import numpy as np
 
 from mavsim import theory
 from mavsim.errors import InputError, MavsimError
+from mavsim.fmt import format_number
 from mavsim.models.registry import get_model
 
 if TYPE_CHECKING:
@@ -49,6 +51,7 @@ __all__ = [
     "comparison_size",
     "inputs_from_scenario",
     "mission_energy_j",
+    "odd_success_limit",
     "plan",
     "plan_figure",
     "plan_table",
@@ -91,6 +94,11 @@ class PlanInputs:
         Byzantine MAVs f among the m (``swarm.byzantine``): they vote wrong at every
         decision (:func:`mavsim.theory_beyond.byzantine_majority_success`); a swarm of
         fewer than f + 1 MAVs has no honest member and never succeeds.
+    correlation : float
+        Intra-class correlation rho of the MAVs' errors at each decision
+        (``errors.correlation``, in [0, 1]); with ``advice_scope: shared`` it acts on
+        recognition only. It has no joint closed form with Byzantine MAVs: with f > 0 the
+        plan takes the honest errors as independent.
     notes : tuple of str
         Where the inputs came from, and caveats.
     """
@@ -107,6 +115,7 @@ class PlanInputs:
     advice_scope: str = "per_mav"
     notes: tuple[str, ...] = ()
     byzantine: int = 0
+    correlation: float = 0.0
 
     def __post_init__(self) -> None:
         for name in ("p", "q"):
@@ -133,6 +142,11 @@ class PlanInputs:
         f = self.byzantine
         if isinstance(f, bool) or not isinstance(f, int | np.integer) or f < 0:
             raise InputError(f"swarm.byzantine: {f!r}; give a whole number >= 0")
+        rho = self.correlation
+        if isinstance(rho, bool) or not (isinstance(rho, int | float) and 0.0 <= rho <= 1.0):
+            raise InputError(
+                f"errors.correlation: {rho!r} is not a correlation; give a value in [0, 1]"
+            )
 
 
 @dataclass(frozen=True)
@@ -262,10 +276,44 @@ def _byzantine_success(inputs: PlanInputs, m: np.ndarray) -> np.ndarray:
     return np.asarray(np.where(m > f, out, 0.0), dtype=float)
 
 
+def _correlated_success(inputs: PlanInputs, m: np.ndarray) -> np.ndarray:
+    """Plan success with correlated errors (beta-binomial votes, docs/theory.md)."""
+    from mavsim.theory_beyond import correlated_majority_success, correlated_plan_success
+
+    p, q, rho, tie = inputs.p, inputs.q, inputs.correlation, inputs.tie
+    if inputs.advice_scope == "shared":  # the shared sign is wrong with q whatever pi
+        s_p = np.asarray(correlated_majority_success(m, p, rho, tie))
+        return np.asarray(np.power(s_p * (1.0 - q), inputs.k), dtype=float)
+    return np.asarray(correlated_plan_success(inputs.k, m, p, q, rho, tie), dtype=float)
+
+
+def odd_success_limit(inputs: PlanInputs) -> float:
+    """What the success of odd swarms tends to as m grows; they stay below it.
+
+    With independent errors (rho = 0) and p, q < 1/2 it is 1 (no target is out of reach).
+    With ``correlation`` rho > 0 each vote still errs with the floor ``P[pi > 1/2]``
+    (:func:`mavsim.theory_beyond.correlated_error_floor`), so the limit is
+    ``((1 - floor_p)(1 - floor_q))^k`` (``(1 - floor_p)(1 - q)`` per segment with shared
+    advice). For p, q < 1/2 odd swarms approach it from below, increasing in m (the
+    symmetry argument of :func:`mavsim.theory_beyond.max_correlation`).
+    """
+    from mavsim.theory_beyond import correlated_error_floor
+
+    rho = inputs.correlation
+    floor_p = float(correlated_error_floor(inputs.p, rho))
+    if inputs.advice_scope == "shared":
+        per_segment = (1.0 - floor_p) * (1.0 - inputs.q)
+    else:
+        per_segment = (1.0 - floor_p) * (1.0 - float(correlated_error_floor(inputs.q, rho)))
+    return float(per_segment**inputs.k)
+
+
 def _success(inputs: PlanInputs, m: Any) -> np.ndarray:
     m = np.asarray(m)
-    if inputs.byzantine > 0:
+    if inputs.byzantine > 0:  # no joint closed form with correlation (a note says so)
         return _byzantine_success(inputs, m)
+    if inputs.correlation > 0:
+        return _correlated_success(inputs, m)
     if inputs.advice_scope == "shared":
         s_p = theory.majority_success(m, inputs.p, inputs.tie)
         return np.asarray(np.power(np.asarray(s_p) * (1.0 - inputs.q), inputs.k), dtype=float)
@@ -295,13 +343,20 @@ def plan_table(inputs: PlanInputs, max_m: int, target: float | None = None) -> l
 def smallest_odd_reaching(inputs: PlanInputs, target: float, limit: int = 10**7) -> int | None:
     """The smallest odd m whose success reaches ``target``, searched up to ``limit``.
 
-    For p, q < 1/2 the success of odd sizes increases with m (Condorcet; Theorem 1), so a
-    doubling search brackets the answer and bisection finds it, in O(log m) evaluations.
-    (Even sizes are not monotone under optimistic ties, e.g. p_2 = 0.16 < p_4 = 0.179 at
-    p = 0.4, so they are not searched.) None if no odd m up to ``limit`` reaches it.
+    For p, q < 1/2 the success of odd sizes increases with m (Condorcet; Theorem 1; with
+    correlated errors too, toward :func:`odd_success_limit`), so a doubling search
+    brackets the answer and bisection finds it, in O(log m) evaluations. (Even sizes are
+    not monotone under optimistic ties, e.g. p_2 = 0.16 < p_4 = 0.179 at p = 0.4, so they
+    are not searched.) None if no odd m up to ``limit`` reaches it: at once when the
+    target is at or above the odd swarms' limit, and with correlated errors (whose tails
+    cost O(m) each) beyond 10**6 MAVs.
     """
     if inputs.p >= 0.5 or inputs.q >= 0.5:
         return None
+    if inputs.correlation > 0 and inputs.byzantine == 0:
+        if target >= odd_success_limit(inputs):
+            return None
+        limit = min(limit, 10**6)
 
     def ok(m: int) -> bool:
         return bool(_success(inputs, m) >= target)
@@ -380,14 +435,15 @@ def plan(
 
     if inputs.battery_j is not None and per_mav > inputs.battery_j:
         reason = (
-            f"each MAV needs {per_mav:.6g} J for the whole mission (flight {flight:.6g} J + "
-            f"hover {hover:.6g} J), more than swarm.battery_j = {inputs.battery_j:.6g} J; "
+            f"each MAV needs {_j(per_mav)} J for the whole mission (flight {_j(flight)} J + "
+            f"hover {_j(hover)} J), more than swarm.battery_j = {_j(inputs.battery_j)} J; "
             "no swarm size can fly it"
         )
     elif not good:
         best = max(table, key=lambda r: (r.success, -r.m))
         short = (
-            f"the best success is {best.success:.6g} at m = {best.m}, below the target {target:g}"
+            f"the best success is {format_number(best.success)} at m = {best.m}, below the "
+            f"target {target:g}"
         )
         worse = [f"{n} = {v:g}" for n, v in (("p", inputs.p), ("q", inputs.q)) if v >= 0.5]
         cap = (1.0 - inputs.q) ** inputs.k
@@ -400,8 +456,14 @@ def plan(
         elif inputs.advice_scope == "shared" and cap < target:
             reason = (
                 f"with advice_scope shared every MAV reads the same wrong sign, so voting "
-                f"cannot fix advice errors and success is at most (1 - q)^k = {cap:.6g} for "
-                f"any m, below the target {target:g}"
+                f"cannot fix advice errors and success is at most (1 - q)^k = "
+                f"{format_number(cap)} for any m, below the target {target:g}"
+            )
+        elif _beyond_correlation_limit(inputs, target):
+            reason = (
+                f"with errors.correlation = {inputs.correlation:g} every vote still errs "
+                "with the floor P[pi > 1/2]: odd swarms, however large, succeed less often "
+                f"than {format_number(odd_success_limit(inputs))}; {short}"
             )
         else:
             needed = smallest_odd_reaching(inputs, target)
@@ -410,6 +472,7 @@ def plan(
                 f"no swarm of up to {max_m} MAVs reaches the target: {short}{hint} (raise max_m)"
             )
     chosen = min_m if objective == "min-m" else min_energy_m
+    notes += _correlation_notes(inputs)
 
     if (inputs.p >= 0.5 or inputs.q >= 0.5) and good:
         notes.append(
@@ -441,6 +504,33 @@ def plan(
         inputs=inputs,
         max_m=max_m,
     )
+
+
+def _j(energy_j: float) -> str:
+    """An energy in joules, as every text output prints one."""
+    return format_number(energy_j, "quantity")
+
+
+def _beyond_correlation_limit(inputs: PlanInputs, target: float) -> bool:
+    """Correlated errors put the target out of reach of every odd swarm."""
+    return inputs.correlation > 0 and inputs.byzantine == 0 and target >= odd_success_limit(inputs)
+
+
+def _correlation_notes(inputs: PlanInputs) -> list[str]:
+    """What the plan's closed forms make of ``errors.correlation``."""
+    rho = inputs.correlation
+    if rho == 0:
+        return []
+    if inputs.byzantine > 0:
+        return [
+            f"errors.correlation = {rho:g} with Byzantine MAVs has no joint closed form: the "
+            "plan takes the honest MAVs' errors as independent (verify measures the gap)"
+        ]
+    return [
+        f"errors.correlation = {rho:g}: the MAVs of a decision err together (beta-binomial "
+        "votes), so larger swarms gain less; odd swarms, however large, succeed less often "
+        f"than {format_number(odd_success_limit(inputs))}"
+    ]
 
 
 # --------------------------------------------------------------------- from a scenario
@@ -491,14 +581,11 @@ def inputs_from_scenario(
 
     caveats = [c for c in theory_conditions(s) if not c.startswith("swarm.battery_j")]
     caveats = [c for c in caveats if not c.startswith("decision.tie_break")]
+    # the plan's own note says what it makes of correlation with Byzantine MAVs
+    caveats = [c for c in caveats if not c.startswith("errors.correlation and swarm.byzantine")]
     if caveats:
         notes.append(
             "the closed forms do not model: " + "; ".join(caveats) + " (verify measures the gap)"
-        )
-    if s.errors.correlation > 0:
-        notes.append(
-            f"errors.correlation = {s.errors.correlation:g} is not in the planner's closed "
-            "forms, which take the errors as independent (verify measures the gap)"
         )
     if s.mission.kind == "explicit" and s.mission.landmarks:
         k = len(s.mission.landmarks) - 1
@@ -515,8 +602,10 @@ def inputs_from_scenario(
             length_m = float(np.mean(lengths))
             if len(missions) > 1 and max(lengths) > min(lengths):
                 notes.append(
-                    f"mission length {length_m:.6g} m is the mean over the plans of "
-                    f"{len(missions)} replications ({min(lengths):.6g}-{max(lengths):.6g} m)"
+                    f"mission length {format_number(length_m, 'quantity')} m is the mean over "
+                    f"the plans of {len(missions)} replications "
+                    f"({format_number(min(lengths), 'quantity')}-"
+                    f"{format_number(max(lengths), 'quantity')} m)"
                 )
     return PlanInputs(
         p=float(s.errors.recognition),
@@ -531,6 +620,7 @@ def inputs_from_scenario(
         advice_scope=s.errors.advice_scope,
         notes=tuple(notes),
         byzantine=int(s.swarm.byzantine),
+        correlation=float(s.errors.correlation),
     )
 
 
@@ -586,6 +676,11 @@ def verify(
             f"verify: the plan uses {result.inputs.tie} ties but the scenario simulates "
             f"decision.tie_break = {scenario.decision.tie_break}; they must agree (the "
             "simulator has no pessimistic policy)"
+        )
+    if result.inputs.correlation != scenario.errors.correlation:
+        raise InputError(
+            f"verify: the plan assumes errors.correlation = {result.inputs.correlation:g} but "
+            f"the scenario simulates {scenario.errors.correlation:g}; they must agree"
         )
     if sizes is None:
         if result.m is None:
@@ -689,7 +784,8 @@ def plan_figure(result: PlanResult) -> Figure:
         ax1.legend(loc="lower right")
         inp = result.inputs
         fig.suptitle(
-            f"p = {inp.p:g}, q = {inp.q:g}, k = {inp.k}, {inp.length_m:.0f} m, ties {inp.tie}",
+            f"p = {inp.p:g}, q = {inp.q:g}, k = {inp.k}, {inp.length_m:.0f} m, ties {inp.tie}"
+            + (f", ρ = {inp.correlation:g}" if inp.correlation else ""),
             fontsize=8,
         )
     return fig

@@ -47,8 +47,9 @@ per successful mission (swarm energy / success). The answer is the smallest m th
 the target (min-m) or, among those, the one with the least energy per successful mission
 (min-energy). A size whose per-MAV energy exceeds swarm.battery_j is infeasible.
 
-From a scenario: p, q, ties, the mission (its k and length, averaged over the plans of
-the first replications), speed, energy model, vote window and battery. --p/--q/--k/--tie
+From a scenario: p, q, ties, the error correlation (errors.correlation: beta-binomial
+votes), the mission (its k and length, averaged over the plans of the first
+replications), speed, energy model, vote window and battery. --p/--q/--k/--tie
 and --set override them. Without a scenario, the defaults are used and --p, --q and --k
 are required; the mission length is then k x 100 m (the default grid spacing) unless
 --length-m is given.
@@ -247,6 +248,7 @@ def _header(result: planner.PlanResult) -> list[str]:
         f"{format_number(inp.speed_mps, 'param')} m/s ({inp.energy_model}), vote window "
         f"{format_number(inp.vote_window_s, 'param')} s, battery {battery}",
         f"errors: p = {inp.p:g}, q = {inp.q:g} (advice {inp.advice_scope}), ties {inp.tie}"
+        + (f", correlation rho = {inp.correlation:g}" if inp.correlation else "")
         + (f", Byzantine MAVs f = {inp.byzantine}" if inp.byzantine else ""),
         f"target: mission success >= {result.target:g}, objective {result.objective}, "
         f"m = 1..{result.max_m}",
