@@ -21,14 +21,14 @@ from mavsim.limits import MAX_GRID_CELLS, check_count
 #: Largest swarm size of a closed form: they sum over m + 1 binomial terms.
 MAX_THEORY_M = 1_000_000
 
-TABLES = ("errors", "optimum", "clt", "byzantine")
+TABLES = ("errors", "optimum", "clt", "byzantine", "correlation")
 
 #: Default --p list (the errors and clt tables).
 DEFAULT_P = "0.1,0.2,0.3"
 
 #: Options that apply to some tables only (the optimum table is over m alone).
 SCOPES = (
-    Scope("--p", "p", ("errors", "clt", "byzantine")),
+    Scope("--p", "p", ("errors", "clt", "byzantine", "correlation")),
     Scope("--q", "q", ("errors",)),
     Scope("--k", "k", ("errors",)),
     Scope("--target", "target", ("byzantine",)),
@@ -48,12 +48,16 @@ tables:
            corrected) and their absolute and relative errors
   byzantine  one row per (m, p): the largest number of colluding Byzantine MAVs whose
            majority error stays within --target, the error there and with one more
+  correlation  one row per (m, p): the range of the error correlation rho where m MAVs
+           still beat one (status always|below|between|never, rho_min, rho_max), the gain
+           at rho = 0 and rho_half_gain, the rho where half of that gain is gone
 
 examples:
   mavsim theory --m 1-7 --p 0.1,0.2,0.3
   mavsim theory --table optimum --m 2-11 --format csv
   mavsim theory --m 1-21:2 --p 0.2 --k 10 --q 0.1 --tie random --format json
   mavsim theory --table byzantine --m 3-15:2 --p 0.05,0.1 --target 0.01
+  mavsim theory --table correlation --m 3-8 --p 0.1,0.3 --tie pessimistic
 """
 
 
@@ -87,7 +91,8 @@ def register(subparsers: Any) -> None:
         "--p",
         default=None,
         metavar="LIST",
-        help=f"errors, clt: per-MAV error probabilities in [0, 1] (default: {DEFAULT_P})",
+        help="errors, clt, byzantine, correlation: per-MAV error probabilities in [0, 1] "
+        f"(default: {DEFAULT_P})",
     )
     parser.add_argument(
         "--q",
@@ -148,6 +153,27 @@ def _finite(x: float) -> float | None:
     return x if math.isfinite(x) else None
 
 
+def _tolerance_rows(
+    args: argparse.Namespace, ms: list[int], ps: list[float]
+) -> tuple[list[dict[str, Any]], list[str]]:
+    """The rows of ``--table byzantine`` and ``--table correlation`` (mavsim.tolerance)."""
+    if args.table == "byzantine":
+        from mavsim.tolerance import BYZANTINE_COLUMNS, byzantine_table
+
+        target = DEFAULT_TARGET if args.target is None else args.target
+        if not (math.isfinite(target) and 0.0 <= target <= 1.0):
+            raise InputError(f"--target: {target:g} is not a probability; give [0, 1]")
+        return byzantine_table(ms, ps, target, args.tie), list(BYZANTINE_COLUMNS)
+    from mavsim.tolerance import CORRELATION_COLUMNS, MAX_CORRELATION_M, correlation_table
+
+    if max(ms) > MAX_CORRELATION_M:
+        raise InputError(
+            f"--m: {max(ms)} is too large for --table correlation; give sizes up to "
+            f"{MAX_CORRELATION_M:,}"
+        )
+    return correlation_table(ms, ps, args.tie), list(CORRELATION_COLUMNS)
+
+
 def build_rows(args: argparse.Namespace) -> tuple[list[dict[str, Any]], list[str]]:
     """The rows and columns of the requested table (no printing)."""
     check_scope(args, SCOPES, "--table", args.table)
@@ -170,13 +196,8 @@ def build_rows(args: argparse.Namespace) -> tuple[list[dict[str, Any]], list[str
 
     ps = _probabilities(DEFAULT_P if args.p is None else args.p, "--p")
     _check_rows(len(ms), len(ps))
-    if args.table == "byzantine":
-        from mavsim.tolerance import BYZANTINE_COLUMNS, byzantine_table
-
-        target = DEFAULT_TARGET if args.target is None else args.target
-        if not (math.isfinite(target) and 0.0 <= target <= 1.0):
-            raise InputError(f"--target: {target:g} is not a probability; give [0, 1]")
-        return byzantine_table(ms, ps, target, args.tie), list(BYZANTINE_COLUMNS)
+    if args.table in ("byzantine", "correlation"):
+        return _tolerance_rows(args, ms, ps)
     if args.table == "clt":
         if args.tie != "optimistic":
             raise InputError(
