@@ -52,6 +52,7 @@ from mavsim.records import (
     REPLICATION_SCHEMA,
     ReplicationRecord,
 )
+from mavsim.scenario.spec import PerMavErrors
 
 if TYPE_CHECKING:
     import pyarrow as pa
@@ -226,6 +227,8 @@ def _decision_errors(scenario: Scenario) -> tuple[float, float] | None:
     tie = scenario.decision.tie_break
     if scenario.swarm.byzantine > 0:
         return _byzantine_errors(scenario)
+    if _per_mav(scenario):
+        return _unequal_errors(scenario)
     # correlated errors: the beta-binomial majority error (rho = 0 keeps the binomial)
     rho = scenario.errors.correlation or None
     p_m = float(majority_error(m, scenario.errors.recognition, tie, rho=rho))
@@ -233,6 +236,53 @@ def _decision_errors(scenario: Scenario) -> tuple[float, float] | None:
         q_m = float(scenario.errors.advice)  # one wrong sign for all: voting cannot help
     else:
         q_m = float(majority_error(m, scenario.errors.advice, tie, rho=rho))
+    return p_m, q_m
+
+
+def _per_mav(scenario: Scenario) -> bool:
+    """Whether a per-MAV list sets the recognition or the advice error probabilities."""
+    e = scenario.errors
+    return isinstance(e.recognition, PerMavErrors) or isinstance(e.advice, PerMavErrors)
+
+
+def _unequal_tails(scenario: Scenario) -> tuple[tuple[float, float], tuple[float, float]]:
+    """((p_m, 1 - p_m), (q_m, 1 - q_m)) of per-MAV error probabilities, as direct tails.
+
+    The Poisson-binomial majority, or the log-odds weighted vote under
+    ``decision.rule: weighted``; a number is the same probability for every MAV.
+    """
+    from mavsim.theory_beyond import (
+        poisson_binomial_majority_error,
+        poisson_binomial_majority_success,
+        weighted_vote_error,
+        weighted_vote_success,
+    )
+
+    s = scenario
+    m, tie = s.swarm.size, s.decision.tie_break
+    if s.decision.rule == "weighted":
+        error, success = weighted_vote_error, weighted_vote_success
+    else:
+        error, success = poisson_binomial_majority_error, poisson_binomial_majority_success
+
+    def tails(value: float | PerMavErrors) -> tuple[float, float]:
+        probs = list(value) if isinstance(value, PerMavErrors) else [float(value)] * m
+        return float(error(probs, tie)), float(success(probs, tie))
+
+    rec = tails(_number_or_list(s.errors.recognition))
+    adv = tails(_number_or_list(s.errors.advice))
+    return rec, adv
+
+
+def _number_or_list(value: Any) -> float | PerMavErrors:
+    return value if isinstance(value, PerMavErrors) else float(value)
+
+
+def _unequal_errors(scenario: Scenario) -> tuple[float, float]:
+    """(p_m, q_m) of per-MAV error probabilities (a shared sign is wrong with q)."""
+    (p_m, _), (q_m, _) = _unequal_tails(scenario)
+    if scenario.errors.advice_scope == "shared":
+        q_m = float(scenario.errors.advice)
     return p_m, q_m
 
 
@@ -365,6 +415,9 @@ def _mission_success(scenario: Scenario, k: int, p_m: float, q_m: float) -> floa
         from mavsim.theory_beyond import byzantine_plan_success
 
         return float(byzantine_plan_success(k, m, s.swarm.byzantine, e.recognition, e.advice, tie))
+    if _per_mav(s):
+        (_, p_ok), (_, q_ok) = _unequal_tails(s)
+        return (p_ok * q_ok) ** k
     if e.correlation > 0:
         from mavsim.theory_beyond import correlated_plan_success
 
@@ -542,8 +595,9 @@ def summarize(
         "model": scenario.model,
         "replications": n_reps,
         "swarm_size": scenario.swarm.size,
-        "recognition_error": scenario.errors.recognition,
-        "advice_error": scenario.errors.advice,
+        # the MAVs' mean error probabilities (a list or a distribution is in the manifest)
+        "recognition_error": float(scenario.errors.recognition),
+        "advice_error": float(scenario.errors.advice),
     }
     # replications are independent trials: mission success needs no clustering
     k_ok = _sum(c[HEADLINE_SUCCESS])

@@ -25,7 +25,7 @@ __all__ = [
 MODELS: tuple[str, ...] = ("paper", "mavsim-java")
 
 #: ``decision.rule``: :class:`mavsim.sim.rules.DecisionRule` subclasses.
-DECISION_RULES: tuple[str, ...] = ("majority", "plurality")
+DECISION_RULES: tuple[str, ...] = ("majority", "plurality", "weighted")
 
 #: ``decision.tie_break``: :class:`mavsim.sim.rules.TiePolicy` subclasses
 #: (``legacy_hash`` belongs to the ``mavsim-java`` model and needs a legacy terrain).

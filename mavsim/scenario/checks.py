@@ -9,6 +9,7 @@ from typing import Any
 
 from mavsim.errors import Problem
 from mavsim.scenario.schema import _show
+from mavsim.scenario.spec import ErrorDist, PerMavErrors
 from mavsim.terrain.source import At, Sound, TerrainSource, stat_kind
 from mavsim.terrain.sources import SOURCES
 
@@ -47,6 +48,8 @@ def _cross_checks(
     _landmark_checks(values, source, at, sound)
     _mission_checks(values, at, sound)
     _model_checks(values, at, sound)
+    for key in ("errors.recognition", "errors.advice"):
+        _unequal_checks(values, key, at, sound)
     return problems
 
 
@@ -196,3 +199,60 @@ def _model_checks(values: Mapping[str, Any], at: At, sound: Sound) -> None:
             "swarm.size",
             "swarm",
         )
+
+
+def _unequal_checks(values: Mapping[str, Any], key: str, at: At, sound: Sound) -> None:
+    """A per-MAV list or a distribution at `key`: the settings it is defined with.
+
+    A list is one value per MAV, so it needs a fixed ``swarm.size`` of its length; a
+    distribution serves any size. Either is simulated by the ``paper`` model only, and not
+    together with ``errors.correlation`` (which draws one common error probability per
+    decision around the mean), ``swarm.byzantine`` or, for advice, a shared sign.
+    """
+    value = values[key]
+    if not isinstance(value, PerMavErrors | ErrorDist) or not sound(key):
+        return
+    what = "a per-MAV list" if isinstance(value, PerMavErrors) else "a distribution"
+    if values["model"] != "paper" and sound("model"):
+        at(
+            key,
+            f"{what} of error probabilities is simulated by model paper only, not "
+            f"{values['model']}; allowed here: a number in [0, 1]",
+            "model",
+        )
+        return
+    m = values["swarm.size"]
+    if isinstance(value, PerMavErrors):
+        if "swarm.size" in values["sweep"]:
+            at(
+                key,
+                f"a list of {len(value)} per-MAV values needs a fixed swarm.size, but "
+                "sweep.swarm.size sweeps it; allowed: a number or a distribution "
+                "({dist: beta, mean: M, sd: S}), which serve any swarm.size",
+                "sweep",
+            )
+        elif len(value) != m and sound("swarm.size"):
+            at(
+                key,
+                f"a list of {len(value)} values for a swarm of {m} MAVs (swarm.size); "
+                "allowed: exactly swarm.size values, one per MAV",
+                "swarm.size",
+            )
+    others = (
+        ("errors.correlation", values["errors.correlation"] > 0, "correlated errors"),
+        ("swarm.byzantine", values["swarm.byzantine"] > 0, "Byzantine MAVs"),
+        (
+            "errors.advice_scope",
+            key == "errors.advice" and values["errors.advice_scope"] == "shared",
+            "a shared sign, which every MAV reads alike",
+        ),
+    )
+    for other, clash, name in others:
+        if clash and sound(other):
+            at(
+                key,
+                f"{what} of error probabilities with {name} ({other}) has no defined "
+                f"semantics or closed form; allowed: a number in [0, 1] with {other} set, "
+                f"or {other} left at its default",
+                other,
+            )

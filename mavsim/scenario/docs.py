@@ -18,7 +18,7 @@ from mavsim.scenario.schema import (
     _strip_optional,
     schema,
 )
-from mavsim.scenario.spec import BlackoutSpec, Scenario
+from mavsim.scenario.spec import MAV_ERRORS_ALLOWED, BlackoutSpec, Scenario
 
 
 def _yaml_value(value: Any) -> str:
@@ -124,8 +124,11 @@ def schema_markdown() -> str:
     def row(key: str, info_type: Any, default: Any, meta: dict[str, Any]) -> str:
         choices = meta.get("choices")
         allowed = ", ".join(f"`{c}`" for c in choices) if choices else (_range_text(meta) or "")
+        kind = _type_short(info_type)
+        if meta.get("per_mav"):
+            kind, allowed = "number, list or mapping", MAV_ERRORS_ALLOWED
         return (
-            f"| `{key}` | {_type_short(info_type)} | `{_yaml_value(default)}` | "
+            f"| `{key}` | {kind} | `{_yaml_value(default)}` | "
             f"{_md(allowed)} | {_preset_text(key)} | {_md(str(meta.get('doc', '')))} |"
         )
 

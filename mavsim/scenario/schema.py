@@ -9,7 +9,7 @@ import typing
 from dataclasses import MISSING, dataclass, fields, is_dataclass
 from typing import Any
 
-from mavsim.scenario.spec import Scenario
+from mavsim.scenario.spec import MAV_ERRORS_ALLOWED, Scenario
 
 #: The sections of a scenario (fields of :class:`Scenario` that are dataclasses).
 SECTIONS: tuple[str, ...] = (
@@ -183,6 +183,8 @@ def _plural(tp: Any) -> str:
 
 
 def _allowed_text(info_type: Any, meta: dict[str, Any]) -> str:
+    if meta.get("per_mav"):
+        return "allowed: " + MAV_ERRORS_ALLOWED
     inner, optional = _strip_optional(info_type)
     parts = [_type_text(inner)]
     if optional:

@@ -7,6 +7,7 @@ so that the validator and the ``docs/scenarios.md`` reference come from one plac
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -33,8 +34,14 @@ def _f(
     lo_open: bool = False,
     hi_open: bool = False,
     factory: Any = None,
+    **extra: Any,
 ) -> Any:
-    """A dataclass field with its documentation and constraints in ``metadata``."""
+    """A dataclass field with its documentation and constraints in ``metadata``.
+
+    ``extra`` adds metadata: ``per_mav=True`` marks an error probability that may also be
+    a list or a distribution (:data:`MAV_ERRORS_ALLOWED`); ``lo``/``hi`` then bound the
+    number and each list item.
+    """
     meta = {
         "doc": doc,
         "choices": choices,
@@ -42,6 +49,7 @@ def _f(
         "hi": hi,
         "lo_open": lo_open,
         "hi_open": hi_open,
+        **extra,
     }
     if factory is not None:
         return field(default_factory=factory, metadata=meta)
@@ -176,14 +184,77 @@ class SwarmSpec:
     )
 
 
+#: The distributions of per-MAV error probabilities (``{dist: beta, ...}``).
+ERROR_DISTS: tuple[str, ...] = ("beta",)
+
+#: What an error probability (``errors.recognition``, ``errors.advice``) may be.
+MAV_ERRORS_ALLOWED = (
+    "a number in [0, 1]; a list of swarm.size numbers in [0, 1] (MAV i errs with the "
+    "i-th); or {dist: beta, mean: M, sd: S} with 0 < sd and sd^2 < M (1 - M)"
+)
+
+
+class PerMavErrors(tuple[float, ...]):
+    """One error probability per MAV, MAV ``i`` the ``i``-th (a list in the scenario).
+
+    ``float()`` of it is the MAVs' mean error probability, the value summaries list as
+    p or q (docs/model.md 3.3).
+    """
+
+    __slots__ = ()
+
+    def __float__(self) -> float:
+        return math.fsum(self) / len(self)
+
+
+@dataclass(frozen=True)
+class ErrorDist:
+    """A distribution of per-MAV error probabilities, drawn per MAV per replication.
+
+    ``float()`` of it is its mean, the value summaries list as p or q.
+    """
+
+    dist: str = _f(
+        "beta",
+        "beta: Beta(a, b) with mean a/(a+b) = mean and standard deviation sd.",
+        choices=ERROR_DISTS,
+    )
+    mean: float = _f(0.1, "Mean error probability of one MAV.", lo=0, hi=1)
+    sd: float = _f(0.05, "Standard deviation of one MAV's error probability.", lo=0, lo_open=True)
+
+    def __float__(self) -> float:
+        return float(self.mean)
+
+    def beta_ab(self) -> tuple[float, float]:
+        """The Beta parameters ``(a, b)`` of this mean and sd (sd^2 < mean (1 - mean))."""
+        t = self.mean * (1.0 - self.mean) / (self.sd * self.sd) - 1.0
+        return self.mean * t, (1.0 - self.mean) * t
+
+
+#: An error probability: one for all MAVs, one per MAV, or a distribution.
+MavErrors = float | PerMavErrors | ErrorDist
+
+
 @dataclass(frozen=True)
 class ErrorsSpec:
     """Recognition and advice errors (docs/model.md 3.3)."""
 
-    recognition: float = _f(
-        0.1, "p: probability that one MAV misrecognises a landmark.", lo=0, hi=1
+    recognition: MavErrors = _f(  # noqa: RUF009 (numbers, tuples and frozen records)
+        0.1,
+        "p: probability that one MAV misrecognises a landmark; a list gives MAV i its own "
+        "p_i, a distribution draws each MAV's p_i per replication (paper model).",
+        lo=0,
+        hi=1,
+        per_mav=True,
     )
-    advice: float = _f(0.1, "q: probability that one MAV misreads the advice.", lo=0, hi=1)
+    advice: MavErrors = _f(  # noqa: RUF009
+        0.1,
+        "q: probability that one MAV misreads the advice; a list or a distribution as for "
+        "errors.recognition.",
+        lo=0,
+        hi=1,
+        per_mav=True,
+    )
     alternatives: str = _f(
         "binary",
         "binary: a wrong reading is always the same single "
@@ -227,7 +298,9 @@ class DecisionSpec:
     rule: str = _f(
         "majority",
         "majority: adopt a value with at least ceil(m/2) votes, "
-        "else follow one's own reading; plurality: adopt the most voted value.",
+        "else follow one's own reading; plurality: adopt the most voted value; weighted "
+        "(paper model): adopt the value whose voters' log-odds log((1-p_i)/p_i) sum "
+        "highest, p_i each voter's own error probability of that decision.",
         choices=DECISION_RULES,
     )
     tie_break: str = _f(

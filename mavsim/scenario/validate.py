@@ -12,7 +12,7 @@ from typing import Any
 from mavsim._yaml import Located
 from mavsim._yaml import Path as TreePath
 from mavsim.errors import InputError, Problem
-from mavsim.limits import MAX_GRID_CELLS, MAX_VALUES
+from mavsim.limits import MAX_GRID_CELLS, MAX_SWARM_SIZE, MAX_VALUES
 from mavsim.scenario.grid import parse_grid_item
 from mavsim.scenario.schema import (
     _TOP_LEAVES,
@@ -24,7 +24,7 @@ from mavsim.scenario.schema import (
     _strip_optional,
     schema,
 )
-from mavsim.scenario.spec import BlackoutSpec
+from mavsim.scenario.spec import MAV_ERRORS_ALLOWED, BlackoutSpec, ErrorDist, PerMavErrors
 
 
 class _Ctx:
@@ -70,6 +70,8 @@ def _check_value(
     tp: Any, meta: dict[str, Any], value: Any, ctx: _Ctx, path: TreePath, key: str
 ) -> Any:
     """Check and convert one value; return ``_MISSING`` (and record why) if it is bad."""
+    if meta.get("per_mav"):
+        return _check_mav_errors(meta, value, ctx, path, key)
     inner, optional = _strip_optional(tp)
     if value is None:
         if optional:
@@ -96,6 +98,52 @@ def _check_value(
             return bad_type()
         return _check_record(inner, value, ctx, path, key)
     return value
+
+
+def _check_mav_errors(
+    meta: dict[str, Any], value: Any, ctx: _Ctx, path: TreePath, key: str
+) -> Any:
+    """An error probability: a number, a list of one per MAV, or a distribution."""
+    number_meta = {**meta, "per_mav": False}
+    if isinstance(value, list):
+        if not value:
+            ctx.add(path, key, f"an empty list; {_allowed_text(float, meta)}")
+            return _MISSING
+        if len(value) > MAX_SWARM_SIZE:
+            ctx.add(path, key, f"a list of {len(value):,} values; at most {MAX_SWARM_SIZE:,}")
+            return _MISSING
+        items = [
+            _check_value(float, number_meta, item, ctx, (*path, i), f"{key}[{i}]")
+            for i, item in enumerate(value)
+        ]
+        return _MISSING if any(x is _MISSING for x in items) else PerMavErrors(items)
+    if isinstance(value, dict):
+        missing = [k for k in ("mean", "sd") if k not in value]
+        if missing:
+            ctx.add(
+                path,
+                key,
+                f"a distribution without {' and '.join(missing)}; allowed: {MAV_ERRORS_ALLOWED}",
+            )
+            return _MISSING
+        got = _check_record(ErrorDist, value, ctx, path, key)
+        if got is _MISSING:
+            return _MISSING
+        if got.sd**2 >= got.mean * (1.0 - got.mean):
+            ctx.add(
+                path,
+                key,
+                f"no Beta distribution has mean {got.mean:g} and sd {got.sd:g} (sd^2 must be "
+                f"below mean (1 - mean) = {got.mean * (1.0 - got.mean):g}); "
+                f"{_allowed_text(float, meta)}",
+            )
+            return _MISSING
+        return got
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        what = "null" if value is None else _show(value)
+        ctx.add(path, key, f"wrong type: got {what}; {_allowed_text(float, meta)}")
+        return _MISSING
+    return _check_value(float, number_meta, value, ctx, path, key)
 
 
 def _scalar_type(inner: Any, value: Any) -> bool | None:
@@ -413,10 +461,19 @@ def _check_sweep_entry(key: str, values: Any, ctx: _Ctx, path: TreePath) -> tupl
         )
         return None
     info = keys[key]
+    # a sweep of an error probability lists numbers: a grid column holds one number a cell
+    tp, meta = (
+        (float, {**info.meta, "per_mav": False})
+        if info.meta.get("per_mav")
+        else (
+            info.type,
+            info.meta,
+        )
+    )
     out = []
     ok = True
     for i, item in enumerate(values):
-        got = _check_value(info.type, info.meta, item, ctx, (*path, i), f"{dotted}[{i}]")
+        got = _check_value(tp, meta, item, ctx, (*path, i), f"{dotted}[{i}]")
         ok = ok and got is not _MISSING
         out.append(got)
     return tuple(out) if ok else None

@@ -15,6 +15,7 @@ Both implementations of a policy read the shared coin the same way: a fair pick 
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Hashable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
@@ -28,9 +29,13 @@ from mavsim.names import DECISION_RULES, MODELS, TIE_POLICIES
 
 __all__ = [
     "MODELS",
+    "NO_WEIGHT",
     "DecisionRule",
     "TieGroups",
     "TiePolicy",
+    "Weight",
+    "WeightArrays",
+    "add_weight",
     "engine_problems",
     "get_rule",
     "get_tie_policy",
@@ -38,12 +43,27 @@ __all__ = [
     "model_problems",
     "require",
     "tie_policies_for",
+    "vote_weight",
+    "vote_weights",
 ]
 
 IntArray = NDArray[np.int64]
 BoolArray = NDArray[np.bool_]
 FloatArray = NDArray[np.float64]
 V = TypeVar("V", bound=Hashable)
+
+#: Relative tolerance under which two weighted sums are a tie (that of the closed form,
+#: :func:`mavsim.theory_beyond.weighted_vote_error`).
+WEIGHT_TIE_RTOL = 1e-9
+
+#: The weight of one vote: (1 if certain (p = 0) else 0, its finite log-odds).
+Weight = tuple[int, float]
+
+#: The weight of no vote.
+NO_WEIGHT: Weight = (0, 0.0)
+
+#: Per-value sums of weights of many groups: (certain counts, log-odds sums), (G, D) each.
+WeightArrays = tuple[IntArray, FloatArray]
 
 
 def majority_threshold(n: int) -> int:
@@ -84,8 +104,13 @@ class DecisionRule(ABC):
     name: ClassVar[str]
     models: ClassVar[tuple[str, ...]] = MODELS
 
+    #: The rule reads the voters' weights (:func:`vote_weight`); the engines tally them.
+    weighted: ClassVar[bool] = False
+
     @abstractmethod
-    def winners(self, counts: Mapping[V, int], n: int) -> list[V]:
+    def winners(
+        self, counts: Mapping[V, int], n: int, weights: Mapping[V, Weight] | None = None
+    ) -> list[V]:
         """The qualifying values of one tally (scalar; empty: the MAV keeps its reading).
 
         Parameters
@@ -94,9 +119,13 @@ class DecisionRule(ABC):
             Votes per value, the MAV's own included (at least one vote).
         n : int
             The quorum base (planned swarm size or MAVs alive).
+        weights : mapping of value to (int, float), optional
+            The summed :func:`vote_weight` of each value's voters (weighted rules only).
         """
 
-    def qualify_many(self, counts: IntArray, n: IntArray) -> BoolArray:
+    def qualify_many(
+        self, counts: IntArray, n: IntArray, weights: WeightArrays | None = None
+    ) -> BoolArray:
         """``qualify[g, v]``: value v qualifies in group g (vectorised).
 
         Parameters
@@ -105,6 +134,8 @@ class DecisionRule(ABC):
             Votes per value of each group.
         n : ndarray of int, shape (G,)
             The quorum base of each group.
+        weights : (ndarray of int, ndarray of float), each shape (G, D), optional
+            The summed :func:`vote_weights` of each value's voters (weighted rules only).
         """
         raise EngineError(f"decision.rule {self.name}: has no vectorised form")
 
@@ -120,11 +151,15 @@ class Majority(DecisionRule):
     name = "majority"
     models = ("paper",)
 
-    def winners(self, counts: Mapping[V, int], n: int) -> list[V]:
+    def winners(
+        self, counts: Mapping[V, int], n: int, weights: Mapping[V, Weight] | None = None
+    ) -> list[V]:
         need = majority_threshold(n)
         return [v for v, c in counts.items() if c >= need]
 
-    def qualify_many(self, counts: IntArray, n: IntArray) -> BoolArray:
+    def qualify_many(
+        self, counts: IntArray, n: IntArray, weights: WeightArrays | None = None
+    ) -> BoolArray:
         need = (np.asarray(n, dtype=np.int64) + 1) // 2
         return np.asarray((counts >= need[:, None]) & (counts > 0))
 
@@ -134,13 +169,93 @@ class Plurality(DecisionRule):
 
     name = "plurality"
 
-    def winners(self, counts: Mapping[V, int], n: int) -> list[V]:
+    def winners(
+        self, counts: Mapping[V, int], n: int, weights: Mapping[V, Weight] | None = None
+    ) -> list[V]:
         top = max(counts.values())
         return [v for v, c in counts.items() if c == top]
 
-    def qualify_many(self, counts: IntArray, n: IntArray) -> BoolArray:
+    def qualify_many(
+        self, counts: IntArray, n: IntArray, weights: WeightArrays | None = None
+    ) -> BoolArray:
         top = counts.max(axis=1)
         return np.asarray((counts == top[:, None]) & (top[:, None] > 0))
+
+
+class Weighted(DecisionRule):
+    """The log-odds weighted vote: the value whose voters weigh most (docs/model.md 3.3).
+
+    A vote of a MAV with error probability ``p`` weighs ``log((1 - p)/p)``
+    (:func:`vote_weight`), the maximum-likelihood rule for known accuracies
+    (:func:`mavsim.theory_beyond.weighted_vote_error`). A vote with ``p = 0`` is certain:
+    it outweighs every finite weight (the values with the most certain votes compete,
+    then their finite sums). Sums within ``WEIGHT_TIE_RTOL`` times the total weight held
+    are a tie, as the closed form merges them; the tie policy settles it. The value is
+    chosen among those voted for, whatever the quorum base.
+    """
+
+    name = "weighted"
+    models = ("paper",)
+    weighted = True
+
+    def winners(
+        self, counts: Mapping[V, int], n: int, weights: Mapping[V, Weight] | None = None
+    ) -> list[V]:
+        if weights is None:
+            raise EngineError("decision.rule weighted: the engine passed no vote weights")
+        voted = [v for v, c in counts.items() if c > 0]
+        top_certain = max(weights[v][0] for v in voted)
+        best = [v for v in voted if weights[v][0] == top_certain]
+        top = max(weights[v][1] for v in best)
+        tol = WEIGHT_TIE_RTOL * sum(weights[v][1] for v in voted)
+        return [v for v in best if weights[v][1] >= top - tol]
+
+    def qualify_many(
+        self, counts: IntArray, n: IntArray, weights: WeightArrays | None = None
+    ) -> BoolArray:
+        if weights is None:
+            raise EngineError("decision.rule weighted: the engine passed no vote weights")
+        certain, log_odds = weights
+        voted = counts > 0
+        top_certain = np.where(voted, certain, -1).max(axis=1)
+        best = voted & (certain == top_certain[:, None])
+        top = np.where(best, log_odds, -np.inf).max(axis=1)
+        tol = WEIGHT_TIE_RTOL * np.where(voted, log_odds, 0.0).sum(axis=1)
+        return np.asarray(best & (log_odds >= (top - tol)[:, None]))
+
+
+def vote_weight(p: float) -> Weight:
+    """The weight of a vote cast by a MAV that errs with probability `p` (scalar).
+
+    ``log((1 - p)/p)`` for ``0 < p < 1/2``; a MAV that never errs (``p = 0``) casts a
+    certain vote ``(1, 0)``; a MAV no better than a coin (``p >= 1/2``) weighs nothing.
+
+    Examples
+    --------
+    >>> vote_weight(0.0), vote_weight(0.5)
+    ((1, 0.0), (0, 0.0))
+    >>> round(vote_weight(0.1)[1], 6)
+    2.197225
+    """
+    if p <= 0.0:
+        return (1, 0.0)
+    if p >= 0.5:
+        return (0, 0.0)
+    return (0, math.log1p(-p) - math.log(p))
+
+
+def vote_weights(p: Any) -> WeightArrays:
+    """:func:`vote_weight` of every entry of `p` (vectorised, same shape)."""
+    arr = np.asarray(p, dtype=np.float64)
+    certain = (arr <= 0.0).astype(np.int64)
+    inner = (arr > 0.0) & (arr < 0.5)
+    safe = np.where(inner, arr, 0.25)
+    return certain, np.where(inner, np.log1p(-safe) - np.log(safe), 0.0)
+
+
+def add_weight(a: Weight, b: Weight) -> Weight:
+    """The sum of two weights."""
+    return (a[0] + b[0], a[1] + b[1])
 
 
 # -------------------------------------------------------------------- tie policies
@@ -397,7 +512,7 @@ def _registry(names: tuple[str, ...], items: Iterable[RuleOrPolicy]) -> dict[str
     return reg
 
 
-_RULES: dict[str, DecisionRule] = _registry(DECISION_RULES, (Majority(), Plurality()))
+_RULES: dict[str, DecisionRule] = _registry(DECISION_RULES, (Majority(), Plurality(), Weighted()))
 _TIES: dict[str, TiePolicy] = _registry(
     TIE_POLICIES, (Optimistic(), Random(), LowestId(), Own(), LegacyHash())
 )

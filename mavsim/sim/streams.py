@@ -35,6 +35,7 @@ STREAM_ID: Mapping[str, int] = MappingProxyType(
         "faults": 6,
         "correlation": 7,
         "byzantine": 8,
+        "unequal": 9,
     }
 )
 
@@ -114,7 +115,8 @@ class Streams:
         ----------
         name : str
             One of :data:`STREAM_ID`: ``advice``, ``recognition``, ``radio``, ``mission``,
-            ``landmarks``, ``ties``, ``faults``, ``correlation``, ``byzantine``.
+            ``landmarks``, ``ties``, ``faults``, ``correlation``, ``byzantine``,
+            ``unequal``.
 
         Raises
         ------

@@ -9,6 +9,9 @@ A MAV decides from the readings it holds (its own plus those it received over th
     ``n`` with ``n/2`` votes each: an exact tie, settled by the tie policy.
 ``plurality`` (the original Java rule)
     the most voted value is adopted; several values with the top count are a tie.
+``weighted`` (known accuracies)
+    the value whose voters' log-odds ``log((1 - p_i)/p_i)`` sum highest is adopted
+    (:class:`mavsim.sim.rules.Weighted`); equal sums are a tie.
 
 Tie policies (``decision.tie_break``):
 
@@ -36,7 +39,13 @@ from collections.abc import Iterable, Mapping, Sequence
 
 from mavsim.errors import InputError
 from mavsim.names import DECISION_RULES
-from mavsim.sim.rules import get_rule, get_tie_policy, majority_threshold, tie_policies_for
+from mavsim.sim.rules import (
+    Weight,
+    get_rule,
+    get_tie_policy,
+    majority_threshold,
+    tie_policies_for,
+)
 
 __all__ = [
     "RULES",
@@ -112,6 +121,7 @@ def decide(
     tie_break: str = "optimistic",
     correct: str | None = None,
     coin: float = 0.0,
+    weights: Mapping[str, Weight] | None = None,
 ) -> str:
     """The value one MAV adopts from the votes it holds (Algorithms 1-2).
 
@@ -123,7 +133,7 @@ def decide(
         Its own reading.
     n : int
         Quorum base for the majority rule: the planned swarm size or the MAVs alive.
-    rule : {"majority", "plurality"}
+    rule : {"majority", "plurality", "weighted"}
         Decision rule.
     tie_break : str
         Tie policy, see :func:`break_tie`.
@@ -131,6 +141,9 @@ def decide(
         The correct value (for the ``optimistic`` policy).
     coin : float
         Shared uniform coin in [0, 1) for fair draws.
+    weights : mapping of str to (int, float), optional
+        The summed :func:`mavsim.sim.rules.vote_weight` of each value's voters (the
+        ``weighted`` rule needs them).
 
     Returns
     -------
@@ -150,7 +163,12 @@ def decide(
         decision_rule = get_rule(rule)
     except InputError:
         raise ValueError(f"unknown decision rule {rule!r}; allowed: {', '.join(RULES)}") from None
-    winners = decision_rule.winners(counts, n)
+    # only a weighted rule takes the weights (a rule of the registry may predate them)
+    winners = (
+        decision_rule.winners(counts, n, weights)
+        if decision_rule.weighted
+        else decision_rule.winners(counts, n)
+    )
     if not winners:
         return own
     if len(winners) == 1:

@@ -29,6 +29,7 @@ NAMES = (
     "faults",
     "correlation",
     "byzantine",
+    "unequal",
 )
 
 

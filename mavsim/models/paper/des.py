@@ -71,13 +71,21 @@ import simpy
 from mavsim.errors import EngineError
 from mavsim.models.paper import recovery
 from mavsim.models.paper.mav import FATE_ACTIVE, FATE_DONE, FATE_LOST, Mav, mav_process
-from mavsim.models.paper.readings import Readings
+from mavsim.models.paper.readings import Readings, own_error_probs
 from mavsim.models.paper.recovery import ADVICE, RECHECK, RECOGNITION
 from mavsim.physics.formation import formation_offsets
 from mavsim.physics.radio import make_radio
 from mavsim.records import DecisionRecord, ReplicationRecord, encode_votes
 from mavsim.sim.des import Uniforms, run_until_empty
-from mavsim.sim.rules import engine_problems, model_problems
+from mavsim.sim.rules import (
+    NO_WEIGHT,
+    Weight,
+    add_weight,
+    engine_problems,
+    get_rule,
+    model_problems,
+    vote_weight,
+)
 from mavsim.sim.streams import streams_for
 from mavsim.sim.voting import decide, group_correct, majority_threshold
 
@@ -127,6 +135,7 @@ class Group:
         "stops",
         "tally",
         "vote_cache",
+        "weights",
         "window_end",
         "x",
     )
@@ -184,7 +193,7 @@ class Group:
         rep.place(members, x)
         for mav in members:
             mav.leg = None
-            mav.inbox.clear()
+            mav.clear_inbox()
         self.readers: list[Mav] = []
         self.coin = rep.u_ties()
         self.err_prob = rep.error_prob(self.phase)
@@ -193,6 +202,7 @@ class Group:
         self.window_end = env.timeout(window)
         self.resolved = env.event()
         self.tally: dict[str, int] = {}
+        self.weights: dict[str, Weight] = {}  # decision.rule weighted: per value
         self.choices: list[tuple[Mav, str]] = []
         self.vote_cache: dict[str, str] = {}
         radio = rep.radio
@@ -212,19 +222,25 @@ class Group:
         correct = self.correct
         if mav.byzantine:  # a lie, not a reading: the reading counters are the honest ones
             reading = rep.lie(x, correct, self.phase)
-        elif self.phase == ADVICE:
-            reading = rep.read_advice(x, correct, self.err_prob)
-            rep.advice_readings += 1
-            if reading != correct:
-                rep.advice_readings_wrong += 1
         else:
-            reading = rep.read_recognition(x, self.err_prob)
-            rep.recognition_readings += 1
-            if reading != correct:
-                rep.recognition_readings_wrong += 1
+            # unequal MAVs: each reads with its own probability (none: the decision's)
+            prob = self.err_prob if rep.mav_probs is None else rep.own_prob(mav.id, self.phase)
+            if self.phase == ADVICE:
+                reading = rep.read_advice(x, correct, prob)
+                rep.advice_readings += 1
+                if reading != correct:
+                    rep.advice_readings_wrong += 1
+            else:
+                reading = rep.read_recognition(x, prob)
+                rep.recognition_readings += 1
+                if reading != correct:
+                    rep.recognition_readings_wrong += 1
         mav.reading = reading
         self.readers.append(mav)
         self.tally[reading] = self.tally.get(reading, 0) + 1
+        if rep.weighted:
+            mav.weight = vote_weight(rep.own_prob(mav.id, self.phase))
+            self.weights[reading] = add_weight(self.weights.get(reading, NO_WEIGHT), mav.weight)
         others = len(self.members) - 1
         if others <= 0:
             return
@@ -256,11 +272,14 @@ class Group:
                     tie_break=rep.tie_break,
                     correct=self.correct,
                     coin=self.coin,
+                    weights=self.weights,
                 )
                 self.vote_cache[own] = choice
         else:
             counts = mav.inbox
             counts[own] = counts.get(own, 0) + 1
+            held = mav.inbox_w
+            held[own] = add_weight(held.get(own, NO_WEIGHT), mav.weight)
             choice = decide(
                 counts,
                 own,
@@ -269,6 +288,7 @@ class Group:
                 tie_break=rep.tie_break,
                 correct=self.correct,
                 coin=self.coin,
+                weights=held,
             )
         self.choices.append((mav, choice))
         self.pending -= 1
@@ -439,6 +459,9 @@ class Replication(Readings):
         self.max_retries = int(s.decision.max_retries)
         self.p = float(s.errors.recognition)
         self.q = float(s.errors.advice)
+        self.weighted = get_rule(self.rule).weighted
+        # unequal MAVs: (advice, recognition) probability of each MAV, from their own stream
+        self.mav_probs = own_error_probs(s.errors, self.planned_size, streams)
         self.binary = s.errors.alternatives == "binary"
         self.shared_advice = s.errors.advice_scope == "shared"
         self.u_advice = Uniforms(streams.get("advice"))
@@ -524,6 +547,9 @@ class Replication(Readings):
         for m, got in zip(receivers, ok.tolist(), strict=True):
             if got:
                 m.inbox[reading] = m.inbox.get(reading, 0) + 1
+                if self.weighted:
+                    w = m.inbox_w.get(reading, NO_WEIGHT)
+                    m.inbox_w[reading] = add_weight(w, sender.weight)
 
     def hover(self, mav: Mav, now: float, duration_s: float) -> None:
         """Charge hover energy for a window; set the MAV's drop time if it ends in it."""

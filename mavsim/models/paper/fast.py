@@ -25,9 +25,10 @@ from numpy.typing import NDArray
 
 from mavsim.errors import EngineError, InputError
 from mavsim.models.paper.correlation import common_error_prob
+from mavsim.models.paper.unequal import ROWS, draws_needed, is_unequal, mav_probs
 from mavsim.sim.bulk import _BulkStreams, _LazyTies
 from mavsim.sim.context import _fixed_lgraph, _records, _RunContext
-from mavsim.sim.rules import model_problems, require
+from mavsim.sim.rules import model_problems, require, vote_weights
 from mavsim.sim.streams import plan_seed_of
 from mavsim.sim.vector import _small_counts, _wrong_value, settle_groups
 
@@ -389,6 +390,66 @@ def _read_values(
     return wrong_read, value
 
 
+def _unequal_probs(
+    bulk: _BulkStreams, scenario: Scenario, m: int
+) -> tuple[FloatArray, FloatArray] | None:
+    """Each MAV's (advice, recognition) error probabilities; None when all share p and q.
+
+    Shapes ``(m,)`` (a number or a list) or ``(R, m)`` (a distribution: the ``unequal``
+    block the DES draws, :func:`mavsim.models.paper.readings.own_error_probs`).
+    """
+    err = scenario.errors
+    if not is_unequal(err):
+        return None
+    u = bulk.uniforms("unequal", (ROWS, m)) if draws_needed(err) else None
+    p_i = mav_probs(err.recognition, m, None if u is None else u[:, 0, :])
+    q_i = mav_probs(err.advice, m, None if u is None else u[:, 1, :])
+    return q_i, p_i
+
+
+def _unequal_decisions(
+    bulk: _BulkStreams,
+    scenario: Scenario,
+    q_at: list[float | FloatArray],
+    p_at: list[float | FloatArray],
+    weighted: bool,
+) -> tuple[
+    list[float | FloatArray], list[float | FloatArray], dict[str, tuple[IntArray, FloatArray]]
+]:
+    """Each decision's error probabilities with unequal MAVs, and the MAVs' vote weights.
+
+    Column j is MAV j with its own probabilities (:func:`_unequal_probs`; correlated
+    errors never come with them). The weights (weighted rule only, else empty) are
+    :func:`mavsim.sim.rules.vote_weights` of each MAV's own probability per kind.
+    """
+    err = scenario.errors
+    m, k = int(scenario.swarm.size), len(q_at)
+    own = _unequal_probs(bulk, scenario, m)
+    if own is not None:
+        if not isinstance(err.advice, float):
+            q_at = [own[0]] * k
+        if not isinstance(err.recognition, float):
+            p_at = [own[1]] * k
+    if not weighted:
+        return q_at, p_at, {}
+    q_own = float(err.advice) if own is None else own[0]
+    p_own = float(err.recognition) if own is None else own[1]
+    return q_at, p_at, {"advice": vote_weights(q_own), "recognition": vote_weights(p_own)}
+
+
+def _value_weights(
+    value: Any, width: int, on: BoolArray, weights: tuple[IntArray, FloatArray]
+) -> tuple[IntArray, FloatArray]:
+    """The summed vote weights of each value of every group, (certain, log-odds) (R, D)."""
+    certain = np.broadcast_to(weights[0], on.shape)
+    log_odds = np.broadcast_to(weights[1], on.shape)
+    sel = [(value == v) & on for v in range(width)]
+    return (
+        np.stack([np.where(x, certain, 0).sum(axis=1) for x in sel], axis=1),
+        np.stack([np.where(x, log_odds, 0.0).sum(axis=1) for x in sel], axis=1),
+    )
+
+
 def _with_liars(
     wrong_read: BoolArray, on: BoolArray, liar: BoolArray, n_alt: IntArray
 ) -> tuple[BoolArray, BoolArray, IntArray]:
@@ -445,6 +506,7 @@ def _paper_kernel(
     u_rec_all = bulk.uniforms("recognition", (k, m + extra))
     u_adv, u_rec = u_adv_all[:, :, :adv_cols], u_rec_all[:, :, :m]
     q_at, p_at = _decision_probs(bulk, k, q, p, float(err.correlation), shared)
+    q_at, p_at, weights_of = _unequal_decisions(bulk, scenario, q_at, p_at, rule.weighted)
     if policy.ordered:
         ranks["advice"] = np.stack(
             [
@@ -510,7 +572,12 @@ def _paper_kernel(
             counts = _small_counts(value, width, o)
         # alive and heard are both the group's size here: no MAV drops out and, with the
         # ideal radio fast needs, every MAV hears its whole group
-        qualify = rule.qualify_many(counts, planned_n if dec.quorum == "planned" else n)
+        base = planned_n if dec.quorum == "planned" else n
+        qualify = (
+            rule.qualify_many(counts, base, _value_weights(value, width, o, weights_of[kind]))
+            if weights_of
+            else rule.qualify_many(counts, base)
+        )
         order = ranks[kind][:, i] if kind in ranks else None
         chosen, keep = settle_groups(
             qualify, counts, policy, lambda rows: tie_draw(rows, all_rows), zero_correct, order

@@ -52,6 +52,10 @@ class Mav:
     inbox : dict of str to int
         Votes received in the current exchange (its own excluded), when the radio is not
         ideal.
+    inbox_w : dict of str to (int, float)
+        The summed weights of those votes (``decision.rule: weighted``).
+    weight : (int, float)
+        The weight of its own latest vote (:func:`mavsim.sim.rules.vote_weight`).
     leg : tuple or None
         ``(t0_s, t1_s, x0, y0, x1, y1)``: the current leg, for :meth:`position`.
     x, y : float
@@ -78,6 +82,7 @@ class Mav:
         "group",
         "id",
         "inbox",
+        "inbox_w",
         "leg",
         "lost_reason",
         "reading",
@@ -85,6 +90,7 @@ class Mav:
         "seg_wrong",
         "stops_visited",
         "success",
+        "weight",
         "x",
         "y",
     )
@@ -102,6 +108,8 @@ class Mav:
         self.battery_out = False
         self.reading = ""
         self.inbox: dict[str, int] = {}
+        self.inbox_w: dict[str, tuple[int, float]] = {}
+        self.weight: tuple[int, float] = (0, 0.0)
         self.leg: tuple[float, float, float, float, float, float] | None = None
         self.x = 0.0
         self.y = 0.0
@@ -110,6 +118,11 @@ class Mav:
         self.seg_open = False
         self.seg_wrong = False
         self.byzantine = False  # broadcasts a wrong value at every decision (swarm.byzantine)
+
+    def clear_inbox(self) -> None:
+        """Forget the votes of the previous exchange."""
+        self.inbox.clear()
+        self.inbox_w.clear()
 
     def position(self, time_s: float) -> tuple[float, float]:
         """Where the MAV is at `time_s` (m): along its current leg, or where it hovers."""

@@ -13,12 +13,31 @@ from typing import TYPE_CHECKING
 
 from mavsim.models.paper.correlation import common_error_prob
 from mavsim.models.paper.recovery import ADVICE
+from mavsim.models.paper.unequal import ROWS, draws_needed, is_unequal, mav_probs
 
 if TYPE_CHECKING:
+    from mavsim.scenario.spec import ErrorsSpec
     from mavsim.sim.des import Uniforms
+    from mavsim.sim.streams import Streams
     from mavsim.terrain.landmarks import LandmarkGraph
 
-__all__ = ["Readings"]
+__all__ = ["Readings", "own_error_probs"]
+
+
+def own_error_probs(
+    errors: ErrorsSpec, m: int, streams: Streams
+) -> tuple[list[float], list[float]] | None:
+    """Each MAV's (advice, recognition) error probabilities; None when all share p and q.
+
+    A distribution draws its ``(2, m)`` block of the ``unequal`` stream
+    (:mod:`mavsim.models.paper.unequal`); numbers and lists draw nothing.
+    """
+    if not is_unequal(errors):
+        return None
+    u = streams.get("unequal").random((ROWS, m)) if draws_needed(errors) else None
+    p_i = mav_probs(errors.recognition, m, None if u is None else u[0])
+    q_i = mav_probs(errors.advice, m, None if u is None else u[1])
+    return q_i.tolist(), p_i.tolist()
 
 
 class Readings:
@@ -27,6 +46,7 @@ class Readings:
     # set by Replication.__init__
     p: float
     q: float
+    mav_probs: tuple[list[float], list[float]] | None
     rho: float
     binary: bool
     shared_advice: bool
@@ -50,6 +70,16 @@ class Readings:
         if self.u_corr is None:
             return mean
         return float(common_error_prob(mean, self.rho, self.u_corr()))
+
+    def own_prob(self, mav_id: int, phase: int) -> float:
+        """The error probability of MAV `mav_id` in a decision of `phase`, as it knows it.
+
+        Its own ``q_i`` or ``p_i`` (unequal MAVs), else ``q`` or ``p``: the weight of its
+        vote under ``decision.rule: weighted`` (correlated errors keep the mean).
+        """
+        if self.mav_probs is None:
+            return self.q if phase == ADVICE else self.p
+        return self.mav_probs[0 if phase == ADVICE else 1][mav_id]
 
     def lie(self, x: str, correct: str, phase: int) -> str:
         """What a Byzantine MAV broadcasts at `x`, whose correct value is `correct`.

@@ -137,7 +137,7 @@ def join_open_exchange(rep: Replication, group: Group) -> Group | None:
     for mav in newcomers:
         mav.group = host
         mav.leg = None
-        mav.inbox.clear()
+        mav.clear_inbox()
         rep.hover(mav, now, remaining)
         if mav.drop_at_s > host.decide_at_s:
             host.deciders += 1

@@ -25,6 +25,10 @@ def theory_conditions(scenario: Scenario) -> list[str]:
     beta-binomial and p_m, q_m are ``mavsim.theory.majority_error(..., rho=)``; so do
     ``swarm.byzantine`` liars (binary alternatives, either strategy), with the exact
     :func:`mavsim.theory_beyond.byzantine_majority_error`, but not both at once.
+    Unequal MAVs given as a list keep them with the Poisson-binomial majority error or,
+    under ``decision.rule: weighted``, the log-odds weighted vote's
+    (:mod:`mavsim.theory_beyond`); a distribution has none (:func:`_unequal_conditions`).
+    With equal error probabilities the weighted rule decides as the majority does.
     """
     s = scenario
     reasons = []
@@ -43,12 +47,43 @@ def theory_conditions(scenario: Scenario) -> list[str]:
         reasons.append("swarm.battery_j is set")
     if s.errors.alternatives != "binary":
         reasons.append(f"errors.alternatives is {s.errors.alternatives}, not binary")
-    if s.decision.rule != "majority":
-        reasons.append(f"decision.rule is {s.decision.rule}, not majority")
+    if s.decision.rule not in ("majority", "weighted"):
+        reasons.append(f"decision.rule is {s.decision.rule}, not majority or weighted")
+    reasons += _unequal_conditions(s)
     if s.decision.on_error != "abort":
         reasons.append(f"decision.on_error is {s.decision.on_error}, not abort")
     if s.errors.correlation > 0 and s.swarm.byzantine > 0:
         reasons.append("errors.correlation and swarm.byzantine together (no closed form)")
     if s.decision.tie_break not in THEORY_TIES:
         reasons.append(f"decision.tie_break is {s.decision.tie_break}")
+    return reasons
+
+
+def _unequal_conditions(s: Scenario) -> list[str]:
+    """Why per-MAV error probabilities have no closed form here (empty if they have one).
+
+    A distribution draws each MAV's ``p_i`` once per replication and keeps it for every
+    decision, so a replication's decisions are not independent: the mission success is
+    ``E[((1 - p_m(p))(1 - q_m(q)))^k]`` over the drawn vectors, and under ``abort`` the
+    pooled decision rates weigh the replications by how long they last. Neither has a
+    closed form (one decision alone under majority is ``Binomial(m, mean)``, docs/theory.md).
+    The weighted rule gives a vote of ``p_i >= 1/2`` no weight, where the closed form
+    would read it inverted: those have none either.
+    """
+    from mavsim.scenario.spec import ErrorDist, PerMavErrors
+
+    reasons = []
+    for key in ("recognition", "advice"):
+        value = getattr(s.errors, key)
+        if isinstance(value, ErrorDist):
+            reasons.append(
+                f"errors.{key} is a distribution (each MAV's probability holds for all the "
+                "decisions of a replication, which are then not independent)"
+            )
+            continue
+        probs = list(value) if isinstance(value, PerMavErrors) else [float(value)]
+        if s.decision.rule == "weighted" and max(probs) >= 0.5:
+            reasons.append(
+                f"decision.rule weighted with errors.{key} >= 0.5 (such a vote weighs 0)"
+            )
     return reasons
