@@ -566,7 +566,9 @@ def _setup_text(flight: Flight) -> str:
     scn = flight.scenario
     radio = scn.radio.model + (f" {scn.radio.range_m:g} m" if scn.radio.model == "disk" else "")
     lines = [
-        f"m = {flight.swarm_size}, p = {scn.errors.recognition:g}, q = {scn.errors.advice:g}",
+        # a per-MAV list or a distribution shows its mean
+        f"m = {flight.swarm_size}, p = {float(scn.errors.recognition):g}, "
+        f"q = {float(scn.errors.advice):g}",
         f"radio: {radio}" + (f", loss {scn.radio.loss:g}" if scn.radio.loss else ""),
     ]
     return "\n".join(_fit(line) for line in lines)

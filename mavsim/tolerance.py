@@ -1,8 +1,11 @@
-"""How many Byzantine MAVs a swarm tolerates: the table of ``mavsim theory --table byzantine``.
+"""The tables of ``mavsim theory`` beyond the paper: Byzantine and unequal MAVs.
 
-One row per swarm size m and honest error probability p: the largest number f of
-colluding liars (:func:`mavsim.theory_beyond.max_byzantine`) whose majority error stays
-within a target, with the error at that f and at f + 1 (docs/theory.md).
+``--table byzantine`` (:func:`byzantine_table`): one row per swarm size m and honest error
+probability p, the largest number f of colluding liars
+(:func:`mavsim.theory_beyond.max_byzantine`) whose majority error stays within a target,
+with the error at that f and at f + 1. ``--table unequal`` (:func:`unequal_table`): one
+swarm whose MAV i errs with its own p_i, the plain majority's error (Poisson-binomial)
+beside the log-odds weighted vote's (docs/theory.md).
 """
 
 from __future__ import annotations
@@ -13,7 +16,7 @@ from typing import Any
 
 from mavsim.errors import InputError
 
-__all__ = ["BYZANTINE_COLUMNS", "byzantine_table"]
+__all__ = ["BYZANTINE_COLUMNS", "UNEQUAL_COLUMNS", "byzantine_table", "unequal_table"]
 
 #: The columns of :func:`byzantine_table`, in order.
 BYZANTINE_COLUMNS: tuple[str, ...] = (
@@ -80,3 +83,54 @@ def byzantine_table(
             }
         )
     return rows
+
+
+#: The columns of :func:`unequal_table`, in order.
+UNEQUAL_COLUMNS: tuple[str, ...] = (
+    "m",
+    "p_mean",
+    "majority_error",
+    "weighted_error",
+    "equal_p_majority_error",
+)
+
+
+def unequal_table(p: Sequence[float], tie: str = "optimistic") -> list[dict[str, Any]]:
+    """Majority against weighted vote for MAVs with known, unequal error probabilities.
+
+    Parameters
+    ----------
+    p : sequence of float
+        The error probability of each MAV, in [0, 1] (one per MAV).
+    tie : {"optimistic", "random", "pessimistic"}
+        How a tie (an even split, or equal weighted sums) is settled.
+
+    Returns
+    -------
+    list of dict
+        One row with the keys of :data:`UNEQUAL_COLUMNS`: the swarm size, the mean
+        ``p_i``, the majority error (:func:`mavsim.theory_beyond.
+        poisson_binomial_majority_error`), the weighted vote's
+        (:func:`mavsim.theory_beyond.weighted_vote_error`) and, for contrast, the majority
+        error of ``m`` MAVs that all err with the mean.
+
+    Examples
+    --------
+    >>> row = unequal_table([0.1, 0.2, 0.3])[0]
+    >>> round(row["majority_error"], 4), round(row["weighted_error"], 4)
+    (0.098, 0.098)
+    """
+    from mavsim.theory import majority_error
+    from mavsim.theory_beyond import poisson_binomial_majority_error, weighted_vote_error
+
+    m = len(p)
+    mean = sum(p) / m if m else 0.0
+    return [
+        {
+            "m": m,
+            "p_mean": mean,
+            "majority_error": float(poisson_binomial_majority_error(list(p), tie)),
+            "weighted_error": float(weighted_vote_error(list(p), tie)),
+            "equal_p_majority_error": float(majority_error(m, mean, tie)),
+        }
+    ]

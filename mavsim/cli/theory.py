@@ -21,14 +21,15 @@ from mavsim.limits import MAX_GRID_CELLS, check_count
 #: Largest swarm size of a closed form: they sum over m + 1 binomial terms.
 MAX_THEORY_M = 1_000_000
 
-TABLES = ("errors", "optimum", "clt", "byzantine")
+TABLES = ("errors", "optimum", "clt", "byzantine", "unequal")
 
 #: Default --p list (the errors and clt tables).
 DEFAULT_P = "0.1,0.2,0.3"
 
 #: Options that apply to some tables only (the optimum table is over m alone).
 SCOPES = (
-    Scope("--p", "p", ("errors", "clt", "byzantine")),
+    Scope("--m", "m", ("errors", "optimum", "clt", "byzantine"), unset="1-7"),
+    Scope("--p", "p", ("errors", "clt", "byzantine", "unequal")),
     Scope("--q", "q", ("errors",)),
     Scope("--k", "k", ("errors",)),
     Scope("--target", "target", ("byzantine",)),
@@ -48,12 +49,16 @@ tables:
            corrected) and their absolute and relative errors
   byzantine  one row per (m, p): the largest number of colluding Byzantine MAVs whose
            majority error stays within --target, the error there and with one more
+  unequal  one swarm whose MAV i errs with the i-th --p value: the plain majority's error
+           (Poisson-binomial), the log-odds weighted vote's, and the majority error of
+           as many MAVs erring with the mean
 
 examples:
   mavsim theory --m 1-7 --p 0.1,0.2,0.3
   mavsim theory --table optimum --m 2-11 --format csv
   mavsim theory --m 1-21:2 --p 0.2 --k 10 --q 0.1 --tie random --format json
   mavsim theory --table byzantine --m 3-15:2 --p 0.05,0.1 --target 0.01
+  mavsim theory --table unequal --p 0.05,0.1,0.2,0.3,0.4 --tie random
 """
 
 
@@ -87,7 +92,8 @@ def register(subparsers: Any) -> None:
         "--p",
         default=None,
         metavar="LIST",
-        help=f"errors, clt: per-MAV error probabilities in [0, 1] (default: {DEFAULT_P})",
+        help=f"errors, clt: per-MAV error probabilities in [0, 1] (default: {DEFAULT_P}); "
+        "unequal: the error probability of each MAV, one per MAV",
     )
     parser.add_argument(
         "--q",
@@ -148,26 +154,43 @@ def _finite(x: float) -> float | None:
     return x if math.isfinite(x) else None
 
 
+def _optimum_rows(ms: list[int], tie: str) -> tuple[list[dict[str, Any]], list[str]]:
+    """``--table optimum``: per m, the p where voting gains most."""
+    from mavsim import theory  # imports scipy: only once the input is known good
+
+    rows = []
+    for m in ms:
+        r = theory.optimal_error(m, tie)
+        rows.append(
+            {
+                "m": m,
+                "p_opt": _finite(r.p_opt),
+                "gain_opt": _finite(r.gain_opt),
+                "majority_error_at_opt": _finite(r.majority_error_at_opt),
+            }
+        )
+    return rows, ["m", "p_opt", "gain_opt", "majority_error_at_opt"]
+
+
+def _unequal_rows(args: argparse.Namespace) -> tuple[list[dict[str, Any]], list[str]]:
+    """``--table unequal``: the majority and the weighted vote of MAVs with their own p_i."""
+    from mavsim.tolerance import UNEQUAL_COLUMNS, unequal_table
+
+    if args.p is None:
+        raise InputError("--table unequal needs --p: the error probability of each MAV")
+    per_mav = _probabilities(args.p, "--p")
+    _sizes(str(len(per_mav)))  # as many MAVs as a closed form takes
+    return unequal_table(per_mav, args.tie), list(UNEQUAL_COLUMNS)
+
+
 def build_rows(args: argparse.Namespace) -> tuple[list[dict[str, Any]], list[str]]:
     """The rows and columns of the requested table (no printing)."""
     check_scope(args, SCOPES, "--table", args.table)
     ms = _sizes(args.m)
     if args.table == "optimum":
-        from mavsim import theory  # imports scipy: only once the input is known good
-
-        rows = []
-        for m in ms:
-            r = theory.optimal_error(m, args.tie)
-            rows.append(
-                {
-                    "m": m,
-                    "p_opt": _finite(r.p_opt),
-                    "gain_opt": _finite(r.gain_opt),
-                    "majority_error_at_opt": _finite(r.majority_error_at_opt),
-                }
-            )
-        return rows, ["m", "p_opt", "gain_opt", "majority_error_at_opt"]
-
+        return _optimum_rows(ms, args.tie)
+    if args.table == "unequal":
+        return _unequal_rows(args)
     ps = _probabilities(DEFAULT_P if args.p is None else args.p, "--p")
     _check_rows(len(ms), len(ps))
     if args.table == "byzantine":
