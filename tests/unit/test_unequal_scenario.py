@@ -14,7 +14,6 @@ import pytest
 from mavsim.cli import main
 from mavsim.errors import ScenarioError
 from mavsim.scenario import replace_dotted, scenario_from_dict, scenario_hash, scenario_to_dict
-from mavsim.scenario.spec import ErrorDist, PerMavErrors
 from mavsim.theory import majority_error
 from mavsim.theory_beyond import poisson_binomial_majority_error, weighted_vote_error
 
@@ -29,6 +28,8 @@ def _problems(data: dict[str, Any]) -> list[str]:
 
 
 def test_a_list_and_a_distribution_are_read_and_round_trip() -> None:
+    from mavsim.scenario.spec import ErrorDist, PerMavErrors
+
     s = scenario_from_dict(
         {"swarm": {"size": 5}, "errors": {"recognition": LIST5, "advice": BETA}}
     )
@@ -49,6 +50,8 @@ def test_a_list_and_a_distribution_are_read_and_round_trip() -> None:
 
 
 def test_a_distribution_serves_a_sweep_over_the_swarm_size() -> None:
+    from mavsim.scenario.spec import ErrorDist
+
     s = scenario_from_dict({"errors": {"recognition": BETA}, "sweep": {"swarm.size": [3, 5, 7]}})
     assert s.sweep["swarm.size"] == (3, 5, 7)
     assert replace_dotted(s, {"swarm.size": 7}).errors.recognition == ErrorDist("beta", 0.2, 0.1)

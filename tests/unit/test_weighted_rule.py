@@ -134,3 +134,28 @@ def test_weighted_closed_form_is_never_worse_than_the_majority_with_fair_ties() 
         assert weighted <= majority + 1e-12, p
         gaps.append(majority - weighted)
     assert max(gaps) > 0.05  # and often strictly better
+
+
+def test_weights_travel_with_the_votes_over_a_lossy_radio() -> None:
+    """Over a lossy radio each MAV weighs the votes it received (its inbox), its own too.
+
+    Two reliable MAVs and three poor ones, 30 % packet loss: the weighted vote still
+    follows the reliable MAVs whose votes arrive, so it errs far less than the majority.
+    """
+    base = grid_paper_scenario(5, 0.1, 0.0, 1, seed=5, tie="random")
+    lossy = replace_dotted(
+        base, {"errors.recognition": [0.02, 0.02, 0.4, 0.4, 0.4], "radio.loss": 0.3}
+    )
+    prepared = prepare(lossy)
+    n = 1500
+    wrong = {}
+    for rule in ("majority", "weighted"):
+        sc = replace_dotted(lossy, {"decision.rule": rule})
+        res = simulate(sc, range(n), engine="des", prepared=prepared)
+        assert res.engine == "des"
+        wrong[rule] = sum(r.recognition_wrong for r in res.records) / sum(
+            r.recognition_decisions for r in res.records
+        )
+    # the rates' standard errors over effective trials (tests/conftest.py effective_counts)
+    # are about 0.006 and 0.003 at these seeds: 0.05 is over 7 of them (seen: 0.17 vs 0.04)
+    assert wrong["weighted"] < wrong["majority"] - 0.05, wrong
