@@ -105,8 +105,15 @@ def test_equal_weights_decide_as_the_majority(n: int, p: float) -> None:
 
 
 @pytest.mark.parametrize("engine", ["des", "fast"])
-def test_equal_probabilities_fly_the_same_records_as_the_majority(engine: str) -> None:
-    sc = grid_paper_scenario(4, 0.25, 0.15, 4, seed=99, tie="random")
+@pytest.mark.parametrize(
+    "extra", [{}, {"errors.correlation": 0.3}, {"swarm.byzantine": 1}], ids=["", "rho", "liar"]
+)
+def test_equal_probabilities_fly_the_same_records_as_the_majority(
+    engine: str, extra: dict[str, float]
+) -> None:
+    """Equal weights: the weighted rule decides as the majority, also with correlated
+    errors (weights of the mean p) and with liars (weighing as honest MAVs)."""
+    sc = replace_dotted(grid_paper_scenario(4, 0.25, 0.15, 4, seed=99, tie="random"), extra)
     weighted = replace_dotted(sc, {"decision.rule": "weighted"})
     prepared = prepare(sc)
     a = simulate(sc, range(300), engine=engine, prepared=prepared).records

@@ -159,3 +159,22 @@ def test_a_list_of_equal_values_keeps_the_records_of_the_number(engine: str) -> 
     a = simulate(sc, range(200), engine=engine, prepared=prepared).records
     b = simulate(listed, range(200), engine=engine, prepared=prepared).records
     assert a == b
+
+
+@pytest.mark.parametrize("rule", ["majority", "weighted"])
+def test_fast_agrees_with_the_des_under_neighbour_alternatives(rule: str) -> None:
+    """No closed form holds for several wrong options: the two engines are compared."""
+    base = grid_paper_scenario(5, 0.1, 0.0, 3, seed=SEED, tie="random", alternatives="neighbours")
+    sc = replace_dotted(
+        base,
+        {
+            "errors.recognition": [0.05, 0.3, 0.3, 0.45, 0.2],
+            "errors.advice": [0.1, 0.3, 0.35, 0.05, 0.2],
+            "decision.rule": rule,
+        },
+    )
+    assert theory_for(sc)["mission_success"] is None
+    des, fast = (success_majority_rate(sc, e, N[e]) for e in ("des", "fast"))
+    pooled = (des * N["des"] + fast * N["fast"]) / (N["des"] + N["fast"])
+    se = math.sqrt(pooled * (1 - pooled) * (1 / N["des"] + 1 / N["fast"]))
+    assert abs(des - fast) <= Z * se, (des, fast)
