@@ -178,3 +178,18 @@ def test_fast_agrees_with_the_des_under_neighbour_alternatives(rule: str) -> Non
     pooled = (des * N["des"] + fast * N["fast"]) / (N["des"] + N["fast"])
     se = math.sqrt(pooled * (1 - pooled) * (1 / N["des"] + 1 / N["fast"]))
     assert abs(des - fast) <= Z * se, (des, fast)
+
+
+@pytest.mark.parametrize("engine", ["des", "fast"])
+def test_each_mav_keeps_its_own_probability_after_a_split(engine: str) -> None:
+    """MAV 0 always errs, MAV 1 never: they split at once (``own`` ties) and MAV 1, now
+    alone and first of its group, still never errs, at every decision of the plan."""
+    sc = grid_paper_scenario(2, 0.1, 0.1, 4, seed=SEED, tie="own")
+    sc = replace_dotted(sc, {"errors.recognition": [1.0, 0.0], "errors.advice": [1.0, 0.0]})
+    records = simulate(sc, range(30), engine=engine).records
+    for r in records:
+        assert r.splits >= 1
+        assert r.mavs_lost == 1  # MAV 0, at its first wrong decision
+        assert r.success_majority  # MAV 1 flew all four segments right
+        assert r.advice_wrong == 1
+        assert r.recognition_wrong == 0
