@@ -25,7 +25,7 @@ from numpy.typing import NDArray
 
 from mavsim.errors import EngineError, InputError
 from mavsim.models.paper.correlation import common_error_prob
-from mavsim.models.paper.unequal import ROWS, draws_needed, is_unequal, mav_probs
+from mavsim.models.paper.unequal import ROWS, draws_needed, is_per_mav, is_unequal, mav_probs
 from mavsim.sim.bulk import _BulkStreams, _LazyTies
 from mavsim.sim.context import _fixed_lgraph, _records, _RunContext
 from mavsim.sim.rules import model_problems, require, vote_weights
@@ -426,9 +426,9 @@ def _unequal_decisions(
     m, k = int(scenario.swarm.size), len(q_at)
     own = _unequal_probs(bulk, scenario, m)
     if own is not None:
-        if not isinstance(err.advice, float):
+        if is_per_mav(err.advice):
             q_at = [own[0]] * k
-        if not isinstance(err.recognition, float):
+        if is_per_mav(err.recognition):
             p_at = [own[1]] * k
     if not weighted:
         return q_at, p_at, {}

@@ -22,7 +22,7 @@ from mavsim.scenario.spec import ErrorDist, PerMavErrors
 if TYPE_CHECKING:
     from mavsim.scenario.spec import ErrorsSpec, MavErrors
 
-__all__ = ["ROWS", "draws_needed", "is_unequal", "mav_probs"]
+__all__ = ["ROWS", "draws_needed", "is_per_mav", "is_unequal", "mav_probs"]
 
 FloatArray = NDArray[np.float64]
 
@@ -30,9 +30,14 @@ FloatArray = NDArray[np.float64]
 ROWS = 2
 
 
+def is_per_mav(value: MavErrors) -> bool:
+    """Whether `value` gives the MAVs probabilities of their own (a list or a dist)."""
+    return isinstance(value, PerMavErrors | ErrorDist)
+
+
 def is_unequal(errors: ErrorsSpec) -> bool:
-    """Whether some MAVs may have error probabilities of their own (a list or a dist)."""
-    return not (isinstance(errors.recognition, float) and isinstance(errors.advice, float))
+    """Whether some MAVs may have error probabilities of their own."""
+    return is_per_mav(errors.recognition) or is_per_mav(errors.advice)
 
 
 def draws_needed(errors: ErrorsSpec) -> bool:
