@@ -15,6 +15,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
+from mavsim.sim.rules import NO_WEIGHT, add_weight
+
 if TYPE_CHECKING:
     from mavsim.models.paper.des import Group, Replication
     from mavsim.models.paper.mav import Mav
@@ -74,3 +76,5 @@ def broadcast(rep: Replication, sender: Mav, receivers: list[Mav], reading: str)
     for m, arrived in zip(receivers, got, strict=True):
         if arrived:
             m.inbox[reading] = m.inbox.get(reading, 0) + 1
+            if rep.weighted:
+                m.inbox_w[reading] = add_weight(m.inbox_w.get(reading, NO_WEIGHT), sender.weight)
