@@ -36,6 +36,7 @@ from mavsim import theory
 from mavsim.errors import InputError, MavsimError
 from mavsim.fmt import format_number
 from mavsim.models.registry import get_model
+from mavsim.scenario.spec import PerMavErrors
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -586,6 +587,15 @@ def inputs_from_scenario(
             f"model: {s.model!r}; the planner's closed forms are those of the paper model "
             "(majority votes); use a paper scenario"
         )
+    for key in ("recognition", "advice"):
+        value = getattr(s.errors, key)
+        if isinstance(value, PerMavErrors):
+            # a list names each MAV, so it fixes the very swarm size the planner chooses
+            raise InputError(
+                f"errors.{key}: a list of {len(value)} per-MAV values fixes the swarm at "
+                f"{len(value)} MAVs, and the planner chooses the swarm size; allowed: a "
+                "number, or a distribution {dist: beta, mean: M, sd: S} (planned at its mean)"
+            )
     notes: list[str] = []
     if tie is None:
         tie = s.decision.tie_break
