@@ -43,7 +43,8 @@ Consequences (``decision.on_error``), for a group that believes it is at waypoin
 
 A group that believes it reached the target stops; its MAVs succeed iff it truly is
 there (on a tour, having flown to every stop in order). A group is also lost after
-``20 (k + L)`` legs (k segments, L landmarks), a bound that only a pathological error
+``20 (k + L)`` legs (k segments, L landmarks; a round that recognises in place, where a
+false belief planned the group, counts as one), a bound that only a pathological error
 rate reaches. With ``decision.merge`` a group joins an open exchange on the same
 question at its landmark. The MAVs hover and fly in ``swarm.formation``
 (:mod:`mavsim.physics.formation`).
@@ -390,6 +391,13 @@ class Group:
             rep.segments_correct = max(rep.segments_correct, sub.idx)
         if sub.idx == len(sub.plan) - 1:
             rep.finish_group(sub)
+        elif sub.plan[sub.idx + 1] == x:
+            # A false belief plans the group to where it already is: its next round
+            # recognises in place (open_step) and flies no leg. It counts as a leg, or an
+            # error rate near 1 would recognise wrongly in place for ever under reroute.
+            sub.legs += 1
+            if sub.legs > rep.max_legs:
+                rep.lose_group(sub, "legs")
 
 
 class Replication(Readings):
