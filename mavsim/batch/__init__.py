@@ -58,7 +58,8 @@ cell at a time.
 
 The package, each module with one job (each imports only those above it):
 
-- :mod:`~mavsim.batch.grid`: ``--grid`` parsing, merging with ``sweep:``, cells and seeds;
+- :mod:`~mavsim.batch.grid`: cells and seeds (the ``--grid`` parsing and merging with
+  ``sweep:`` of :mod:`mavsim.scenario.grid`, re-exported);
 - :mod:`~mavsim.batch.chunks`: chunks, the task a worker gets and what it reports;
 - :mod:`~mavsim.batch.store`: the folder: shards, manifest, scan by value, resume;
 - :mod:`~mavsim.batch.schedule`: the chunk grid, the cost model, the scheduler;

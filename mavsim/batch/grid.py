@@ -4,76 +4,31 @@ from __future__ import annotations
 
 import itertools
 import json
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import pyarrow as pa
 
 from mavsim.errors import InputError
-from mavsim.limits import check_grid_cells
-from mavsim.scenario.grid import check_unique, parse_grid_item, tied_keys
+from mavsim.scenario.grid import grid_columns, merge_grid, parse_grid, parse_grid_item, tied_keys
+from mavsim.scenario.sweep import check_grid, problems_text
 
 if TYPE_CHECKING:
     from mavsim.scenario import Scenario
 
 
-#: Keys the command line controls; sweeping them would be ambiguous.
-_RESERVED_KEYS = ("run.replications", "run.engine")
-
-
-# -- grid parsing --------------------------------------------------------------------------
-
-
-def parse_grid(items: Iterable[str]) -> dict[str, tuple[Any, ...]]:
-    """Parse several ``--grid`` arguments into an ordered ``{key: values}`` mapping.
-
-    Raises
-    ------
-    InputError
-        For a malformed item or a key given twice.
-    """
-    grid: dict[str, tuple[Any, ...]] = {}
-    for item in items:
-        key, values = parse_grid_item(item)
-        taken = {k for g in grid for k in tied_keys(g)}
-        for k in tied_keys(key):
-            if k in taken:
-                raise InputError(f"{k} is given twice in the grid; list all its values once")
-        grid[key] = values
-    return grid
-
-
-def grid_columns(grid: Iterable[str]) -> list[str]:
-    """The grid-key columns of shards and summaries: every tied key on its own."""
-    return [k for g in grid for k in tied_keys(g)]
-
-
-def merge_grid(
-    yaml_grid: Mapping[str, Sequence[Any]] | None, cli_grid: Mapping[str, Sequence[Any]]
-) -> dict[str, tuple[Any, ...]]:
-    """The grid of a sweep: the scenario's ``sweep:`` section, then ``--grid`` (which wins).
-
-    A key given on the command line replaces the YAML values of that key and keeps its
-    position; new keys are appended in command-line order. A tied entry (``a+b``) replaces
-    every YAML entry that sets one of its keys.
-    """
-    grid = {k: tuple(v) for k, v in (yaml_grid or {}).items()}
-    for k, v in cli_grid.items():
-        mine = set(tied_keys(k))
-        clashing = [g for g in grid if g != k and mine & set(tied_keys(g))]
-        if clashing:
-            # Rebuild so that the new entry takes the place of the first one it replaces.
-            first = clashing[0]
-            grid = {
-                (k if g == first else g): (tuple(v) if g == first else vals)
-                for g, vals in grid.items()
-                if g == first or g not in clashing
-            }
-        else:
-            grid[k] = tuple(v)
-    check_grid_cells(grid)
-    return grid
+# Grid parsing and merging live in the scenario leaf (mavsim.scenario.grid), so that a
+# command checks its grid before it loads this package; they are re-exported here.
+__all__ = [
+    "Cell",
+    "expand",
+    "grid_columns",
+    "merge_grid",
+    "parse_grid",
+    "parse_grid_item",
+    "tied_keys",
+]
 
 
 # -- expansion -----------------------------------------------------------------------------
@@ -130,19 +85,11 @@ def _canonical(values: Mapping[str, Any]) -> str:
     return json.dumps(dict(values), sort_keys=True, separators=(",", ":"), default=str)
 
 
-def _reason(exc: InputError) -> str:
-    """The problems of a scenario error without the file name (the grid is not a file)."""
-    problems = getattr(exc, "problems", None)
-    if problems:
-        return "; ".join(f"{p.key}: {p.message}" if p.key else p.message for p in problems)
-    return str(exc)
-
-
 def expand(scenario: Scenario, grid: Mapping[str, Sequence[Any]]) -> list[Cell]:
     """Expand a scenario over a grid into validated cells with their seeds.
 
-    Every single value is first checked on its own with
-    :func:`mavsim.scenario.replace_dotted` (so an error names the key and the value),
+    Every key and single value is first checked on its own
+    (:func:`mavsim.scenario.sweep.check_grid`, so an error names the key and the value),
     then every combination. Nothing is written.
 
     Parameters
@@ -166,24 +113,8 @@ def expand(scenario: Scenario, grid: Mapping[str, Sequence[Any]]) -> list[Cell]:
     from mavsim.sim.streams import cell_seed
 
     grid = {k: tuple(v) for k, v in grid.items()}
+    check_grid(scenario, grid)
     columns = grid_columns(grid)
-    repeated = sorted({k for k in columns if columns.count(k) > 1})
-    if repeated:
-        raise InputError(f"grid: {', '.join(repeated)} set by two grid entries")
-    for key, values in grid.items():
-        for k in tied_keys(key):
-            if k in _RESERVED_KEYS:
-                raise InputError(
-                    f"grid {k}: cannot be swept; set the sweep's replications and engine instead"
-                )
-        if not values:
-            raise InputError(f"grid {key}: empty list of values")
-        check_unique(key, values)
-        for v in values:
-            try:
-                replace_dotted(scenario, dict.fromkeys(tied_keys(key), v))
-            except InputError as exc:
-                raise InputError(f"grid: {key}={v!r}: {_reason(exc)}") from None
     root_seed = int(scenario.run.seed)
     keys = list(grid)
     cells: list[Cell] = []
@@ -193,7 +124,7 @@ def expand(scenario: Scenario, grid: Mapping[str, Sequence[Any]]) -> list[Cell]:
             resolved = replace_dotted(scenario, raw) if raw else scenario
         except InputError as exc:
             desc = ", ".join(f"{k}={v!r}" for k, v in raw.items())
-            raise InputError(f"grid cell {index} ({desc}): {_reason(exc)}") from None
+            raise InputError(f"grid cell {index} ({desc}): {problems_text(exc)}") from None
         plain = scenario_to_dict(resolved)
         cell_values = {k: _dotted_get(plain, k) for k in columns}
         seed = cell_seed(root_seed, cell_values) if cell_values else root_seed

@@ -443,5 +443,5 @@ def check_sweep_options(args: Any) -> None:
     check_int_option(args.dask_workers, "--dask-workers", 1, most)
     check_dask_address(args.dask)
     w = args.target_ci
-    if w is not None and not (math.isfinite(w) and 0 < w < 1):
-        raise InputError(f"--target-ci {w}: give a half-width in (0, 1), e.g. 0.01")
+    if w is not None and not (math.isfinite(w) and 0 < w < 0.5):
+        raise InputError(f"--target-ci {w}: give a half-width in (0, 0.5), e.g. 0.01")

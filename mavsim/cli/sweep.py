@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import shlex
 import sys
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from mavsim.cli._common import (
     HelpFormatter,
@@ -22,12 +22,23 @@ from mavsim.cli._common import (
 from mavsim.cli.report import SCOPES as TEXT_SCOPES
 from mavsim.cli.report import render_summary, theory_outside_count
 
+if TYPE_CHECKING:
+    from mavsim.scenario import Scenario
+
 #: Options that shape --target-ci, and the option of a local Dask cluster.
 TARGET_SCOPES = (
     Scope("--target-metric", "target_metric", ("with --target-ci W",)),
     Scope("--max-replications", "max_replications", ("with --target-ci W",)),
 )
 DASK_SCOPES = (Scope("--dask-workers", "dask_workers", ("with --dask local",)),)
+#: The rates --target-ci can drive: ``mavsim.analysis.RATE_METRICS``, spelt out so that
+#: checking the options imports no numpy (tests/cli/test_cli_sweep.py checks they agree).
+TARGET_METRICS = (
+    "mission_success",
+    "recognition_decision_error",
+    "advice_decision_error",
+    "segment_error",
+)
 
 EPILOG = """\
 grid:
@@ -137,6 +148,7 @@ def register(subparsers: Any) -> None:
     parser.add_argument(
         "--target-metric",
         default=None,
+        choices=TARGET_METRICS,
         metavar="NAME",
         help="--target-ci: the rate whose interval is driven: mission_success "
         "(default), recognition_decision_error, advice_decision_error or segment_error",
@@ -182,11 +194,20 @@ def _resume_command() -> str:
     return shlex.join(["mavsim", *argv, "--resume"])
 
 
-def run(args: argparse.Namespace) -> int:
-    """Run the sweep; print the summary on stdout. Exit 1 if any chunk failed."""
-    from mavsim.batch import ClusterLostError, grid_columns, merge_grid, parse_grid, run_sweep
-    from mavsim.errors import InputError, OutputError
+def _checked_input(args: argparse.Namespace) -> tuple[Scenario, dict[str, tuple[Any, ...]], str]:
+    """The options, the scenario, the grid and the output folder, checked before the sweep
+    machinery is imported (numpy, pyarrow, the engines): bad input exits at once.
+
+    Returns
+    -------
+    (Scenario, dict, str)
+        The scenario, its grid (``sweep:`` merged with ``--grid``, every value checked on
+        its own) and the output folder.
+    """
+    from mavsim.errors import InputError
     from mavsim.scenario import load_scenario
+    from mavsim.scenario.grid import merge_grid, parse_grid
+    from mavsim.scenario.sweep import check_grid
 
     target = "with --target-ci W" if args.target_ci is not None else "without --target-ci"
     check_scope(args, TARGET_SCOPES, "sweep", target)
@@ -201,8 +222,19 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"--grid {exc}") from None  # the library names the key only
     scenario = load_scenario(args.scenario, overrides=overrides, terrain=args.terrain)
     grid = merge_grid(scenario.sweep, cli_grid)
+    check_grid(scenario, grid)
     out = args.out or _default_out(scenario.name)
     check_output_path(out, "--out", folder=True)
+    return scenario, grid, out
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the sweep; print the summary on stdout. Exit 1 if any chunk failed."""
+    from mavsim.errors import OutputError
+
+    scenario, grid, out = _checked_input(args)
+    from mavsim.batch import ClusterLostError, grid_columns, run_sweep
+
     interactive = not args.quiet and sys.stderr.isatty()
     try:
         result = run_sweep(

@@ -13,6 +13,7 @@ needs a built terrain is :mod:`mavsim.feasibility`, above the engines.
 - :mod:`.paths`: terrain paths; :mod:`.checks`: checks across keys.
 - :mod:`.load`: file or mapping -> :class:`Scenario`, and back.
 - :mod:`.grid`: the list-and-range syntax of a ``sweep:`` entry (and of a grid item).
+- :mod:`.sweep`: a sweep's grid checked against the scenario, value by value.
 - :mod:`.docs`: the ``docs/scenarios.md`` reference (``python -m mavsim.scenario``).
 """
 

@@ -2,8 +2,10 @@
 
 ``"1-21:2"``, ``"0.1,0.2,0.3"``, ``"random,own"``: the scenario's ``sweep:`` block and the
 command line's grid items read values the same way, so the syntax lives here, in the
-leaf, as pure functions. Messages name the dotted key (``swarm.size: ...``); a command
-line that took the item from an option adds the option's name.
+leaf, as pure functions, with the grid built from several items and merged with the
+``sweep:`` block (so a command checks its grid before it loads the sweep machinery).
+Messages name the dotted key (``swarm.size: ...``); a command line that took the item
+from an option adds the option's name.
 """
 
 from __future__ import annotations
@@ -11,15 +13,23 @@ from __future__ import annotations
 import json
 import math
 import re
-from collections.abc import Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
 import yaml
 
 from mavsim.errors import InputError
-from mavsim.limits import MAX_VALUES, check_count
+from mavsim.limits import MAX_VALUES, check_count, check_grid_cells
 
-__all__ = ["check_unique", "parse_grid_item", "parse_number_list", "tied_keys"]
+__all__ = [
+    "check_unique",
+    "grid_columns",
+    "merge_grid",
+    "parse_grid",
+    "parse_grid_item",
+    "parse_number_list",
+    "tied_keys",
+]
 
 _INT = r"[+-]?\d+"
 _NUM = r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?"
@@ -175,3 +185,59 @@ def check_unique(key: str, values: Sequence[Any]) -> None:
         if canon in seen:
             raise InputError(f"{key}: value {v!r} is listed twice (cells would repeat)")
         seen.add(canon)
+
+
+def parse_grid(items: Iterable[str]) -> dict[str, tuple[Any, ...]]:
+    """Parse several grid items (``KEY=V1,V2,...``) into an ordered ``{key: values}``.
+
+    Raises
+    ------
+    InputError
+        For a malformed item or a key given twice.
+    """
+    grid: dict[str, tuple[Any, ...]] = {}
+    for item in items:
+        key, values = parse_grid_item(item)
+        taken = {k for g in grid for k in tied_keys(g)}
+        for k in tied_keys(key):
+            if k in taken:
+                raise InputError(f"{k} is given twice in the grid; list all its values once")
+        grid[key] = values
+    return grid
+
+
+def grid_columns(grid: Iterable[str]) -> list[str]:
+    """The grid-key columns of shards and summaries: every tied key on its own."""
+    return [k for g in grid for k in tied_keys(g)]
+
+
+def merge_grid(
+    yaml_grid: Mapping[str, Sequence[Any]] | None, cli_grid: Mapping[str, Sequence[Any]]
+) -> dict[str, tuple[Any, ...]]:
+    """The grid of a sweep: the scenario's ``sweep:`` section, then ``--grid`` (which wins).
+
+    A key given on the command line replaces the YAML values of that key and keeps its
+    position; new keys are appended in command-line order. A tied entry (``a+b``) replaces
+    every YAML entry that sets one of its keys.
+
+    Raises
+    ------
+    InputError
+        When the grid has more cells than :func:`mavsim.limits.check_grid_cells` allows.
+    """
+    grid = {k: tuple(v) for k, v in (yaml_grid or {}).items()}
+    for k, v in cli_grid.items():
+        mine = set(tied_keys(k))
+        clashing = [g for g in grid if g != k and mine & set(tied_keys(g))]
+        if clashing:
+            # Rebuild so that the new entry takes the place of the first one it replaces.
+            first = clashing[0]
+            grid = {
+                (k if g == first else g): (tuple(v) if g == first else vals)
+                for g, vals in grid.items()
+                if g == first or g not in clashing
+            }
+        else:
+            grid[k] = tuple(v)
+    check_grid_cells(grid)
+    return grid

@@ -319,3 +319,74 @@ def test_report_of_a_run_folder_is_its_one_row(capsys, scenario_file, tmp_path):
 def test_report_of_a_folder_that_is_not_a_sweep(capsys, tmp_path):
     assert main(["report", str(tmp_path)]) == 2
     assert "not a sweep folder" in capsys.readouterr()[1]
+
+
+#: Bad sweep input of every kind the command checks: each must be refused before the sweep
+#: machinery is imported.
+EARLY_REFUSALS = (
+    ("--workers", "0"),
+    ("--target-ci", "0.7"),
+    ("--target-ci", "0.1", "--target-metric", "nope"),
+    ("--grid", "swarm.size"),
+    ("--grid", "swarm.size=0,1"),
+    ("--grid", "swarm.sise=1,3"),
+    ("--grid", "run.engine=des,fast"),
+    ("--grid", "swarm.size=1-100", "--grid", "errors.recognition=0-1:0.001"),
+    ("--out", "/proc/mavsim-sweep"),
+)
+#: What a refused sweep must not load: the sweep package, the engines, the summaries and
+#: the libraries under them.
+HEAVY = (
+    "mavsim.analysis",
+    "mavsim.batch",
+    "mavsim.sim",
+    "matplotlib",
+    "networkx",
+    "numpy",
+    "osmnx",
+    "pandas",
+    "pyarrow",
+    "scipy",
+    "simpy",
+)
+
+
+def test_bad_sweep_input_is_refused_before_the_sweep_machinery_loads(scenario_file, tmp_path):
+    """Every refusal of :data:`EARLY_REFUSALS` exits 2 with one line having loaded none of
+    :data:`HEAVY` (one interpreter for all: a case that loads one is named)."""
+    probe = f"""
+import contextlib, io, json, sys
+from mavsim.cli import main
+seen = []
+for extra in {EARLY_REFUSALS!r}:
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err):
+        try:
+            code = main(["sweep", {str(scenario_file)!r}, "--out", "o", *extra])
+        except SystemExit as exc:  # argparse's own refusals
+            code = exc.code
+    heavy = sorted(m for m in {HEAVY!r} if m in sys.modules)
+    seen.append([list(extra), code, err.getvalue(), heavy])
+print(json.dumps(seen))
+"""
+    done = subprocess.run(
+        [sys.executable, "-c", probe],
+        cwd=tmp_path,
+        env={**os.environ, "PYTHONPATH": str(REPO)},
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=True,
+    )
+    for extra, code, err, heavy in json.loads(done.stdout):
+        assert code == 2, (extra, err)
+        assert err.startswith("mavsim sweep: error: "), (extra, err)
+        assert err.count("\n") == 1, (extra, err)
+        assert heavy == [], f"sweep {' '.join(extra)} loaded {heavy} before refusing"
+    assert not (tmp_path / "o").exists()
+
+
+def test_the_target_metrics_of_the_command_are_the_summary_rates():
+    from mavsim.cli import sweep as sweep_cli
+
+    assert sweep_cli.TARGET_METRICS == batch.RATE_METRICS
