@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -108,3 +110,41 @@ def assert_within_se(observed: float, expected: float, n: int, what: str, z: flo
     assert abs(observed - expected) <= z * se, (
         f"{what}: simulated {observed:.4f}, theory {expected:.4f} (z se = {z * se:.4f})"
     )
+
+
+def refusals_loading(
+    argvs: Sequence[Sequence[str]], modules: Sequence[str], cwd: Path
+) -> list[tuple[int, str, list[str]]]:
+    """Run ``mavsim ARGV`` for each of `argvs` in one fresh interpreter (in process, via
+    :func:`mavsim.cli.main`); for each, its exit code, its stderr and which of `modules`
+    were loaded by then. A command that refuses its input must exit before loading them,
+    so once one appears every later entry shows it: the first entry that shows it is the
+    culprit."""
+    import json
+    import subprocess
+    import sys
+
+    probe = f"""
+import contextlib, io, json, sys
+from mavsim.cli import main
+seen = []
+for argv in {[list(a) for a in argvs]!r}:
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err):
+        try:
+            code = main(argv)
+        except SystemExit as exc:  # argparse's own refusals
+            code = exc.code
+    seen.append([code, err.getvalue(), sorted(m for m in {list(modules)!r} if m in sys.modules)])
+print(json.dumps(seen))
+"""
+    done = subprocess.run(
+        [sys.executable, "-c", probe],
+        cwd=cwd,
+        env={**os.environ, "PYTHONPATH": str(REPO)},
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=True,
+    )
+    return [(code, err, loaded) for code, err, loaded in json.loads(done.stdout)]
