@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
-from conftest import REPO
+from conftest import REPO, refusals_loading
 
 from mavsim import batch
 from mavsim.cli import COMMANDS, main
@@ -352,37 +352,16 @@ HEAVY = (
 
 
 def test_bad_sweep_input_is_refused_before_the_sweep_machinery_loads(scenario_file, tmp_path):
-    """Every refusal of :data:`EARLY_REFUSALS` exits 2 with one line having loaded none of
-    :data:`HEAVY` (one interpreter for all: a case that loads one is named)."""
-    probe = f"""
-import contextlib, io, json, sys
-from mavsim.cli import main
-seen = []
-for extra in {EARLY_REFUSALS!r}:
-    err = io.StringIO()
-    with contextlib.redirect_stderr(err):
-        try:
-            code = main(["sweep", {str(scenario_file)!r}, "--out", "o", *extra])
-        except SystemExit as exc:  # argparse's own refusals
-            code = exc.code
-    heavy = sorted(m for m in {HEAVY!r} if m in sys.modules)
-    seen.append([list(extra), code, err.getvalue(), heavy])
-print(json.dumps(seen))
-"""
-    done = subprocess.run(
-        [sys.executable, "-c", probe],
-        cwd=tmp_path,
-        env={**os.environ, "PYTHONPATH": str(REPO)},
-        capture_output=True,
-        text=True,
-        timeout=120,
-        check=True,
-    )
-    for extra, code, err, heavy in json.loads(done.stdout):
-        assert code == 2, (extra, err)
-        assert err.startswith("mavsim sweep: error: "), (extra, err)
-        assert err.count("\n") == 1, (extra, err)
-        assert heavy == [], f"sweep {' '.join(extra)} loaded {heavy} before refusing"
+    """Every refusal of :data:`EARLY_REFUSALS` exits 2 with one line, having loaded none
+    of :data:`HEAVY` (one interpreter for all of them: the first that loads one is named)."""
+    argvs = [["sweep", str(scenario_file), "--out", "o", *extra] for extra in EARLY_REFUSALS]
+    for argv, (code, err, heavy) in zip(
+        argvs, refusals_loading(argvs, HEAVY, tmp_path), strict=True
+    ):
+        assert code == 2, (argv, err)
+        assert err.startswith("mavsim sweep: error: "), (argv, err)
+        assert err.count("\n") == 1, (argv, err)
+        assert heavy == [], f"{' '.join(argv[2:])} loaded {heavy} before refusing"
     assert not (tmp_path / "o").exists()
 
 
