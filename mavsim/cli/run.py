@@ -218,11 +218,13 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out else _default_out(scenario.name)
     check_writable(out, "--out")  # before simulating: a long run must not die on its write
 
-    # the simulator (pandas, pyarrow, simpy) loads only for input that passed the checks
-    from mavsim.api import simulate_scenario
+    # the terrain, landmarks and plan are checked (prepared) before the simulator and the
+    # run folder's writers (pandas, pyarrow, simpy) load: a bad terrain file exits at once
     from mavsim.sim.prepare import prepare
 
     prepared = prepare(scenario)
+    from mavsim.api import simulate_scenario
+
     if not args.quiet:
         for note in prepared.terrain.notes[1:]:
             print(f"mavsim run: note: {note}", file=sys.stderr)

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pyarrow.parquet as pq
 import pytest
-from conftest import REPO, SCENARIOS
+from conftest import REPO, SCENARIOS, refusals_loading
 
 from mavsim import theory
 from mavsim.cli import main
@@ -122,6 +122,25 @@ def test_bad_input_is_one_message_and_exit_2(
     assert code == 2
     assert message in err
     assert "Traceback" not in err
+    assert not (tmp_path / "x").exists()
+
+
+def test_a_bad_terrain_file_is_refused_before_the_simulator_loads(tmp_path: Path) -> None:
+    """The terrain is checked before the simulator and the run folder's writers load."""
+    import networkx as nx
+
+    graph = nx.Graph(mavsim_terrain=1, notes="[]", landmark_flags="[]")
+    graph.add_node("a", x=0.0, y=0.0)
+    graph.add_node("b", x=1.0, y=0.0)
+    graph.add_edge("a", "b", length_m=-5.0)
+    terrain = tmp_path / "bad.graphml"
+    nx.write_graphml(graph, terrain)
+    argv = ["run", GRID10, "--terrain", str(terrain), "--out", str(tmp_path / "x")]
+    heavy = ("mavsim.api", "mavsim.batch", "pandas", "pyarrow", "simpy")
+    ((code, err, loaded),) = refusals_loading([argv], heavy, tmp_path)
+    assert code == 2, err
+    assert "length_m -5" in err
+    assert loaded == []
     assert not (tmp_path / "x").exists()
 
 
