@@ -47,6 +47,9 @@ class Outcome:
     stdout, stderr : str
     wall_s : float
         Wall-clock time of the run.
+    cpu_s : float
+        CPU time of the child (user + system, ``wait4`` rusage): what the run costs on
+        a loaded machine, where its wall time mostly measures the others.
     max_rss_bytes : int
         Peak resident memory of the child (``wait4`` rusage).
     written : tuple of str
@@ -57,6 +60,7 @@ class Outcome:
     stdout: str
     stderr: str
     wall_s: float
+    cpu_s: float
     max_rss_bytes: int
     written: tuple[str, ...]
 
@@ -147,6 +151,7 @@ def run_mavsim(
         stdout=stdout,
         stderr=err_file.read_text(errors="replace"),
         wall_s=wall_s,
+        cpu_s=usage.ru_utime + usage.ru_stime,
         max_rss_bytes=usage.ru_maxrss * 1024,  # kilobytes on Linux
         written=tuple(sorted(_listing(cwd) - before)),
     )

@@ -3,16 +3,18 @@
 Each case runs ``mavsim`` as a subprocess under a memory limit (``RLIMIT_AS``) and a
 timeout (:mod:`hostile.runner`) and must end with the expected exit code (2 for input, 1
 for a fault of the environment), one line on stderr naming the culprit, no traceback,
-nothing written in its working folder, and time and memory below a bound. The cases run
-in parallel threads (each a subprocess) once per session; each test checks one case.
+nothing written in its working folder, and time and memory below a bound. Each test runs
+its own case, so pytest-xdist spreads the corpus over its workers (as one module fixture
+running every case, it kept one worker busy for a minute); the inputs and the trickling
+server are built once per module on each worker.
 """
 
 from __future__ import annotations
 
-import concurrent.futures as cf
 import os
 import socket
 import threading
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -474,57 +476,58 @@ def _expand(text: str, inputs: Path, osm: str) -> str:
     return text.replace("{in}", str(inputs)).replace("{osm}", osm)
 
 
-def _run_all(cases: list[Case], root: Path) -> dict[str, Outcome]:
-    """Run every case (in threads, each a subprocess); check nothing touched the inputs."""
-    inputs = build(root / "inputs")
-    listing_before = sorted(str(p) for p in inputs.rglob("*"))
-    server = _Trickle()
+@dataclass(frozen=True)
+class Corpus:
+    """The inputs of the cases and the server they may talk to, shared by the module."""
 
-    def one(case: Case) -> Outcome:
-        return run_mavsim(
-            [_expand(a, inputs, server.url) for a in case.argv],
-            root / "runs" / case.id,
-            env={k: _expand(v, inputs, server.url) for k, v in case.env.items()},
+    root: Path
+    inputs: Path
+    osm_url: str
+    listing: tuple[str, ...]
+
+    def run(self, case: Case) -> Outcome:
+        """Run one case in a subprocess; check that it left the inputs as they were."""
+        got = run_mavsim(
+            [_expand(a, self.inputs, self.osm_url) for a in case.argv],
+            self.root / "runs" / case.id,
+            env={k: _expand(v, self.inputs, self.osm_url) for k, v in case.env.items()},
             stdout_path=case.stdout_path,
             timeout_s=max(case.max_s * 2, 60.0),
         )
+        if os.environ.get("HOSTILE_TIMES"):  # one line per case, for finding slow ones
+            with open(os.environ["HOSTILE_TIMES"], "a") as fh:
+                fh.write(
+                    f"{got.cpu_s:6.2f} {got.wall_s:6.2f} {got.max_rss_bytes / 2**20:5.0f} "
+                    f"{got.code} {case.id}\n"
+                )
+        assert _listing(self.inputs) == self.listing, "a case wrote into the inputs"
+        return got
 
+
+def _listing(folder: Path) -> tuple[str, ...]:
+    return tuple(sorted(str(p) for p in folder.rglob("*")))
+
+
+@pytest.fixture(scope="module")
+def corpus(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Corpus]:
+    root = tmp_path_factory.mktemp("hostile")
+    inputs = build(root / "inputs")
+    server = _Trickle()
     try:
-        workers = max(min(os.cpu_count() or 1, 4), 2)
-        with cf.ThreadPoolExecutor(workers) as pool:
-            done = dict(zip([k.id for k in cases], pool.map(one, cases), strict=True))
+        yield Corpus(root, inputs, server.url, _listing(inputs))
     finally:
         server.close()
-    if os.environ.get("HOSTILE_TIMES"):
-        with open(os.environ["HOSTILE_TIMES"], "w") as fh:
-            for k, o in sorted(done.items(), key=lambda kv: -kv[1].wall_s):
-                fh.write(f"{o.wall_s:6.2f} {o.max_rss_bytes / 2**20:5.0f} {o.code} {k}\n")
-    # no case wrote into the inputs either
-    assert sorted(str(p) for p in inputs.rglob("*")) == listing_before
-    return done
 
 
-@pytest.fixture(scope="module")
-def fast_outcomes(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Outcome]:
-    return _run_all(FAST, tmp_path_factory.mktemp("hostile"))
-
-
-@pytest.fixture(scope="module")
-def slow_outcomes(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Outcome]:
-    return _run_all(SLOW, tmp_path_factory.mktemp("hostile-slow"))
-
-
-@pytest.mark.xdist_group("hostile-fast")  # the module fixture runs every case: once
 @pytest.mark.parametrize("case", FAST, ids=[k.id for k in FAST])
-def test_hostile_input(case: Case, fast_outcomes: dict[str, Outcome]) -> None:
-    check(case, fast_outcomes[case.id])
+def test_hostile_input(case: Case, corpus: Corpus) -> None:
+    check(case, corpus.run(case))
 
 
 @pytest.mark.slow
-@pytest.mark.xdist_group("hostile-slow")
 @pytest.mark.parametrize("case", SLOW, ids=[k.id for k in SLOW])
-def test_hostile_input_slow(case: Case, slow_outcomes: dict[str, Outcome]) -> None:
-    check(case, slow_outcomes[case.id])
+def test_hostile_input_slow(case: Case, corpus: Corpus) -> None:
+    check(case, corpus.run(case))
 
 
 def check(case: Case, got: Outcome) -> None:
