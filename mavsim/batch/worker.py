@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
+import stat
 import time
 from typing import TYPE_CHECKING, Any
 
@@ -37,8 +39,28 @@ def _prepare_key(scenario: Scenario) -> str:
     seeded = (lm.select == "random" and not lm.per_replication) or not mission.per_replication
     key = {k: data[k] for k in ("model", "terrain", "landmarks", "mission", "energy")}
     key["seed"] = plan_seed_of(scenario) if seeded else None  # the plan streams' root
+    # the terrain file as it is now: in a long-lived process (a notebook, the Python
+    # API) a map edited between two sweeps must be read again, so that its terrain hash
+    # changes and a resume refuses it
+    key["file"] = _file_state(scenario.terrain.file)
     text = json.dumps(key, sort_keys=True, separators=(",", ":"), default=str)
     return hashlib.sha256(text.encode()).hexdigest()
+
+
+def _file_state(path: str | None) -> list[list[Any]] | None:
+    """Size and modification time of a terrain file, or of each file of a terrain folder
+    (a legacy map); None without a file or when it cannot be read (loading says why)."""
+    if path is None:
+        return None
+    try:
+        root = os.stat(path)
+        if not stat.S_ISDIR(root.st_mode):
+            return [["", root.st_size, root.st_mtime_ns]]
+        with os.scandir(path) as entries:
+            files = sorted((e.name, e.stat()) for e in entries if e.is_file())
+    except OSError:
+        return None
+    return [[name, st.st_size, st.st_mtime_ns] for name, st in files]
 
 
 def _prepared_for(scenario: Scenario) -> Any:

@@ -1,9 +1,13 @@
 """Sweeps that cannot lie: resume by value, terrain identity, the folder lock, damage.
 
-Every test runs the real command (``python -m mavsim``) in a subprocess, or
-:func:`mavsim.batch.run_sweep` in-process where the point is the folder's content, and
-checks the outcome a researcher would see: the exit code, one line on stderr, the
-summary and the rows. The Dask tests live in ``test_sweep_cluster.py``.
+Every test runs the command (:func:`mavsim.cli.main`, in process: the same one line and
+exit code as ``python -m mavsim``, without a second interpreter importing the stack), or
+:func:`mavsim.batch.run_sweep` where the point is the folder's content, and checks the
+outcome a researcher would see: the exit code, one line on stderr, the summary and the
+rows. The real command runs in a subprocess where processes are the point (the lock, a
+download in the parent, a refusal before any worker starts) and for one refused resume.
+One finished sweep folder is built per module and copied by the tests that damage it.
+The Dask tests live in ``test_sweep_cluster.py``.
 """
 
 from __future__ import annotations
@@ -27,6 +31,7 @@ import pytest
 from conftest import REPO
 
 from mavsim import batch
+from mavsim.cli import main
 from mavsim.errors import MavsimError
 from mavsim.scenario import load_scenario
 
@@ -59,6 +64,14 @@ def mavsim(*args: str | Path, cwd: Path, timeout: float = 120) -> subprocess.Com
     )
 
 
+def cli(capsys: pytest.CaptureFixture[str], *args: str | Path) -> tuple[int, str, str]:
+    """Run ``mavsim ARGS`` in this process; return the exit code, stdout and stderr."""
+    capsys.readouterr()  # start from empty streams
+    code = main([str(a) for a in args])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
 def grid_args(grid: list[str]) -> list[str]:
     return [a for item in grid for a in ("--grid", item)]
 
@@ -85,21 +98,20 @@ def drop_some_shards(out: Path) -> int:
     return len(shards[::2])
 
 
-@pytest.fixture
-def scenario_file(tmp_path: Path) -> Path:
-    path = tmp_path / "integrity.yaml"
+@pytest.fixture(scope="module")
+def scenario_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The scenario, read only by every test (one path: a folder built from it resumes)."""
+    path = tmp_path_factory.mktemp("scn") / "integrity.yaml"
     path.write_text(SCENARIO, encoding="utf-8")
     return path
 
 
 @pytest.fixture(scope="module")
-def reference(tmp_path_factory) -> tuple[pd.DataFrame, pd.DataFrame]:
+def reference(scenario_file, tmp_path_factory) -> tuple[pd.DataFrame, pd.DataFrame]:
     """Summary and rows of the sweep, uninterrupted, in-process, with other chunks."""
-    path = tmp_path_factory.mktemp("scn") / "integrity.yaml"
-    path.write_text(SCENARIO, encoding="utf-8")
     out = tmp_path_factory.mktemp("reference") / "sweep"
     result = batch.run_sweep(
-        load_scenario(path),
+        load_scenario(scenario_file),
         batch.parse_grid(GRID),
         replications=REPS,
         out_dir=out,
@@ -110,28 +122,40 @@ def reference(tmp_path_factory) -> tuple[pd.DataFrame, pd.DataFrame]:
     return result.summary, batch.read_rows(out)
 
 
+@pytest.fixture(scope="module")
+def finished(scenario_file, tmp_path_factory) -> Path:
+    """The folder of ``mavsim sweep`` (:func:`_sweep`'s command), finished: never changed,
+    copied by :func:`finished_copy` for a test to damage."""
+    out = tmp_path_factory.mktemp("finished") / "sweep"
+    assert main([str(a) for a in _sweep(scenario_file, out)]) == 0
+    return out
+
+
+@pytest.fixture
+def finished_copy(finished: Path, tmp_path: Path) -> Path:
+    """A copy of the finished sweep folder, this test's own."""
+    out = tmp_path / "sweep"
+    shutil.copytree(finished, out)
+    return out
+
+
 # -- fault 1: resume with the grid in another order ---------------------------------------
 
 
 def test_resume_with_the_grid_options_swapped_matches_shards_by_value(
-    scenario_file, reference, tmp_path
+    scenario_file, reference, finished_copy, capsys
 ):
     """Cells follow the --grid order; a resume in the other order must not mix cells."""
     ref_summary, ref_rows = reference
-    out = tmp_path / "sweep"
-    first = mavsim(
-        "sweep", scenario_file, *grid_args(GRID), "-r", REPS, "--chunk-size", CHUNK,
-        "--workers", "1", "--out", out, "--quiet", "--format", "csv", cwd=tmp_path,
-    )  # fmt: skip
-    assert first.returncode == 0, first.stderr
+    out = finished_copy
     kept = drop_some_shards(out)
 
     swapped = grid_args(GRID[::-1])
-    resumed = mavsim(
-        "sweep", scenario_file, *swapped, "-r", REPS, "--chunk-size", CHUNK,
-        "--workers", "1", "--out", out, "--quiet", "--resume", "--format", "csv", cwd=tmp_path,
+    code, _, err = cli(
+        capsys, "sweep", scenario_file, *swapped, "-r", REPS, "--chunk-size", CHUNK,
+        "--workers", "1", "--out", out, "--quiet", "--resume", "--format", "csv",
     )  # fmt: skip
-    assert resumed.returncode == 0, resumed.stderr
+    assert code == 0, err
     assert len(shard_files(out)) == 4 * REPS // CHUNK > kept
     pd.testing.assert_frame_equal(pd.read_parquet(out / "summary.parquet"), ref_summary)
     pd.testing.assert_frame_equal(batch.read_rows(out), ref_rows)
@@ -160,11 +184,11 @@ def test_the_same_sweep_in_either_grid_order_gives_the_same_summary(scenario_fil
     pd.testing.assert_frame_equal(by_value(a.summary), by_value(b.summary))
 
 
-def test_a_shard_of_another_cell_is_refused_naming_the_file(scenario_file, tmp_path):
-    out = tmp_path / "sweep"
-    scn = load_scenario(scenario_file)
-    kw = {"replications": REPS, "workers": 1, "chunk_size": CHUNK}
-    batch.run_sweep(scn, batch.parse_grid(GRID), out_dir=out, **kw)
+def test_a_shard_of_another_cell_is_refused_naming_the_file(
+    scenario_file, finished_copy, tmp_path
+):
+    """The real command (a subprocess): the refusal's exit code and its one line."""
+    out = finished_copy
     shards = out / "shards"
     # a shard renamed to another cell's name (what a position-keyed writer produced)
     (shards / "chunk-1-0-3.parquet").unlink()
@@ -195,7 +219,7 @@ def _move_a_node(osm: Path) -> None:
     osm.write_text(edited, encoding="utf-8")
 
 
-def test_resume_refuses_an_edited_terrain_file(scenario_file, tmp_path):
+def test_resume_refuses_an_edited_terrain_file(scenario_file, tmp_path, capsys):
     osm = tmp_path / "map.osm"
     shutil.copy(FIXTURE_OSM, osm)
     out = tmp_path / "sweep"
@@ -203,23 +227,23 @@ def test_resume_refuses_an_edited_terrain_file(scenario_file, tmp_path):
         "sweep", scenario_file, "--terrain", osm, "--grid", "swarm.size=1,3", "-r", "8",
         "--chunk-size", "2", "--workers", "1", "--out", out, "--quiet",
     ]  # fmt: skip
-    first = mavsim(*args, cwd=tmp_path)
-    assert first.returncode == 0, first.stderr
+    code, _, err = cli(capsys, *args)
+    assert code == 0, err
     drop_some_shards(out)
     before = shard_files(out)
     _move_a_node(osm)
 
-    resumed = mavsim(*args, "--resume", cwd=tmp_path)
-    assert resumed.returncode == 2, resumed.stderr
-    line = one_line(resumed.stderr)
+    code, _, err = cli(capsys, *args, "--resume")
+    assert code == 2, err
+    line = one_line(err)
     assert "changed terrain" in line
     assert "terrain hash" in line
     assert shard_files(out) == before  # nothing written, nothing removed
     assert not (out / "summary.parquet").exists()
     # the original map resumes
     shutil.copy(FIXTURE_OSM, osm)
-    again = mavsim(*args, "--resume", cwd=tmp_path)
-    assert again.returncode == 0, again.stderr
+    code, _, err = cli(capsys, *args, "--resume")
+    assert code == 0, err
 
 
 def test_a_worker_that_sees_another_terrain_fails_its_chunk(scenario_file, tmp_path):
@@ -314,11 +338,10 @@ def _sweep(scenario_file: Path, out: Path, *extra: str) -> list:
 
 @pytest.mark.parametrize("damage", ["truncated", "wrong schema", "garbage"])
 def test_a_damaged_shard_is_named_by_report_and_run_again_by_resume(
-    damage, scenario_file, reference, tmp_path
+    damage, scenario_file, reference, finished_copy, capsys
 ):
     _, ref_rows = reference
-    out = tmp_path / "sweep"
-    assert mavsim(*_sweep(scenario_file, out), cwd=tmp_path).returncode == 0
+    out = finished_copy
     victim = out / "shards" / "chunk-2-4-7.parquet"
     if damage == "truncated":
         data = victim.read_bytes()
@@ -328,24 +351,24 @@ def test_a_damaged_shard_is_named_by_report_and_run_again_by_resume(
     else:
         victim.write_bytes(b"not a parquet file at all")
 
-    report = mavsim("report", out, "--format", "csv", cwd=tmp_path)
-    assert report.returncode == 0, report.stderr
-    assert "Traceback" not in report.stderr
-    named = [ln for ln in report.stderr.splitlines() if "damaged shard" in ln]
+    code, out_text, err = cli(capsys, "report", out, "--format", "csv")
+    assert code == 0, err
+    assert "Traceback" not in err
+    named = [ln for ln in err.splitlines() if "damaged shard" in ln]
     assert len(named) == 1
     assert str(victim) in named[0]
-    assert "1 of 4 cells incomplete" in report.stderr
-    summary = pd.read_csv(io.StringIO(report.stdout))
+    assert "1 of 4 cells incomplete" in err
+    summary = pd.read_csv(io.StringIO(out_text))
     assert summary["replications"].tolist() == [REPS, REPS, REPS - CHUNK, REPS]
 
-    resumed = mavsim(*_sweep(scenario_file, out, "--resume"), cwd=tmp_path)
-    assert resumed.returncode == 0, resumed.stderr
-    assert "chunk-2-4-7.parquet" in resumed.stderr  # said that it was set aside
-    assert "Traceback" not in resumed.stderr
+    code, _, err = cli(capsys, *_sweep(scenario_file, out, "--resume"))
+    assert code == 0, err
+    assert "chunk-2-4-7.parquet" in err  # said that it was set aside
+    assert "Traceback" not in err
     pd.testing.assert_frame_equal(batch.read_rows(out), ref_rows)
-    clean = mavsim("report", out, cwd=tmp_path)
-    assert clean.returncode == 0
-    assert clean.stderr == ""
+    code, _, err = cli(capsys, "report", out)
+    assert code == 0
+    assert err == ""
 
 
 @pytest.mark.parametrize(
@@ -357,9 +380,8 @@ def test_a_damaged_shard_is_named_by_report_and_run_again_by_resume(
         ("bad cell", "cells[1].seed is missing"),
     ],
 )
-def test_a_damaged_manifest_is_one_clear_line(damage, what, scenario_file, tmp_path):
-    out = tmp_path / "sweep"
-    assert mavsim(*_sweep(scenario_file, out), cwd=tmp_path).returncode == 0
+def test_a_damaged_manifest_is_one_clear_line(damage, what, scenario_file, finished_copy, capsys):
+    out = finished_copy
     manifest = out / "manifest.json"
     if damage.startswith("{"):
         manifest.write_text(damage)
@@ -374,9 +396,9 @@ def test_a_damaged_manifest_is_one_clear_line(damage, what, scenario_file, tmp_p
         manifest.write_text(json.dumps(data))
     before = shard_files(out)
     for args in (("report", out), _sweep(scenario_file, out, "--resume")):
-        done = mavsim(*args, cwd=tmp_path)
-        assert done.returncode == 2, done.stderr
-        line = one_line(done.stderr)
+        code, _, err = cli(capsys, *args)
+        assert code == 2, err
+        line = one_line(err)
         assert str(manifest) in line
         assert what in line
     assert shard_files(out) == before
@@ -443,16 +465,16 @@ def mavsim_env(env: dict[str, str], *args, cwd: Path) -> subprocess.CompletedPro
 # -- deterministic chunking -----------------------------------------------------------------
 
 
-def test_the_same_command_gives_the_same_shard_files(scenario_file, tmp_path):
+def test_the_same_command_gives_the_same_shard_files(scenario_file, tmp_path, capsys):
     """Default chunking comes from a cost model, not from the pilot's timing."""
     files = []
     for name in ("a", "b"):
         out = tmp_path / name
-        done = mavsim(
-            "sweep", scenario_file, *grid_args(GRID), "-r", 40, "--workers", 2, "--out", out,
-            "--quiet", cwd=tmp_path,
+        code, _, err = cli(
+            capsys, "sweep", scenario_file, *grid_args(GRID), "-r", 40, "--workers", 2,
+            "--out", out, "--quiet",
         )  # fmt: skip
-        assert done.returncode == 0, done.stderr
+        assert code == 0, err
         files.append(shard_files(out))
     assert files[0] == files[1]  # names and bytes
     manifest = json.loads((tmp_path / "a" / "manifest.json").read_text())
