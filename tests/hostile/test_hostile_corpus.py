@@ -20,7 +20,7 @@ from pathlib import Path
 
 import pytest
 from hostile.inputs import build
-from hostile.runner import MAX_RSS_BYTES, Outcome, run_mavsim
+from hostile.runner import MAX_RSS_BYTES, Launcher, Outcome, run_mavsim
 
 
 @dataclass(frozen=True)
@@ -30,7 +30,9 @@ class Case:
     ``{in}`` in an argument is the folder of inputs (:func:`hostile.inputs.build`) and
     ``{osm}`` the URL of a local OpenStreetMap server that trickles its answer.
     ``culprit`` must appear in the one line of stderr (for ``validate``, whose problems go
-    to stdout, in stdout); ``max_s`` bounds the wall time.
+    to stdout, in stdout); ``max_s`` bounds the wall time. A case runs in a child forked
+    from an interpreter that has imported the command line (:class:`hostile.runner.
+    Launcher`), or, ``real``, in a new interpreter from start to exit.
     """
 
     id: str
@@ -41,6 +43,7 @@ class Case:
     stdout_path: str | None = None
     max_s: float = 30.0
     slow: bool = False
+    real: bool = False
 
     @property
     def problems_on_stdout(self) -> bool:
@@ -246,7 +249,7 @@ OPTION_CASES = [
         "run {in}/good.yaml --terrain {in}/a_folder.yaml",
         "vertices.txt",
     ),
-    c("run-scenario-missing", "run {in}/nowhere.yaml", "no such file"),
+    c("run-scenario-missing", "run {in}/nowhere.yaml", "no such file", real=True),
     c("run-scenario-folder", "run {in}/a_folder.yaml", "folder"),
     c("run-scenario-fifo", "run {in}/fifo.yaml", "not a regular file"),
     c("run-scenario-dev-zero", "run /dev/zero", "not a regular file"),
@@ -284,7 +287,12 @@ OPTION_CASES = [
         "sweep {in}/good.yaml --grid errors.recognition=0-inf",
         "errors.recognition='0-inf'",  # the library names the key; the command adds --grid
     ),
-    c("sweep-grid-bad-value", "sweep {in}/good.yaml --grid swarm.size=0,1", "swarm.size"),
+    c(
+        "sweep-grid-bad-value",
+        "sweep {in}/good.yaml --grid swarm.size=0,1",
+        "swarm.size",
+        real=True,
+    ),
     c("sweep-grid-unknown-key", "sweep {in}/good.yaml --grid swarm.sise=1,2", "swarm.sise"),
     c("sweep-reps-1e11", "sweep {in}/good.yaml -r 100000000000", "--replications"),
     c(
@@ -374,7 +382,7 @@ OPTION_CASES = [
         "--plot",
     ),
     c("view-out-under-file", "view {in} -o {in}/file/view.html", "--out"),
-    c("unknown-command", "fly-to-the-moon", "invalid choice"),
+    c("unknown-command", "fly-to-the-moon", "invalid choice", real=True),
 ]
 
 ENVIRONMENT_CASES = [
@@ -415,6 +423,7 @@ ENVIRONMENT_CASES = [
         "No space left on device",
         code=1,
         stdout_path="/dev/full",
+        real=True,  # the interpreter's own exit flushes stdout too
     ),
     c(
         "env-stdout-full-validate",
@@ -422,6 +431,7 @@ ENVIRONMENT_CASES = [
         "No space left on device",
         code=1,
         stdout_path="/dev/full",
+        real=True,  # the interpreter's own exit flushes stdout too
     ),
 ]
 
@@ -432,6 +442,7 @@ SLOW = [k for k in CASES if k.slow]
 
 def test_the_corpus_is_big_and_distinct() -> None:
     assert len(FAST) >= 150
+    assert 0 < sum(case.real for case in FAST) < len(FAST)
     assert len({case.id for case in CASES}) == len(CASES)
     assert len({(case.argv, tuple(sorted(case.env.items()))) for case in CASES}) == len(CASES)
 
@@ -484,10 +495,12 @@ class Corpus:
     inputs: Path
     osm_url: str
     listing: tuple[str, ...]
+    launcher: Launcher
 
     def run(self, case: Case) -> Outcome:
         """Run one case in a subprocess; check that it left the inputs as they were."""
-        got = run_mavsim(
+        start = run_mavsim if case.real else self.launcher.run
+        got = start(
             [_expand(a, self.inputs, self.osm_url) for a in case.argv],
             self.root / "runs" / case.id,
             env={k: _expand(v, self.inputs, self.osm_url) for k, v in case.env.items()},
@@ -514,9 +527,26 @@ def corpus(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Corpus]:
     inputs = build(root / "inputs")
     server = _Trickle()
     try:
-        yield Corpus(root, inputs, server.url, _listing(inputs))
+        with Launcher() as launcher:
+            yield Corpus(root, inputs, server.url, _listing(inputs), launcher)
     finally:
         server.close()
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [("theory", "--m", "1-3", "--p", "0.1"), ("run", "{in}/size_zero.yaml"), ("fly",)],
+    ids=["theory", "refused", "argparse"],
+)
+def test_a_forked_child_ends_as_a_new_interpreter_does(
+    argv: tuple[str, ...], corpus: Corpus, tmp_path: Path
+) -> None:
+    """The launcher's child and ``python -m mavsim`` give the same code and streams."""
+    args = [_expand(a, corpus.inputs, corpus.osm_url) for a in argv]
+    forked = corpus.launcher.run(args, tmp_path / "forked")
+    real = run_mavsim(args, tmp_path / "real")
+    assert (forked.code, forked.stdout, forked.stderr) == (real.code, real.stdout, real.stderr)
+    assert forked.written == real.written == ()
 
 
 @pytest.mark.parametrize("case", FAST, ids=[k.id for k in FAST])
