@@ -47,6 +47,13 @@ SLOW_TIER: dict[str, tuple[str, str]] = {
         "an unreadable shard is named by report and run again by resume (its garbage and "
         "wrong-schema cases stay in the default tier; truncation fails the same read)",
     ),
+    "tests/regression/test_validate_agrees_with_run.py::"
+    "test_validate_and_run_agree_for_300_seeds": (
+        "tests/regression/test_validate_agrees_with_run.py::"
+        "test_validate_and_run_agree_for_100_seeds",
+        "validate accepts exactly the seeds whose replication 0 runs, in every mode (100 "
+        "seeds: the old fault disagreed on 37 of 300; the slow test checks all 300)",
+    ),
 }
 
 

@@ -19,6 +19,10 @@ from mavsim.scenario import Scenario, scenario_from_dict
 from mavsim.sim import simulate
 
 SEEDS = range(300)
+#: The default tier's seeds. The fault this guards (validate drawing its landmarks and plan
+#: from other streams than the run) made 37 of 300 seeds disagree: 100 seeds miss a fault
+#: that common with probability (263/300)^100 < 1e-5. The slow tier checks all 300.
+FEW_SEEDS = range(100)
 
 #: landmark modes: (select, per_replication)
 LANDMARK_MODES = [("all", False), ("random", False), ("random", True)]
@@ -75,13 +79,13 @@ def _param(model: str, marks: tuple[str, bool], plan: tuple[str, bool]) -> Any:
     return pytest.param(model, marks, plan, id=name, marks=marks_)
 
 
-@pytest.mark.parametrize(("model", "marks", "plan"), [_param(*m) for m in _MODES])
-def test_validate_and_run_agree_for_300_seeds(
-    model: str, marks: tuple[str, bool], plan: tuple[str, bool]
+def _check_agreement(
+    model: str, marks: tuple[str, bool], plan: tuple[str, bool], seeds: range
 ) -> None:
+    """validate accepts exactly the seeds of `seeds` whose replication 0 runs."""
     disagree = []
     accepted = 0
-    for seed in SEEDS:
+    for seed in seeds:
         scenario = _scenario(model, marks, plan, seed)
         valid = not check_mission_feasible(scenario)
         runs = _runs(scenario)
@@ -89,9 +93,23 @@ def test_validate_and_run_agree_for_300_seeds(
         if valid != runs:
             disagree.append((seed, "validate" if valid else "run"))
     assert not disagree, (
-        f"{len(disagree)} of {len(SEEDS)} seeds disagree (seed, accepted by): "
+        f"{len(disagree)} of {len(seeds)} seeds disagree (seed, accepted by): "
         + str(disagree[:10])
     )
     # where the draw decides it, some seeds must plan and some must not
     if marks[0] == "random" and plan[0] == "path":
-        assert 0 < accepted < len(SEEDS)
+        assert 0 < accepted < len(seeds)
+
+
+@pytest.mark.parametrize(("model", "marks", "plan"), [_param(*m) for m in _MODES])
+def test_validate_and_run_agree_for_100_seeds(
+    model: str, marks: tuple[str, bool], plan: tuple[str, bool]
+) -> None:
+    _check_agreement(model, marks, plan, FEW_SEEDS)
+
+
+@pytest.mark.parametrize(("model", "marks", "plan"), [_param(*m) for m in _MODES])
+def test_validate_and_run_agree_for_300_seeds(
+    model: str, marks: tuple[str, bool], plan: tuple[str, bool]
+) -> None:
+    _check_agreement(model, marks, plan, SEEDS)
