@@ -3,15 +3,13 @@
 from __future__ import annotations
 
 import json
-import os
 import re
-import subprocess
 import sys
 from pathlib import Path
 
 import pandas as pd
 import pytest
-from conftest import REPO, refusals_loading
+from conftest import refusals_loading
 
 from mavsim import batch
 from mavsim.cli import COMMANDS, main
@@ -264,43 +262,30 @@ def test_a_failing_cell_is_reported_exit_1_and_the_rest_is_summarised(
     assert len(table_lines(out)) == 5
 
 
-def _run_cli(args: list[str], cwd: Path, pre: str = "") -> subprocess.CompletedProcess[str]:
-    code = f"{pre}\nimport sys\nfrom mavsim.cli import main\nsys.exit(main({args!r}))\n"
-    env = {**os.environ, "PYTHONPATH": str(REPO)}
-    return subprocess.run(
-        [sys.executable, "-c", code],
-        cwd=cwd,
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
-
-
-def test_dask_missing_says_how_to_install_it(scenario_file, tmp_path):
+def test_dask_missing_says_how_to_install_it(capsys, monkeypatch, scenario_file, tmp_path):
     # Make "import distributed" fail as it does where the extra is not installed.
-    proc = _run_cli(
-        ["sweep", str(scenario_file), "--dask", "local", "-r", "2", "--out", "o"],
-        tmp_path,
-        pre="import sys\nsys.modules['distributed'] = None",
+    monkeypatch.setitem(sys.modules, "distributed", None)
+    out_dir = tmp_path / "o"
+    code, out, err = sweep(
+        capsys, str(scenario_file), "--dask", "local", "-r", "2", "--out", str(out_dir)
     )
-    assert proc.returncode == 2
-    assert proc.stdout == ""
-    assert "pip install 'mavsim[dask]'" in proc.stderr
-    assert "Traceback" not in proc.stderr
-    assert not (tmp_path / "o").exists()
+    assert code == 2
+    assert out == ""
+    assert "pip install 'mavsim[dask]'" in err
+    assert "Traceback" not in err
+    assert not out_dir.exists()
 
 
-def test_unreachable_dask_scheduler_is_bad_input(scenario_file, tmp_path):
-    proc = _run_cli(
-        ["sweep", str(scenario_file), "--dask", "tcp://127.0.0.1:9", "-r", "2", "--out", "o"],
-        tmp_path,
-        pre="import mavsim.batch.executors\nmavsim.batch.executors.DASK_CONNECT_TIMEOUT_S = 1.0",
+def test_unreachable_dask_scheduler_is_bad_input(capsys, monkeypatch, scenario_file, tmp_path):
+    monkeypatch.setattr(batch.executors, "DASK_CONNECT_TIMEOUT_S", 1.0)
+    out_dir = tmp_path / "o"
+    code, _, err = sweep(
+        capsys, str(scenario_file), "--dask", "tcp://127.0.0.1:9", "-r", "2", "--out", str(out_dir)
     )
-    assert proc.returncode == 2
-    assert "cannot reach the scheduler" in proc.stderr
-    assert "Traceback" not in proc.stderr
-    assert not (tmp_path / "o").exists()
+    assert code == 2
+    assert "cannot reach the scheduler" in err
+    assert "Traceback" not in err
+    assert not out_dir.exists()
 
 
 def test_report_of_a_run_folder_is_its_one_row(capsys, scenario_file, tmp_path):
