@@ -346,7 +346,7 @@ def test_bad_sweep_input_is_refused_before_the_sweep_machinery_loads(scenario_fi
         assert code == 2, (argv, err)
         assert err.startswith("mavsim sweep: error: "), (argv, err)
         assert err.count("\n") == 1, (argv, err)
-        assert heavy == [], f"{' '.join(argv[2:])} loaded {heavy} before refusing"
+        assert heavy == [], f"sweep {' '.join(argv[4:])} loaded {heavy} before refusing"
     assert not (tmp_path / "o").exists()
 
 
