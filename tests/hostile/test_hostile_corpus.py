@@ -3,22 +3,24 @@
 Each case runs ``mavsim`` as a subprocess under a memory limit (``RLIMIT_AS``) and a
 timeout (:mod:`hostile.runner`) and must end with the expected exit code (2 for input, 1
 for a fault of the environment), one line on stderr naming the culprit, no traceback,
-nothing written in its working folder, and time and memory below a bound. The cases run
-in parallel threads (each a subprocess) once per session; each test checks one case.
+nothing written in its working folder, and time and memory below a bound. Each test runs
+its own case, so pytest-xdist spreads the corpus over its workers (as one module fixture
+running every case, it kept one worker busy for a minute); the inputs and the trickling
+server are built once per module on each worker.
 """
 
 from __future__ import annotations
 
-import concurrent.futures as cf
 import os
 import socket
 import threading
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import pytest
 from hostile.inputs import build
-from hostile.runner import MAX_RSS_BYTES, Outcome, run_mavsim
+from hostile.runner import MAX_RSS_BYTES, Launcher, Outcome, run_mavsim
 
 
 @dataclass(frozen=True)
@@ -28,7 +30,9 @@ class Case:
     ``{in}`` in an argument is the folder of inputs (:func:`hostile.inputs.build`) and
     ``{osm}`` the URL of a local OpenStreetMap server that trickles its answer.
     ``culprit`` must appear in the one line of stderr (for ``validate``, whose problems go
-    to stdout, in stdout); ``max_s`` bounds the wall time.
+    to stdout, in stdout); ``max_s`` bounds the wall time. A case runs in a child forked
+    from an interpreter that has imported the command line (:class:`hostile.runner.
+    Launcher`), or, ``real``, in a new interpreter from start to exit.
     """
 
     id: str
@@ -39,6 +43,7 @@ class Case:
     stdout_path: str | None = None
     max_s: float = 30.0
     slow: bool = False
+    real: bool = False
 
     @property
     def problems_on_stdout(self) -> bool:
@@ -244,7 +249,7 @@ OPTION_CASES = [
         "run {in}/good.yaml --terrain {in}/a_folder.yaml",
         "vertices.txt",
     ),
-    c("run-scenario-missing", "run {in}/nowhere.yaml", "no such file"),
+    c("run-scenario-missing", "run {in}/nowhere.yaml", "no such file", real=True),
     c("run-scenario-folder", "run {in}/a_folder.yaml", "folder"),
     c("run-scenario-fifo", "run {in}/fifo.yaml", "not a regular file"),
     c("run-scenario-dev-zero", "run /dev/zero", "not a regular file"),
@@ -282,7 +287,12 @@ OPTION_CASES = [
         "sweep {in}/good.yaml --grid errors.recognition=0-inf",
         "errors.recognition='0-inf'",  # the library names the key; the command adds --grid
     ),
-    c("sweep-grid-bad-value", "sweep {in}/good.yaml --grid swarm.size=0,1", "swarm.size"),
+    c(
+        "sweep-grid-bad-value",
+        "sweep {in}/good.yaml --grid swarm.size=0,1",
+        "swarm.size",
+        real=True,
+    ),
     c("sweep-grid-unknown-key", "sweep {in}/good.yaml --grid swarm.sise=1,2", "swarm.sise"),
     c("sweep-reps-1e11", "sweep {in}/good.yaml -r 100000000000", "--replications"),
     c(
@@ -372,7 +382,7 @@ OPTION_CASES = [
         "--plot",
     ),
     c("view-out-under-file", "view {in} -o {in}/file/view.html", "--out"),
-    c("unknown-command", "fly-to-the-moon", "invalid choice"),
+    c("unknown-command", "fly-to-the-moon", "invalid choice", real=True),
 ]
 
 ENVIRONMENT_CASES = [
@@ -413,6 +423,7 @@ ENVIRONMENT_CASES = [
         "No space left on device",
         code=1,
         stdout_path="/dev/full",
+        real=True,  # the interpreter's own exit flushes stdout too
     ),
     c(
         "env-stdout-full-validate",
@@ -420,6 +431,7 @@ ENVIRONMENT_CASES = [
         "No space left on device",
         code=1,
         stdout_path="/dev/full",
+        real=True,  # the interpreter's own exit flushes stdout too
     ),
 ]
 
@@ -430,6 +442,7 @@ SLOW = [k for k in CASES if k.slow]
 
 def test_the_corpus_is_big_and_distinct() -> None:
     assert len(FAST) >= 150
+    assert 0 < sum(case.real for case in FAST) < len(FAST)
     assert len({case.id for case in CASES}) == len(CASES)
     assert len({(case.argv, tuple(sorted(case.env.items()))) for case in CASES}) == len(CASES)
 
@@ -474,57 +487,77 @@ def _expand(text: str, inputs: Path, osm: str) -> str:
     return text.replace("{in}", str(inputs)).replace("{osm}", osm)
 
 
-def _run_all(cases: list[Case], root: Path) -> dict[str, Outcome]:
-    """Run every case (in threads, each a subprocess); check nothing touched the inputs."""
-    inputs = build(root / "inputs")
-    listing_before = sorted(str(p) for p in inputs.rglob("*"))
-    server = _Trickle()
+@dataclass(frozen=True)
+class Corpus:
+    """The inputs of the cases and the server they may talk to, shared by the module."""
 
-    def one(case: Case) -> Outcome:
-        return run_mavsim(
-            [_expand(a, inputs, server.url) for a in case.argv],
-            root / "runs" / case.id,
-            env={k: _expand(v, inputs, server.url) for k, v in case.env.items()},
+    root: Path
+    inputs: Path
+    osm_url: str
+    listing: tuple[str, ...]
+    launcher: Launcher
+
+    def run(self, case: Case) -> Outcome:
+        """Run one case in a subprocess; check that it left the inputs as they were."""
+        start = run_mavsim if case.real else self.launcher.run
+        got = start(
+            [_expand(a, self.inputs, self.osm_url) for a in case.argv],
+            self.root / "runs" / case.id,
+            env={k: _expand(v, self.inputs, self.osm_url) for k, v in case.env.items()},
             stdout_path=case.stdout_path,
             timeout_s=max(case.max_s * 2, 60.0),
         )
+        if os.environ.get("HOSTILE_TIMES"):  # one line per case, for finding slow ones
+            with open(os.environ["HOSTILE_TIMES"], "a") as fh:
+                fh.write(
+                    f"{got.cpu_s:6.2f} {got.wall_s:6.2f} {got.max_rss_bytes / 2**20:5.0f} "
+                    f"{got.code} {case.id}\n"
+                )
+        assert _listing(self.inputs) == self.listing, "a case wrote into the inputs"
+        return got
 
+
+def _listing(folder: Path) -> tuple[str, ...]:
+    return tuple(sorted(str(p) for p in folder.rglob("*")))
+
+
+@pytest.fixture(scope="module")
+def corpus(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Corpus]:
+    root = tmp_path_factory.mktemp("hostile")
+    inputs = build(root / "inputs")
+    server = _Trickle()
     try:
-        workers = max(min(os.cpu_count() or 1, 4), 2)
-        with cf.ThreadPoolExecutor(workers) as pool:
-            done = dict(zip([k.id for k in cases], pool.map(one, cases), strict=True))
+        with Launcher() as launcher:
+            yield Corpus(root, inputs, server.url, _listing(inputs), launcher)
     finally:
         server.close()
-    if os.environ.get("HOSTILE_TIMES"):
-        with open(os.environ["HOSTILE_TIMES"], "w") as fh:
-            for k, o in sorted(done.items(), key=lambda kv: -kv[1].wall_s):
-                fh.write(f"{o.wall_s:6.2f} {o.max_rss_bytes / 2**20:5.0f} {o.code} {k}\n")
-    # no case wrote into the inputs either
-    assert sorted(str(p) for p in inputs.rglob("*")) == listing_before
-    return done
 
 
-@pytest.fixture(scope="module")
-def fast_outcomes(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Outcome]:
-    return _run_all(FAST, tmp_path_factory.mktemp("hostile"))
+@pytest.mark.parametrize(
+    "argv",
+    [("theory", "--m", "1-3", "--p", "0.1"), ("run", "{in}/size_zero.yaml"), ("fly",)],
+    ids=["theory", "refused", "argparse"],
+)
+def test_a_forked_child_ends_as_a_new_interpreter_does(
+    argv: tuple[str, ...], corpus: Corpus, tmp_path: Path
+) -> None:
+    """The launcher's child and ``python -m mavsim`` give the same code and streams."""
+    args = [_expand(a, corpus.inputs, corpus.osm_url) for a in argv]
+    forked = corpus.launcher.run(args, tmp_path / "forked")
+    real = run_mavsim(args, tmp_path / "real")
+    assert (forked.code, forked.stdout, forked.stderr) == (real.code, real.stdout, real.stderr)
+    assert forked.written == real.written == ()
 
 
-@pytest.fixture(scope="module")
-def slow_outcomes(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Outcome]:
-    return _run_all(SLOW, tmp_path_factory.mktemp("hostile-slow"))
-
-
-@pytest.mark.xdist_group("hostile-fast")  # the module fixture runs every case: once
 @pytest.mark.parametrize("case", FAST, ids=[k.id for k in FAST])
-def test_hostile_input(case: Case, fast_outcomes: dict[str, Outcome]) -> None:
-    check(case, fast_outcomes[case.id])
+def test_hostile_input(case: Case, corpus: Corpus) -> None:
+    check(case, corpus.run(case))
 
 
 @pytest.mark.slow
-@pytest.mark.xdist_group("hostile-slow")
 @pytest.mark.parametrize("case", SLOW, ids=[k.id for k in SLOW])
-def test_hostile_input_slow(case: Case, slow_outcomes: dict[str, Outcome]) -> None:
-    check(case, slow_outcomes[case.id])
+def test_hostile_input_slow(case: Case, corpus: Corpus) -> None:
+    check(case, corpus.run(case))
 
 
 def check(case: Case, got: Outcome) -> None:
