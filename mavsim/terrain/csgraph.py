@@ -10,13 +10,19 @@ here on numeric arrays:
   local to the landmarks, not ``landmarks x nodes`` as one dense row per landmark would be.
 - :func:`nodes_at_hops`, :func:`hop_rows`: the landmarks exactly k hops from each
   landmark, and hop counts bounded by k, by the same local batches (no all-pairs table).
-- :func:`next_hop_ranks`: the next landmark toward a target on a shortest landmark path
-  (ties: the lowest id), one Dijkstra tree per target, kept in a byte-bounded LRU cache
-  (:class:`BoundedCache`) rather than in an all-pairs table.
+- :func:`next_hop_tree`: the next landmark toward a target on a shortest landmark path
+  (ties: the lowest id), one Dijkstra tree per target, bounded by a search radius on big
+  graphs, kept in a byte-bounded LRU cache (:class:`BoundedCache`) rather than in an
+  all-pairs table.
+
+Every search runs with ``directed=True``: the undirected graphs are stored symmetric (both
+directions of each edge, same weight), which gives the floats of an undirected search
+without the transpose scipy builds on every undirected call.
 """
 
 from __future__ import annotations
 
+import math
 from collections import OrderedDict
 from collections.abc import Callable, Iterator
 from typing import Any
@@ -26,11 +32,12 @@ from numpy.typing import NDArray
 
 __all__ = [
     "BoundedCache",
+    "NextHopTree",
     "adjacent_pairs",
-    "entry_rows",
     "hop_rows",
-    "next_hop_ranks",
+    "next_hop_tree",
     "nodes_at_hops",
+    "symmetric_csr",
 ]
 
 #: Dense distances of one batch of searches on its region stay under this many entries
@@ -46,14 +53,14 @@ _REL, _ABS = 1e-9, 1e-9
 
 
 def _reached(
-    matrix: Any, sources: NDArray[np.int64], directed: bool, limit: float, unweighted: bool = False
+    matrix: Any, sources: NDArray[np.int64], limit: float, unweighted: bool = False
 ) -> Any:
     """Nodes any of `sources` reaches within `limit` (one multi-source search), sorted."""
     from scipy.sparse.csgraph import dijkstra
 
     near = dijkstra(
         matrix,
-        directed=directed,
+        directed=True,
         indices=sources,
         min_only=True,
         limit=limit,
@@ -66,7 +73,6 @@ def _local_dist(
     matrix: Any,
     region: NDArray[np.int64],
     sources: NDArray[np.int64],
-    directed: bool,
     limit: float,
     unweighted: bool = False,
 ) -> NDArray[np.float64]:
@@ -80,7 +86,7 @@ def _local_dist(
     sub = matrix[region][:, region]
     local = np.searchsorted(region, sources)
     return np.asarray(
-        dijkstra(sub, directed=directed, indices=local, limit=limit, unweighted=unweighted)
+        dijkstra(sub, directed=True, indices=local, limit=limit, unweighted=unweighted)
     )
 
 
@@ -99,7 +105,8 @@ def adjacent_pairs(
         The directed search graph: landmark nodes only receive edges, each landmark has a
         source copy with its outgoing edges, so a search stops at the first landmark.
     free : scipy.sparse.csr_array
-        The undirected street graph (its first rows are the street nodes of `restricted`).
+        The undirected street graph, stored symmetric (its first rows are the street nodes of
+        `restricted`).
     sources : numpy.ndarray of int
         ``sources[i]``: the copy of landmark ``i`` in `restricted`.
     targets : numpy.ndarray of int
@@ -118,7 +125,7 @@ def adjacent_pairs(
     lo, step = 0, _BATCH
     while lo < sources.size:
         part = np.arange(lo, min(lo + step, sources.size))
-        region = _reached(restricted, sources[part], True, np.inf)
+        region = _reached(restricted, sources[part], np.inf)
         if part.size > 1 and part.size * region.size > _DENSE_MAX:
             step = max(1, part.size // 2)  # too wide a region: fewer landmarks at a time
             continue
@@ -146,7 +153,7 @@ def _batch_pairs(
     or None when its dense distances would exceed `_DENSE_MAX` entries (several
     landmarks)."""
     # landmark-free street lengths to the landmarks each search reaches
-    reach_all = _local_dist(restricted, region, sources[part], True, np.inf)
+    reach_all = _local_dist(restricted, region, sources[part], np.inf)
     in_region = region < free.shape[0]
     cols = region[in_region]
     col_rank = rank_of[cols]
@@ -159,10 +166,10 @@ def _batch_pairs(
     # the unrestricted street distance of those pairs: no shortest path is longer than
     # the longest landmark-free one, so searches bounded by it see every shortest path
     limit = float(reach[finite].max()) * (1 + _REL) + _ABS
-    ball = _reached(free, targets[part], False, limit)
+    ball = _reached(free, targets[part], limit)
     if part.size > 1 and part.size * ball.size > _DENSE_MAX:
         return None
-    best_all = _local_dist(free, ball, targets[part], False, limit)
+    best_all = _local_dist(free, ball, targets[part], limit)
     best = best_all[:, np.searchsorted(ball, targets[col_rank])]
     direct = finite & (reach <= best * (1 + _REL) + _ABS)
     rows, js = np.nonzero(direct)
@@ -175,51 +182,116 @@ def _batch_pairs(
     )
 
 
-def next_hop_ranks(matrix: Any, rows: NDArray[np.int64], target: int) -> NDArray[np.int32]:
-    """Next landmark (rank) of every landmark toward `target` on a shortest path.
+class NextHopTree:
+    """Next landmarks (ranks) toward one target, on a shortest path (ties: lowest rank).
+
+    A tree bounded by `limit` knows the landmarks within that distance of the target
+    (``nodes``, sorted); an unbounded one (``nodes`` None) knows every landmark.
+
+    Attributes
+    ----------
+    limit : float
+        The search radius (inf: the whole graph).
+    nodes : numpy.ndarray of int32 or None
+        The ranks the tree knows, sorted (None: all).
+    hops : numpy.ndarray of int32
+        The next rank of each of `nodes` (of every rank when `nodes` is None); ``-1`` at
+        the target and where it is unreachable.
+    """
+
+    __slots__ = ("hops", "limit", "nodes")
+
+    def __init__(
+        self, limit: float, nodes: NDArray[np.int32] | None, hops: NDArray[np.int32]
+    ) -> None:
+        self.limit = limit
+        self.nodes = nodes
+        self.hops = hops
+
+    @property
+    def nbytes(self) -> int:
+        """Bytes of its arrays (what a :class:`BoundedCache` counts)."""
+        return int(self.hops.nbytes + (0 if self.nodes is None else self.nodes.nbytes))
+
+    def _slot(self, v: int) -> int:
+        if self.nodes is None:
+            return v
+        i = int(np.searchsorted(self.nodes, v))
+        return i if i < self.nodes.size and int(self.nodes[i]) == v else -1
+
+    def covers(self, v: int) -> bool:
+        """Whether the tree knows the next hop of rank `v` (or that it has none)."""
+        return self._slot(v) >= 0
+
+    def hop(self, v: int) -> int:
+        """The next rank of `v`; ``-1`` at the target or where it is unreachable (ask
+        :meth:`covers` first on a bounded tree)."""
+        return int(self.hops[self._slot(v)])
+
+
+def next_hop_tree(matrix: Any, target: int, limit: float = np.inf) -> NextHopTree:
+    """Next landmark (rank) toward `target` of every landmark within `limit` of it.
 
     Parameters
     ----------
     matrix : scipy.sparse.csr_array
         The landmark graph, symmetric, ``length_m`` weights, rows in rank (sorted-id) order,
-        columns sorted within rows.
-    rows : numpy.ndarray of int
-        :func:`entry_rows` of `matrix`.
+        columns sorted within rows (:func:`symmetric_csr`).
     target : int
         Rank of the target.
+    limit : float
+        Search radius: the tree knows the landmarks at most `limit` from the target. Their
+        distances are the floats of an unbounded search (a path to one of them never
+        passes a landmark farther away), and so are those of their tree neighbours (a
+        neighbour ``u`` of ``v`` on a shortest path is nearer than ``v``), so their next
+        hops are those of the whole tree.
 
     Returns
     -------
-    numpy.ndarray of int32
-        ``out[v]``: among the neighbours ``u`` of ``v`` with ``d(u) + length(u, v) ==
-        d(v)`` (``d``: distance to the target), the lowest rank, i.e. the lowest id;
-        ``-1`` at the target and where it is unreachable. The exact float equality is the
-        tie rule of networkx's ``dijkstra_predecessor_and_distance``, which this replaces.
+    NextHopTree
+        For each landmark ``v`` it knows: among the neighbours ``u`` of ``v`` with
+        ``d(u) + length(u, v) == d(v)`` (``d``: distance to the target), the lowest rank,
+        i.e. the lowest id; ``-1`` at the target and where it is unreachable. The exact
+        float equality is the tie rule of networkx's ``dijkstra_predecessor_and_distance``,
+        which this replaces.
     """
     from scipy.sparse.csgraph import dijkstra
 
-    d = np.asarray(dijkstra(matrix, directed=False, indices=target), dtype=np.float64)
+    d = np.asarray(dijkstra(matrix, directed=True, indices=target, limit=limit))
     n = matrix.shape[0]
-    cols = matrix.indices
-    on_tree = np.isfinite(d[rows]) & (d[cols] + matrix.data == d[rows])
-    on_tree[matrix.indptr[target] : matrix.indptr[target + 1]] = False
+    bounded = math.isfinite(limit)
+    ball = np.flatnonzero(np.isfinite(d)) if bounded else np.arange(n)
+    sub = matrix[ball] if bounded else matrix
+    counts = np.diff(sub.indptr)
+    rows = np.repeat(np.arange(ball.size), counts)
+    cols = sub.indices
+    on_tree = (d[cols] + sub.data) == d[ball][rows]  # inf + w == inf never holds: unreached
+    on_tree[rows == np.searchsorted(ball, target)] = False  # the target has no next hop
     hits = np.flatnonzero(on_tree)
+    hit_rows = rows[hits]
     # columns are sorted within each row: a row's first hit is its lowest rank
-    first_rows, first = np.unique(rows[hits], return_index=True)
-    out = np.full(n, -1, dtype=np.int32)
-    out[first_rows] = cols[hits[first]]
+    first = np.flatnonzero(np.r_[True, hit_rows[1:] != hit_rows[:-1]]) if hits.size else hits
+    hops = np.full(ball.size, -1, dtype=np.int32)
+    hops[hit_rows[first]] = cols[hits[first]]
+    return NextHopTree(limit, ball.astype(np.int32) if bounded else None, hops)
+
+
+def symmetric_csr(matrix: Any) -> Any:
+    """`matrix` as a CSR array with sorted columns and int32 indices (scipy's searches
+    take int32 indices; int64 ones are copied on every call)."""
+    from scipy.sparse import csr_array
+
+    out = csr_array(matrix)
+    out.sort_indices()
+    if out.nnz < 2**31 and out.shape[0] < 2**31:
+        out.indices = out.indices.astype(np.int32, copy=False)
+        out.indptr = out.indptr.astype(np.int32, copy=False)
     return out
 
 
-def entry_rows(matrix: Any) -> NDArray[np.int64]:
-    """The row of every stored entry of the CSR `matrix`, whose columns it sorts in place
-    (:func:`next_hop_ranks` takes both)."""
-    matrix.sort_indices()
-    return np.repeat(np.arange(matrix.shape[0], dtype=np.int64), np.diff(matrix.indptr))
-
-
 class BoundedCache:
-    """A least-recently-used cache of numpy arrays bounded by their total bytes.
+    """A least-recently-used cache of arrays (anything with ``nbytes``) bounded by their
+    total bytes.
 
     Parameters
     ----------
@@ -231,23 +303,35 @@ class BoundedCache:
     def __init__(self, max_bytes: int) -> None:
         self.max_bytes = int(max_bytes)
         self.bytes = 0
-        self._items: OrderedDict[Any, NDArray[Any]] = OrderedDict()
+        self._items: OrderedDict[Any, Any] = OrderedDict()
 
     def __len__(self) -> int:
         return len(self._items)
 
-    def get(self, key: Any, make: Callable[[], NDArray[Any]]) -> NDArray[Any]:
-        """The entry of `key`, made by ``make()`` on a miss."""
+    def peek(self, key: Any) -> Any:
+        """The entry of `key` (now the most recently used), or None."""
         got = self._items.get(key)
         if got is not None:
             self._items.move_to_end(key)
-            return got
-        got = make()
-        self._items[key] = got
-        self.bytes += got.nbytes
+        return got
+
+    def put(self, key: Any, value: Any) -> None:
+        """Store `value` under `key` (replacing any entry), then evict to the bound."""
+        old = self._items.pop(key, None)
+        if old is not None:
+            self.bytes -= int(old.nbytes)
+        self._items[key] = value
+        self.bytes += int(value.nbytes)
         while self.bytes > self.max_bytes and len(self._items) > 1:
-            _, old = self._items.popitem(last=False)
-            self.bytes -= old.nbytes
+            _, gone = self._items.popitem(last=False)
+            self.bytes -= int(gone.nbytes)
+
+    def get(self, key: Any, make: Callable[[], Any]) -> Any:
+        """The entry of `key`, made by ``make()`` on a miss."""
+        got = self.peek(key)
+        if got is None:
+            got = make()
+            self.put(key, got)
         return got
 
 
@@ -267,11 +351,11 @@ def nodes_at_hops(matrix: Any, k: int) -> list[NDArray[np.int64]]:
     lo, step = 0, _BATCH
     while lo < n:
         part = np.arange(lo, min(lo + step, n))
-        ball = _reached(matrix, part, False, float(k), unweighted=True)
+        ball = _reached(matrix, part, float(k), unweighted=True)
         if part.size > 1 and part.size * ball.size > _DENSE_MAX:
             step = max(1, part.size // 2)
             continue
-        hops = _local_dist(matrix, ball, part, False, float(k), unweighted=True)
+        hops = _local_dist(matrix, ball, part, float(k), unweighted=True)
         out.extend(ball[np.flatnonzero(row == k)].astype(np.int64) for row in hops)
         lo += part.size
         step = _BATCH
@@ -283,5 +367,5 @@ def hop_rows(matrix: Any, sources: list[int], k: int) -> NDArray[np.float64]:
     from scipy.sparse.csgraph import dijkstra
 
     return np.asarray(
-        dijkstra(matrix, directed=False, indices=sources, unweighted=True, limit=float(k))
+        dijkstra(matrix, directed=True, indices=sources, unweighted=True, limit=float(k))
     )

@@ -29,10 +29,11 @@ from mavsim.limits import check_memory
 from mavsim.terrain import Terrain
 from mavsim.terrain.csgraph import (
     BoundedCache,
+    NextHopTree,
     adjacent_pairs,
-    entry_rows,
     hop_rows,
-    next_hop_ranks,
+    next_hop_tree,
+    symmetric_csr,
 )
 
 if TYPE_CHECKING:
@@ -171,10 +172,20 @@ def _restricted_dijkstra(
 _ALL_PAIRS_MAX = 3000
 
 #: Bytes of next-hop trees a landmark graph keeps (4 bytes per landmark and target): 32 MiB
-#: hold every target of a 2,900-landmark graph, or 90 targets at 90,000 landmarks, more
-#: than the stops of the missions being flown at once (a tree costs one Dijkstra, a few
-#: ms at that size, so a miss is cheap; an all-pairs table would be 32 GB).
+#: hold every whole tree of a 2,900-landmark graph (an all-pairs table at 90,000
+#: landmarks would be 32 GB).
 NEXT_HOP_CACHE_BYTES = 32 * 2**20
+
+#: Up to this many landmarks a next-hop tree is whole (every target's tree fits in the
+#: cache, and is reused by every replication). Beyond, a tree covers a ball around its
+#: target just wide enough for the landmark asked about: a mission's stops are a few hops
+#: apart, and a whole tree (a search of the whole graph, several ms at 90,000 landmarks)
+#: per stop and replication was most of a replication's time on big maps.
+WHOLE_TREE_MAX = 2896
+
+#: A bounded tree that misses its landmark is searched again with a radius this many times
+#: wider, at most `_WIDENINGS` times before the whole graph is searched.
+_WIDEN, _WIDENINGS = 4.0, 3
 
 
 @dataclass(eq=False)
@@ -250,7 +261,9 @@ class LandmarkGraph:
         Shortest by ``length_m``; among equally short next hops (exact float ties, as
         networkx's ``dijkstra_predecessor_and_distance`` reports them), the smallest id.
         One Dijkstra tree per target (scipy), kept in an LRU cache bounded by
-        :data:`NEXT_HOP_CACHE_BYTES`, never an all-pairs table.
+        :data:`NEXT_HOP_CACHE_BYTES`, never an all-pairs table; above
+        :data:`WHOLE_TREE_MAX` landmarks a tree covers a ball around the target wide
+        enough for `x` (the same next hops as the whole tree's, at the cost of the ball).
 
         Raises
         ------
@@ -262,21 +275,54 @@ class LandmarkGraph:
         if self._next is None:
             self._next = BoundedCache(NEXT_HOP_CACHE_BYTES)
         index = self._rank_index()
-        matrix, rows = self._weight_matrix()
-        tree = self._next.get(target, lambda: next_hop_ranks(matrix, rows, index[target]))
-        got = int(tree[index[x]])
+        xi, ti = index[x], index[target]
+        tree: NextHopTree | None = self._next.peek(ti)
+        if tree is None or not tree.covers(xi):
+            tree = self._next_hop_tree(x, target, tree)
+            self._next.put(ti, tree)
+        got = tree.hop(xi)
         if got < 0:
             raise InputError(f"landmark {target!r} is not reachable from landmark {x!r}")
         return self.landmarks[got]
 
-    def _weight_matrix(self) -> tuple[Any, np.ndarray]:
-        """The landmark graph as a CSR matrix of ``length_m``, rows in landmark order, and
-        the row of each entry."""
+    def _next_hop_tree(self, x: str, target: str, known: NextHopTree | None) -> NextHopTree:
+        """A tree toward `target` that covers `x` (wider than `known`, which does not)."""
+        matrix = self._weight_matrix()
+        ti = self._rank_index()[target]
+        if len(self.landmarks) <= WHOLE_TREE_MAX:
+            return next_hop_tree(matrix, ti)
+        # the edge x-target bounds d(x); otherwise guess from the straight line (a lower
+        # bound of a landmark path's length) plus x's longest edge, and widen on a miss
+        edge = self.graph.adj[x].get(target)
+        if edge is not None:
+            limit = float(edge["length_m"])
+        else:
+            (xx, yx), (xt, yt) = self._position(x), self._position(target)
+            longest = max(float(d["length_m"]) for d in self.graph.adj[x].values())
+            limit = 2.0 * math.hypot(xt - xx, yt - yx) + longest
+        if known is not None:
+            limit = max(limit, known.limit * _WIDEN)
+        xi = self._rank_index()[x]
+        for _ in range(_WIDENINGS):
+            tree = next_hop_tree(matrix, ti, limit)
+            if tree.covers(xi):
+                return tree
+            limit *= _WIDEN
+        return next_hop_tree(matrix, ti)
+
+    def _position(self, v: str) -> tuple[float, float]:
+        data = self.terrain.graph.nodes[v]
+        return float(data["x"]), float(data["y"])
+
+    def _weight_matrix(self) -> Any:
+        """The landmark graph as a symmetric CSR matrix of ``length_m``, rows in landmark
+        order, columns sorted within rows."""
         if self._weights is None:
-            matrix = nx.to_scipy_sparse_array(
-                self.graph, nodelist=list(self.landmarks), weight="length_m", format="csr"
+            self._weights = symmetric_csr(
+                nx.to_scipy_sparse_array(
+                    self.graph, nodelist=list(self.landmarks), weight="length_m", format="csr"
+                )
             )
-            self._weights = (matrix, entry_rows(matrix))
         return self._weights
 
     def street_distance_m(self, u: str, v: str) -> float:
@@ -293,8 +339,10 @@ class LandmarkGraph:
         """The landmark graph as an unweighted CSR matrix, rows in :attr:`landmarks` order
         (built once: missions are drawn per replication)."""
         if self._hops is None:
-            self._hops = nx.to_scipy_sparse_array(
-                self.graph, nodelist=list(self.landmarks), weight=None, format="csr"
+            self._hops = symmetric_csr(
+                nx.to_scipy_sparse_array(
+                    self.graph, nodelist=list(self.landmarks), weight=None, format="csr"
+                )
             )
         return self._hops
 
@@ -319,13 +367,13 @@ class LandmarkGraph:
             # cheaper than a graph search (and scipy's input checks) for every draw.
             if self._all_hops is None:
                 self._all_hops = np.asarray(
-                    shortest_path(matrix, method="D", directed=False, unweighted=True)
+                    shortest_path(matrix, method="D", directed=True, unweighted=True)
                 )
             return self._all_hops[rows]
         if max_hops is not None:
             return hop_rows(matrix, rows, max_hops)
         return np.asarray(
-            shortest_path(matrix, method="D", directed=False, unweighted=True, indices=rows)
+            shortest_path(matrix, method="D", directed=True, unweighted=True, indices=rows)
         )
 
 
@@ -340,7 +388,7 @@ def _landmark_street_matrix(
     matrix = nx.to_scipy_sparse_array(
         terrain.graph, nodelist=nodes, weight="length_m", format="csr"
     )
-    dist = dijkstra(matrix, directed=False, indices=[pos[n] for n in landmarks])
+    dist = dijkstra(matrix, directed=True, indices=[pos[n] for n in landmarks])
     cols = [pos[n] for n in landmarks]
     return {n: i for i, n in enumerate(landmarks)}, np.asarray(dist[:, cols])
 

@@ -163,3 +163,88 @@ def test_adjacency_in_halved_batches(monkeypatch: pytest.MonkeyPatch, dense_max:
     check_adjacency(t, sorted(rng.choice(sorted(t.graph.nodes), size=25, replace=False).tolist()))
     g = grid_terrain(8, 9, 100.0)
     check_adjacency(g, sorted(g.graph.nodes)[::3])
+
+
+@pytest.fixture
+def bounded_trees(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Next-hop trees bounded by a search radius on every graph, however small (the big-map
+    path, which the default size threshold keeps for graphs above a few thousand
+    landmarks)."""
+    from mavsim.terrain import landmarks
+
+    monkeypatch.setattr(landmarks, "WHOLE_TREE_MAX", 0)
+
+
+def check_next_hops_shuffled(lg: LandmarkGraph, targets: list[str], seed: int) -> int:
+    """As :func:`check_next_hops`, asking in a random order, so bounded trees are asked about
+    landmarks near and far from their target in any order (and widen)."""
+    rng = np.random.default_rng(seed)
+    refs = {t: reference_next(lg, t) for t in targets}
+    asks = [(x, t) for t in targets for x in lg.landmarks if x != t]
+    for i in rng.permutation(len(asks)):
+        x, t = asks[int(i)]
+        assert lg.next_hop(x, t) == refs[t][x], (x, t)
+    return len(asks)
+
+
+@pytest.mark.usefixtures("bounded_trees")
+@pytest.mark.parametrize("seed", range(6))
+def test_bounded_next_hops_on_random_graphs(seed: int) -> None:
+    t = random_terrain(seed)
+    nodes = sorted(t.graph.nodes)
+    for flight in ("straight", "streets"):
+        lg = build_landmark_graph(t, nodes, flight)
+        assert check_next_hops_shuffled(lg, list(lg.landmarks), seed) > 0
+
+
+@pytest.mark.usefixtures("bounded_trees")
+@pytest.mark.parametrize(("rows", "fraction"), [(9, 1.0), (14, 0.3)])
+def test_bounded_next_hops_on_grids_with_ties(rows: int, fraction: float) -> None:
+    t = grid_terrain(rows, rows + 2, 100.0)
+    nodes = sorted(t.graph.nodes)
+    rng = np.random.default_rng(rows)
+    marks = sorted(rng.choice(nodes, size=max(2, round(fraction * len(nodes))), replace=False))
+    for flight in ("straight", "streets"):
+        lg = build_landmark_graph(t, [str(m) for m in marks], flight)
+        targets = [str(x) for x in rng.choice(list(lg.landmarks), size=15, replace=False)]
+        assert check_next_hops_shuffled(lg, targets, rows) > 0
+
+
+@pytest.mark.usefixtures("bounded_trees")
+@pytest.mark.parametrize("name", LEGACY)
+def test_bounded_next_hops_on_legacy_maps(shared_data: Path, name: str) -> None:
+    t = load_legacy(shared_data / "mavsim-java" / name)
+    nodes = sorted(t.graph.nodes)
+    marks = sorted(t.landmark_flags) or [n for n in nodes if t.graph.degree(n) != 2]
+    rng = np.random.default_rng(11)
+    for flight in ("straight", "streets"):
+        lg = build_landmark_graph(t, marks, flight)
+        targets = rng.choice(list(lg.landmarks), size=min(6, len(lg.landmarks)), replace=False)
+        assert check_next_hops_shuffled(lg, [str(x) for x in targets], 5) > 0
+
+
+@pytest.mark.usefixtures("bounded_trees")
+def test_bounded_tree_of_a_near_stop_searches_a_ball_only() -> None:
+    """A next hop toward an adjacent landmark (each stop of a path mission) searches a ball
+    around the target, not the whole graph, and gives the whole tree's answer."""
+    t = grid_terrain(30, 30, 100.0)
+    lg = build_landmark_graph(t, sorted(t.graph.nodes))
+    x, target = "r10c10", "r10c11"
+    assert lg.next_hop(x, target) == target
+    tree = lg._next.peek(lg._rank_index()[target]) if lg._next is not None else None
+    assert tree is not None
+    assert tree.nodes is not None
+    assert tree.nodes.size <= 13  # the ball of radius one edge: 5 nodes (ties included)
+    # a far landmark widens the tree; the answers stay those of networkx
+    ref = reference_next(lg, target)
+    for far in ("r0c0", "r29c29", "r10c0"):
+        assert lg.next_hop(far, target) == ref[far]
+
+
+def test_bounded_cache_replaces_an_entry_and_counts_its_bytes() -> None:
+    cache = BoundedCache(100)
+    cache.put("a", np.zeros(4, dtype=np.int32))
+    cache.put("a", np.zeros(8, dtype=np.int32))  # a wider tree replaces the narrow one
+    assert len(cache) == 1
+    assert cache.bytes == 32
+    assert cache.peek("b") is None
