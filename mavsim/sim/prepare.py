@@ -31,6 +31,7 @@ so sweeps can ship it to worker processes, or rebuild it there with :func:`prepa
 
 from __future__ import annotations
 
+import itertools
 from array import array
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -78,17 +79,21 @@ class StreetIndex:
 
     @classmethod
     def from_terrain(cls, terrain: Terrain) -> StreetIndex:
-        """Index the street graph of `terrain`."""
-        g = terrain.graph
-        ids = sorted(str(n) for n in g.nodes)
+        """Index the street graph of `terrain` (from its CSR arrays, which the landmark
+        adjacency shares: no per-edge lookups in Python)."""
+        from mavsim.terrain.csgraph import street_csr
+
+        nodes, matrix = street_csr(terrain.graph)
+        ids = [str(n) for n in nodes]
         index = {n: i for i, n in enumerate(ids)}
-        neighbours: list[list[int]] = []
-        lengths: list[list[float]] = []
-        for n in ids:
-            nbrs = sorted(index[str(w)] for w in g.adj[n])
-            neighbours.append(nbrs)
-            lengths.append([float(g.edges[n, ids[j]]["length_m"]) for j in nbrs])
-        return cls(ids, index, neighbours, lengths)
+        cols = matrix.indices.tolist()
+        data = matrix.data.tolist()
+        bounds = list(itertools.pairwise(matrix.indptr.tolist()))
+        neighbours = [cols[a:b] for a, b in bounds]
+        lengths = [data[a:b] for a, b in bounds]
+        out = cls(ids, index, neighbours, lengths)
+        out._csr = matrix
+        return out
 
     def _matrix(self) -> Any:
         if self._csr is None:

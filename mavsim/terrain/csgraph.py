@@ -23,6 +23,7 @@ without the transpose scipy builds on every undirected call.
 from __future__ import annotations
 
 import math
+import weakref
 from collections import OrderedDict
 from collections.abc import Callable, Iterator
 from typing import Any
@@ -34,10 +35,11 @@ __all__ = [
     "BoundedCache",
     "NextHopTree",
     "adjacent_pairs",
+    "compact_csr",
     "hop_rows",
     "next_hop_tree",
     "nodes_at_hops",
-    "symmetric_csr",
+    "street_csr",
 ]
 
 #: Dense distances of one batch of searches on its region stay under this many entries
@@ -236,7 +238,7 @@ def next_hop_tree(matrix: Any, target: int, limit: float = np.inf) -> NextHopTre
     ----------
     matrix : scipy.sparse.csr_array
         The landmark graph, symmetric, ``length_m`` weights, rows in rank (sorted-id) order,
-        columns sorted within rows (:func:`symmetric_csr`).
+        columns sorted within rows (:func:`compact_csr`).
     target : int
         Rank of the target.
     limit : float
@@ -276,17 +278,69 @@ def next_hop_tree(matrix: Any, target: int, limit: float = np.inf) -> NextHopTre
     return NextHopTree(limit, ball.astype(np.int32) if bounded else None, hops)
 
 
-def symmetric_csr(matrix: Any) -> Any:
-    """`matrix` as a CSR array with sorted columns and int32 indices (scipy's searches
-    take int32 indices; int64 ones are copied on every call)."""
+def compact_csr(matrix: Any) -> Any:
+    """`matrix` as a CSR array with sorted columns, summed duplicates and int32 indices
+    (scipy's searches take int32 indices; int64 ones are copied on every call)."""
     from scipy.sparse import csr_array
 
     out = csr_array(matrix)
-    out.sort_indices()
+    out.sum_duplicates()  # also sorts the columns
     if out.nnz < 2**31 and out.shape[0] < 2**31:
         out.indices = out.indices.astype(np.int32, copy=False)
         out.indptr = out.indptr.astype(np.int32, copy=False)
     return out
+
+
+#: The street arrays of each terrain graph, built once (:func:`street_csr`); a graph is
+#: never changed after its loader returns it.
+_STREETS: weakref.WeakKeyDictionary[Any, tuple[int, int, list[Any], Any]] = (
+    weakref.WeakKeyDictionary()
+)
+
+
+def street_csr(graph: Any) -> tuple[list[Any], Any]:
+    """The street graph as a symmetric CSR array of ``length_m``, nodes in sorted id order.
+
+    One pass over the edges in Python, the rest in numpy; kept per graph (weakly), so the
+    landmark adjacency and the street index of a prepared scenario share it.
+
+    Parameters
+    ----------
+    graph : networkx.Graph
+        Undirected, edge attribute ``length_m``.
+
+    Returns
+    -------
+    nodes : list
+        Node ids, sorted; row ``i`` is ``nodes[i]``.
+    matrix : scipy.sparse.csr_array
+        Both directions of every edge, columns sorted within rows, int32 indices.
+    """
+    from scipy.sparse import coo_array
+
+    size = (graph.number_of_nodes(), graph.number_of_edges())
+    got = _STREETS.get(graph)
+    if got is not None and got[:2] == size:
+        return got[2], got[3]
+    nodes = sorted(graph.nodes)
+    index = {n: i for i, n in enumerate(nodes)}
+    edges = graph.edges(data="length_m")
+    count = size[1]
+    u = np.fromiter((index[a] for a, _, _ in edges), dtype=np.int64, count=count)
+    v = np.fromiter((index[b] for _, b, _ in edges), dtype=np.int64, count=count)
+    w = np.fromiter((float(x) for _, _, x in edges), dtype=np.float64, count=count)
+    back = u != v  # a self-loop is one entry, as networkx's own conversion has it
+    matrix = compact_csr(
+        coo_array(
+            (
+                np.concatenate([w, w[back]]),
+                (np.concatenate([u, v[back]]), np.concatenate([v, u[back]])),
+            ),
+            shape=(size[0], size[0]),
+        ).tocsr()
+    )
+    _STREETS[graph] = (size[0], size[1], nodes, matrix)
+    return nodes, matrix
 
 
 class BoundedCache:

@@ -31,9 +31,10 @@ from mavsim.terrain.csgraph import (
     BoundedCache,
     NextHopTree,
     adjacent_pairs,
+    compact_csr,
     hop_rows,
     next_hop_tree,
-    symmetric_csr,
+    street_csr,
 )
 
 if TYPE_CHECKING:
@@ -318,7 +319,7 @@ class LandmarkGraph:
         """The landmark graph as a symmetric CSR matrix of ``length_m``, rows in landmark
         order, columns sorted within rows."""
         if self._weights is None:
-            self._weights = symmetric_csr(
+            self._weights = compact_csr(
                 nx.to_scipy_sparse_array(
                     self.graph, nodelist=list(self.landmarks), weight="length_m", format="csr"
                 )
@@ -339,7 +340,7 @@ class LandmarkGraph:
         """The landmark graph as an unweighted CSR matrix, rows in :attr:`landmarks` order
         (built once: missions are drawn per replication)."""
         if self._hops is None:
-            self._hops = symmetric_csr(
+            self._hops = compact_csr(
                 nx.to_scipy_sparse_array(
                     self.graph, nodelist=list(self.landmarks), weight=None, format="csr"
                 )
@@ -419,9 +420,9 @@ def _build_progress(terrain: Terrain, marks: int, batch: int) -> Any:
 
 def _landmark_adjacency(
     terrain: Terrain, marks: Sequence[str], batch: int = 256
-) -> Iterator[tuple[str, str, float]]:
-    """Pairs ``(s, t, street_m)``, ``s < t``, of landmarks that a shortest street path
-    joins through no other landmark.
+) -> Iterator[tuple[int, int, float]]:
+    """Pairs ``(i, j, street_m)``, ``i < j`` (indices into `marks`), of landmarks that a
+    shortest street path joins through no other landmark.
 
     One directed graph serves every search: landmark nodes only receive edges (a search
     stops at the first landmark it meets), and each landmark has a source copy with its
@@ -431,30 +432,23 @@ def _landmark_adjacency(
     """
     from scipy.sparse import csr_array
 
-    g = terrain.graph
-    nodes = list(g.nodes)
-    index = {n: i for i, n in enumerate(nodes)}
-    is_mark = set(marks)
-    copy = {m: len(nodes) + k for k, m in enumerate(marks)}
-    rows: list[int] = []
-    cols: list[int] = []
-    vals: list[float] = []
-    for u, v, w in g.edges(data="length_m"):
-        for a, b in ((u, v), (v, u)):
-            src = copy[a] if a in is_mark else index[a]
-            rows.append(src)
-            cols.append(index[b])
-            vals.append(float(w))
-    size = len(nodes) + len(marks)
-    matrix = csr_array((vals, (rows, cols)), shape=(size, size))
-    matrix.sum_duplicates()  # parallel edges cannot occur in nx.Graph; kept for safety
-    free = csr_array(nx.to_scipy_sparse_array(g, nodelist=nodes, weight="length_m", format="csr"))
-    bar = _build_progress(terrain, len(marks), batch)
-    sources = np.array([copy[m] for m in marks], dtype=np.int64)
+    nodes, free = street_csr(terrain.graph)
+    n = len(nodes)
+    index = {v: i for i, v in enumerate(nodes)}
     targets = np.array([index[m] for m in marks], dtype=np.int64)
+    copy = np.full(n, -1, dtype=np.int64)
+    copy[targets] = n + np.arange(len(marks))
+    # the street entries, each from its row; a landmark's outgoing ones move to its copy
+    rows = np.repeat(np.arange(n, dtype=np.int64), np.diff(free.indptr))
+    rows = np.where(copy[rows] >= 0, copy[rows], rows)
+    size = n + len(marks)
+    matrix = compact_csr(
+        csr_array((free.data, (rows, free.indices.astype(np.int64))), shape=(size, size))
+    )
+    bar = _build_progress(terrain, len(marks), batch)
+    sources = n + np.arange(len(marks), dtype=np.int64)
     try:
-        for i, j, street_m in adjacent_pairs(matrix, free, sources, targets, bar.update):
-            yield marks[i], marks[j], street_m
+        yield from adjacent_pairs(matrix, free, sources, targets, bar.update)
     finally:
         bar.close()
 
@@ -517,16 +511,22 @@ def build_landmark_graph(
             landmarks=tuple(marks),
             notes=(f"{len(marks)} landmarks (landmark set only, no adjacency)",),
         )
-    pos = terrain.positions()
-    for s, t, street_m in _landmark_adjacency(terrain, marks):
-        (xs, ys), (xt, yt) = pos[s], pos[t]
-        straight_m = math.hypot(xt - xs, yt - ys)
-        lg.add_edge(
-            s, t, street_m=street_m, length_m=straight_m if flight == "straight" else street_m
-        )
+    pairs = list(_landmark_adjacency(terrain, marks))
+    nodes = g.nodes
+    xy = [(float(nodes[m]["x"]), float(nodes[m]["y"])) for m in marks]
+    lengths: list[float] = []
+    attrs: list[dict[str, float]] = []
+    for i, j, street_m in pairs:
+        (xs, ys), (xt, yt) = xy[i], xy[j]
+        length_m = math.hypot(xt - xs, yt - ys) if flight == "straight" else street_m
+        lengths.append(length_m)
+        attrs.append({"street_m": street_m, "length_m": length_m})
+    # in the order of the pairs, as one add_edge each did: the neighbour order is kept
+    lg.add_edges_from((marks[i], marks[j], d) for (i, j, _), d in zip(pairs, attrs, strict=True))
     notes: list[str] = [f"{len(marks)} landmarks, {lg.number_of_edges()} landmark-graph edges"]
     dropped: tuple[str, ...] = ()
-    if lg.number_of_nodes() and not nx.is_connected(lg):
+    weights = _pair_matrix(pairs, lengths, len(marks))
+    if lg.number_of_nodes() and not _connected(weights):
         comps = sorted(nx.connected_components(lg), key=lambda c: (-len(c), min(c)))
         keep = comps[0]
         dropped = tuple(sorted(set(lg.nodes) - keep))
@@ -540,7 +540,7 @@ def build_landmark_graph(
         raise InputError(
             f"terrain {terrain.name!r}: fewer than 2 connected landmarks; choose more landmarks"
         )
-    return LandmarkGraph(
+    out = LandmarkGraph(
         terrain=terrain,
         graph=lg,
         flight=flight,
@@ -548,3 +548,27 @@ def build_landmark_graph(
         dropped=dropped,
         notes=tuple(notes),
     )
+    if not dropped:  # ranks are those of `marks`: the matrices need no networkx conversion
+        out._weights = weights
+        hops = weights.copy()
+        hops.data = np.ones_like(hops.data)  # one per edge, zero-length ones included
+        out._hops = hops
+    return out
+
+
+def _pair_matrix(pairs: list[tuple[int, int, float]], lengths: list[float], n: int) -> Any:
+    """The symmetric CSR matrix of `lengths` on the landmark `pairs` (ranks)."""
+    from scipy.sparse import coo_array
+
+    ij = np.array([(i, j) for i, j, _ in pairs], dtype=np.int64).reshape(-1, 2)
+    w = np.asarray(lengths, dtype=np.float64)
+    rows = np.concatenate([ij[:, 0], ij[:, 1]])
+    cols = np.concatenate([ij[:, 1], ij[:, 0]])
+    return compact_csr(coo_array((np.concatenate([w, w]), (rows, cols)), shape=(n, n)).tocsr())
+
+
+def _connected(matrix: Any) -> bool:
+    """Whether the graph of the symmetric `matrix` is connected (scipy, compiled)."""
+    from scipy.sparse.csgraph import connected_components
+
+    return int(connected_components(matrix, directed=False, return_labels=False)) == 1

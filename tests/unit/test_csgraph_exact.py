@@ -248,3 +248,45 @@ def test_bounded_cache_replaces_an_entry_and_counts_its_bytes() -> None:
     assert len(cache) == 1
     assert cache.bytes == 32
     assert cache.peek("b") is None
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_street_csr_and_prebuilt_matrices_equal_networkx(seed: int) -> None:
+    """The arrays built without networkx's conversion hold networkx's entries exactly: the
+    street CSR (a self-loop included), the street index, and the landmark graph's weight
+    and hop matrices."""
+    from mavsim.sim.prepare import StreetIndex
+    from mavsim.terrain.csgraph import street_csr
+
+    t = random_terrain(seed)
+    first = sorted(t.graph.nodes)[0]
+    t.graph.add_edge(first, first, length_m=3.5)
+    nodes, matrix = street_csr(t.graph)
+    assert nodes == sorted(t.graph.nodes)
+    want = nx.to_scipy_sparse_array(t.graph, nodelist=nodes, weight="length_m", format="csr")
+    assert (matrix != want).nnz == 0
+    assert matrix.indices.dtype == np.int32
+    index = StreetIndex.from_terrain(t)
+    for i, n in enumerate(index.ids):
+        nbrs = sorted(index.index[w] for w in t.graph.adj[n])
+        assert index.neighbours[i] == nbrs
+        assert index.lengths_m[i] == [t.graph.edges[n, index.ids[j]]["length_m"] for j in nbrs]
+    t.graph.remove_edge(first, first)
+    lg = build_landmark_graph(t, nodes, "straight")
+    if lg.dropped:  # ranks moved: the matrices are converted from networkx, lazily
+        assert lg._weights is None
+    order = list(lg.landmarks)
+    weights = nx.to_scipy_sparse_array(lg.graph, nodelist=order, weight="length_m", format="csr")
+    hops = nx.to_scipy_sparse_array(lg.graph, nodelist=order, weight=None, format="csr")
+    assert (lg._weight_matrix() != weights).nnz == 0
+    assert (lg.hop_matrix() != hops).nnz == 0
+
+
+def test_street_csr_is_rebuilt_for_a_changed_graph() -> None:
+    from mavsim.terrain.csgraph import street_csr
+
+    t = grid_terrain(3, 3, 100.0)
+    _, before = street_csr(t.graph)
+    t.graph.add_edge("r0c0", "r2c2", length_m=1.0)
+    _, after = street_csr(t.graph)
+    assert after.nnz == before.nnz + 2
