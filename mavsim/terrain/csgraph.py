@@ -46,6 +46,9 @@ __all__ = [
 #: (8 MiB entries = 64 MiB of float64): the batch is halved until they do.
 _DENSE_MAX = 8 * 2**20
 
+#: No adjacent pair (a batch whose searches reach no other landmark).
+_NO_PAIRS = (np.empty(0, dtype=np.int64), np.empty(0, dtype=np.int64), np.empty(0))
+
 #: Landmarks searched together; at most `_DENSE_MAX` dense entries per batch.
 _BATCH = 512
 
@@ -122,11 +125,20 @@ def adjacent_pairs(
         In order of ``i`` then ``j``; ``street_m`` is the length of the shortest
         landmark-free street path.
     """
+    from scipy.sparse.csgraph import reverse_cuthill_mckee
+
     rank_of = np.full(free.shape[0], -1, dtype=np.int64)
     rank_of[targets] = np.arange(targets.size)
+    # batches of landmarks near one another (in the reverse Cuthill-McKee order of the
+    # streets, a breadth-first order): a batch's searches then share their region, which
+    # sorted ids (scattered over the map, as OSM ids are) would not
+    place = np.empty(free.shape[0], dtype=np.int64)
+    place[np.asarray(reverse_cuthill_mckee(free, symmetric_mode=True))] = np.arange(free.shape[0])
+    order = np.argsort(place[targets], kind="stable")
+    found: list[tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.float64]]] = []
     lo, step = 0, _BATCH
     while lo < sources.size:
-        part = np.arange(lo, min(lo + step, sources.size))
+        part = order[lo : lo + step]
         region = _reached(restricted, sources[part], np.inf)
         if part.size > 1 and part.size * region.size > _DENSE_MAX:
             step = max(1, part.size // 2)  # too wide a region: fewer landmarks at a time
@@ -135,11 +147,18 @@ def adjacent_pairs(
         if pairs is None:  # the unrestricted ball is too wide: fewer landmarks at a time
             step = max(1, part.size // 2)
             continue
-        yield from pairs
+        found.append(pairs)
         if on_batch is not None:
             on_batch(part.size)
         lo += part.size
         step = _BATCH
+    if not found:
+        return
+    ranks_i, ranks_j, lengths = (np.concatenate(col) for col in zip(*found, strict=True))
+    ranked = np.lexsort((ranks_j, ranks_i))
+    yield from zip(
+        ranks_i[ranked].tolist(), ranks_j[ranked].tolist(), lengths[ranked].tolist(), strict=True
+    )
 
 
 def _batch_pairs(
@@ -150,38 +169,33 @@ def _batch_pairs(
     rank_of: NDArray[np.int64],
     part: NDArray[np.int64],
     region: NDArray[np.int64],
-) -> list[tuple[int, int, float]] | None:
-    """The adjacent pairs of one batch `part` of landmarks (see :func:`adjacent_pairs`),
-    or None when its dense distances would exceed `_DENSE_MAX` entries (several
-    landmarks)."""
-    # landmark-free street lengths to the landmarks each search reaches
+) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.float64]] | None:
+    """The adjacent pairs of one batch `part` of landmarks (see :func:`adjacent_pairs`) as
+    arrays ``(i, j, street_m)``, or None when its dense distances would exceed `_DENSE_MAX`
+    entries (several landmarks)."""
+    # landmark-free street lengths to the landmarks each search reaches (sparse: a search
+    # stops at the first landmarks it meets), each pair once, from its lower rank
     reach_all = _local_dist(restricted, region, sources[part], np.inf)
-    in_region = region < free.shape[0]
-    cols = region[in_region]
-    col_rank = rank_of[cols]
-    is_mark = col_rank >= 0
-    reach = reach_all[:, np.flatnonzero(in_region)[is_mark]]
-    col_rank = col_rank[is_mark]
-    finite = np.isfinite(reach)
-    if not finite.any():
-        return []
+    col_rank = np.full(region.size, -1, dtype=np.int64)
+    in_streets = region < free.shape[0]  # not a landmark's source copy
+    col_rank[in_streets] = rank_of[region[in_streets]]
+    rows, cols = np.nonzero(np.isfinite(reach_all))
+    ranks_i, ranks_j = part[rows], col_rank[cols]
+    keep = ranks_j > ranks_i  # a landmark (not a plain node) of higher rank
+    if not keep.any():
+        return _NO_PAIRS
+    rows, ranks_i, ranks_j = rows[keep], ranks_i[keep], ranks_j[keep]
+    reach = reach_all[rows, cols[keep]]
     # the unrestricted street distance of those pairs: no shortest path is longer than
     # the longest landmark-free one, so searches bounded by it see every shortest path
-    limit = float(reach[finite].max()) * (1 + _REL) + _ABS
+    limit = float(reach.max()) * (1 + _REL) + _ABS
     ball = _reached(free, targets[part], limit)
     if part.size > 1 and part.size * ball.size > _DENSE_MAX:
         return None
     best_all = _local_dist(free, ball, targets[part], limit)
-    best = best_all[:, np.searchsorted(ball, targets[col_rank])]
-    direct = finite & (reach <= best * (1 + _REL) + _ABS)
-    rows, js = np.nonzero(direct)
-    ranks_i, ranks_j = part[rows], col_rank[js]
-    keep = ranks_j > ranks_i
-    ranks_i, ranks_j, lengths = ranks_i[keep], ranks_j[keep], reach[rows[keep], js[keep]]
-    order = np.lexsort((ranks_j, ranks_i))
-    return list(
-        zip(ranks_i[order].tolist(), ranks_j[order].tolist(), lengths[order].tolist(), strict=True)
-    )
+    best = best_all[rows, np.searchsorted(ball, targets[ranks_j])]
+    direct = reach <= best * (1 + _REL) + _ABS
+    return ranks_i[direct], ranks_j[direct], reach[direct]
 
 
 class NextHopTree:
