@@ -24,7 +24,14 @@ from typing import TextIO
 
 from tqdm import tqdm
 
-__all__ = ["Progress"]
+__all__ = ["Progress", "set_stage_bars", "stage_progress"]
+
+#: Whether the long stages of the library (terrain build, landmark graph, next-hop tables)
+#: may draw their bars: a command's ``--quiet`` turns them off (:func:`set_stage_bars`).
+_STAGE_BARS = [True]
+
+#: Time before a stage's bar first draws, and between redraws (s).
+STAGE_MIN_INTERVAL_S = 0.2
 
 #: The layout of the bar: ``" 40.0%|####      | 4/10 replications, 1/3 cells | 3.50
 #: replications/s | ETA 00:02"`` (tqdm puts ``", "`` before a non-empty postfix).
@@ -130,3 +137,59 @@ class Progress:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+def set_stage_bars(enabled: bool) -> None:
+    """Allow (or forbid, for a command's ``--quiet``) the bars of :func:`stage_progress`."""
+    _STAGE_BARS[0] = bool(enabled)
+
+
+def stage_progress(
+    total: int,
+    label: str,
+    info: str = "",
+    *,
+    worth: bool = True,
+    stream: TextIO | None = None,
+    min_interval_s: float | None = None,
+) -> Progress:
+    """The bar of one long stage of a command (building a terrain, its landmark graph, its
+    next-hop tables).
+
+    It draws only on a terminal, in the main process (sweep workers share the terminal),
+    when `worth` (the stage is big enough to take a while) and when the command is not
+    quiet (:func:`set_stage_bars`); like every :class:`Progress`, not before
+    `min_interval_s`, erased when done.
+
+    Parameters
+    ----------
+    total : int
+        Units of the stage (e.g. landmarks).
+    label : str
+        What is counted.
+    info : str
+        The stage, in words (e.g. ``"building the landmark graph of grid300x300"``).
+    worth : bool
+        False keeps the bar silent (a stage too small to wait for).
+    stream : TextIO or None
+        Where to draw (default ``sys.stderr``).
+    min_interval_s : float, optional
+        Time before the first draw and between redraws (s); default
+        :data:`STAGE_MIN_INTERVAL_S`.
+
+    Returns
+    -------
+    Progress
+    """
+    import multiprocessing
+
+    allowed = worth and _STAGE_BARS[0] and multiprocessing.parent_process() is None
+    bar = Progress(
+        total,
+        label,
+        enabled=None if allowed else False,
+        stream=stream,
+        min_interval_s=STAGE_MIN_INTERVAL_S if min_interval_s is None else min_interval_s,
+    )
+    bar.info = info
+    return bar

@@ -219,6 +219,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     if getattr(args, "func", None) is None:
         parser.print_help(sys.stderr)
         return 2
+    from mavsim.progress import set_stage_bars
+
+    set_stage_bars(not getattr(args, "quiet", False))  # --quiet also silences long stages
     try:
         code = int(args.func(args) or 0)
         try:

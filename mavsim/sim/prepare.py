@@ -135,6 +135,27 @@ class StreetIndex:
             self._next[target] = hops
         return hops
 
+    def next_hops_many(self, targets: Sequence[int]) -> list[np.ndarray]:
+        """:meth:`next_hops` of each of `targets`; the missing tables are computed with a
+        progress bar on a terminal when they are many on a big map (a search of the whole
+        street graph each)."""
+        from mavsim.progress import stage_progress
+
+        missing = list(dict.fromkeys(int(t) for t in targets if int(t) not in self._next))
+        bar = stage_progress(
+            len(missing),
+            "targets",
+            f"next-hop tables of {len(self.ids):,} street nodes",
+            worth=len(missing) * len(self.ids) > 20_000_000,
+        )
+        try:
+            for t in missing:
+                self.next_hops(t)
+                bar.update()
+        finally:
+            bar.close()
+        return [self.next_hops(int(t)) for t in targets]
+
     def __getstate__(self) -> dict[str, Any]:
         # Caches are cheap to rebuild; do not ship them to worker processes.
         state = dict(self.__dict__)

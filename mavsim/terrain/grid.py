@@ -47,18 +47,32 @@ def grid_terrain(rows: int, cols: int, spacing_m: float) -> Terrain:
         raise TerrainError(f"grid terrain: spacing_m must be positive; got {spacing_m}")
     import networkx as nx
 
+    from mavsim.progress import stage_progress
     from mavsim.terrain import Terrain
 
     g = nx.Graph()
-    for i in range(rows):
-        for j in range(cols):
-            g.add_node(grid_node_id(i, j), x=j * float(spacing_m), y=i * float(spacing_m))
-    for i in range(rows):
-        for j in range(cols):
-            if j + 1 < cols:
-                g.add_edge(grid_node_id(i, j), grid_node_id(i, j + 1), length_m=float(spacing_m))
-            if i + 1 < rows:
-                g.add_edge(grid_node_id(i, j), grid_node_id(i + 1, j), length_m=float(spacing_m))
+    step = float(spacing_m)
+    ids = [[grid_node_id(i, j) for j in range(cols)] for i in range(rows)]
+    # nodes, then edges, in the order one add per node and edge gave (the neighbour order)
+    bar = stage_progress(
+        2 * rows, "rows", f"building the grid {rows} x {cols}", worth=rows * cols > 100_000
+    )
+    try:
+        for i, row in enumerate(ids):
+            g.add_nodes_from((n, {"x": j * step, "y": i * step}) for j, n in enumerate(row))
+            bar.update()
+        for i, row in enumerate(ids):
+            below = ids[i + 1] if i + 1 < rows else None
+            edges: list[tuple[str, str, dict[str, float]]] = []
+            for j, n in enumerate(row):
+                if j + 1 < cols:
+                    edges.append((n, row[j + 1], {"length_m": step}))
+                if below is not None:
+                    edges.append((n, below[j], {"length_m": step}))
+            g.add_edges_from(edges)
+            bar.update()
+    finally:
+        bar.close()
     return Terrain(
         name=f"grid{rows}x{cols}",
         graph=g,

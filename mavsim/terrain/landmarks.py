@@ -406,16 +406,15 @@ def _check_table_memory(terrain: Terrain, needed_bytes: float, marks: int) -> No
 
 
 def _build_progress(terrain: Terrain, marks: int, batch: int) -> Any:
-    """A progress bar for a landmark graph of several batches, on a terminal, in the main
-    process only (sweep workers share the terminal)."""
-    import multiprocessing
+    """A progress bar for a landmark graph of several batches (on a terminal only)."""
+    from mavsim.progress import stage_progress
 
-    from mavsim.progress import Progress
-
-    enabled = marks > 2 * batch and multiprocessing.parent_process() is None
-    bar = Progress(marks, "landmarks", enabled=None if enabled else False)
-    bar.info = f"building the landmark graph of {terrain.name}"
-    return bar
+    return stage_progress(
+        marks,
+        "landmarks",
+        f"building the landmark graph of {terrain.name}",
+        worth=marks > 2 * batch,
+    )
 
 
 def _landmark_adjacency(

@@ -443,26 +443,43 @@ def process_osm_graph(
     """Highway filter, largest component, simplification, projection and consolidation."""
     import osmnx as ox
 
-    g = _highway_only(g, notes, network_type)
-    before = g.number_of_nodes()
-    g = ox.simplify_graph(g, node_attrs_include=["highway"])
-    if g.number_of_nodes() < before:
-        notes.append(f"simplified: {before} -> {g.number_of_nodes()} nodes (tagged nodes kept)")
-    g = ox.project_graph(g)
-    if consolidate_m > 0 and g.number_of_nodes() > 1:
+    from mavsim.progress import stage_progress
+
+    # osmnx's stages report nothing while they work: the bar counts the stages done
+    bar = stage_progress(
+        5, "stages", f"{name}: highway filter", worth=g.number_of_nodes() > 50_000
+    )
+    try:
+        g = _highway_only(g, notes, network_type)
+        bar.update(info=f"{name}: simplifying")
         before = g.number_of_nodes()
-        g = ox.consolidate_intersections(
-            g,
-            tolerance=float(consolidate_m),
-            rebuild_graph=True,
-            dead_ends=True,
-            reconnect_edges=True,
-        )
-        notes.append(
-            f"consolidated intersections within {consolidate_m:g} m: {before} -> "
-            f"{g.number_of_nodes()} nodes"
-        )
-    return graph_to_terrain(g, name=name, source=source, notes=notes)
+        g = ox.simplify_graph(g, node_attrs_include=["highway"])
+        if g.number_of_nodes() < before:
+            notes.append(
+                f"simplified: {before} -> {g.number_of_nodes()} nodes (tagged nodes kept)"
+            )
+        bar.update(info=f"{name}: projecting")
+        g = ox.project_graph(g)
+        bar.update(info=f"{name}: consolidating intersections")
+        if consolidate_m > 0 and g.number_of_nodes() > 1:
+            before = g.number_of_nodes()
+            g = ox.consolidate_intersections(
+                g,
+                tolerance=float(consolidate_m),
+                rebuild_graph=True,
+                dead_ends=True,
+                reconnect_edges=True,
+            )
+            notes.append(
+                f"consolidated intersections within {consolidate_m:g} m: {before} -> "
+                f"{g.number_of_nodes()} nodes"
+            )
+        bar.update(info=f"{name}: converting to a terrain")
+        terrain = graph_to_terrain(g, name=name, source=source, notes=notes)
+        bar.update()
+    finally:
+        bar.close()
+    return terrain
 
 
 def osm_terrain(spec: TerrainSpec) -> Terrain:

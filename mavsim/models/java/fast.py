@@ -108,7 +108,7 @@ class _StreetTables:
         missing = [int(t) for t in np.unique(targets) if int(t) not in self._nhl]
         if missing:
             if streets is not None and list(streets.ids) == list(self.nodes):
-                preds = [np.asarray(streets.next_hops(t), dtype=np.int64) for t in missing]
+                preds = [np.asarray(h, dtype=np.int64) for h in streets.next_hops_many(missing)]
             else:
                 from scipy.sparse import csr_array
                 from scipy.sparse.csgraph import dijkstra
