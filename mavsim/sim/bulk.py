@@ -149,6 +149,67 @@ def _pcg64_states(seed: int, reps: Sequence[int], stream_id: int) -> list[tuple[
 
 _M64 = (1 << 64) - 1
 
+#: Rows of states stepped together by :func:`_pcg64_doubles` (bounds its temporaries).
+_DRAW_ROWS = 65536
+
+
+def _pcg64_doubles(
+    words: tuple[NDArray[np.uint64], NDArray[np.uint64], NDArray[np.uint64], NDArray[np.uint64]],
+    count: int,
+) -> FloatArray:
+    """``count`` doubles of ``Generator(PCG64).random()`` from each of many PCG64 states.
+
+    A vectorised transcription of numpy's PCG64 (``pcg64_next64``: one 128-bit LCG step
+    ``state = state * MULT + inc``, then the XSL-RR output of the new state) and of
+    ``next_double`` (the top 53 bits times 2**-53), stepping every state at once instead of
+    re-seeding one generator per replication. Checked once per process against numpy
+    (:func:`_draws_ok`).
+
+    Parameters
+    ----------
+    words : tuple of numpy.ndarray of uint64
+        Low and high words of each state, then of each increment
+        (:func:`_pcg64_state_words_of`).
+    count : int
+        Doubles per state.
+
+    Returns
+    -------
+    numpy.ndarray of float64, shape (states, count)
+    """
+    st_lo, st_hi, inc_lo, inc_hi = (np.array(w, dtype=np.uint64) for w in words)
+    out = np.empty((st_lo.size, count), dtype=np.float64)
+    m_lo, m_hi = np.uint64(_PCG_MULT & _M64), np.uint64(_PCG_MULT >> 64)
+    s58, s11, m63 = np.uint64(58), np.uint64(11), np.uint64(63)
+    scale = 1.0 / 9007199254740992.0
+    for lo_row in range(0, st_lo.size, _DRAW_ROWS):
+        rows = slice(lo_row, lo_row + _DRAW_ROWS)
+        lo, hi, ilo, ihi = st_lo[rows], st_hi[rows], inc_lo[rows], inc_hi[rows]
+        for j in range(count):
+            p_hi = _mulhi64(lo, m_lo) + hi * m_lo + lo * m_hi
+            p_lo = lo * m_lo
+            lo = p_lo + ilo
+            hi = p_hi + ihi + (lo < p_lo).astype(np.uint64)
+            rot = hi >> s58
+            x = hi ^ lo
+            bits = (x >> rot) | (x << ((np.uint64(0) - rot) & m63))
+            out[rows, j] = (bits >> s11).astype(np.float64) * scale
+    return out
+
+
+@functools.cache
+def _draws_ok() -> bool:
+    """Whether :func:`_pcg64_doubles` reproduces this numpy's PCG64 doubles."""
+    seed, reps, stream = 2**70 + 11, [0, 1, 5, 2**31 - 1], 3
+    got = _pcg64_doubles(_pcg64_state_words_of(seed, reps, stream), 7)
+    want = [
+        np.random.Generator(
+            np.random.PCG64(np.random.SeedSequence(seed, spawn_key=(r, stream)))
+        ).random(7)
+        for r in reps
+    ]
+    return bool(np.array_equal(got, np.stack(want)))
+
 
 def _pcg64_state_words(bits: np.random.PCG64) -> tuple[Any, Any] | None:
     """Writable views of a PCG64's 128-bit state and increment, if the layout is known.
@@ -304,7 +365,14 @@ class _BulkStreams:
             yield gen
 
     def uniforms(self, name: str, shape: tuple[int, ...]) -> FloatArray:
-        """``Streams(seed, rep).get(name).random(shape)`` for every replication, stacked."""
+        """``Streams(seed, rep).get(name).random(shape)`` for every replication, stacked.
+
+        Drawn by the vectorised PCG64 (:func:`_pcg64_doubles`, all replications stepped at
+        once) when it matches this numpy, else through the reusable generator."""
+        if _transcription_ok() and _draws_ok():
+            count = int(np.prod(shape, dtype=np.int64))
+            words = _pcg64_state_words_of(self.seed, self.reps, STREAM_ID[name])
+            return _pcg64_doubles(words, count).reshape((len(self.reps), *shape))
         out = np.empty((len(self.reps), *shape), dtype=np.float64)
         draw = self._gen.random
         if self._words is None:
