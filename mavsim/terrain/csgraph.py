@@ -57,9 +57,7 @@ _BATCH = 512
 _REL, _ABS = 1e-9, 1e-9
 
 
-def _reached(
-    matrix: Any, sources: NDArray[np.int64], limit: float, unweighted: bool = False
-) -> Any:
+def _reached(matrix: Any, sources: NDArray[np.int64], limit: float) -> Any:
     """Nodes any of `sources` reaches within `limit` (one multi-source search), sorted."""
     from scipy.sparse.csgraph import dijkstra
 
@@ -69,7 +67,6 @@ def _reached(
         indices=sources,
         min_only=True,
         limit=limit,
-        unweighted=unweighted,
     )
     return np.flatnonzero(np.isfinite(near))
 
@@ -79,7 +76,6 @@ def _local_dist(
     region: NDArray[np.int64],
     sources: NDArray[np.int64],
     limit: float,
-    unweighted: bool = False,
 ) -> NDArray[np.float64]:
     """Distances from `sources` to the nodes of `region` inside the subgraph on `region`.
 
@@ -90,9 +86,7 @@ def _local_dist(
 
     sub = matrix[region][:, region]
     local = np.searchsorted(region, sources)
-    return np.asarray(
-        dijkstra(sub, directed=True, indices=local, limit=limit, unweighted=unweighted)
-    )
+    return np.asarray(dijkstra(sub, directed=True, indices=local, limit=limit))
 
 
 def adjacent_pairs(
@@ -406,8 +400,11 @@ class BoundedCache:
 def nodes_at_hops(matrix: Any, k: int) -> list[NDArray[np.int64]]:
     """For every node of the undirected graph `matrix`, the nodes exactly `k` hops away.
 
-    Batches of nodes are searched on the subgraph of the nodes within `k` hops of the
-    batch (found by one multi-source search): every path of at most `k` hops stays in it.
+    `matrix` has unit weights (:meth:`LandmarkGraph.hop_matrix`): its weighted distances
+    are the hop counts, exactly, without the unit copy of its entries scipy's
+    ``unweighted=True`` makes on every call. Batches of nodes are searched on the subgraph
+    of the nodes within `k` hops of the batch (found by one multi-source search): every
+    path of at most `k` hops stays in it.
 
     Returns
     -------
@@ -419,11 +416,11 @@ def nodes_at_hops(matrix: Any, k: int) -> list[NDArray[np.int64]]:
     lo, step = 0, _BATCH
     while lo < n:
         part = np.arange(lo, min(lo + step, n))
-        ball = _reached(matrix, part, float(k), unweighted=True)
+        ball = _reached(matrix, part, float(k))
         if part.size > 1 and part.size * ball.size > _DENSE_MAX:
             step = max(1, part.size // 2)
             continue
-        hops = _local_dist(matrix, ball, part, float(k), unweighted=True)
+        hops = _local_dist(matrix, ball, part, float(k))
         out.extend(ball[np.flatnonzero(row == k)].astype(np.int64) for row in hops)
         lo += part.size
         step = _BATCH
@@ -431,9 +428,9 @@ def nodes_at_hops(matrix: Any, k: int) -> list[NDArray[np.int64]]:
 
 
 def hop_rows(matrix: Any, sources: list[int], k: int) -> NDArray[np.float64]:
-    """Hop counts from each of `sources` to every node, ``inf`` beyond `k` hops."""
+    """Hop counts from each of `sources` to every node, ``inf`` beyond `k` hops.
+
+    `matrix` has unit weights (see :func:`nodes_at_hops`)."""
     from scipy.sparse.csgraph import dijkstra
 
-    return np.asarray(
-        dijkstra(matrix, directed=True, indices=sources, unweighted=True, limit=float(k))
-    )
+    return np.asarray(dijkstra(matrix, directed=True, indices=sources, limit=float(k)))

@@ -337,7 +337,7 @@ class LandmarkGraph:
         return float(matrix[index[u], index[v]])
 
     def hop_matrix(self) -> Any:
-        """The landmark graph as an unweighted CSR matrix, rows in :attr:`landmarks` order
+        """The landmark graph as a CSR matrix of unit weights, rows in :attr:`landmarks` order
         (built once: missions are drawn per replication)."""
         if self._hops is None:
             self._hops = compact_csr(

@@ -174,10 +174,12 @@ class _PathSampler:
         marks = self.lgraph.landmarks
         g = self.lgraph.graph
         row, back = hop_rows(self.lgraph.hop_matrix(), [s, t], self.k)
-        on_path = (row + back) == self.k
+        # the few landmarks on some k-hop path, once (not one pass over all per level)
+        on_path = np.flatnonzero((row + back) == self.k)
+        levels = row[on_path]
         best: dict[str, tuple[float, tuple[str, ...]]] = {marks[s]: (0.0, (marks[s],))}
         for level in range(1, self.k + 1):
-            for j in np.flatnonzero(on_path & (row == level)):
+            for j in on_path[levels == level]:
                 v = marks[int(j)]
                 options = [
                     (best[u][0] + float(g.edges[u, v]["length_m"]), (*best[u][1], v))
