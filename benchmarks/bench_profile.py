@@ -61,9 +61,10 @@ def run(quick: bool) -> list[Section]:
         "(cumulative) in mavsim/terrain/landmarks.py hop_distances, called by "
         "make_mission for every replication; commit 3edd349a (an all-pairs hop table kept "
         "by the landmark graph) removed it from the top (DES 1.4 -> 1.0 ms per replication "
-        "on this workload). Still open: the mavsim-java DES on grids rebuilds the landmark "
-        "graph per replication (_landmark_adjacency and networkx add_edge, about 40% "
-        "cumulative), though that model needs only the landmark set and the tour."
+        "on this workload). The mavsim-java DES on grids, which drew a landmark set per "
+        "replication and rebuilt its landmark adjacency (about 40% cumulative then), now "
+        "builds the landmark set alone (a tour needs no adjacency). The rows above are "
+        "this run's; the DES lives in mavsim/models/paper/des.py and mavsim/models/java/des.py."
     )
     sec.notes.append(
         "cProfile inflates the cost of small Python functions; read shares, not absolute times."

@@ -7,8 +7,9 @@ and on what else runs on it: the load average before and after is recorded.
 
 Items: 1 DES overhead over raw SimPy; 2 fast vs des (paper); 3 the carleton tour vs the
 original Java MAVSIM (time per round, peak memory); 4 the full paper sweep; 5 scaling with
-m and map size; P the DES profile; S bulk seeding, public against ctypes; and the sweep
-``bench_batch`` module when present.
+m and map size; 6 city scale (swarms of 10,000, 150 x 150 grids, prepare and the OSM
+pipeline of a 100,000-node city); P the DES profile; S bulk seeding, public against
+ctypes; and the sweep ``bench_batch`` module when present.
 """
 
 from __future__ import annotations
@@ -35,6 +36,7 @@ ITEMS: dict[str, str] = {
     "carleton": "bench_carleton",  # item 3
     "sweep": "bench_sweep",  # item 4
     "scaling": "bench_scaling",  # item 5
+    "city": "bench_city",  # item 6: big swarms, big grids, prepare and OSM at city size
     "profile": "bench_profile",
     "seeding": "bench_seeding",  # item S: the ctypes seeding path against the public one
     "batch": "bench_batch",  # when present
