@@ -112,6 +112,14 @@ def grids(quick: bool) -> Section:
                 False,
             )
         )
+    sb.ratios.append(
+        Ratio(
+            "6b",
+            "fast / des per replication, 150x150",
+            cost[(150, "des")] / cost[(150, "fast")],
+            10.0,
+        )
+    )
     sb.notes.append(
         "CPU time of the replications alone (prepare excluded, after a warm-up of other "
         "replications). On the 10x10 grid the fast engine's plan sampler has met nearly "
