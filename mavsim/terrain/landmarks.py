@@ -311,6 +311,12 @@ class LandmarkGraph:
             limit *= _WIDEN
         return next_hop_tree(matrix, ti)
 
+    def weight_matrix(self) -> Any:
+        """The landmark graph as a symmetric CSR matrix of ``length_m`` (rows and columns in
+        :attr:`landmarks` order, columns sorted within rows; an edge of length 0 is an
+        explicit entry), built once."""
+        return self._weight_matrix()
+
     def _position(self, v: str) -> tuple[float, float]:
         data = self.terrain.graph.nodes[v]
         return float(data["x"]), float(data["y"])

@@ -172,23 +172,26 @@ class _PathSampler:
         from mavsim.terrain.csgraph import hop_rows
 
         marks = self.lgraph.landmarks
-        g = self.lgraph.graph
+        weights = self.lgraph.weight_matrix()
+        indptr, indices, data = weights.indptr, weights.indices, weights.data
         row, back = hop_rows(self.lgraph.hop_matrix(), [s, t], self.k)
         # the few landmarks on some k-hop path, once (not one pass over all per level)
         on_path = np.flatnonzero((row + back) == self.k)
         levels = row[on_path]
-        best: dict[str, tuple[float, tuple[str, ...]]] = {marks[s]: (0.0, (marks[s],))}
+        # ranks for ids: ranks are the sorted ids' positions, so tuples of ranks compare as
+        # the tuples of ids would; lengths are the edges' length_m floats
+        best: dict[int, tuple[float, tuple[int, ...]]] = {s: (0.0, (s,))}
         for level in range(1, self.k + 1):
-            for j in on_path[levels == level]:
-                v = marks[int(j)]
+            for j in on_path[levels == level].tolist():
+                lo, hi = int(indptr[j]), int(indptr[j + 1])
                 options = [
-                    (best[u][0] + float(g.edges[u, v]["length_m"]), (*best[u][1], v))
-                    for u in g.adj[v]
-                    if u in best and row[self.index[u]] == level - 1
+                    (best[u][0] + w, (*best[u][1], j))
+                    for u, w in zip(indices[lo:hi].tolist(), data[lo:hi].tolist(), strict=True)
+                    if u in best and row[u] == level - 1
                 ]
                 if options:
-                    best[v] = min(options)
-        return best[marks[t]][1]
+                    best[j] = min(options)
+        return tuple(marks[i] for i in best[t][1])
 
     def _ids(self, keys: IntArray) -> IntArray:
         """Plan ids of endpoint keys, -1 for pairs not met yet."""
