@@ -63,7 +63,8 @@ def run(quick: bool) -> list[Section]:
         "by the landmark graph) removed it from the top (DES 1.4 -> 1.0 ms per replication "
         "on this workload). Still open: on grids the mavsim-java DES computes the street "
         "distances among each replication's landmarks anew (_landmark_street_matrix, about "
-        "a quarter of its time, cumulative)."
+        "a quarter of its time, cumulative). The rows above are this run's; the DES lives "
+        "in mavsim/models/paper/des.py and mavsim/models/java/des.py."
     )
     sec.notes.append(
         "cProfile inflates the cost of small Python functions; read shares, not absolute times."

@@ -29,10 +29,12 @@ from mavsim.limits import check_memory
 from mavsim.terrain import Terrain
 from mavsim.terrain.csgraph import (
     BoundedCache,
+    NextHopTree,
     adjacent_pairs,
-    entry_rows,
+    compact_csr,
     hop_rows,
-    next_hop_ranks,
+    next_hop_tree,
+    street_csr,
 )
 
 if TYPE_CHECKING:
@@ -171,10 +173,20 @@ def _restricted_dijkstra(
 _ALL_PAIRS_MAX = 3000
 
 #: Bytes of next-hop trees a landmark graph keeps (4 bytes per landmark and target): 32 MiB
-#: hold every target of a 2,900-landmark graph, or 90 targets at 90,000 landmarks, more
-#: than the stops of the missions being flown at once (a tree costs one Dijkstra, a few
-#: ms at that size, so a miss is cheap; an all-pairs table would be 32 GB).
+#: hold every whole tree of a 2,900-landmark graph (an all-pairs table at 90,000
+#: landmarks would be 32 GB).
 NEXT_HOP_CACHE_BYTES = 32 * 2**20
+
+#: Up to this many landmarks a next-hop tree is whole (every target's tree fits in the
+#: cache, and is reused by every replication). Beyond, a tree covers a ball around its
+#: target just wide enough for the landmark asked about: a mission's stops are a few hops
+#: apart, and a whole tree (a search of the whole graph, several ms at 90,000 landmarks)
+#: per stop and replication was most of a replication's time on big maps.
+WHOLE_TREE_MAX = 2896
+
+#: A bounded tree that misses its landmark is searched again with a radius this many times
+#: wider, at most `_WIDENINGS` times before the whole graph is searched.
+_WIDEN, _WIDENINGS = 4.0, 3
 
 
 @dataclass(eq=False)
@@ -250,7 +262,9 @@ class LandmarkGraph:
         Shortest by ``length_m``; among equally short next hops (exact float ties, as
         networkx's ``dijkstra_predecessor_and_distance`` reports them), the smallest id.
         One Dijkstra tree per target (scipy), kept in an LRU cache bounded by
-        :data:`NEXT_HOP_CACHE_BYTES`, never an all-pairs table.
+        :data:`NEXT_HOP_CACHE_BYTES`, never an all-pairs table; above
+        :data:`WHOLE_TREE_MAX` landmarks a tree covers a ball around the target wide
+        enough for `x` (the same next hops as the whole tree's, at the cost of the ball).
 
         Raises
         ------
@@ -262,21 +276,60 @@ class LandmarkGraph:
         if self._next is None:
             self._next = BoundedCache(NEXT_HOP_CACHE_BYTES)
         index = self._rank_index()
-        matrix, rows = self._weight_matrix()
-        tree = self._next.get(target, lambda: next_hop_ranks(matrix, rows, index[target]))
-        got = int(tree[index[x]])
+        xi, ti = index[x], index[target]
+        tree: NextHopTree | None = self._next.peek(ti)
+        if tree is None or not tree.covers(xi):
+            tree = self._next_hop_tree(x, target, tree)
+            self._next.put(ti, tree)
+        got = tree.hop(xi)
         if got < 0:
             raise InputError(f"landmark {target!r} is not reachable from landmark {x!r}")
         return self.landmarks[got]
 
-    def _weight_matrix(self) -> tuple[Any, np.ndarray]:
-        """The landmark graph as a CSR matrix of ``length_m``, rows in landmark order, and
-        the row of each entry."""
+    def _next_hop_tree(self, x: str, target: str, known: NextHopTree | None) -> NextHopTree:
+        """A tree toward `target` that covers `x` (wider than `known`, which does not)."""
+        matrix = self._weight_matrix()
+        ti = self._rank_index()[target]
+        if len(self.landmarks) <= WHOLE_TREE_MAX:
+            return next_hop_tree(matrix, ti)
+        # the edge x-target bounds d(x); otherwise guess from the straight line (a lower
+        # bound of a landmark path's length) plus x's longest edge, and widen on a miss
+        edge = self.graph.adj[x].get(target)
+        if edge is not None:
+            limit = float(edge["length_m"])
+        else:
+            (xx, yx), (xt, yt) = self._position(x), self._position(target)
+            longest = max(float(d["length_m"]) for d in self.graph.adj[x].values())
+            limit = 2.0 * math.hypot(xt - xx, yt - yx) + longest
+        if known is not None:
+            limit = max(limit, known.limit * _WIDEN)
+        xi = self._rank_index()[x]
+        for _ in range(_WIDENINGS):
+            tree = next_hop_tree(matrix, ti, limit)
+            if tree.covers(xi):
+                return tree
+            limit *= _WIDEN
+        return next_hop_tree(matrix, ti)
+
+    def weight_matrix(self) -> Any:
+        """The landmark graph as a symmetric CSR matrix of ``length_m`` (rows and columns in
+        :attr:`landmarks` order, columns sorted within rows; an edge of length 0 is an
+        explicit entry), built once."""
+        return self._weight_matrix()
+
+    def _position(self, v: str) -> tuple[float, float]:
+        data = self.terrain.graph.nodes[v]
+        return float(data["x"]), float(data["y"])
+
+    def _weight_matrix(self) -> Any:
+        """The landmark graph as a symmetric CSR matrix of ``length_m``, rows in landmark
+        order, columns sorted within rows."""
         if self._weights is None:
-            matrix = nx.to_scipy_sparse_array(
-                self.graph, nodelist=list(self.landmarks), weight="length_m", format="csr"
+            self._weights = compact_csr(
+                nx.to_scipy_sparse_array(
+                    self.graph, nodelist=list(self.landmarks), weight="length_m", format="csr"
+                )
             )
-            self._weights = (matrix, entry_rows(matrix))
         return self._weights
 
     def street_distance_m(self, u: str, v: str) -> float:
@@ -290,11 +343,13 @@ class LandmarkGraph:
         return float(matrix[index[u], index[v]])
 
     def hop_matrix(self) -> Any:
-        """The landmark graph as an unweighted CSR matrix, rows in :attr:`landmarks` order
+        """The landmark graph as a CSR matrix of unit weights, rows in :attr:`landmarks` order
         (built once: missions are drawn per replication)."""
         if self._hops is None:
-            self._hops = nx.to_scipy_sparse_array(
-                self.graph, nodelist=list(self.landmarks), weight=None, format="csr"
+            self._hops = compact_csr(
+                nx.to_scipy_sparse_array(
+                    self.graph, nodelist=list(self.landmarks), weight=None, format="csr"
+                )
             )
         return self._hops
 
@@ -319,13 +374,13 @@ class LandmarkGraph:
             # cheaper than a graph search (and scipy's input checks) for every draw.
             if self._all_hops is None:
                 self._all_hops = np.asarray(
-                    shortest_path(matrix, method="D", directed=False, unweighted=True)
+                    shortest_path(matrix, method="D", directed=True, unweighted=True)
                 )
             return self._all_hops[rows]
         if max_hops is not None:
             return hop_rows(matrix, rows, max_hops)
         return np.asarray(
-            shortest_path(matrix, method="D", directed=False, unweighted=True, indices=rows)
+            shortest_path(matrix, method="D", directed=True, unweighted=True, indices=rows)
         )
 
 
@@ -340,7 +395,7 @@ def _landmark_street_matrix(
     matrix = nx.to_scipy_sparse_array(
         terrain.graph, nodelist=nodes, weight="length_m", format="csr"
     )
-    dist = dijkstra(matrix, directed=False, indices=[pos[n] for n in landmarks])
+    dist = dijkstra(matrix, directed=True, indices=[pos[n] for n in landmarks])
     cols = [pos[n] for n in landmarks]
     return {n: i for i, n in enumerate(landmarks)}, np.asarray(dist[:, cols])
 
@@ -357,23 +412,22 @@ def _check_table_memory(terrain: Terrain, needed_bytes: float, marks: int) -> No
 
 
 def _build_progress(terrain: Terrain, marks: int, batch: int) -> Any:
-    """A progress bar for a landmark graph of several batches, on a terminal, in the main
-    process only (sweep workers share the terminal)."""
-    import multiprocessing
+    """A progress bar for a landmark graph of several batches (on a terminal only)."""
+    from mavsim.progress import stage_progress
 
-    from mavsim.progress import Progress
-
-    enabled = marks > 2 * batch and multiprocessing.parent_process() is None
-    bar = Progress(marks, "landmarks", enabled=None if enabled else False)
-    bar.info = f"building the landmark graph of {terrain.name}"
-    return bar
+    return stage_progress(
+        marks,
+        "landmarks",
+        f"building the landmark graph of {terrain.name}",
+        worth=marks > 2 * batch,
+    )
 
 
 def _landmark_adjacency(
     terrain: Terrain, marks: Sequence[str], batch: int = 256
-) -> Iterator[tuple[str, str, float]]:
-    """Pairs ``(s, t, street_m)``, ``s < t``, of landmarks that a shortest street path
-    joins through no other landmark.
+) -> Iterator[tuple[int, int, float]]:
+    """Pairs ``(i, j, street_m)``, ``i < j`` (indices into `marks`), of landmarks that a
+    shortest street path joins through no other landmark.
 
     One directed graph serves every search: landmark nodes only receive edges (a search
     stops at the first landmark it meets), and each landmark has a source copy with its
@@ -383,30 +437,23 @@ def _landmark_adjacency(
     """
     from scipy.sparse import csr_array
 
-    g = terrain.graph
-    nodes = list(g.nodes)
-    index = {n: i for i, n in enumerate(nodes)}
-    is_mark = set(marks)
-    copy = {m: len(nodes) + k for k, m in enumerate(marks)}
-    rows: list[int] = []
-    cols: list[int] = []
-    vals: list[float] = []
-    for u, v, w in g.edges(data="length_m"):
-        for a, b in ((u, v), (v, u)):
-            src = copy[a] if a in is_mark else index[a]
-            rows.append(src)
-            cols.append(index[b])
-            vals.append(float(w))
-    size = len(nodes) + len(marks)
-    matrix = csr_array((vals, (rows, cols)), shape=(size, size))
-    matrix.sum_duplicates()  # parallel edges cannot occur in nx.Graph; kept for safety
-    free = csr_array(nx.to_scipy_sparse_array(g, nodelist=nodes, weight="length_m", format="csr"))
-    bar = _build_progress(terrain, len(marks), batch)
-    sources = np.array([copy[m] for m in marks], dtype=np.int64)
+    nodes, free = street_csr(terrain.graph)
+    n = len(nodes)
+    index = {v: i for i, v in enumerate(nodes)}
     targets = np.array([index[m] for m in marks], dtype=np.int64)
+    copy = np.full(n, -1, dtype=np.int64)
+    copy[targets] = n + np.arange(len(marks))
+    # the street entries, each from its row; a landmark's outgoing ones move to its copy
+    rows = np.repeat(np.arange(n, dtype=np.int64), np.diff(free.indptr))
+    rows = np.where(copy[rows] >= 0, copy[rows], rows)
+    size = n + len(marks)
+    matrix = compact_csr(
+        csr_array((free.data, (rows, free.indices.astype(np.int64))), shape=(size, size))
+    )
+    bar = _build_progress(terrain, len(marks), batch)
+    sources = n + np.arange(len(marks), dtype=np.int64)
     try:
-        for i, j, street_m in adjacent_pairs(matrix, free, sources, targets, bar.update):
-            yield marks[i], marks[j], street_m
+        yield from adjacent_pairs(matrix, free, sources, targets, bar.update)
     finally:
         bar.close()
 
@@ -469,16 +516,22 @@ def build_landmark_graph(
             landmarks=tuple(marks),
             notes=(f"{len(marks)} landmarks (landmark set only, no adjacency)",),
         )
-    pos = terrain.positions()
-    for s, t, street_m in _landmark_adjacency(terrain, marks):
-        (xs, ys), (xt, yt) = pos[s], pos[t]
-        straight_m = math.hypot(xt - xs, yt - ys)
-        lg.add_edge(
-            s, t, street_m=street_m, length_m=straight_m if flight == "straight" else street_m
-        )
+    pairs = list(_landmark_adjacency(terrain, marks))
+    nodes = g.nodes
+    xy = [(float(nodes[m]["x"]), float(nodes[m]["y"])) for m in marks]
+    lengths: list[float] = []
+    attrs: list[dict[str, float]] = []
+    for i, j, street_m in pairs:
+        (xs, ys), (xt, yt) = xy[i], xy[j]
+        length_m = math.hypot(xt - xs, yt - ys) if flight == "straight" else street_m
+        lengths.append(length_m)
+        attrs.append({"street_m": street_m, "length_m": length_m})
+    # in the order of the pairs, as one add_edge each did: the neighbour order is kept
+    lg.add_edges_from((marks[i], marks[j], d) for (i, j, _), d in zip(pairs, attrs, strict=True))
     notes: list[str] = [f"{len(marks)} landmarks, {lg.number_of_edges()} landmark-graph edges"]
     dropped: tuple[str, ...] = ()
-    if lg.number_of_nodes() and not nx.is_connected(lg):
+    weights = _pair_matrix(pairs, lengths, len(marks))
+    if lg.number_of_nodes() and not _connected(weights):
         comps = sorted(nx.connected_components(lg), key=lambda c: (-len(c), min(c)))
         keep = comps[0]
         dropped = tuple(sorted(set(lg.nodes) - keep))
@@ -492,7 +545,7 @@ def build_landmark_graph(
         raise InputError(
             f"terrain {terrain.name!r}: fewer than 2 connected landmarks; choose more landmarks"
         )
-    return LandmarkGraph(
+    out = LandmarkGraph(
         terrain=terrain,
         graph=lg,
         flight=flight,
@@ -500,3 +553,27 @@ def build_landmark_graph(
         dropped=dropped,
         notes=tuple(notes),
     )
+    if not dropped:  # ranks are those of `marks`: the matrices need no networkx conversion
+        out._weights = weights
+        hops = weights.copy()
+        hops.data = np.ones_like(hops.data)  # one per edge, zero-length ones included
+        out._hops = hops
+    return out
+
+
+def _pair_matrix(pairs: list[tuple[int, int, float]], lengths: list[float], n: int) -> Any:
+    """The symmetric CSR matrix of `lengths` on the landmark `pairs` (ranks)."""
+    from scipy.sparse import coo_array
+
+    ij = np.array([(i, j) for i, j, _ in pairs], dtype=np.int64).reshape(-1, 2)
+    w = np.asarray(lengths, dtype=np.float64)
+    rows = np.concatenate([ij[:, 0], ij[:, 1]])
+    cols = np.concatenate([ij[:, 1], ij[:, 0]])
+    return compact_csr(coo_array((np.concatenate([w, w]), (rows, cols)), shape=(n, n)).tocsr())
+
+
+def _connected(matrix: Any) -> bool:
+    """Whether the graph of the symmetric `matrix` is connected (scipy, compiled)."""
+    from scipy.sparse.csgraph import connected_components
+
+    return int(connected_components(matrix, directed=False, return_labels=False)) == 1
