@@ -29,7 +29,7 @@ def _profile(label: str, sc, reps: int, top: int) -> list[dict]:
     rows = []
     entries = sorted(st.stats.items(), key=lambda kv: kv[1][2], reverse=True)  # type: ignore[attr-defined]
     for (file, line, func), (_cc, ncalls, tottime, cumtime, _callers) in entries[:top]:
-        short = file.split("site-packages/")[-1].split("/work/")[-1]
+        short = file.split("site-packages/")[-1]
         if "mavsim/" in short:
             short = "mavsim/" + short.split("mavsim/", 1)[1]
         rows.append(

@@ -1,5 +1,8 @@
 """Aggregation of replication records: Wilson intervals, means, theory (docs/model.md 3.7, 5).
 
+(Over 800 lines on purpose: every summary number and the closed form printed beside it
+are defined here together, so that run, sweep and report cannot mean different things.)
+
 :func:`summarize` turns the :class:`~mavsim.records.ReplicationRecord` rows of a run into
 the summary object of ``mavsim run --json`` (docs/architecture.md "Run summary"), beside
 the closed-form values of :mod:`mavsim.theory` where the theory applies

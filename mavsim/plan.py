@@ -1,5 +1,8 @@
 """How many MAVs? The smallest swarm that meets a success target, and its energy.
 
+(Over 800 lines on purpose: the success forms, the table, the answer and its verification
+all read one :class:`PlanInputs`, and each is a section.)
+
 A thin layer over :mod:`mavsim.theory` and :mod:`mavsim.physics.energy` (docs/model.md 3.3,
 3.6, 5). For every swarm size m = 1..M it combines
 

@@ -1,5 +1,9 @@
 """One replication of the ``paper`` model on SimPy (docs/model.md 3.3).
 
+(Over 800 lines on purpose: the group's decision step and the replication's state are one
+SimPy model; its messages, readings, recovery, correlation and unequal MAVs already live
+in modules of their own.)
+
 The swarm starts at the plan's first landmark v0 as one group. The plan is flown one
 landmark-graph hop per segment: a tour's consecutive stops are joined by shortest landmark
 paths, and the record's ``segments`` counts those hops. Every decision point of a
