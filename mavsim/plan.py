@@ -12,7 +12,9 @@ A thin layer over :mod:`mavsim.theory` and :mod:`mavsim.physics.energy` (docs/mo
   errors of :func:`mavsim.theory_beyond.correlated_plan_success`);
 - the energy of one MAV for the complete mission: flight ``P(s) d / s`` over the mission
   length d, plus hover power over the vote windows of every decision (2 per segment,
-  advice and recognition, each ``radio.vote_window_s``); the swarm spends m times that;
+  advice and recognition, each ``radio.vote_window_s``), plus with ``energy.radio`` one
+  broadcast and m - 1 receptions per decision (:func:`radio_energy_j`); the swarm spends
+  m times that;
 - the energy per successful mission, swarm energy / success. Every launch is charged
   the complete mission, which is what a success costs. A group that aborts stops early,
   so for the average launch this is an upper bound.
@@ -104,6 +106,10 @@ class PlanInputs:
         (``errors.correlation``, in [0, 1]); with ``advice_scope: shared`` it acts on
         recognition only. It has no joint closed form with Byzantine MAVs: with f > 0 the
         plan takes the honest errors as independent.
+    radio_send_j, radio_receive_j : float
+        Joules per vote message sent and received (``energy.radio``; 0: the radio is
+        free). Each MAV broadcasts once per decision and, under the ideal radio, receives
+        the m - 1 others' messages (:func:`radio_energy_j`).
     notes : tuple of str
         Where the inputs came from, and caveats.
     """
@@ -121,6 +127,8 @@ class PlanInputs:
     notes: tuple[str, ...] = ()
     byzantine: int = 0
     correlation: float = 0.0
+    radio_send_j: float = 0.0
+    radio_receive_j: float = 0.0
 
     def __post_init__(self) -> None:
         for name in ("p", "q"):
@@ -152,6 +160,12 @@ class PlanInputs:
             raise InputError(
                 f"errors.correlation: {rho!r} is not a correlation; give a value in [0, 1]"
             )
+        for name in ("send_j", "receive_j"):
+            v = getattr(self, f"radio_{name}")
+            if isinstance(v, bool) or not (
+                isinstance(v, int | float) and math.isfinite(v) and v >= 0
+            ):
+                raise InputError(f"energy.radio.{name}: {v!r}; give an energy >= 0 J")
 
 
 @dataclass(frozen=True)
@@ -266,6 +280,20 @@ def mission_energy_j(inputs: PlanInputs) -> tuple[float, float]:
     return flight, hover
 
 
+def radio_energy_j(inputs: PlanInputs, m: Any) -> Any:
+    """Radio energy of one MAV of a swarm of ``m`` for the complete mission (J).
+
+    ``2 k (send_j + (m - 1) receive_j)``: one broadcast and m - 1 receptions at each of
+    the ``2 k`` decisions (:func:`mavsim.theory_beyond.radio_energy_per_decision_j`).
+    """
+    from mavsim.theory_beyond import radio_energy_per_decision_j
+
+    per_decision = radio_energy_per_decision_j(
+        m, inputs.radio_send_j, inputs.radio_receive_j, per_mav=True
+    )
+    return 2 * inputs.k * np.asarray(per_decision, dtype=float)
+
+
 def radio_crossover_for(inputs: PlanInputs, send_j: float, receive_j: float) -> Any:
     """Where the radio's m² outgrows what voting saves, for these inputs.
 
@@ -350,10 +378,10 @@ def plan_table(inputs: PlanInputs, max_m: int, target: float | None = None) -> l
     ms = np.arange(1, max_m + 1)
     success = _success(inputs, ms)
     flight, hover = mission_energy_j(inputs)
-    per_mav = flight + hover
-    fits = inputs.battery_j is None or per_mav <= inputs.battery_j
+    per_mavs = flight + hover + radio_energy_j(inputs, ms)  # the radio grows with m
     rows = []
-    for m, s in zip(ms, success, strict=True):
+    for m, s, per_mav in zip(ms, success, per_mavs.tolist(), strict=True):
+        fits = inputs.battery_j is None or per_mav <= inputs.battery_j
         swarm = float(m) * per_mav
         per_success = swarm / float(s) if s > 0 else math.inf
         ok = bool(fits and (target is None or s >= target))
@@ -448,9 +476,10 @@ def plan(
     table = plan_table(inputs, max_m, target)
     notes: list[str] = list(inputs.notes)
     flight, hover = mission_energy_j(inputs)
-    per_mav = flight + hover
+    per_mav = flight + hover + float(radio_energy_j(inputs, 1))
     reason = None
     good = [r for r in table if r.feasible]
+    reach = [r for r in table if r.success >= target]
     min_m = good[0].m if good else None
     min_energy_m = min(good, key=lambda r: (r.energy_j_per_success, r.m)).m if good else None
 
@@ -459,6 +488,14 @@ def plan(
             f"each MAV needs {_j(per_mav)} J for the whole mission (flight {_j(flight)} J + "
             f"hover {_j(hover)} J), more than swarm.battery_j = {_j(inputs.battery_j)} J; "
             "no swarm size can fly it"
+        )
+    elif not good and reach and inputs.battery_j is not None:
+        first = reach[0]
+        reason = (
+            f"m = {first.m} reaches the target, but each of its MAVs needs "
+            f"{_j(first.energy_j_per_mav)} J (radio {_j(float(radio_energy_j(inputs, first.m)))} "
+            f"J of it, which grows with m), more than swarm.battery_j = "
+            f"{_j(inputs.battery_j)} J; no swarm size both reaches the target and fits"
         )
     elif not good:
         best = max(table, key=lambda r: (r.success, -r.m))
@@ -637,6 +674,9 @@ def inputs_from_scenario(
                     f"({format_number(min(lengths), 'quantity')}-"
                     f"{format_number(max(lengths), 'quantity')} m)"
                 )
+    from mavsim.physics.radio_energy import radio_costs_j
+
+    send_j, receive_j = radio_costs_j(s.energy.radio)
     return PlanInputs(
         p=float(s.errors.recognition),
         q=float(s.errors.advice),
@@ -651,6 +691,8 @@ def inputs_from_scenario(
         notes=tuple(notes),
         byzantine=int(s.swarm.byzantine),
         correlation=float(s.errors.correlation),
+        radio_send_j=send_j,
+        radio_receive_j=receive_j,
     )
 
 

@@ -42,7 +42,8 @@ SCOPES = (
 EPILOG = """\
 For every m = 1..--max-m the theory gives the mission success ((1-p_m)(1-q_m))^k, the
 energy of one MAV for the whole mission (flight P(s) d/s over the mission length, plus
-hover power during the 2k vote windows), the swarm's energy (m times that) and the energy
+hover power during the 2k vote windows, plus with energy.radio 2k (send_j + (m-1)
+receive_j) of vote messages), the swarm's energy (m times that) and the energy
 per successful mission (swarm energy / success). The answer is the smallest m that reaches
 the target (min-m) or, among those, the one with the least energy per successful mission
 (min-energy). A size whose per-MAV energy exceeds swarm.battery_j is infeasible.
@@ -428,6 +429,6 @@ def _radio_line(radio: dict[str, Any]) -> str:
             f"and radio ({_j(radio['energy_j_per_success'])} J), is least there and no larger "
             f"swarm is cheaper; with the radio free m = {radio['m_without_radio']} "
             f"({_j(radio['energy_j_per_success_without_radio'])} J). The table above counts "
-            "flight and hover only."
+            "flight, hover and radio."
         )
     return "\n".join(textwrap.wrap(text, TEXT_WIDTH, subsequent_indent="      "))
