@@ -149,3 +149,22 @@ print(json.dumps(seen))
         check=True,
     )
     return [(code, err, loaded) for code, err, loaded in json.loads(done.stdout)]
+
+
+def markdown_table(text: str, after: str) -> list[list[str]]:
+    """Rows (cells as strings) of the first markdown table after the line starting `after`.
+
+    The separator row (dashes only) is left out; the header row is the first row.
+    """
+    lines = text.splitlines()
+    start = next(i for i, line in enumerate(lines) if line.startswith(after))
+    rows: list[list[str]] = []
+    for line in lines[start + 1 :]:
+        if not line.startswith("|"):
+            if rows:
+                break
+            continue
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if not set("".join(cells)) <= set("-"):
+            rows.append(cells)
+    return rows

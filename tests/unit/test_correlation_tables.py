@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import markdown_table
 
 from mavsim.cli import main
 from mavsim.errors import InputError
@@ -38,18 +39,7 @@ def _section() -> str:
 
 def _table(after: str) -> list[list[str]]:
     """Cells of the markdown table that follows the line ``after`` in the section."""
-    lines = _section().splitlines()
-    start = next(i for i, line in enumerate(lines) if line.startswith(after))
-    rows = []
-    for line in lines[start + 1 :]:
-        if not line.startswith("|"):
-            if rows:
-                break
-            continue
-        cells = [c.strip() for c in line.strip().strip("|").split("|")]
-        if not set("".join(cells)) <= set("-"):
-            rows.append(cells)
-    return rows
+    return markdown_table(_section(), after)
 
 
 def _limit_cell(m: int, p: float, tie: str) -> str:

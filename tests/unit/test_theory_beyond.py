@@ -10,6 +10,7 @@ from pathlib import Path
 import mpmath
 import numpy as np
 import pytest
+from conftest import markdown_table
 
 from mavsim import theory, theory_beyond
 from mavsim.errors import InputError
@@ -607,18 +608,7 @@ def test_radio_energy_per_decision() -> None:
 # ============================================================ the tables of docs/theory.md
 def doc_table(heading: str) -> list[list[str]]:
     """Rows (cells as strings) of the first markdown table after a line starting heading."""
-    lines = (Path(__file__).parents[2] / "docs" / "theory.md").read_text().splitlines()
-    start = next(i for i, line in enumerate(lines) if line.startswith(heading))
-    rows: list[list[str]] = []
-    for line in lines[start + 1 :]:
-        if not line.startswith("|"):
-            if rows:
-                break
-            continue
-        cells = [c.strip() for c in line.strip().strip("|").split("|")]
-        if not set("".join(cells)) <= set("-"):
-            rows.append(cells)
-    return rows
+    return markdown_table((Path(__file__).parents[2] / "docs" / "theory.md").read_text(), heading)
 
 
 @pytest.mark.parametrize("p", [0.1, 0.3])
