@@ -13,7 +13,6 @@ drawn with the distribution of :func:`mavsim.mission.make_mission`
 
 from __future__ import annotations
 
-import itertools
 import math
 import weakref
 from collections.abc import Sequence
@@ -23,8 +22,9 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from mavsim.errors import EngineError, InputError
+from mavsim.errors import EngineError
 from mavsim.models.paper.correlation import common_error_prob
+from mavsim.models.paper.plans import _make_plan, _PathSampler, _Plan
 from mavsim.models.paper.unequal import ROWS, draws_needed, is_per_mav, is_unequal, mav_probs
 from mavsim.physics.radio_energy import radio_costs_j
 from mavsim.sim.bulk import _BulkStreams, _LazyTies
@@ -36,7 +36,6 @@ from mavsim.sim.vector import _small_counts, _wrong_value, settle_groups
 if TYPE_CHECKING:
     from mavsim.physics.energy import PowerModel
     from mavsim.scenario import Scenario
-    from mavsim.terrain.landmarks import LandmarkGraph
 
 __all__ = ["paper_fast_problems"]
 
@@ -74,213 +73,17 @@ def paper_fast_problems(scenario: Scenario) -> list[str]:
 
 
 # ------------------------------------------------------------------- paper: plans
-@dataclass(frozen=True)
-class _Plan:
-    """One flight plan as the arrays the paper kernel reads (k segments).
-
-    ``adv_values[i]`` lists the advice values at waypoint i (the correct next landmark
-    first, then the other candidates, sorted); ``rec_values[i]`` the recognition values
-    on arrival at waypoint i+1 (the true landmark first, then its neighbours, the
-    confusable landmarks). With ``binary`` alternatives one of the others is the single
-    wrong option of that decision point (drawn per replication, as the DES does).
-    """
-
-    waypoints: tuple[str, ...]
-    leg_m: FloatArray
-    adv_values: tuple[tuple[str, ...], ...]
-    rec_values: tuple[tuple[str, ...], ...]
-    n_adv: IntArray  # number of other candidates at each decision point
-    n_rec: IntArray
-
-
-def _make_plan(lgraph: LandmarkGraph, waypoints: Sequence[str]) -> _Plan:
-    legs = np.array(
-        [lgraph.length_m(a, b) for a, b in itertools.pairwise(waypoints)], dtype=np.float64
-    )
-    adv: list[tuple[str, ...]] = []
-    rec: list[tuple[str, ...]] = []
-    for a, b in itertools.pairwise(waypoints):
-        wrong_a = [c for c in lgraph.candidates(a) if c != b]
-        wrong_b = [c for c in lgraph.candidates(b) if c != b]
-        adv.append((b, *wrong_a))
-        rec.append((b, *wrong_b))
-    n_adv = np.array([len(v) - 1 for v in adv], dtype=np.int64)
-    n_rec = np.array([len(v) - 1 for v in rec], dtype=np.int64)
-    return _Plan(tuple(waypoints), legs, tuple(adv), tuple(rec), n_adv, n_rec)
-
-
-@dataclass(eq=False)
-class _PathSampler:
-    """Draws k-hop path plans with the distribution of :func:`mavsim.mission.make_mission`.
-
-    ``make_mission`` takes sources in a random order and keeps the first with a
-    landmark exactly k hops away: a uniform source among those that have one; then a
-    uniform target among them; then the least-length k-hop path (ties: the
-    lexicographically smallest prefix, layer by layer). The sampler draws the same
-    source and target distribution with two integers from the ``mission`` stream and
-    caches each source's layered least-length paths, so a plan costs microseconds.
-
-    Nothing here is all-pairs: the k-hop target lists come from local searches
-    (:func:`mavsim.terrain.csgraph.nodes_at_hops`), the hop rows of a plan's endpoints
-    from one bounded search when the plan is first met, and the plan ids of the endpoint
-    pairs met so far sit in a sorted key array. Any landmark graph size is served.
-    """
-
-    lgraph: LandmarkGraph
-    k: int
-    sources: tuple[int, ...]
-    targets: list[IntArray]
-    index: dict[str, int]
-    _plans: dict[tuple[int, int], _Plan]
-    # vectorised draws: sources, padded target lists, plan ids and per-plan arrays
-    _src: IntArray
-    _tpad: NDArray[np.int32]
-    _tcnt: IntArray
-    _keys: IntArray  # source * L + target of each plan met, sorted
-    _kid: IntArray  # plan id of each key
-    _list: list[_Plan]
-    _tables: tuple[FloatArray, IntArray, IntArray] | None = None
-
-    @classmethod
-    def build(cls, lgraph: LandmarkGraph, k: int) -> _PathSampler:
-        from mavsim.terrain.csgraph import nodes_at_hops
-
-        marks = lgraph.landmarks
-        n = len(marks)
-        targets = nodes_at_hops(lgraph.hop_matrix(), k)
-        sources = tuple(i for i in range(n) if targets[i].size)
-        if not sources:
-            raise InputError(
-                f"mission.segments: {k} segments asked, but the landmark graph allows at "
-                f"most {_diameter(lgraph, k)} (its diameter in hops, "
-                f"{n} landmarks); lower mission.segments or choose more landmarks"
-            )
-        index = {name: i for i, name in enumerate(marks)}
-        tcnt = np.array([t.size for t in targets], dtype=np.int64)
-        tpad = np.zeros((n, max(1, int(tcnt.max()))), dtype=np.int32)
-        for i in sources:
-            tpad[i, : tcnt[i]] = targets[i]
-        src = np.array(sources, dtype=np.int64)
-        empty = np.zeros(0, dtype=np.int64)
-        return cls(lgraph, k, sources, targets, index, {}, src, tpad, tcnt, empty, empty, [])
-
-    def _path(self, s: int, t: int) -> tuple[str, ...]:
-        """The least-length k-hop path from s to t, ties to the smallest prefix.
-
-        The layered dynamic programme of :func:`mavsim.mission.make_mission`, restricted to
-        the landmarks on some k-hop path from s to t (``hops[s, v] + hops[v, t] == k``):
-        every predecessor chain of t lies among them, so ``best[t]`` is the same.
-        """
-        from mavsim.terrain.csgraph import hop_rows
-
-        marks = self.lgraph.landmarks
-        weights = self.lgraph.weight_matrix()
-        indptr, indices, data = weights.indptr, weights.indices, weights.data
-        row, back = hop_rows(self.lgraph.hop_matrix(), [s, t], self.k)
-        # the few landmarks on some k-hop path, once (not one pass over all per level)
-        on_path = np.flatnonzero((row + back) == self.k)
-        levels = row[on_path]
-        # ranks for ids: ranks are the sorted ids' positions, so tuples of ranks compare as
-        # the tuples of ids would; lengths are the edges' length_m floats
-        best: dict[int, tuple[float, tuple[int, ...]]] = {s: (0.0, (s,))}
-        for level in range(1, self.k + 1):
-            for j in on_path[levels == level].tolist():
-                lo, hi = int(indptr[j]), int(indptr[j + 1])
-                options = [
-                    (best[u][0] + w, (*best[u][1], j))
-                    for u, w in zip(indices[lo:hi].tolist(), data[lo:hi].tolist(), strict=True)
-                    if u in best and row[u] == level - 1
-                ]
-                if options:
-                    best[j] = min(options)
-        return tuple(marks[i] for i in best[t][1])
-
-    def _ids(self, keys: IntArray) -> IntArray:
-        """Plan ids of endpoint keys, -1 for pairs not met yet."""
-        pos = np.searchsorted(self._keys, keys)
-        safe = np.minimum(pos, max(self._keys.size - 1, 0))
-        hit = (pos < self._keys.size) & (self._keys[safe] == keys) if self._keys.size else pos < 0
-        return np.where(hit, self._kid[safe] if self._kid.size else -1, -1)
-
-    def draw_many(
-        self, u: FloatArray
-    ) -> tuple[list[_Plan], tuple[FloatArray, IntArray, IntArray]]:
-        """Plans for uniforms ``u`` (shape (R, 2)): a source, then a target among its own.
-
-        Returns the plans and their stacked ``(leg_m, n_adv, n_rec)`` arrays, gathered
-        from per-plan tables, so a batch costs no Python work per replication once its
-        endpoints have been seen.
-        """
-        ns = self._src.size
-        n = len(self.lgraph.landmarks)
-        s = self._src[np.minimum((u[:, 0] * ns).astype(np.int64), ns - 1)]
-        cnt = self._tcnt[s]
-        t = self._tpad[s, np.minimum((u[:, 1] * cnt).astype(np.int64), cnt - 1)].astype(np.int64)
-        keys = s * n + t
-        ids = self._ids(keys)
-        missing = np.flatnonzero(ids < 0)
-        if missing.size:
-            new_keys, new_ids = [], []
-            for key in np.unique(keys[missing]).tolist():
-                a, b = divmod(int(key), n)
-                plan = self._plans.get((a, b))
-                if plan is None:
-                    plan = self._plans[(a, b)] = _make_plan(self.lgraph, self._path(a, b))
-                new_keys.append(key)
-                new_ids.append(len(self._list))
-                self._list.append(plan)
-            all_keys = np.concatenate([self._keys, np.array(new_keys, dtype=np.int64)])
-            all_ids = np.concatenate([self._kid, np.array(new_ids, dtype=np.int64)])
-            order = np.argsort(all_keys, kind="stable")
-            self._keys, self._kid = all_keys[order], all_ids[order]
-            self._tables = None
-            ids = self._ids(keys)
-        if self._tables is None:
-            self._tables = (
-                np.stack([pl.leg_m for pl in self._list]),
-                np.stack([pl.n_adv for pl in self._list]),
-                np.stack([pl.n_rec for pl in self._list]),
-            )
-        legs, n_adv, n_rec = self._tables
-        plans = [self._list[i] for i in ids.tolist()]
-        return plans, (legs[ids], n_adv[ids], n_rec[ids])
-
-    def draw(self, rng: np.random.Generator) -> _Plan:
-        u_s, u_t = rng.random(2).tolist()  # one call: integers() costs more than it draws
-        s = self.sources[min(int(u_s * len(self.sources)), len(self.sources) - 1)]
-        cand = self.targets[s]
-        t = int(cand[min(int(u_t * cand.size), cand.size - 1)])
-        plan = self._plans.get((s, t))
-        if plan is None:
-            plan = self._plans[(s, t)] = _make_plan(self.lgraph, self._path(s, t))
-        return plan
-
-
-def _diameter(lgraph: LandmarkGraph, k: int) -> int:
-    """The hop diameter of a landmark graph whose eccentricities are all below `k`.
-
-    Bounded searches (k hops) in batches of at most 4 Mi entries: exact here, since no
-    landmark has another k hops away, and never an L x L table.
-    """
-    from mavsim.terrain.csgraph import hop_rows
-
-    n = len(lgraph.landmarks)
-    step = max(1, 2**22 // n)
-    most = 0
-    for lo in range(0, n, step):
-        rows = hop_rows(lgraph.hop_matrix(), list(range(lo, min(lo + step, n))), k)
-        finite = rows[np.isfinite(rows)]
-        most = max(most, int(finite.max()) if finite.size else 0)
-    return most
-
-
 _SAMPLERS: weakref.WeakKeyDictionary[Any, dict[int, _PathSampler]] = weakref.WeakKeyDictionary()
 
 
 def _paper_plans(
     ctx: _RunContext, scenario: Scenario, reps: list[int], bulk: _BulkStreams
-) -> tuple[list[_Plan], tuple[FloatArray, IntArray, IntArray] | None]:
-    """The flight plan of each replication, and their stacked arrays when at hand."""
+) -> tuple[Sequence[_Plan], tuple[FloatArray, IntArray, IntArray] | None]:
+    """The flight plan of each replication, and their stacked arrays when at hand.
+
+    Sampled k-hop plans come as a sequence that builds each :class:`_Plan` only when
+    read (the ``lowest_id`` ranks read them; the kernel reads the arrays alone).
+    """
     from mavsim.sim.prepare import landmarks_per_replication
 
     spec = scenario.mission
@@ -471,7 +274,7 @@ def _with_liars(
 
 
 def _paper_kernel(
-    plans: list[_Plan],
+    plans: Sequence[_Plan],
     scenario: Scenario,
     reps: list[int],
     power: PowerModel,
@@ -480,7 +283,7 @@ def _paper_kernel(
     """All replications of the paper model with abort, one decision at a time."""
     n_rep = len(plans)
     m = int(scenario.swarm.size)
-    k = len(plans[0].leg_m)
+    k = len(plans[0].leg_m) if tables is None else int(tables[0].shape[1])
     if tables is None:
         if any(len(p.leg_m) != k for p in plans):
             raise EngineError("the fast engine needs plans of equal length in one batch")
@@ -691,14 +494,14 @@ def _run_paper(ctx: _RunContext, scenario: Scenario, reps: Sequence[int]) -> lis
     # plans of one batch may differ in length only with per-replication landmark sets
     by_len: dict[int, list[int]] = {}
     if tables is not None:  # sampled k-hop plans: one length
-        by_len[len(plans[0].leg_m)] = list(range(len(plans)))
+        by_len[int(tables[0].shape[1])] = list(range(len(plans)))
     else:
         for i, pl in enumerate(plans):
             by_len.setdefault(len(pl.leg_m), []).append(i)
     m = int(scenario.swarm.size)
     half_m = (m + 1) // 2
     records: list[Any] = [None] * len(reps)
-    for idx in by_len.values():
+    for k, idx in by_len.items():
         sub = [reps[i] for i in idx]
         out = _paper_kernel(
             plans if tables is not None else [plans[i] for i in idx],
@@ -709,12 +512,12 @@ def _run_paper(ctx: _RunContext, scenario: Scenario, reps: Sequence[int]) -> lis
         )
         n = len(idx)
         n_fin = out.on_plan
-        radio_j, radio_theory = _radio_energy(scenario, out, len(plans[idx[0]].leg_m))
+        radio_j, radio_theory = _radio_energy(scenario, out, k)
         cols: dict[str, Any] = {
             "replication": sub,
             "seed": seed,
             "swarm_size": m,
-            "segments": len(plans[idx[0]].leg_m),
+            "segments": k,
             "segments_correct": out.segments_correct,
             "success_all": n_fin == m,
             "success_any": n_fin > 0,
