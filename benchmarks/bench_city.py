@@ -122,10 +122,11 @@ def grids(quick: bool) -> Section:
     )
     sb.notes.append(
         "CPU time of the replications alone (prepare excluded, after a warm-up of other "
-        "replications). On the 10x10 grid the fast engine's plan sampler has met nearly "
-        "every k-hop plan in its warm-up; on the 150x150 grid (22,500 landmarks) nearly "
-        "every replication draws a plan not met before and pays its layered least-length "
-        "search (a bounded hop search and a small dynamic programme): that is the gap."
+        "replications). On the 150x150 grid (22,500 landmarks) nearly every replication "
+        "draws endpoints not met before; the fast engine builds the plans of all new "
+        "endpoint pairs of a call together (bounded breadth-first layers and the layered "
+        "least-length programme, vectorised across pairs), so a new plan costs a few "
+        "microseconds rather than a Python search of its own."
     )
     return sb
 

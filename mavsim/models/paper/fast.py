@@ -7,8 +7,9 @@ battery limit (:func:`paper_fast_problems` says what is not covered). Under ``ab
 only the MAVs that keep to the plan matter: one group, whose size shrinks as MAVs decide
 wrongly, so a replication's state is which of its MAVs are still on the plan. Each of
 the ``2 k`` decisions is one vectorised step over all replications. k-hop plans are
-drawn with the distribution of :func:`mavsim.mission.make_mission`
-(:class:`_PathSampler`), the same plan for the same endpoints.
+drawn with the distribution of :func:`mavsim.mission.make_mission`, the same plan for the
+same endpoints (:class:`~mavsim.models.paper.plans._PathSampler`, which builds the plans
+of a batch's new endpoints together).
 """
 
 from __future__ import annotations

@@ -10,8 +10,10 @@ graph's CSR arrays. A plan is a row of integer arrays (waypoint ranks, leg lengt
 candidate counts); the :class:`_Plan` of strings that the ``lowest_id`` tie policy reads
 is built only when asked for.
 
-States of a search are keys ``plan * L + landmark`` (L landmarks), sorted: a batch of
-plans is one array per layer, never one Python step per plan or per landmark.
+A search state is ``pair * L + landmark`` (L landmarks): a chunk of pairs is one array
+per layer, marked in two dense scratch arrays of the chunk's states (hops from the
+source, position in a layer) that are reset entry by entry, so no step sorts or
+allocates per plan and none runs in Python per plan or per landmark.
 """
 
 from __future__ import annotations
