@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mavsim.analysis import summarize, theory_conditions, wilson_interval
+from mavsim.analysis import radio_energy_theory_j, summarize, theory_conditions, wilson_interval
 from mavsim.cli import main
 from mavsim.scenario import Scenario, load_scenario
 from mavsim.sim import simulate
@@ -204,6 +204,37 @@ def test_energy_without_errors_is_the_planned_route_plus_hover() -> None:
     s = summarize(recs, sc)
     assert s["energy_j_per_mav"]["theory"] == pytest.approx(s["energy_j_per_mav"]["mean"])
     assert s["energy_j_swarm"]["theory"] == pytest.approx(5 * s["energy_j_per_mav"]["mean"])
+
+
+def test_each_record_carries_its_own_scenarios_energy_closed_form() -> None:
+    """The DES computes a scenario's closed forms once and reuses them: scenarios flown in
+    turn (a new object with other error rates, and equal values in another object) each
+    carry their own, those the fast engine computes for the same plans."""
+    radio = ("energy.radio.send_j=0.5", "energy.radio.receive_j=0.25")
+    a = _grid10("errors.recognition=0.3", "errors.advice=0.1", *radio)
+    b = _grid10("errors.recognition=0.05", "errors.advice=0.2", *radio)
+    a_again = _grid10("errors.recognition=0.3", "errors.advice=0.1", *radio)
+    prepared = prepare(a)
+    fast = {
+        id(sc): simulate(sc, range(3), engine="fast", prepared=prepared).records for sc in (a, b)
+    }
+    fast[id(a_again)] = fast[id(a)]
+    for sc in (a, b, a, a_again, b):
+        des = simulate(sc, range(3), engine="des", prepared=prepared).records
+        for d, f in zip(des, fast[id(sc)], strict=True):
+            assert d.energy_j_per_mav_theory == pytest.approx(f.energy_j_per_mav_theory, rel=1e-9)
+            assert d.energy_radio_j_per_mav_theory == pytest.approx(
+                f.energy_radio_j_per_mav_theory, rel=1e-9
+            )
+    (ra,) = simulate(a, [0], engine="des", prepared=prepared).records
+    (rb,) = simulate(b, [0], engine="des", prepared=prepared).records
+    assert ra.energy_j_per_mav_theory != pytest.approx(rb.energy_j_per_mav_theory, rel=1e-3)
+    # a tour's plans differ in length: each record's radio closed form is its own plan's
+    tour = _grid10("mission.kind=tour", "mission.segments=3", *radio)
+    recs = simulate(tour, range(6), engine="des").records
+    assert len({r.segments for r in recs}) > 1
+    for r in recs:
+        assert r.energy_radio_j_per_mav_theory == radio_energy_theory_j(tour, r.segments)
 
 
 @pytest.mark.parametrize("engine", ["des", "fast"])

@@ -78,6 +78,7 @@ from mavsim.models.paper import exchange, recovery
 from mavsim.models.paper.mav import FATE_ACTIVE, FATE_DONE, FATE_LOST, Mav, mav_process
 from mavsim.models.paper.readings import Readings, own_error_probs
 from mavsim.models.paper.recovery import ADVICE, RECHECK, RECOGNITION
+from mavsim.models.paper.theory import ScenarioTheory
 from mavsim.physics.formation import formation_offsets
 from mavsim.physics.radio import make_radio
 from mavsim.physics.radio_energy import radio_costs_j
@@ -703,9 +704,9 @@ class Replication(Readings):
 
     def energy_theory_j(self) -> float:
         """The closed form of this plan's energy per MAV (NaN where it does not hold)."""
-        from mavsim.analysis import decision_errors, energy_theory_j
+        from mavsim.analysis import energy_theory_j
 
-        errs = decision_errors(self.scenario)
+        errs = ScenarioTheory.of(self.scenario).decision_errors
         if errs is None:
             return math.nan
         plan = self.plan
@@ -729,9 +730,7 @@ class Replication(Readings):
                 reasons[mav.lost_reason] += 1
         radio_j = float(sum(mav.radio_j for mav in self.mavs))
         swarm_j = float(sum(energy)) + radio_j  # + 0.0 without energy.radio: unchanged
-        from mavsim.analysis import radio_energy_theory_j  # analysis loads the models
-
-        radio_theory_j = radio_energy_theory_j(self.scenario, len(self.plan) - 1)
+        radio_theory_j = ScenarioTheory.of(self.scenario).radio_j(len(self.plan) - 1)
         energy_theory_j = self.energy_theory_j()
         if radio_theory_j != 0.0:  # off, the value (a NaN too) stays the very same object
             energy_theory_j += radio_theory_j

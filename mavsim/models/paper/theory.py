@@ -1,13 +1,14 @@
-"""When the ``paper`` model's closed forms (:mod:`mavsim.theory`) hold for a scenario."""
+"""When the ``paper`` model's closed forms (:mod:`mavsim.theory`) hold for a scenario, and
+the values of them that every replication's record carries, computed once per scenario."""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, ClassVar
 
 if TYPE_CHECKING:
     from mavsim.scenario import Scenario
 
-__all__ = ["THEORY_TIES", "theory_conditions"]
+__all__ = ["THEORY_TIES", "ScenarioTheory", "theory_conditions"]
 
 #: Tie policies under which the closed forms hold (passed on to mavsim.theory).
 THEORY_TIES: tuple[str, ...] = ("optimistic", "random")
@@ -87,3 +88,45 @@ def _unequal_conditions(s: Scenario) -> list[str]:
                 f"decision.rule weighted with errors.{key} >= 0.5 (such a vote weighs 0)"
             )
     return reasons
+
+
+class ScenarioTheory:
+    """The closed forms a record carries that depend on the scenario alone, computed once.
+
+    Each replication's record carries its plan's energy closed form, built on the
+    scenario's decision errors (p_m, q_m). Those cost far more than a replication under
+    unequal MAVs (the weighted vote's and the Poisson binomial's tails), so the last
+    scenario's are kept and reused by the replications that follow. A scenario is frozen
+    but holds dicts (not hashable): it is matched by identity, and the memo holds it so
+    that its id cannot be reused.
+    """
+
+    __slots__ = ("_radio_j", "decision_errors", "scenario")
+
+    last: ClassVar[ScenarioTheory | None] = None
+
+    def __init__(self, scenario: Scenario) -> None:
+        from mavsim.analysis import decision_errors  # analysis loads the models
+
+        self.scenario = scenario
+        self.decision_errors = decision_errors(scenario)
+        self._radio_j: dict[int, float] = {}
+
+    @classmethod
+    def of(cls, scenario: Scenario) -> ScenarioTheory:
+        """The memo of `scenario` (made afresh when it is not the last one's)."""
+        memo = cls.last
+        if memo is None or memo.scenario is not scenario:
+            memo = cls(scenario)
+            cls.last = memo
+        return memo
+
+    def radio_j(self, segments: int) -> float:
+        """:func:`mavsim.analysis.radio_energy_theory_j` of a plan of `segments`."""
+        value = self._radio_j.get(segments)
+        if value is None:
+            from mavsim.analysis import radio_energy_theory_j
+
+            value = radio_energy_theory_j(self.scenario, segments)
+            self._radio_j[segments] = value
+        return value
