@@ -309,6 +309,29 @@ def test_planned_quorum_cannot_tell_neighbours_from_nobody() -> None:
     assert sum(r.messages_delivered for r in far) == 0
 
 
+def test_planned_quorum_decides_alone_with_or_without_neighbours() -> None:
+    """The same line at 400 replications, against theory rather than the issue's numbers.
+
+    A MAV holds at most 3 votes (its own and its two neighbours'); a value with 3 is its
+    own, so every MAV follows its own readings whether it hears its neighbours or nobody.
+    Each then flies the k = 5 segments right with s = ((1 - p)(1 - q))^k on its own, and
+    a majority of the 5 succeeds with P(Binomial(5, s) >= 3).
+    """
+    n, m, p, q, k = 400, 5, 0.2, 0.2, 5
+    near = simulate(_five(2.01, "planned"), range(n), engine="des").records
+    far = simulate(_five(1.99, "planned"), range(n), engine="des").records
+    assert [r.success_majority for r in near] == [r.success_majority for r in far]
+    assert [r.mavs_lost for r in near] == [r.mavs_lost for r in far]
+    assert sum(r.messages_delivered for r in near) > 0
+    assert sum(r.messages_delivered for r in far) == 0
+    s = ((1 - p) * (1 - q)) ** k
+    want = sum(math.comb(m, j) * s**j * (1 - s) ** (m - j) for j in range(3, m + 1))
+    got = sum(r.success_majority for r in near) / n
+    assert abs(got - want) <= Z * math.sqrt(want * (1 - want) / n), (got, want)
+    # far above what the 5 MAVs would reach by voting together
+    assert float(theory.plan_success(k, m, p, q)) > want + 0.5
+
+
 def test_heard_quorum_uses_the_neighbours() -> None:
     """Under ``heard`` the 2.01 m line decides with its neighbours and does better."""
     n = 300
