@@ -237,6 +237,27 @@ def test_each_record_carries_its_own_scenarios_energy_closed_form() -> None:
         assert r.energy_radio_j_per_mav_theory == radio_energy_theory_j(tour, r.segments)
 
 
+def test_the_des_computes_a_scenarios_decision_errors_once(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """The closed forms under the energy column cost more than a replication (the weighted
+    vote's tails): 200 replications of a scenario compute them once, not 200 times."""
+    import mavsim.analysis
+
+    calls = []
+    real = mavsim.analysis.decision_errors
+
+    def counted(scenario: Scenario) -> tuple[float, float] | None:
+        calls.append(scenario)
+        return real(scenario)
+
+    monkeypatch.setattr(mavsim.analysis, "decision_errors", counted)
+    sc = _grid10("errors.recognition=[0.05, 0.3, 0.2, 0.35, 0.1]", "decision.rule=weighted")
+    recs = simulate(sc, range(200), engine="des").records
+    assert len(calls) == 1
+    assert math.isfinite(recs[0].energy_j_per_mav_theory)  # and the column is filled
+
+
 @pytest.mark.parametrize("engine", ["des", "fast"])
 def test_energy_under_abort_matches_its_closed_form(engine: str) -> None:
     """E = sum_i S^i (h + (1 - q_m)(L_i + h)), S = (1-p_m)(1-q_m): within 3 SE."""
