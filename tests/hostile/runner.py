@@ -8,11 +8,20 @@ after which the whole process group is killed.
 Two ways to start the child. :func:`run_mavsim` starts a new interpreter (``python -c``,
 then ``python -m mavsim``): the real entry point, start to exit. :class:`Launcher` keeps
 one interpreter that has imported :mod:`mavsim.cli` (what every command imports first,
-light: ``tests/cli/test_cli_main.py``) and forks a child per run, which sets its session,
-folder, streams, environment and memory limit, then runs the entry point's
+light: ``tests/cli/test_cli_main.py``) and the libraries the commands import when they
+need them (:data:`PRELOAD`), and forks a child per run, which sets its session, folder,
+streams, environment and memory limit, then runs the entry point's
 :func:`mavsim.cli.main` and exits as the interpreter would (streams flushed, code
-returned). A fork costs milliseconds where a new interpreter costs about 0.15 CPU-s, so
-the corpus forks and keeps a few cases on the real interpreter.
+returned). A fork costs milliseconds where a new interpreter costs about 0.15 CPU-s and
+each child importing osmnx on its own about 0.9 CPU-s, so the corpus forks and keeps a
+few cases on the real interpreter.
+
+A forked child shares the preloaded modules' pages with its parent and counts them as
+its own: its peak resident memory includes those it touches (150 to 220 MiB measured), an
+upper bound of what a new interpreter that imports only what its command needs reaches,
+so :data:`MAX_RSS_BYTES` bounds it at least as tightly as before; and its address-space
+limit is raised by what the preloaded modules map, so its room for its own allocations is
+that of a child of the light interpreter.
 """
 
 from __future__ import annotations
@@ -36,6 +45,27 @@ MEMORY_LIMIT_BYTES = int(1.5 * 2**30)
 MAX_RSS_BYTES = 700 * 2**20
 #: Wall-clock timeout of one run (s); a hang is reported, not waited for.
 TIMEOUT_S = 60.0
+#: What :class:`Launcher` imports before it forks: the libraries that the commands import
+#: lazily, when they need them (numerics, street graphs, tables, figures, OpenStreetMap).
+#: Third-party modules only: mavsim's own modules read their environment when called,
+#: but a child must import them itself, as the entry point does.
+PRELOAD = (
+    "numpy",
+    "scipy.optimize",
+    "scipy.sparse.csgraph",
+    "scipy.special",
+    "scipy.stats",
+    "networkx",
+    "simpy",
+    "yaml",
+    "pandas",
+    "pyarrow",
+    "pyarrow.parquet",
+    "matplotlib.animation",
+    "matplotlib.backends.backend_agg",
+    "matplotlib.figure",
+    "osmnx",
+)
 
 _LAUNCH = (
     "import resource, runpy, sys\n"
@@ -186,8 +216,17 @@ def run_mavsim(
 #: stdin; it answers the child's pid at once and, once the child has ended, its exit status
 #: and resource usage.
 _SERVER = r"""
-import json, os, resource, sys, traceback
+import importlib, json, os, resource, sys, traceback
 import mavsim.cli
+
+def mapped_bytes():
+    with open("/proc/self/statm") as fh:
+        return int(fh.read().split()[0]) * os.sysconf("SC_PAGE_SIZE")
+
+light = mapped_bytes()
+for name in json.loads(sys.argv[1]):
+    importlib.import_module(name)
+preloaded = mapped_bytes() - light
 
 def child(req):
     os.setsid()  # its own process group: a timeout kills it and whatever it started
@@ -200,7 +239,7 @@ def child(req):
         os.close(fd)
     os.environ.clear()
     os.environ.update(req["env"])
-    limit = req["memory"]
+    limit = req["memory"] + preloaded
     resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
     sys.argv = ["mavsim", *req["argv"]]
     try:
@@ -239,15 +278,30 @@ for line in sys.stdin:
 
 
 class Launcher:
-    """One interpreter with :mod:`mavsim.cli` imported that forks a child per run.
+    """One interpreter with :mod:`mavsim.cli` and `preload` imported that forks a child per
+    run.
 
     Use as a context manager; :meth:`run` takes the arguments of :func:`run_mavsim`.
+
+    Parameters
+    ----------
+    home : Path
+        A folder of the launcher alone (created): its HOME and caches, so that importing
+        matplotlib writes its font cache there.
+    preload : sequence of str
+        Modules to import before forking (:data:`PRELOAD`).
     """
 
-    def __init__(self) -> None:
+    def __init__(self, home: Path, preload: Sequence[str] = PRELOAD) -> None:
+        home.mkdir(parents=True)
+        env = _base_env()
+        env.update(
+            HOME=str(home), XDG_CACHE_HOME=str(home / "cache"), MPLCONFIGDIR=str(home / "mpl")
+        )
         self.proc = subprocess.Popen(
-            [sys.executable, "-c", _SERVER],
-            env=_base_env(),
+            [sys.executable, "-c", _SERVER, json.dumps(list(preload))],
+            cwd=home,
+            env=env,
             stdin=subprocess.PIPE,
             stdout=subprocess.PIPE,
             text=True,

@@ -527,7 +527,7 @@ def corpus(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Corpus]:
     inputs = build(root / "inputs")
     server = _Trickle()
     try:
-        with Launcher() as launcher:
+        with Launcher(root / "launcher") as launcher:
             yield Corpus(root, inputs, server.url, _listing(inputs), launcher)
     finally:
         server.close()
