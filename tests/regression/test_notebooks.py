@@ -10,15 +10,15 @@ import sys
 import time
 from pathlib import Path
 
-import nbformat
 import pytest
 from conftest import REPO
-from nbclient import NotebookClient
 
 import mavsim
 
 NOTEBOOKS = sorted((REPO / "notebooks").glob("*.ipynb"))
 KERNEL = "mavsim-test-kernel"
+# nbformat and nbclient are imported by the tests that use them: nbformat's schema
+# validation loads grammars that cost each pytest worker about a second at collection
 
 
 @pytest.fixture(scope="module")
@@ -43,6 +43,8 @@ def test_there_are_notebooks() -> None:
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
 def test_outputs_are_stripped(path: Path) -> None:
+    import nbformat
+
     book = nbformat.read(path, as_version=4)
     nbformat.validate(book)
     for cell in book.cells:
@@ -70,6 +72,8 @@ def _mavsim_uses(source: str) -> list[str]:
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
 def test_notebook_uses_only_the_public_api(path: Path) -> None:
+    import nbformat
+
     book = nbformat.read(path, as_version=4)
     public = {"mavsim", *(f"mavsim.{name}" for name in mavsim.__all__)}
     used = [
@@ -87,6 +91,9 @@ def test_notebook_uses_only_the_public_api(path: Path) -> None:
 def test_notebook_executes(
     path: Path, jupyter_path: Path, monkeypatch: pytest.MonkeyPatch, tmp_path: Path
 ) -> None:
+    import nbformat
+    from nbclient import NotebookClient
+
     monkeypatch.setenv("JUPYTER_PATH", str(jupyter_path))
     monkeypatch.setenv("MPLBACKEND", "Agg")
     # a copy in a folder outside the repository, run from there: the notebooks find
