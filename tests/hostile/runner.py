@@ -45,10 +45,13 @@ MEMORY_LIMIT_BYTES = int(1.5 * 2**30)
 MAX_RSS_BYTES = 700 * 2**20
 #: Wall-clock timeout of one run (s); a hang is reported, not waited for.
 TIMEOUT_S = 60.0
-#: What :class:`Launcher` imports before it forks: the libraries that the commands import
-#: lazily, when they need them (numerics, street graphs, tables, figures, OpenStreetMap).
-#: Third-party modules only: mavsim's own modules read their environment when called,
-#: but a child must import them itself, as the entry point does.
+#: What :class:`Launcher` imports before it forks: the libraries and mavsim's modules that
+#: the commands import lazily, when they need them (numerics, street graphs, tables,
+#: figures, OpenStreetMap; each command and what it calls). mavsim's modules read their
+#: environment when called, not when imported, so a child forked after importing them
+#: runs as one that imports them itself; the cases on the real interpreter, and
+#: ``test_a_forked_child_ends_as_a_new_interpreter_does``, keep the imports of a command
+#: in the test.
 PRELOAD = (
     "numpy",
     "scipy.optimize",
@@ -65,6 +68,39 @@ PRELOAD = (
     "matplotlib.backends.backend_agg",
     "matplotlib.figure",
     "osmnx",
+    *(
+        f"mavsim.cli.{command}"
+        for command in (
+            "paper",
+            "plan",
+            "plot",
+            "replay",
+            "report",
+            "run",
+            "show",
+            "sweep",
+            "theory",
+            "validate",
+            "view",
+        )
+    ),
+    "mavsim.api",
+    "mavsim.feasibility",
+    "mavsim.models.registry",
+    "mavsim.paper",
+    "mavsim.plan",
+    "mavsim.plot",
+    "mavsim.replay",
+    "mavsim.sim.prepare",
+    "mavsim.terrain.csgraph",
+    "mavsim.terrain.graphml",
+    "mavsim.terrain.grid",
+    "mavsim.terrain.landmarks",
+    "mavsim.terrain.legacy",
+    "mavsim.terrain.osm",
+    "mavsim.theory",
+    "mavsim.theory_beyond",
+    "mavsim.viewer",
 )
 
 _LAUNCH = (

@@ -413,8 +413,8 @@ ENVIRONMENT_CASES = [
     c(
         "env-osm-trickle-deadline",
         "run {in}/good.yaml --set terrain.kind=osm --set terrain.bbox=[7,45,7.01,45.01]",
-        "deadline of 3 s",
-        env={"MAVSIM_OSM_TIMEOUT_S": "3", "MAVSIM_OVERPASS_URL": "{osm}/api"},
+        "deadline of 1 s",
+        env={"MAVSIM_OSM_TIMEOUT_S": "1", "MAVSIM_OVERPASS_URL": "{osm}/api"},
         max_s=15.0,
     ),
     c(
@@ -448,8 +448,9 @@ def test_the_corpus_is_big_and_distinct() -> None:
 
 
 class _Trickle:
-    """An HTTP server that answers one byte every second, forever (a per-read timeout
-    never fires)."""
+    """An HTTP server that answers one byte every 0.2 s, forever: a per-read timeout (the
+    deadline or less, 1 s in the corpus) never fires, only the deadline of the whole
+    download does."""
 
     def __init__(self) -> None:
         self.sock = socket.socket()
@@ -473,7 +474,7 @@ class _Trickle:
             try:
                 conn.recv(65536)
                 conn.sendall(b"HTTP/1.1 200 OK\r\nContent-Type: application/json\r\n\r\n")
-                while not self.stop.wait(1.0):
+                while not self.stop.wait(0.2):
                     conn.sendall(b" ")
             except OSError:
                 pass
