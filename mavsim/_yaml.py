@@ -33,8 +33,34 @@ MAX_DEPTH = 64
 MAX_NODES = 100_000
 
 
+class _TooDeepError(Exception):
+    """Composing went past :data:`MAX_DEPTH`; ``mark`` is where the deepest node starts."""
+
+    def __init__(self, mark: Any) -> None:
+        super().__init__(f"YAML nesting is too deep (limit {MAX_DEPTH} levels)")
+        self.mark = mark
+
+
 class _Loader(yaml.SafeLoader):
-    """A SafeLoader used only to compose nodes and construct plain scalars."""
+    """A SafeLoader used only to compose nodes and construct plain scalars.
+
+    It stops composing one level below :data:`MAX_DEPTH`: the converter would refuse the
+    document there anyway, and composing 5,000 nested brackets until Python's recursion
+    limit costs most of a second.
+    """
+
+    _depth = 0
+
+    def compose_node(self, parent: Any, index: Any) -> Any:
+        # the root is level 1 here and depth 0 for the converter, which refuses depth
+        # MAX_DEPTH + 1: the same node, position and message
+        self._depth += 1
+        try:
+            if self._depth > MAX_DEPTH + 1:
+                raise _TooDeepError(self.peek_event().start_mark)
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
 
 
 @dataclass
@@ -122,6 +148,9 @@ def parse(text: str) -> Located:
     except yaml.YAMLError as exc:
         pos, msg = _yaml_error(exc, text)
         out.problems.append((pos, (), msg))
+        return out
+    except _TooDeepError as exc:
+        out.problems.append((_pos(exc.mark), (), str(exc)))
         return out
     except RecursionError:
         out.problems.append((None, (), f"YAML nesting is too deep (limit {MAX_DEPTH})"))

@@ -470,6 +470,16 @@ def test_deep_nesting_is_a_problem_not_a_crash(tmp_path):
     assert any("too deep" in p.message for p in probs)
 
 
+@pytest.mark.parametrize("depth", [65, 5000])
+def test_too_deep_nesting_is_named_where_the_first_node_past_the_limit_starts(tmp_path, depth):
+    """Composing stops one level past the limit: 5,000 brackets get the message and position
+    of 65 (they used to compose until Python's recursion limit: 0.7 s, no position)."""
+    path = write(tmp_path, "name: " + "[" * depth + "]" * depth + "\n")
+    (p,) = problems_of(path)
+    assert p.message == "YAML nesting is too deep (limit 64 levels)"
+    at(p, path, 1, len("name: ") + 65)  # the 65th bracket: depth 65 below the root mapping
+
+
 def test_alias_bomb_is_stopped_quickly(tmp_path):
     lines = ["a0: &a0 [x, x, x, x, x, x, x, x, x, x]"]
     for i in range(1, 9):
