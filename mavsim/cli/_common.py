@@ -171,6 +171,10 @@ def add_scenario_options(parser: Any, *, dest: str = "overrides", context: str =
 #: The choices of ``--format`` on every command that prints a table.
 FORMATS = ("text", "csv", "json")
 
+#: The image formats of :data:`mavsim.plot.FORMATS`, repeated here so that refusing an
+#: image path does not import matplotlib (a test keeps them equal).
+IMAGE_FORMATS = (".png", ".pdf", ".svg")
+
 
 def add_format_argument(parser: Any, *, json_alias: bool = False, wide: bool = True) -> None:
     """Add ``--format text|csv|json`` (with ``--json`` as its alias) and ``--wide``.

@@ -8,6 +8,7 @@ import textwrap
 from typing import TYPE_CHECKING, Any
 
 from mavsim.cli._common import (
+    IMAGE_FORMATS,
     HelpFormatter,
     Scope,
     add_format_argument,
@@ -360,10 +361,8 @@ def run(args: argparse.Namespace) -> int:
     if args.length_m is not None and not (math.isfinite(args.length_m) and args.length_m >= 0):
         raise InputError(f"--length-m: {args.length_m:g}; give a length >= 0 m")
     if args.plot is not None:
-        from mavsim.plot import FORMATS
-
-        if not args.plot.lower().endswith(tuple(FORMATS)):
-            raise InputError(f"--plot {args.plot}: use one of {', '.join(FORMATS)}")
+        if not args.plot.lower().endswith(IMAGE_FORMATS):
+            raise InputError(f"--plot {args.plot}: use one of {', '.join(IMAGE_FORMATS)}")
         check_output_path(args.plot, "--plot", folder=False)  # before --verify simulates
     check_int_option(args.byzantine, "--byzantine", 0, MAX_PLAN_M)
     from mavsim import plan as planner  # scipy: only once the options are known good

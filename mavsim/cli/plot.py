@@ -160,8 +160,6 @@ def _p_values(args: argparse.Namespace) -> list[float] | None:
 
 def run(args: argparse.Namespace) -> int:
     """Draw the figure and print where it went."""
-    from mavsim.plot import plot_results
-
     check_scope(args, SCOPES, "--kind", args.kind)
     seed_override(args.seed)  # checks the seed's range
     m_values = (
@@ -170,6 +168,8 @@ def run(args: argparse.Namespace) -> int:
     p_values = _p_values(args)
     out = Path(args.output) if args.output else Path(f"{args.kind}.png")
     check_output_path(out, "-o/--output", folder=False)
+    from mavsim.plot import plot_results  # matplotlib: only once the options are known good
+
     written = plot_results(
         args.results,
         args.kind,

@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from mavsim.cli._common import (
+    IMAGE_FORMATS,
     HelpFormatter,
     add_format_argument,
     add_scenario_options,
@@ -240,12 +241,10 @@ def run(args: argparse.Namespace) -> int:
     from mavsim.sim.prepare import prepare
 
     if args.plot:
-        from mavsim.plot import FORMATS
-
-        if Path(args.plot).suffix.lower() not in FORMATS:
+        if Path(args.plot).suffix.lower() not in IMAGE_FORMATS:
             raise InputError(
                 f"--plot {args.plot}: cannot tell the image format from its extension; "
-                f"use one of {', '.join(FORMATS)}"
+                f"use one of {', '.join(IMAGE_FORMATS)}"
             )
         check_output_path(args.plot, "--plot", folder=False)
     overrides = list(args.overrides) + seed_override(args.seed)

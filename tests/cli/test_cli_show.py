@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import REPO, SCENARIOS
+from conftest import REPO, SCENARIOS, refusals_loading
 
 from mavsim.cli import COMMANDS, main
 
@@ -223,3 +223,25 @@ def test_bundled_grid_scenarios(name: str) -> None:
     assert facts["nodes"] == 100
     assert facts["edges"] == 180
     assert facts["extent_m"] == [900.0, 900.0]
+
+
+def test_a_bad_image_path_is_refused_before_matplotlib_loads(
+    scenario: Path, tmp_path: Path
+) -> None:
+    """show --plot, plan --plot and plot -o check the image's format and folder first."""
+    (tmp_path / "file").write_text("")
+    under_file = str(tmp_path / "file" / "x.png")
+    plan = ["plan", "--target", "0.9", "--p", "0.1", "--q", "0.1", "--k", "3"]
+    refusals = [
+        (["show", str(scenario), "--plot", "out.bmp"], "--plot"),
+        (["show", str(scenario), "--plot", under_file], "--plot"),
+        ([*plan, "--plot", "out.bmp"], "--plot"),
+        (["plot", "--kind", "gain", "-o", under_file], "--out"),
+    ]
+    argvs = [argv for argv, _ in refusals]
+    got = refusals_loading(argvs, ("matplotlib",), tmp_path)
+    for (argv, culprit), (code, err, loaded) in zip(refusals, got, strict=True):
+        assert code == 2, (argv, err)
+        assert culprit in err, (argv, err)
+        assert loaded == [], f"{' '.join(argv[:2])} loaded {loaded} before refusing: {err}"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["file", "g.yaml"]

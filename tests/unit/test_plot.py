@@ -13,6 +13,7 @@ from PIL import Image
 from mavsim import batch, plot, theory
 from mavsim.cli import main
 from mavsim.cli import plot as cli_plot
+from mavsim.cli._common import IMAGE_FORMATS
 from mavsim.errors import InputError
 from mavsim.scenario import load_scenario
 
@@ -72,8 +73,9 @@ def _check_png(path: Path, min_px: int = 300) -> tuple[int, int]:
     return w, h
 
 
-def test_cli_kinds_match_module() -> None:
+def test_cli_kinds_and_formats_match_module() -> None:
     assert cli_plot.KINDS == plot.KINDS
+    assert IMAGE_FORMATS == plot.FORMATS
     assert tuple(plot.METRICS) == cli_plot.METRICS
 
 
