@@ -536,13 +536,19 @@ def corpus(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Corpus]:
 
 @pytest.mark.parametrize(
     "argv",
-    [("theory", "--m", "1-3", "--p", "0.1"), ("run", "{in}/size_zero.yaml"), ("fly",)],
-    ids=["theory", "refused", "argparse"],
+    [
+        ("theory", "--m", "1-3", "--p", "0.1"),
+        ("run", "{in}/size_zero.yaml"),
+        ("run", "{in}/good.yaml", "--terrain", "{in}/graphml/negative_length.graphml"),
+        ("fly",),
+    ],
+    ids=["theory", "refused", "terrain-refused", "argparse"],
 )
 def test_a_forked_child_ends_as_a_new_interpreter_does(
     argv: tuple[str, ...], corpus: Corpus, tmp_path: Path
 ) -> None:
-    """The launcher's child and ``python -m mavsim`` give the same code and streams."""
+    """The launcher's child and ``python -m mavsim`` give the same code and streams (the
+    child has mavsim's modules preloaded, the new interpreter imports them itself)."""
     args = [_expand(a, corpus.inputs, corpus.osm_url) for a in argv]
     forked = corpus.launcher.run(args, tmp_path / "forked")
     real = run_mavsim(args, tmp_path / "real")
