@@ -413,8 +413,8 @@ ENVIRONMENT_CASES = [
     c(
         "env-osm-trickle-deadline",
         "run {in}/good.yaml --set terrain.kind=osm --set terrain.bbox=[7,45,7.01,45.01]",
-        "deadline of 3 s",
-        env={"MAVSIM_OSM_TIMEOUT_S": "3", "MAVSIM_OVERPASS_URL": "{osm}/api"},
+        "deadline of 1 s",
+        env={"MAVSIM_OSM_TIMEOUT_S": "1", "MAVSIM_OVERPASS_URL": "{osm}/api"},
         max_s=15.0,
     ),
     c(
@@ -448,8 +448,9 @@ def test_the_corpus_is_big_and_distinct() -> None:
 
 
 class _Trickle:
-    """An HTTP server that answers one byte every second, forever (a per-read timeout
-    never fires)."""
+    """An HTTP server that answers one byte every 0.2 s, forever: a per-read timeout (the
+    deadline or less, 1 s in the corpus) never fires, only the deadline of the whole
+    download does."""
 
     def __init__(self) -> None:
         self.sock = socket.socket()
@@ -473,7 +474,7 @@ class _Trickle:
             try:
                 conn.recv(65536)
                 conn.sendall(b"HTTP/1.1 200 OK\r\nContent-Type: application/json\r\n\r\n")
-                while not self.stop.wait(1.0):
+                while not self.stop.wait(0.2):
                     conn.sendall(b" ")
             except OSError:
                 pass
@@ -527,7 +528,7 @@ def corpus(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Corpus]:
     inputs = build(root / "inputs")
     server = _Trickle()
     try:
-        with Launcher() as launcher:
+        with Launcher(root / "launcher") as launcher:
             yield Corpus(root, inputs, server.url, _listing(inputs), launcher)
     finally:
         server.close()
@@ -535,13 +536,19 @@ def corpus(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Corpus]:
 
 @pytest.mark.parametrize(
     "argv",
-    [("theory", "--m", "1-3", "--p", "0.1"), ("run", "{in}/size_zero.yaml"), ("fly",)],
-    ids=["theory", "refused", "argparse"],
+    [
+        ("theory", "--m", "1-3", "--p", "0.1"),
+        ("run", "{in}/size_zero.yaml"),
+        ("run", "{in}/good.yaml", "--terrain", "{in}/graphml/negative_length.graphml"),
+        ("fly",),
+    ],
+    ids=["theory", "refused", "terrain-refused", "argparse"],
 )
 def test_a_forked_child_ends_as_a_new_interpreter_does(
     argv: tuple[str, ...], corpus: Corpus, tmp_path: Path
 ) -> None:
-    """The launcher's child and ``python -m mavsim`` give the same code and streams."""
+    """The launcher's child and ``python -m mavsim`` give the same code and streams (the
+    child has mavsim's modules preloaded, the new interpreter imports them itself)."""
     args = [_expand(a, corpus.inputs, corpus.osm_url) for a in argv]
     forked = corpus.launcher.run(args, tmp_path / "forked")
     real = run_mavsim(args, tmp_path / "real")
