@@ -164,8 +164,9 @@ def _tour_mission(lgraph: LandmarkGraph, count: int | None, rng: np.random.Gener
     picks = rng.permutation(len(order))[:n]
     waypoints = tuple(order[int(i)] for i in picks)
     length = 0.0
-    for a, b in itertools.pairwise(waypoints):
-        d = lgraph.street_distance_m(a, b)
+    legs = list(itertools.pairwise(waypoints))
+    # one search of the streets per stop, not a landmark x node table per replication
+    for (a, b), d in zip(legs, lgraph.street_distances_m(legs), strict=True):
         if not math.isfinite(d):
             raise InputError(f"mission: no street path from {a!r} to {b!r}")
         length += d

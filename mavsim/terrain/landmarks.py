@@ -15,6 +15,7 @@ in its notes.
 
 from __future__ import annotations
 
+import bisect
 import heapq
 import math
 from collections.abc import Iterable, Iterator, Sequence
@@ -177,6 +178,19 @@ _ALL_PAIRS_MAX = 3000
 #: landmarks would be 32 GB).
 NEXT_HOP_CACHE_BYTES = 32 * 2**20
 
+#: Bytes of street-distance rows (8 bytes per street node, one row per source landmark) a
+#: landmark graph keeps for :meth:`LandmarkGraph.street_distance_m`: 8 MiB hold about 100
+#: rows of a 10,000-node map, and the paper DES asks it only for the rare legs between
+#: landmarks that are not adjacent. Tours ask :meth:`LandmarkGraph.street_distances_m`,
+#: which keeps nothing: a landmark set drawn per replication is met once, and its rows
+#: would otherwise stay alive with every plan of a batch.
+STREET_ROWS_CACHE_BYTES = 8 * 2**20
+
+#: At most this many bytes of street-distance rows are computed at once (8 MiB rows of a
+#: 1,000,000-node map; 800 rows of a 10,000-node one): the rows of a tour's stops are
+#: searched in blocks, never as one stops x nodes table.
+_STREET_ROWS_BLOCK_BYTES = 64 * 2**20
+
 #: Up to this many landmarks a next-hop tree is whole (every target's tree fits in the
 #: cache, and is reused by every replication). Beyond, a tree covers a ball around its
 #: target just wide enough for the landmark asked about: a mission's stops are a few hops
@@ -219,7 +233,7 @@ class LandmarkGraph:
     notes: tuple[str, ...] = ()
     _paths: dict[tuple[str, str], list[str]] = field(default_factory=dict, repr=False)
     _candidates: dict[str, tuple[str, ...]] = field(default_factory=dict, repr=False)
-    _street: tuple[dict[str, int], np.ndarray] | None = field(default=None, repr=False)
+    _street: BoundedCache | None = field(default=None, repr=False)
     _hops: Any = field(default=None, repr=False)
     _all_hops: np.ndarray | None = field(default=None, repr=False)
     _weights: Any = field(default=None, repr=False)
@@ -335,12 +349,45 @@ class LandmarkGraph:
     def street_distance_m(self, u: str, v: str) -> float:
         """Shortest street-path length between two landmarks (m), through any node.
 
-        Computed for all landmark pairs at once on first use (scipy's Dijkstra).
+        One Dijkstra search of the streets from `u` (scipy) on first use; its row is kept
+        in an LRU cache bounded by :data:`STREET_ROWS_CACHE_BYTES`.
         """
         if self._street is None:
-            self._street = _landmark_street_matrix(self.terrain, self.landmarks)
-        index, matrix = self._street
-        return float(matrix[index[u], index[v]])
+            self._street = BoundedCache(STREET_ROWS_CACHE_BYTES)
+        nodes, _ = street_csr(self.terrain.graph)
+        row = self._street.get(u, lambda: street_rows_m(self.terrain, [u])[0])
+        return float(row[bisect.bisect_left(nodes, v)])
+
+    def street_distances_m(self, pairs: Sequence[tuple[str, str]]) -> list[float]:
+        """:meth:`street_distance_m` of each pair ``(u, v)`` of landmarks (m).
+
+        Multi-source searches of the streets from the distinct sources (a tour's stops)
+        that :meth:`street_distance_m` has not cached, in blocks of at most
+        :data:`_STREET_ROWS_BLOCK_BYTES`; the rows are not kept.
+        """
+        nodes, _ = street_csr(self.terrain.graph)
+        by_source: dict[str, list[int]] = {}
+        for i, (u, _) in enumerate(pairs):
+            by_source.setdefault(u, []).append(i)
+        out = [math.nan] * len(pairs)
+
+        def fill(u: str, row: np.ndarray) -> None:
+            for i in by_source[u]:
+                out[i] = float(row[bisect.bisect_left(nodes, pairs[i][1])])
+
+        missing = []
+        for u in by_source:
+            got = None if self._street is None else self._street.peek(u)
+            if got is None:
+                missing.append(u)
+            else:
+                fill(u, got)
+        step = max(1, _STREET_ROWS_BLOCK_BYTES // (8 * max(len(nodes), 1)))
+        for lo in range(0, len(missing), step):
+            block = missing[lo : lo + step]
+            for u, row in zip(block, street_rows_m(self.terrain, block), strict=True):
+                fill(u, row)
+        return out
 
     def hop_matrix(self) -> Any:
         """The landmark graph as a CSR matrix of unit weights, rows in :attr:`landmarks` order
@@ -384,20 +431,28 @@ class LandmarkGraph:
         )
 
 
-def _landmark_street_matrix(
-    terrain: Terrain, landmarks: Sequence[str]
-) -> tuple[dict[str, int], np.ndarray]:
+def street_rows_m(terrain: Terrain, sources: Sequence[str]) -> np.ndarray:
+    """Street distances (m) from each of `sources` to every terrain node, one row each.
+
+    Columns in sorted node-id order (:func:`~mavsim.terrain.csgraph.street_csr`, the
+    street arrays kept per graph). One multi-source Dijkstra search (scipy); each row is
+    that of a single-source search, and a Dijkstra distance is the fixed point
+    ``d(v) = min_u fl(d(u) + w(u, v))`` whatever the node order, so these are the floats
+    of any other exact search of the same graph.
+
+    Returns
+    -------
+    numpy.ndarray of float, shape (len(sources), V)
+        ``inf`` where a node is unreachable.
+    """
     from scipy.sparse.csgraph import dijkstra
 
-    nodes = list(terrain.graph.nodes)
-    _check_table_memory(terrain, 8.0 * len(landmarks) * len(nodes), len(landmarks))
-    pos = {n: i for i, n in enumerate(nodes)}
-    matrix = nx.to_scipy_sparse_array(
-        terrain.graph, nodelist=nodes, weight="length_m", format="csr"
-    )
-    dist = dijkstra(matrix, directed=True, indices=[pos[n] for n in landmarks])
-    cols = [pos[n] for n in landmarks]
-    return {n: i for i, n in enumerate(landmarks)}, np.asarray(dist[:, cols])
+    nodes, matrix = street_csr(terrain.graph)
+    if not sources:
+        return np.empty((0, len(nodes)))
+    _check_table_memory(terrain, 8.0 * len(sources) * len(nodes), len(sources))
+    indices = [bisect.bisect_left(nodes, s) for s in sources]
+    return np.atleast_2d(np.asarray(dijkstra(matrix, directed=True, indices=indices)))
 
 
 def _check_table_memory(terrain: Terrain, needed_bytes: float, marks: int) -> None:
