@@ -12,8 +12,11 @@ longer than a replication, so they are done once per scenario and reused. A
 - the power model;
 - next-hop tables: for a target node, the next hop of every street node on a shortest
   path toward it (one ``int32`` array of V entries per target, computed lazily with
-  scipy's Dijkstra and cached). Never a V x V matrix: the carleton map with 335 landmark
-  targets needs 335 x 3511 x 4 bytes = 4.7 MB.
+  scipy's Dijkstra), kept in LRU caches bounded by bytes
+  (:data:`NEXT_HOPS_CACHE_BYTES`, :data:`HOP_ARRAYS_CACHE_BYTES`). Never a V x V matrix:
+  the carleton map with 335 landmark targets needs 335 x 3511 x 4 bytes = 4.7 MB, which
+  the bounds hold whole; a 100 x 100 grid whose landmark set is drawn per replication
+  meets up to 10,000 targets, 400 MB of tables that the bounds never let accumulate.
 
 Shortest paths that tie (common on grids) are resolved by scipy's Dijkstra from the
 target: the designated next hop of ``v`` is its predecessor in the shortest-path tree
@@ -42,6 +45,7 @@ import numpy as np
 from mavsim.errors import InputError
 from mavsim.models.registry import get_model
 from mavsim.sim.streams import plan_seed_of, plan_stream, streams_for
+from mavsim.terrain.csgraph import BoundedCache
 
 if TYPE_CHECKING:
     from mavsim.mission import Mission
@@ -51,7 +55,51 @@ if TYPE_CHECKING:
     from mavsim.terrain import Terrain
     from mavsim.terrain.landmarks import LandmarkGraph
 
-__all__ = ["Prepared", "ReplicationPlan", "StreetIndex", "plan_replication", "prepare"]
+__all__ = [
+    "HOP_ARRAYS_CACHE_BYTES",
+    "NEXT_HOPS_CACHE_BYTES",
+    "Prepared",
+    "ReplicationPlan",
+    "StreetIndex",
+    "plan_replication",
+    "prepare",
+]
+
+#: Bytes of next-hop tables (4 bytes per street node and target) a :class:`StreetIndex`
+#: keeps. 64 MiB hold every landmark target of the original maps many times over (carleton:
+#: 335 targets x 3,511 nodes = 4.7 MB), so a fixed landmark set searches each target once
+#: in a run; a 100 x 100 grid keeps 1,677 of its 10,000 possible targets. A landmark set
+#: drawn per replication draws its targets at random, where no bound would give many hits
+#: and a miss costs one Dijkstra search of the streets (about 1 ms at 10,000 nodes).
+NEXT_HOPS_CACHE_BYTES = 64 * 2**20
+
+#: Bytes of the ``array('i')`` copies of next-hop tables (:meth:`Prepared.hop_array`, the
+#: mavsim-java DES's per-round lookups), 4 bytes per node and target: half the bound of
+#: :data:`NEXT_HOPS_CACHE_BYTES` (the DES flies one tour at a time, a few targets at once),
+#: still every target of carleton.
+HOP_ARRAYS_CACHE_BYTES = 32 * 2**20
+
+#: Next-hop trees searched in one scipy call hold their predecessors (8 bytes per node
+#: and target in scipy's output) at most this many bytes at once.
+_SEARCH_BLOCK_BYTES = 32 * 2**20
+
+
+def _next_hops_cache() -> BoundedCache:
+    return BoundedCache(NEXT_HOPS_CACHE_BYTES)
+
+
+def _hop_arrays_cache() -> BoundedCache:
+    return BoundedCache(HOP_ARRAYS_CACHE_BYTES)
+
+
+class _HopArray:
+    """An ``array('i')`` with its ``nbytes`` (what a :class:`BoundedCache` counts)."""
+
+    __slots__ = ("nbytes", "table")
+
+    def __init__(self, table: array[int]) -> None:
+        self.table = table
+        self.nbytes = table.itemsize * len(table)
 
 
 @dataclass(eq=False)
@@ -75,7 +123,7 @@ class StreetIndex:
     neighbours: list[list[int]]
     lengths_m: list[list[float]]
     _csr: Any = field(default=None, repr=False)
-    _next: dict[int, np.ndarray] = field(default_factory=dict, repr=False)
+    _next: BoundedCache = field(default_factory=_next_hops_cache, repr=False)
 
     @classmethod
     def from_terrain(cls, terrain: Terrain) -> StreetIndex:
@@ -120,47 +168,74 @@ class StreetIndex:
         -------
         numpy.ndarray of int32
             ``hops[v]``: the neighbour of ``v`` to move to; ``hops[target] = target``;
-            ``-1`` where the target is unreachable. Cached per target.
+            ``-1`` where the target is unreachable. Kept in an LRU cache bounded by
+            :data:`NEXT_HOPS_CACHE_BYTES`.
         """
-        hops = self._next.get(target)
-        if hops is None:
-            from scipy.sparse.csgraph import dijkstra
-
-            _, pred = dijkstra(
-                self._matrix(), directed=False, indices=target, return_predecessors=True
-            )
-            hops = np.asarray(pred, dtype=np.int32)
-            hops[hops < 0] = -1  # scipy marks the root and unreachable nodes with -9999
-            hops[target] = target
-            self._next[target] = hops
-        return hops
+        return self.next_hops_many([target])[0]
 
     def next_hops_many(self, targets: Sequence[int]) -> list[np.ndarray]:
-        """:meth:`next_hops` of each of `targets`; the missing tables are computed with a
-        progress bar on a terminal when they are many on a big map (a search of the whole
-        street graph each)."""
+        """:meth:`next_hops` of each of `targets`.
+
+        The missing tables are searched together (multi-source scipy calls of at most
+        :data:`_SEARCH_BLOCK_BYTES`), with a progress bar on a terminal when they are many
+        on a big map (a search of the whole street graph each). The tables returned are
+        held here, so a bounded cache that evicts some of them while the rest are searched
+        costs no second search.
+        """
         from mavsim.progress import stage_progress
 
-        missing = list(dict.fromkeys(int(t) for t in targets if int(t) not in self._next))
+        wanted = [int(t) for t in targets]
+        have: dict[int, np.ndarray] = {}
+        for t in wanted:
+            got = self._next.peek(t)
+            if got is not None:
+                have[t] = got
+        missing = [t for t in dict.fromkeys(wanted) if t not in have]
+        n = len(self.ids)
         bar = stage_progress(
             len(missing),
             "targets",
-            f"next-hop tables of {len(self.ids):,} street nodes",
-            worth=len(missing) * len(self.ids) > 20_000_000,
+            f"next-hop tables of {n:,} street nodes",
+            worth=len(missing) * n > 20_000_000,
         )
+        step = max(1, _SEARCH_BLOCK_BYTES // (8 * max(n, 1)))
         try:
-            for t in missing:
-                self.next_hops(t)
-                bar.update()
+            for lo in range(0, len(missing), step):
+                block = missing[lo : lo + step]
+                for t, hops in zip(block, self._search(block), strict=True):
+                    have[t] = hops
+                    self._next.put(t, hops)
+                bar.update(len(block))
         finally:
             bar.close()
-        return [self.next_hops(int(t)) for t in targets]
+        return [have[t] for t in wanted]
+
+    def _search(self, targets: list[int]) -> list[np.ndarray]:
+        """The next-hop tables of `targets`, from one scipy Dijkstra call.
+
+        Each row of a multi-source call is the single-source search's, predecessors and
+        their ties included; on the symmetric street matrix ``directed=True`` relaxes
+        the same edges in the same order as ``directed=False`` (which also walks the
+        transpose, copied on every call, and finds nothing shorter there).
+        """
+        from scipy.sparse.csgraph import dijkstra
+
+        _, pred = dijkstra(
+            self._matrix(), directed=True, indices=targets, return_predecessors=True
+        )
+        out = []
+        for t, row in zip(targets, np.atleast_2d(pred), strict=True):
+            hops = np.asarray(row, dtype=np.int32)
+            hops[hops < 0] = -1  # scipy marks the root and unreachable nodes with -9999
+            hops[t] = t
+            out.append(hops)
+        return out
 
     def __getstate__(self) -> dict[str, Any]:
         # Caches are cheap to rebuild; do not ship them to worker processes.
         state = dict(self.__dict__)
         state["_csr"] = None
-        state["_next"] = {}
+        state["_next"] = _next_hops_cache()
         return state
 
 
@@ -232,27 +307,29 @@ class Prepared:
     streets: StreetIndex
     _terrain_hash: str | None = field(default=None, repr=False)
     _positions: dict[str, tuple[float, float]] | None = field(default=None, repr=False)
-    _hop_arrays: dict[int, array[int]] = field(default_factory=dict, repr=False)
+    _hop_arrays: BoundedCache = field(default_factory=_hop_arrays_cache, repr=False)
 
     def __getstate__(self) -> dict[str, Any]:
         # Caches are rebuilt lazily where the object lands (e.g. a worker process).
         state = dict(self.__dict__)
         state["_positions"] = None
-        state["_hop_arrays"] = {}
+        state["_hop_arrays"] = _hop_arrays_cache()
         return state
 
     def hop_array(self, target: int) -> array[int]:
         """:meth:`StreetIndex.next_hops` toward street node `target` as an ``array('i')``.
 
         Scalar indexing of an ``array`` is several times faster than of a numpy array,
-        which matters in the per-round loop of the ``mavsim-java`` model. Cached.
+        which matters in the per-round loop of the ``mavsim-java`` model. Kept in an LRU
+        cache bounded by :data:`HOP_ARRAYS_CACHE_BYTES`.
         """
-        table = self._hop_arrays.get(target)
-        if table is None:
+        got: _HopArray | None = self._hop_arrays.peek(target)
+        if got is None:
             table = array("i")
             table.frombytes(self.streets.next_hops(target).astype(np.int32).tobytes())
-            self._hop_arrays[target] = table
-        return table
+            got = _HopArray(table)
+            self._hop_arrays.put(target, got)
+        return got.table
 
     @property
     def positions(self) -> dict[str, tuple[float, float]]:

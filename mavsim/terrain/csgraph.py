@@ -326,14 +326,17 @@ def street_csr(graph: Any) -> tuple[list[Any], Any]:
     """
     from scipy.sparse import coo_array
 
-    size = (graph.number_of_nodes(), graph.number_of_edges())
+    # a changed graph is built again; the count of adjacency entries tells, in C (networkx's
+    # number_of_edges sums the degrees in a Python loop, 10 ms at 10,000 nodes, and this
+    # runs once per replication that draws its own landmark set)
+    size = (graph.number_of_nodes(), sum(map(len, graph._adj.values())))
     got = _STREETS.get(graph)
     if got is not None and got[:2] == size:
         return got[2], got[3]
     nodes = sorted(graph.nodes)
     index = {n: i for i, n in enumerate(nodes)}
     edges = graph.edges(data="length_m")
-    count = size[1]
+    count = graph.number_of_edges()
     u = np.fromiter((index[a] for a, _, _ in edges), dtype=np.int64, count=count)
     v = np.fromiter((index[b] for _, b, _ in edges), dtype=np.int64, count=count)
     w = np.fromiter((float(x) for _, _, x in edges), dtype=np.float64, count=count)

@@ -310,8 +310,8 @@ def test_prepared_pickles_without_its_caches() -> None:
     p.streets.next_hops(3)
     p.hop_array(3)
     q = pickle.loads(pickle.dumps(p))
-    assert q.streets._next == {}
-    assert q._hop_arrays == {}
+    assert len(q.streets._next) == 0
+    assert len(q._hop_arrays) == 0
     assert list(q.hop_array(3)) == p.streets.next_hops(3).tolist()
 
 

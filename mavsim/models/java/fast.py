@@ -7,6 +7,13 @@ round by round; every tie policy of the DES, ``legacy_hash`` included (the origi
 HashMap order on legacy maps). Next hops toward each target are the Prepared's (one
 Dijkstra tree per target, never a V x V matrix), reused across replications. The tours
 and landmark sets are the DES's own.
+
+Memory: every table kept across calls lives in an LRU cache bounded by bytes
+(:data:`LOCAL_HOPS_CACHE_BYTES`, :data:`JUMPS_CACHE_BYTES`, and the Prepared's
+:data:`~mavsim.sim.prepare.NEXT_HOPS_CACHE_BYTES`), and the replications are walked in
+batches whose per-target tables stay under :data:`WALK_TABLE_BYTES`, so a run's peak
+does not grow with its replications (a landmark set drawn per replication brings new
+targets with every replication).
 """
 
 from __future__ import annotations
@@ -29,6 +36,7 @@ from mavsim.sim.context import _records, _RunContext
 from mavsim.sim.rules import get_tie_policy, require
 from mavsim.sim.streams import Streams, streams_for
 from mavsim.sim.vector import settle_groups, vote_counts
+from mavsim.terrain.csgraph import BoundedCache
 
 if TYPE_CHECKING:
     from mavsim.scenario import Scenario
@@ -42,6 +50,44 @@ BoolArray = NDArray[np.bool_]
 
 #: Landmark rounds of uniforms drawn per replication at a time (mavsim-java model).
 _JAVA_BLOCK = 64
+
+#: Bytes of local next-hop rows (``int16``, 2 bytes per street node and target) the street
+#: tables of a terrain keep across calls: every landmark target of carleton (335 x 3,511
+#: x 2 = 2.4 MB) many times over, 1,677 targets of a 100 x 100 grid. Half the bytes of the
+#: Prepared's ``int32`` tables they are made from, so both hold the same targets.
+LOCAL_HOPS_CACHE_BYTES = 32 * 2**20
+
+#: Bytes of pointer-jump rows (``node``, ``hops``, ``length_m``: 24 bytes per street node
+#: and target) kept across calls, keyed by landmark set and target: 64 MiB hold every
+#: target of carleton (335 x 3,511 x 24 = 28 MB), so a fixed landmark set builds each
+#: row once per run. Only a fixed landmark set has them (a set drawn per replication
+#: is met once, so its walks fly edge by edge and build none).
+JUMPS_CACHE_BYTES = 64 * 2**20
+
+#: Bytes of the per-target tables of one batch of walks (its local next-hop rows, 2 bytes
+#: per node and target, and with a fixed landmark set its jump rows, 24 more): the
+#: replications are walked in batches of at most this many table bytes (at least one
+#: replication), so the peak is flat in the replications. 64 MiB take 150 tours of 20
+#: stops on a 100 x 100 grid, where a lockstep pass over more walks saves little.
+WALK_TABLE_BYTES = 64 * 2**20
+
+#: Rows of next hops converted at once (their int64 temporaries, 32 bytes per node).
+_CONVERT_ROWS_BYTES = 32 * 2**20
+
+
+@dataclass(frozen=True, eq=False)
+class _JumpRow:
+    """Where the vote-free walk toward one target stops, from every node
+    (:meth:`_StreetTables.jumps`)."""
+
+    node: IntArray
+    hops: IntArray
+    length_m: FloatArray
+
+    @property
+    def nbytes(self) -> int:
+        """Bytes of its arrays (what a :class:`BoundedCache` counts)."""
+        return int(self.node.nbytes + self.hops.nbytes + self.length_m.nbytes)
 
 
 def java_fast_problems(scenario: Scenario) -> list[str]:
@@ -68,8 +114,8 @@ class _StreetTables:
     length_m: FloatArray
     degree: IntArray
     keys: IntArray  # row * V + column of every CSR entry, sorted
-    _nhl: dict[int, NDArray[np.int16]]
-    _jumps: dict[str, dict[int, tuple[IntArray, IntArray, FloatArray]]]
+    _nhl: BoundedCache  # target -> int16 row, LOCAL_HOPS_CACHE_BYTES
+    _jumps: BoundedCache  # (landmark set, target) -> _JumpRow, JUMPS_CACHE_BYTES
 
     @classmethod
     def build(cls, terrain: Terrain) -> _StreetTables:
@@ -92,38 +138,57 @@ class _StreetTables:
             length_m=np.asarray(mat.data, dtype=np.float64),
             degree=np.diff(indptr),
             keys=rows * v + indices,
-            _nhl={},
-            _jumps={},
+            _nhl=BoundedCache(LOCAL_HOPS_CACHE_BYTES),
+            _jumps=BoundedCache(JUMPS_CACHE_BYTES),
         )
 
     def next_hop_local(self, targets: IntArray, streets: Any = None) -> NDArray[np.int16]:
         """Rows: for each target, the local index (in v's neighbour list) of v's next hop.
 
         The next hop of v toward t is v's predecessor in a shortest-path tree rooted at t
-        (undirected graph): from ``streets.next_hops`` (the Prepared's cached tables, the
-        same designated hops as the DES) when given, else one Dijkstra tree per target
-        here. Rows are cached per target; -1 at the target itself.
+        (undirected graph): from ``streets.next_hops_many`` (the Prepared's cached tables,
+        the same designated hops as the DES) when given, else one Dijkstra tree per target
+        here. Rows are kept in an LRU cache bounded by :data:`LOCAL_HOPS_CACHE_BYTES`; -1
+        at the target itself.
         """
+        wanted = [int(t) for t in targets]
+        have: dict[int, NDArray[np.int16]] = {}
+        for t in wanted:
+            got = self._nhl.peek(t)
+            if got is not None:
+                have[t] = got
+        missing = [t for t in dict.fromkeys(wanted) if t not in have]
         v = len(self.nodes)
-        missing = [int(t) for t in np.unique(targets) if int(t) not in self._nhl]
-        if missing:
-            if streets is not None and list(streets.ids) == list(self.nodes):
-                preds = [np.asarray(h, dtype=np.int64) for h in streets.next_hops_many(missing)]
-            else:
-                from scipy.sparse import csr_array
-                from scipy.sparse.csgraph import dijkstra
+        step = max(1, _CONVERT_ROWS_BYTES // (32 * max(v, 1)))
+        same_ids = streets is not None and list(streets.ids) == list(self.nodes)
+        for lo in range(0, len(missing), step):
+            block = missing[lo : lo + step]
+            rows = self._local_rows(block, streets if same_ids else None)
+            for t, row in zip(block, rows, strict=True):
+                have[t] = row
+                self._nhl.put(t, row)
+        return np.stack([have[t] for t in wanted])
 
-                mat = csr_array((self.length_m, self.indices, self.indptr), shape=(v, v))
-                _, pred = dijkstra(mat, directed=False, indices=missing, return_predecessors=True)
-                preds = [row.astype(np.int64) for row in pred]
-            cols = np.arange(v, dtype=np.int64)
-            for t, row in zip(missing, preds, strict=True):
-                local = np.full(v, -1, dtype=np.int16)
-                ok = (row >= 0) & (cols != t)
-                pos = np.searchsorted(self.keys, cols[ok] * v + row[ok])
-                local[ok] = (pos - self.indptr[cols[ok]]).astype(np.int16)
-                self._nhl[t] = local
-        return np.stack([self._nhl[int(t)] for t in targets])
+    def _local_rows(self, targets: list[int], streets: Any) -> NDArray[np.int16]:
+        """:meth:`next_hop_local` rows of `targets`, none cached, shape (T, V)."""
+        v = len(self.nodes)
+        if streets is not None:
+            pred = np.stack(streets.next_hops_many(targets)).astype(np.int64)
+        else:
+            from scipy.sparse import csr_array
+            from scipy.sparse.csgraph import dijkstra
+
+            mat = csr_array((self.length_m, self.indices, self.indptr), shape=(v, v))
+            _, got = dijkstra(mat, directed=False, indices=targets, return_predecessors=True)
+            pred = np.atleast_2d(got).astype(np.int64)
+        cols = np.arange(v, dtype=np.int64)
+        tg = np.asarray(targets, dtype=np.int64)
+        ok = (pred >= 0) & (cols[None, :] != tg[:, None])
+        r, c = np.nonzero(ok)
+        pos = np.searchsorted(self.keys, c * v + pred[r, c])
+        local = np.full(pred.shape, -1, dtype=np.int16)
+        local[r, c] = (pos - self.indptr[c]).astype(np.int16)
+        return local
 
     def jumps(
         self, targets: IntArray, nhl: NDArray[np.int16], stops: BoolArray
@@ -134,7 +199,8 @@ class _StreetTables:
         moves along exact next hops without a vote, so those rounds can be taken in one
         step. Returns ``(node, hops, length_m)`` arrays of shape (T, V): the first stop
         reached from each node, after how many edges and metres (0 at a stop). Built by
-        pointer jumping (O(log depth) passes) and cached per landmark set and target.
+        pointer jumping (O(log depth) passes) and kept per landmark set and target in an
+        LRU cache bounded by :data:`JUMPS_CACHE_BYTES`.
 
         Parameters
         ----------
@@ -145,40 +211,53 @@ class _StreetTables:
             The landmarks.
         """
         key = hashlib.sha1(np.packbits(stops).tobytes()).hexdigest()
-        cache = self._jumps.setdefault(key, {})
-        missing = [i for i, t in enumerate(targets.tolist()) if t not in cache]
+        have: dict[int, _JumpRow] = {}
+        for t in targets.tolist():
+            got = self._jumps.peek((key, t))
+            if got is not None:
+                have[t] = got
+        missing = [i for i, t in enumerate(targets.tolist()) if t not in have]
         if missing:
-            v = len(self.nodes)
-            rows = np.asarray(missing)
-            tg = targets[rows]
-            local = nhl[rows].astype(np.int64)
-            nodes = np.arange(v, dtype=np.int64)
-            at_stop = stops[None, :] | (nodes[None, :] == tg[:, None])
-            edge = self.indptr[None, :-1] + np.maximum(local, 0)
-            base = (np.arange(rows.size, dtype=np.int64) * v)[:, None]
-            jump = np.where(at_stop, nodes[None, :], self.indices[edge]) + base
-            hops = np.where(at_stop, 0, 1).astype(np.int64)
-            length = np.where(at_stop, 0.0, self.length_m[edge])
-            jump, hops, length = jump.ravel(), hops.ravel(), length.ravel()
-            stop_flat = at_stop.ravel()
-            while True:
-                going = ~stop_flat[jump]
-                if not going.any():
-                    break
-                hops = np.where(going, hops + hops[jump], hops)
-                length = np.where(going, length + length[jump], length)
-                jump = np.where(going, jump[jump], jump)
-            jump = jump.reshape(rows.size, v) - base
-            hops = hops.reshape(rows.size, v)
-            length = length.reshape(rows.size, v)
-            for j, t in enumerate(tg.tolist()):
-                cache[t] = (jump[j], hops[j], length[j])
-        got = [cache[t] for t in targets.tolist()]
+            for t, row in self._jump_rows(targets, nhl, stops, np.asarray(missing)).items():
+                have[t] = row
+                self._jumps.put((key, t), row)
+        got_rows = [have[t] for t in targets.tolist()]
         return (
-            np.stack([g[0] for g in got]),
-            np.stack([g[1] for g in got]),
-            np.stack([g[2] for g in got]),
+            np.stack([g.node for g in got_rows]),
+            np.stack([g.hops for g in got_rows]),
+            np.stack([g.length_m for g in got_rows]),
         )
+
+    def _jump_rows(
+        self, targets: IntArray, nhl: NDArray[np.int16], stops: BoolArray, rows: IntArray
+    ) -> dict[int, _JumpRow]:
+        """:meth:`jumps` rows of ``targets[rows]``, by pointer jumping."""
+        v = len(self.nodes)
+        tg = targets[rows]
+        local = nhl[rows].astype(np.int64)
+        nodes = np.arange(v, dtype=np.int64)
+        at_stop = stops[None, :] | (nodes[None, :] == tg[:, None])
+        edge = self.indptr[None, :-1] + np.maximum(local, 0)
+        base = (np.arange(rows.size, dtype=np.int64) * v)[:, None]
+        jump = np.where(at_stop, nodes[None, :], self.indices[edge]) + base
+        hops = np.where(at_stop, 0, 1).astype(np.int64)
+        length = np.where(at_stop, 0.0, self.length_m[edge])
+        jump, hops, length = jump.ravel(), hops.ravel(), length.ravel()
+        stop_flat = at_stop.ravel()
+        while True:
+            going = ~stop_flat[jump]
+            if not going.any():
+                break
+            hops = np.where(going, hops + hops[jump], hops)
+            length = np.where(going, length + length[jump], length)
+            jump = np.where(going, jump[jump], jump)
+        jump = jump.reshape(rows.size, v) - base
+        hops = hops.reshape(rows.size, v)
+        length = length.reshape(rows.size, v)
+        return {
+            t: _JumpRow(jump[j].copy(), hops[j].copy(), length[j].copy())
+            for j, t in enumerate(tg.tolist())
+        }
 
 
 _STREET_CACHE: weakref.WeakKeyDictionary[Any, _StreetTables] = weakref.WeakKeyDictionary()
@@ -703,7 +782,37 @@ def _java_outcome(
     return out, tours
 
 
+def _walk_batch(ctx: _RunContext, scenario: Scenario) -> int:
+    """Replications per batch of walks: their per-target tables within
+    :data:`WALK_TABLE_BYTES` (at least one replication).
+
+    A replication adds its landmark mask (1 byte per node) and up to one target per
+    leg of its tour (2 bytes per node for its next-hop row, 24 more for its jump row with
+    a fixed landmark set). A fixed landmark set whose tables all fit in half the budget
+    bounds the targets of any number of tours, which then add only their masks.
+    """
+    n_nodes = max(ctx.terrain.graph.number_of_nodes(), 1)
+    fixed = ctx.prepared.landmarks
+    row_bytes = 2 + (24 if fixed is not None else 0)
+    legs = scenario.mission.segments
+    if legs is None:  # a tour of every landmark
+        legs = len(fixed) if fixed is not None else n_nodes
+    if fixed is not None and len(fixed) * n_nodes * row_bytes <= WALK_TABLE_BYTES // 2:
+        legs = 0
+    return max(1, WALK_TABLE_BYTES // (n_nodes * (1 + int(legs) * row_bytes)))
+
+
 def _run_java(ctx: _RunContext, scenario: Scenario, reps: Sequence[int]) -> list[Any]:
+    step = _walk_batch(ctx, scenario)
+    records: list[Any] = []
+    for lo in range(0, len(reps), step):
+        # a replication's draws come from its own streams: the batch does not change them
+        records.extend(_java_records(ctx, scenario, reps[lo : lo + step]))
+    return records
+
+
+def _java_records(ctx: _RunContext, scenario: Scenario, reps: Sequence[int]) -> list[Any]:
+    """The records of one batch of walks."""
     out, tours = _java_outcome(ctx, scenario, reps)
     m = int(scenario.swarm.size)
     speed = float(scenario.swarm.speed_mps)
