@@ -18,6 +18,7 @@ from __future__ import annotations
 import bisect
 import heapq
 import math
+import weakref
 from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
@@ -178,13 +179,18 @@ _ALL_PAIRS_MAX = 3000
 #: landmarks would be 32 GB).
 NEXT_HOP_CACHE_BYTES = 32 * 2**20
 
-#: Bytes of street-distance rows (8 bytes per street node, one row per source landmark) a
-#: landmark graph keeps for :meth:`LandmarkGraph.street_distance_m`: 8 MiB hold about 100
-#: rows of a 10,000-node map, and the paper DES asks it only for the rare legs between
-#: landmarks that are not adjacent. Tours ask :meth:`LandmarkGraph.street_distances_m`,
-#: which keeps nothing: a landmark set drawn per replication is met once, and its rows
-#: would otherwise stay alive with every plan of a batch.
-STREET_ROWS_CACHE_BYTES = 8 * 2**20
+#: Bytes of street-distance rows (8 bytes per street node, one row per source node) kept
+#: per terrain graph (:func:`street_rows_cache`), whatever the landmark set: a row does
+#: not depend on it, so tours over a fixed set search each stop once (carleton: 335 rows
+#: x 3,511 nodes = 9.4 MB, whole), and sets drawn per replication, which meet a stop
+#: about once, never hold more than the bound (419 rows of a 100 x 100 grid).
+STREET_ROWS_CACHE_BYTES = 32 * 2**20
+
+#: The street-distance rows of each terrain graph (weakly: they die with it), with the
+#: street matrix they were searched on.
+_STREET_ROWS: weakref.WeakKeyDictionary[Any, tuple[Any, BoundedCache]] = (
+    weakref.WeakKeyDictionary()
+)
 
 #: At most this many bytes of street-distance rows are computed at once (8 MiB rows of a
 #: 1,000,000-node map; 800 rows of a 10,000-node one): the rows of a tour's stops are
@@ -233,7 +239,6 @@ class LandmarkGraph:
     notes: tuple[str, ...] = ()
     _paths: dict[tuple[str, str], list[str]] = field(default_factory=dict, repr=False)
     _candidates: dict[str, tuple[str, ...]] = field(default_factory=dict, repr=False)
-    _street: BoundedCache | None = field(default=None, repr=False)
     _hops: Any = field(default=None, repr=False)
     _all_hops: np.ndarray | None = field(default=None, repr=False)
     _weights: Any = field(default=None, repr=False)
@@ -350,44 +355,32 @@ class LandmarkGraph:
         """Shortest street-path length between two landmarks (m), through any node.
 
         One Dijkstra search of the streets from `u` (scipy) on first use; its row is kept
-        in an LRU cache bounded by :data:`STREET_ROWS_CACHE_BYTES`.
+        per terrain (:func:`street_rows_cache`).
         """
-        if self._street is None:
-            self._street = BoundedCache(STREET_ROWS_CACHE_BYTES)
-        nodes, _ = street_csr(self.terrain.graph)
-        row = self._street.get(u, lambda: street_rows_m(self.terrain, [u])[0])
-        return float(row[bisect.bisect_left(nodes, v)])
+        return self.street_distances_m([(u, v)])[0]
 
     def street_distances_m(self, pairs: Sequence[tuple[str, str]]) -> list[float]:
         """:meth:`street_distance_m` of each pair ``(u, v)`` of landmarks (m).
 
-        Multi-source searches of the streets from the distinct sources (a tour's stops)
-        that :meth:`street_distance_m` has not cached, in blocks of at most
-        :data:`_STREET_ROWS_BLOCK_BYTES`; the rows are not kept.
+        The rows of the distinct sources (a tour's stops) not in the terrain's cache are
+        searched in multi-source calls of at most :data:`_STREET_ROWS_BLOCK_BYTES`, never
+        a landmarks x nodes table.
         """
         nodes, _ = street_csr(self.terrain.graph)
-        by_source: dict[str, list[int]] = {}
-        for i, (u, _) in enumerate(pairs):
-            by_source.setdefault(u, []).append(i)
-        out = [math.nan] * len(pairs)
-
-        def fill(u: str, row: np.ndarray) -> None:
-            for i in by_source[u]:
-                out[i] = float(row[bisect.bisect_left(nodes, pairs[i][1])])
-
-        missing = []
-        for u in by_source:
-            got = None if self._street is None else self._street.peek(u)
-            if got is None:
-                missing.append(u)
-            else:
-                fill(u, got)
+        cache = street_rows_cache(self.terrain)
+        rows: dict[str, np.ndarray] = {}
+        for u, _ in pairs:
+            got = cache.peek(u)
+            if got is not None:
+                rows[u] = got
+        missing = [u for u in dict.fromkeys(u for u, _ in pairs) if u not in rows]
         step = max(1, _STREET_ROWS_BLOCK_BYTES // (8 * max(len(nodes), 1)))
         for lo in range(0, len(missing), step):
             block = missing[lo : lo + step]
             for u, row in zip(block, street_rows_m(self.terrain, block), strict=True):
-                fill(u, row)
-        return out
+                rows[u] = row
+                cache.put(u, row)
+        return [float(rows[u][bisect.bisect_left(nodes, v)]) for u, v in pairs]
 
     def hop_matrix(self) -> Any:
         """The landmark graph as a CSR matrix of unit weights, rows in :attr:`landmarks` order
@@ -429,6 +422,16 @@ class LandmarkGraph:
         return np.asarray(
             shortest_path(matrix, method="D", directed=True, unweighted=True, indices=rows)
         )
+
+
+def street_rows_cache(terrain: Terrain) -> BoundedCache:
+    """The street-distance rows of `terrain`'s graph by source node (an LRU cache bounded
+    by :data:`STREET_ROWS_CACHE_BYTES`, one per graph, shared by its landmark graphs)."""
+    _, matrix = street_csr(terrain.graph)
+    got = _STREET_ROWS.get(terrain.graph)
+    if got is None or got[0] is not matrix:  # new, or the graph was changed since
+        got = _STREET_ROWS[terrain.graph] = (matrix, BoundedCache(STREET_ROWS_CACHE_BYTES))
+    return got[1]
 
 
 def street_rows_m(terrain: Terrain, sources: Sequence[str]) -> np.ndarray:

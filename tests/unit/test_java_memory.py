@@ -6,6 +6,8 @@ fast engine's local next-hop rows) used to be kept in plain dictionaries, and ev
 replication's landmark graph kept a landmarks x landmarks street-distance table: on a
 100 x 100 grid, 20 replications took 1.2 GB. Each cache is now an LRU bounded by bytes;
 the bounds are shrunk here so that a small grid exceeds them within a few replications.
+The street-distance rows of the tours' stops, searched per stop now, are kept per terrain
+in a bounded cache too.
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ from mavsim.sim import prepare as prepare_mod
 from mavsim.sim import simulate
 from mavsim.sim.context import _context
 from mavsim.sim.prepare import Prepared, prepare
+from mavsim.terrain import landmarks as landmarks_mod
 
 #: The shrunk bound of every cache (bytes): 18 int32 tables of the 30 x 30 grid.
 BOUND = 64 * 1024
@@ -55,6 +58,7 @@ def small_bounds(monkeypatch: pytest.MonkeyPatch) -> None:
         (java_fast, "LOCAL_HOPS_CACHE_BYTES"),
         (java_fast, "JUMPS_CACHE_BYTES"),
         (java_fast, "WALK_TABLE_BYTES"),
+        (landmarks_mod, "STREET_ROWS_CACHE_BYTES"),
     ]:
         monkeypatch.setattr(module, name, BOUND, raising=False)
 
@@ -84,6 +88,8 @@ def _caches(prepared: Prepared) -> dict[str, Any]:
         "Prepared._hop_arrays": prepared._hop_arrays,
         "_StreetTables._nhl": st._nhl,
         "_StreetTables._jumps": st._jumps,
+        # absent before the rows were kept per terrain (each landmark graph had a table)
+        "street rows": getattr(landmarks_mod, "street_rows_cache", lambda t: {})(prepared.terrain),
     }
 
 
@@ -106,7 +112,7 @@ def _run(engine: str, replications: int) -> tuple[Prepared, int]:
 @pytest.mark.usefixtures("small_bounds")
 @pytest.mark.parametrize("engine", ["des", "fast"])
 def test_java_caches_stay_under_their_bounds(engine: str) -> None:
-    table = 4 * NODES  # the largest entry: an int32 table of every node
+    table = 8 * NODES  # the largest entry: a float64 row of every node
     for reps in (8, 32):
         prepared, _ = _run(engine, reps)
         used = {name: _cache_bytes(c) for name, c in _caches(prepared).items()}
@@ -116,6 +122,7 @@ def test_java_caches_stay_under_their_bounds(engine: str) -> None:
     assert used["StreetIndex._next"] > BOUND // 2
     key = "Prepared._hop_arrays" if engine == "des" else "_StreetTables._nhl"
     assert used[key] > BOUND // 4
+    assert used["street rows"] > BOUND // 2
 
 
 @pytest.mark.usefixtures("small_bounds")
