@@ -113,7 +113,6 @@ class _StreetTables:
     indices: IntArray
     length_m: FloatArray
     degree: IntArray
-    keys: IntArray  # row * V + column of every CSR entry, sorted
     _nhl: BoundedCache  # target -> int16 row, LOCAL_HOPS_CACHE_BYTES
     _jumps: BoundedCache  # (landmark set, target) -> _JumpRow, JUMPS_CACHE_BYTES
 
@@ -128,8 +127,6 @@ class _StreetTables:
         mat.sort_indices()
         indptr = mat.indptr.astype(np.int64)
         indices = mat.indices.astype(np.int64)
-        v = len(nodes)
-        rows = np.repeat(np.arange(v, dtype=np.int64), np.diff(indptr))
         return cls(
             nodes=nodes,
             index={n: i for i, n in enumerate(nodes)},
@@ -137,7 +134,6 @@ class _StreetTables:
             indices=indices,
             length_m=np.asarray(mat.data, dtype=np.float64),
             degree=np.diff(indptr),
-            keys=rows * v + indices,
             _nhl=BoundedCache(LOCAL_HOPS_CACHE_BYTES),
             _jumps=BoundedCache(JUMPS_CACHE_BYTES),
         )
@@ -183,11 +179,17 @@ class _StreetTables:
             pred = np.atleast_2d(got).astype(np.int64)
         cols = np.arange(v, dtype=np.int64)
         tg = np.asarray(targets, dtype=np.int64)
-        ok = (pred >= 0) & (cols[None, :] != tg[:, None])
-        r, c = np.nonzero(ok)
-        pos = np.searchsorted(self.keys, c * v + pred[r, c])
+        pred[(pred < 0) | (cols[None, :] == tg[:, None])] = -1
         local = np.full(pred.shape, -1, dtype=np.int16)
-        local[r, c] = (pos - self.indptr[c]).astype(np.int16)
+        # the slot of each node's predecessor in its (sorted, duplicate-free) neighbour
+        # list: one comparison per slot (a few on street maps) beats a sorted search of
+        # every CSR key per node
+        last = max(self.indices.size - 1, 0)
+        for j in range(int(self.degree.max(initial=0))):
+            nbr = np.where(
+                j < self.degree, self.indices[np.minimum(self.indptr[:-1] + j, last)], -2
+            )
+            local[pred == nbr[None, :]] = j
         return local
 
     def jumps(
