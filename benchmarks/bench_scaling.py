@@ -3,7 +3,9 @@
 (a) swarm size m from 1 to 1000, paper model (k = 10, p = q = 0.2, 10 x 10 grid);
 (b) grid size n x n from 10 x 10 to 100 x 100, paper model (m = 11, k = 10);
 (c) grid size for the mavsim-java model (tours of 20 landmarks, 25% random landmarks per
-    replication, m = 10, p = q = 0.1), time per round;
+    replication, m = 10, p = q = 0.1), time per round and peak RSS, each engine in a fresh
+    interpreter; on the largest grid the fast engine also with a quarter of the
+    replications, whose peak RSS should be the same (the caches are bounded);
 (d) issue 18's command, ``mavsim run scenarios/grid10.yaml --set terrain.rows=N --set
     terrain.cols=N --replications 200 --engine des`` (all landmarks, 5 segments), each in
     a fresh interpreter: wall and peak RSS, for this tree and, in the same run, for the
@@ -15,6 +17,7 @@ warm-up call first. The DES runs as many replications as fit in about a second.
 
 from __future__ import annotations
 
+import argparse
 import json
 import os
 import subprocess
@@ -23,7 +26,16 @@ import tempfile
 import time
 from pathlib import Path
 
-from bench_util import REPO, Ratio, Section, java_scenario, paper_scenario, timed
+from bench_util import (
+    REPO,
+    Ratio,
+    Section,
+    java_scenario,
+    maxrss_mb,
+    paper_scenario,
+    run_child,
+    timed,
+)
 
 #: The commit before landmark adjacency and next hops moved to scipy.sparse.csgraph
 #: (issue 18): the "before" column of item 5d.
@@ -121,6 +133,82 @@ def city_grids(quick: bool) -> Section:
     return sd
 
 
+def _java_grid_scenario(n: int):
+    """Item 5c's scenario on the n x n grid."""
+    terrain = {"kind": "grid", "rows": n, "cols": n, "spacing_m": 100.0}
+    lm = {"select": "random", "fraction": 0.25, "per_replication": True}
+    return java_scenario(terrain, lm, m=10, p=0.1, segments=20)
+
+
+def _java_child(engine: str, n: int, reps: int, budget_s: float) -> dict[str, float]:
+    """One engine on item 5c's n x n grid, in this (fresh) interpreter.
+
+    `reps` replications (the DES: as many as fit in `budget_s`, when `reps` is 0) after a
+    10-replication warm-up (first-call imports and set-up; other replications, so the
+    timed run searches its own tours' next-hop tables, as any landmark set drawn per
+    replication makes it do). Returns ms per round and per replication, rounds per
+    replication and the process's peak RSS (MB).
+    """
+    from mavsim.sim.prepare import prepare
+
+    sc = _java_grid_scenario(n)
+    pr = prepare(sc)
+    _per_rep(sc, pr, engine, 10, offset=10**6)
+    if reps == 0:
+        reps = _des_reps(sc, pr, budget_s)
+    per_rep_s, rounds = _per_rep(sc, pr, engine, reps)
+    return {
+        "reps": reps,
+        "rounds_per_rep": rounds / reps,
+        "ms_per_round": 1e3 * per_rep_s * reps / rounds,
+        "ms_per_rep": 1e3 * per_rep_s,
+        "rss_mb": maxrss_mb(),
+    }
+
+
+def java_grids(sizes: tuple[int, ...], budget_s: float, n_fast: int) -> Section:
+    """Item 5c: the mavsim-java model as the grid grows, each engine in its own child."""
+    sec = Section("5c", "scaling with grid size (mavsim-java, tours of 20 landmarks, m=10)")
+    for n in sizes:
+        des = run_child("bench_scaling", "java", "des", str(n), "0", str(budget_s))
+        fast = run_child("bench_scaling", "java", "fast", str(n), str(n_fast), "0")
+        sec.rows.append(
+            {
+                "grid": f"{n}x{n}",
+                "rounds_per_rep": round(fast["rounds_per_rep"]),
+                "des_ms_per_round": f"{des['ms_per_round']:.3g}",
+                "des_reps": int(des["reps"]),
+                "des_rss_mb": round(des["rss_mb"]),
+                "fast_ms_per_round": f"{fast['ms_per_round']:.3g}",
+                "fast_reps": n_fast,
+                "fast_rss_mb": round(fast["rss_mb"]),
+                "fast_over_des": round(des["ms_per_round"] / fast["ms_per_round"], 1),
+            }
+        )
+    n = sizes[-1]
+    few = run_child("bench_scaling", "java", "fast", str(n), str(max(1, n_fast // 4)), "0")
+    sec.ratios.append(
+        Ratio(
+            "5c",
+            f"{n}x{n} fast peak RSS, {n_fast} / {max(1, n_fast // 4)} replications",
+            fast["rss_mb"] / few["rss_mb"],
+            1.25,
+            False,
+        )
+    )
+    sec.notes.append(
+        "Each engine runs in a fresh interpreter (peak RSS is that process's: imports, "
+        "terrain, caches and the run) after a 10-replication warm-up on other "
+        "replications. A landmark set drawn per replication makes every tour search its "
+        "own stops (one scipy Dijkstra search of the streets per stop for the tour's "
+        "street distances and one per target for its next-hop table); the tables are "
+        "kept in caches bounded by bytes, so peak RSS does not grow with replications "
+        f"(the ratio: {n}x{n} fast with {n_fast} and with {max(1, n_fast // 4)} "
+        "replications)."
+    )
+    return sec
+
+
 def _per_rep(sc, pr, engine: str, reps: int, offset: int = 0) -> tuple[float, int]:
     from mavsim.sim import simulate
 
@@ -193,30 +281,16 @@ def run(quick: bool) -> list[Section]:
     out.append(sb)
 
     # (c) grid size, mavsim-java ----------------------------------------------------------
-    sc_ = Section("5c", "scaling with grid size (mavsim-java, tours of 20 landmarks, m=10)")
-    lm = {"select": "random", "fraction": 0.25, "per_replication": True}
-    for n in sizes:
-        terrain = {"kind": "grid", "rows": n, "cols": n, "spacing_m": 100.0}
-        sc = java_scenario(terrain, lm, m=10, p=0.1, segments=20)
-        pr = prepare(sc)
-        n_des = _des_reps(sc, pr, budget)
-        des_s, des_rounds = _per_rep(sc, pr, "des", n_des)
-        n_fast = 200 if not quick else 60
-        _per_rep(sc, pr, "fast", n_fast, offset=10**6)  # warm-up fills next-hop caches
-        fast_s, fast_rounds = _per_rep(sc, pr, "fast", n_fast)
-        sc_.rows.append(
-            {
-                "grid": f"{n}x{n}",
-                "rounds_per_rep": round(fast_rounds / n_fast),
-                "des_ms_per_round": f"{1e3 * des_s * n_des / des_rounds:.3g}",
-                "fast_ms_per_round": f"{1e3 * fast_s * n_fast / fast_rounds:.3g}",
-                "fast_reps": n_fast,
-            }
-        )
-    sc_.notes.append(
-        "The warm-up call of fast runs different replications (other tours), so part of "
-        "the next-hop table of the timed run may still be computed in it."
-    )
-    out.append(sc_)
+    out.append(java_grids(sizes, budget, 200 if not quick else 60))
     out.append(city_grids(quick))
     return out
+
+
+if __name__ == "__main__":
+    ap = argparse.ArgumentParser()
+    ap.add_argument(
+        "--child", nargs=5, metavar=("java", "ENGINE", "N", "REPS", "BUDGET_S"), required=True
+    )
+    a = ap.parse_args()
+    _, engine, n, reps, budget = a.child
+    print(json.dumps(_java_child(engine, int(n), int(reps), float(budget))))

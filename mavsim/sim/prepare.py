@@ -173,8 +173,9 @@ class StreetIndex:
         """
         return self.next_hops_many([target])[0]
 
-    def next_hops_many(self, targets: Sequence[int]) -> list[np.ndarray]:
-        """:meth:`next_hops` of each of `targets`.
+    def next_hops_many(self, targets: Sequence[int], keep: bool = True) -> list[np.ndarray]:
+        """:meth:`next_hops` of each of `targets`; `keep` False leaves the tables searched
+        here out of the cache (a caller that keeps its own copy of them).
 
         The missing tables are searched together (multi-source scipy calls of at most
         :data:`_SEARCH_BLOCK_BYTES`), with a progress bar on a terminal when they are many
@@ -204,7 +205,8 @@ class StreetIndex:
                 block = missing[lo : lo + step]
                 for t, hops in zip(block, self._search(block), strict=True):
                     have[t] = hops
-                    self._next.put(t, hops)
+                    if keep:
+                        self._next.put(t, hops)
                 bar.update(len(block))
         finally:
             bar.close()

@@ -119,10 +119,13 @@ def test_java_caches_stay_under_their_bounds(engine: str) -> None:
         # a bounded cache may exceed its bound by its newest entry only
         assert all(b <= BOUND + table for b in used.values()), (reps, used)
     # the caches were used (32 tours of 10 legs ask for about 300 targets, 1 MB of tables)
-    assert used["StreetIndex._next"] > BOUND // 2
-    key = "Prepared._hop_arrays" if engine == "des" else "_StreetTables._nhl"
-    assert used[key] > BOUND // 4
-    assert used["street rows"] > BOUND // 2
+    # (the fast engine keeps its int16 rows, not the Prepared's int32 tables)
+    if engine == "des":
+        filled = ["StreetIndex._next", "Prepared._hop_arrays", "street rows"]
+    else:
+        filled = ["_StreetTables._nhl", "street rows"]
+    for key in filled:
+        assert used[key] > BOUND // 2, (key, used)
 
 
 @pytest.mark.usefixtures("small_bounds")

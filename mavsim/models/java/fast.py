@@ -53,8 +53,8 @@ _JAVA_BLOCK = 64
 
 #: Bytes of local next-hop rows (``int16``, 2 bytes per street node and target) the street
 #: tables of a terrain keep across calls: every landmark target of carleton (335 x 3,511
-#: x 2 = 2.4 MB) many times over, 1,677 targets of a 100 x 100 grid. Half the bytes of the
-#: Prepared's ``int32`` tables they are made from, so both hold the same targets.
+#: x 2 = 2.4 MB) many times over, 16,777 rows of a 1,000-node map, 1,677 of a 100 x 100
+#: grid. The Prepared's ``int32`` tables they are made from are not kept for them.
 LOCAL_HOPS_CACHE_BYTES = 32 * 2**20
 
 #: Bytes of pointer-jump rows (``node``, ``hops``, ``length_m``: 24 bytes per street node
@@ -70,6 +70,10 @@ JUMPS_CACHE_BYTES = 64 * 2**20
 #: replication), so the peak is flat in the replications. 64 MiB take 150 tours of 20
 #: stops on a 100 x 100 grid, where a lockstep pass over more walks saves little.
 WALK_TABLE_BYTES = 64 * 2**20
+
+#: Plans drawn at once (:meth:`~mavsim.sim.prepare.Prepared.plans`): a landmark graph
+#: drawn per replication (0.4 MB on a 100 x 100 grid) lives only until its tour is read.
+_PLANS_AT_ONCE = 16
 
 #: Rows of next hops converted at once (their int64 temporaries, 32 bytes per node).
 _CONVERT_ROWS_BYTES = 32 * 2**20
@@ -169,7 +173,9 @@ class _StreetTables:
         """:meth:`next_hop_local` rows of `targets`, none cached, shape (T, V)."""
         v = len(self.nodes)
         if streets is not None:
-            pred = np.stack(streets.next_hops_many(targets)).astype(np.int64)
+            # the int16 rows made here are what this cache keeps: the int32 tables would
+            # double the bytes per target for nothing the walks read
+            pred = np.stack(streets.next_hops_many(targets, keep=False)).astype(np.int64)
         else:
             from scipy.sparse import csr_array
             from scipy.sparse.csgraph import dijkstra
@@ -736,18 +742,18 @@ def _java_tours(
     v = len(st.nodes)
     tours: list[IntArray] = []
     masks = np.zeros((n_rep, v), dtype=bool)
-    plans = ctx.prepared.plans([s.replication for s in streams], scenario)
-    for i, plan in enumerate(plans):
-        marks = plan.lgraph.landmarks
-        idx = np.fromiter((st.index[n] for n in marks), dtype=np.int64, count=len(marks))
-        masks[i, idx] = True
-        tours.append(
-            np.fromiter(
-                (st.index[w] for w in plan.mission.waypoints),
-                dtype=np.int64,
-                count=len(plan.mission.waypoints),
+    reps = [s.replication for s in streams]
+    for lo in range(0, n_rep, _PLANS_AT_ONCE):
+        # a few plans at a time: a landmark graph drawn per replication is read here once
+        plans = ctx.prepared.plans(reps[lo : lo + _PLANS_AT_ONCE], scenario)
+        for i, plan in enumerate(plans, start=lo):
+            marks = plan.lgraph.landmarks
+            idx = np.fromiter((st.index[n] for n in marks), dtype=np.int64, count=len(marks))
+            masks[i, idx] = True
+            waypoints = plan.mission.waypoints
+            tours.append(
+                np.fromiter((st.index[w] for w in waypoints), dtype=np.int64, count=len(waypoints))
             )
-        )
     return np.stack(tours), masks
 
 
