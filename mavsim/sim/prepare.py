@@ -79,8 +79,8 @@ NEXT_HOPS_CACHE_BYTES = 64 * 2**20
 #: still every target of carleton.
 HOP_ARRAYS_CACHE_BYTES = 32 * 2**20
 
-#: Next-hop trees searched in one scipy call hold their predecessors (8 bytes per node
-#: and target in scipy's output) at most this many bytes at once.
+#: Next-hop trees searched in one scipy call hold scipy's output (distances, 8 bytes per
+#: node and target, and predecessors, 4) at most this many bytes at once.
 _SEARCH_BLOCK_BYTES = 32 * 2**20
 
 
@@ -171,7 +171,8 @@ class StreetIndex:
             ``-1`` where the target is unreachable. Kept in an LRU cache bounded by
             :data:`NEXT_HOPS_CACHE_BYTES`.
         """
-        return self.next_hops_many([target])[0]
+        got = self._next.peek(int(target))
+        return got if got is not None else self.next_hops_many([target])[0]
 
     def next_hops_many(self, targets: Sequence[int], keep: bool = True) -> list[np.ndarray]:
         """:meth:`next_hops` of each of `targets`; `keep` False leaves the tables searched
@@ -199,7 +200,7 @@ class StreetIndex:
             f"next-hop tables of {n:,} street nodes",
             worth=len(missing) * n > 20_000_000,
         )
-        step = max(1, _SEARCH_BLOCK_BYTES // (8 * max(n, 1)))
+        step = max(1, _SEARCH_BLOCK_BYTES // (12 * max(n, 1)))
         try:
             for lo in range(0, len(missing), step):
                 block = missing[lo : lo + step]
@@ -227,7 +228,7 @@ class StreetIndex:
         )
         out = []
         for t, row in zip(targets, np.atleast_2d(pred), strict=True):
-            hops = np.asarray(row, dtype=np.int32)
+            hops = np.array(row, dtype=np.int32)  # a copy: a view would keep all rows alive
             hops[hops < 0] = -1  # scipy marks the root and unreachable nodes with -9999
             hops[t] = t
             out.append(hops)

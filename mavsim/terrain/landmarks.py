@@ -378,7 +378,7 @@ class LandmarkGraph:
         for lo in range(0, len(missing), step):
             block = missing[lo : lo + step]
             for u, row in zip(block, street_rows_m(self.terrain, block), strict=True):
-                rows[u] = row
+                rows[u] = row = row.copy()  # a view would keep the block alive in the cache
                 cache.put(u, row)
         return [float(rows[u][bisect.bisect_left(nodes, v)]) for u, v in pairs]
 

@@ -17,6 +17,7 @@ import json
 import tracemalloc
 from typing import Any
 
+import numpy as np
 import pytest
 
 from mavsim.models.java import fast as java_fast
@@ -81,6 +82,19 @@ def _cache_bytes(cache: Any) -> int:
     return int(cache.bytes)
 
 
+def _entries(cache: Any) -> list[Any]:
+    """The tables a cache holds (a bounded cache's or a dictionary's values)."""
+    return list(cache.values() if isinstance(cache, dict) else cache._items.values())
+
+
+def _owns_its_data(value: Any) -> bool:
+    """Whether no numpy array of a cached table is a view of a larger one."""
+    arrays = [getattr(value, f) for f in ("node", "hops", "length_m") if hasattr(value, f)]
+    if isinstance(value, np.ndarray):
+        arrays = [value]
+    return all(a.base is None for a in arrays)
+
+
 def _caches(prepared: Prepared) -> dict[str, Any]:
     st = java_fast._street_tables(prepared.terrain)
     return {
@@ -118,6 +132,9 @@ def test_java_caches_stay_under_their_bounds(engine: str) -> None:
         used = {name: _cache_bytes(c) for name, c in _caches(prepared).items()}
         # a bounded cache may exceed its bound by its newest entry only
         assert all(b <= BOUND + table for b in used.values()), (reps, used)
+        # and counts what it holds: no entry is a view keeping a larger block alive
+        for name, cache in _caches(prepared).items():
+            assert all(_owns_its_data(v) for v in _entries(cache)), name
     # the caches were used (32 tours of 10 legs ask for about 300 targets, 1 MB of tables)
     # (the fast engine keeps its int16 rows, not the Prepared's int32 tables)
     if engine == "des":

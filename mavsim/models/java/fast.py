@@ -165,7 +165,7 @@ class _StreetTables:
             block = missing[lo : lo + step]
             rows = self._local_rows(block, streets if same_ids else None)
             for t, row in zip(block, rows, strict=True):
-                have[t] = row
+                have[t] = row = row.copy()  # a view would keep the block alive in the cache
                 self._nhl.put(t, row)
         return np.stack([have[t] for t in wanted])
 
