@@ -9,8 +9,8 @@ Dijkstra tree per target, never a V x V matrix), reused across replications. The
 and landmark sets are the DES's own.
 
 Memory: every table kept across calls lives in an LRU cache bounded by bytes
-(:data:`LOCAL_HOPS_CACHE_BYTES`, :data:`JUMPS_CACHE_BYTES`, and the Prepared's
-:data:`~mavsim.sim.prepare.NEXT_HOPS_CACHE_BYTES`), and the replications are walked in
+(:data:`LOCAL_HOPS_CACHE_BYTES`, :data:`JUMPS_CACHE_BYTES`; the Prepared's ``int32``
+tables are searched for these rows, not kept), and the replications are walked in
 batches whose per-target tables stay under :data:`WALK_TABLE_BYTES`, so a run's peak
 does not grow with its replications (a landmark set drawn per replication brings new
 targets with every replication).
@@ -67,7 +67,7 @@ JUMPS_CACHE_BYTES = 64 * 2**20
 #: Bytes of the per-target tables of one batch of walks (its local next-hop rows, 2 bytes
 #: per node and target, and with a fixed landmark set its jump rows, 24 more): the
 #: replications are walked in batches of at most this many table bytes (at least one
-#: replication), so the peak is flat in the replications. 64 MiB take 150 tours of 20
+#: replication), so the peak is flat in the replications. 64 MiB take 163 tours of 20
 #: stops on a 100 x 100 grid, where a lockstep pass over more walks saves little.
 WALK_TABLE_BYTES = 64 * 2**20
 
