@@ -9,7 +9,7 @@ import pytest
 
 from mavsim.terrain import Terrain
 from mavsim.terrain import landmarks as landmarks_mod
-from mavsim.terrain.landmarks import build_landmark_graph, street_rows_cache
+from mavsim.terrain.landmarks import build_landmark_graph
 
 
 def _random_terrain(seed: int) -> Terrain:
@@ -39,6 +39,8 @@ def test_street_distances_equal_networkx(seed: int) -> None:
 
 
 def test_rows_are_shared_by_landmark_sets_and_bounded(monkeypatch: pytest.MonkeyPatch) -> None:
+    from mavsim.terrain.landmarks import street_rows_cache
+
     t = _random_terrain(3)
     row_bytes = 8 * t.graph.number_of_nodes()
     monkeypatch.setattr(landmarks_mod, "STREET_ROWS_CACHE_BYTES", 10 * row_bytes)
@@ -65,3 +67,42 @@ def test_rows_are_searched_again_for_a_changed_graph() -> None:
     before = lg.street_distance_m(nodes[0], nodes[1])
     t.graph.add_edge(nodes[0], nodes[1], length_m=before / 2)
     assert lg.street_distance_m(nodes[0], nodes[1]) == before / 2
+
+
+def test_a_tour_searches_the_streets_from_its_stops_only(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Drawing a tour of 10 stops over 225 landmarks drawn per replication searches the
+    streets from its 9 legs' sources, not from every landmark (which took 2 s a replication on
+    a 100 x 100 grid and a landmarks x landmarks table per plan)."""
+    import scipy.sparse.csgraph as csgraph
+
+    from mavsim.scenario import scenario_from_dict
+    from mavsim.sim.prepare import prepare
+
+    scenario = scenario_from_dict(
+        {
+            "name": "tour-rows",
+            "model": "mavsim-java",
+            "terrain": {"kind": "grid", "rows": 30, "cols": 30, "spacing_m": 100.0},
+            "landmarks": {"select": "random", "fraction": 0.25, "per_replication": True},
+            "mission": {"kind": "tour", "segments": 10},
+        }
+    )
+    prepared = prepare(scenario)
+    searched: list[int] = []
+    real = csgraph.dijkstra
+
+    def counting(*args: object, **kwargs: object) -> object:
+        indices = kwargs.get("indices")
+        searched.append(int(np.size(indices)) if indices is not None else -1)
+        return real(*args, **kwargs)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(csgraph, "dijkstra", counting)
+    for r in range(3):
+        before = len(searched)
+        plan = prepared.plan(r)
+        assert len(plan.landmarks) == 225
+        assert plan.mission.segments == 9  # a tour's segments are its stops
+        rows = searched[before:]
+        assert rows, "the tour's street distances were searched"
+        assert -1 not in rows  # never an all-sources search
+        assert sum(rows) <= 9, rows  # at most one row per leg's source
