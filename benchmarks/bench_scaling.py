@@ -4,7 +4,7 @@
 (b) grid size n x n from 10 x 10 to 100 x 100, paper model (m = 11, k = 10);
 (c) grid size for the mavsim-java model (tours of 20 landmarks, 25% random landmarks per
     replication, m = 10, p = q = 0.1), time per round and peak RSS, each engine in a fresh
-    interpreter; on the largest grid the fast engine also with a quarter of the
+    interpreter; on the largest grid the fast engine also with 4 times the
     replications, whose peak RSS should be the same (the caches are bounded);
 (d) issue 18's command, ``mavsim run scenarios/grid10.yaml --set terrain.rows=N --set
     terrain.cols=N --replications 200 --engine des`` (all landmarks, 5 segments), each in
@@ -186,12 +186,12 @@ def java_grids(sizes: tuple[int, ...], budget_s: float, n_fast: int) -> Section:
             }
         )
     n = sizes[-1]
-    few = run_child("bench_scaling", "java", "fast", str(n), str(max(1, n_fast // 4)), "0")
+    many = run_child("bench_scaling", "java", "fast", str(n), str(4 * n_fast), "0")
     sec.ratios.append(
         Ratio(
             "5c",
-            f"{n}x{n} fast peak RSS, {n_fast} / {max(1, n_fast // 4)} replications",
-            fast["rss_mb"] / few["rss_mb"],
+            f"{n}x{n} fast peak RSS, {4 * n_fast} / {n_fast} replications",
+            many["rss_mb"] / fast["rss_mb"],
             1.25,
             False,
         )
@@ -200,11 +200,14 @@ def java_grids(sizes: tuple[int, ...], budget_s: float, n_fast: int) -> Section:
         "Each engine runs in a fresh interpreter (peak RSS is that process's: imports, "
         "terrain, caches and the run) after a 10-replication warm-up on other "
         "replications. A landmark set drawn per replication makes every tour search its "
-        "own stops (one scipy Dijkstra search of the streets per stop for the tour's "
-        "street distances and one per target for its next-hop table); the tables are "
-        "kept in caches bounded by bytes, so peak RSS does not grow with replications "
-        f"(the ratio: {n}x{n} fast with {n_fast} and with {max(1, n_fast // 4)} "
-        "replications)."
+        "own stops (one scipy Dijkstra search of the streets per leg for the tour's "
+        "street distances and one per target for its next-hop table), about as much "
+        "work for either engine, so the fast engine gains less here than on fixed "
+        "landmark sets. The tables are kept in caches bounded by bytes and the fast "
+        "engine walks the replications in batches of bounded tables, so its peak RSS "
+        f"stops growing once the caches are full (the ratio: {n}x{n} fast with "
+        f"{4 * n_fast} and with {n_fast} replications, "
+        f"{round(many['rss_mb'])} and {round(fast['rss_mb'])} MB)."
     )
     return sec
 
