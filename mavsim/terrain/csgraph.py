@@ -328,7 +328,7 @@ def street_csr(graph: Any) -> tuple[list[Any], Any]:
 
     # a changed graph is built again; the count of adjacency entries tells, in C (networkx's
     # number_of_edges sums the degrees in a Python loop, 10 ms at 10,000 nodes, and this
-    # runs once per replication that draws its own landmark set)
+    # runs several times per replication that draws its own landmark set)
     size = (graph.number_of_nodes(), sum(map(len, graph._adj.values())))
     got = _STREETS.get(graph)
     if got is not None and got[:2] == size:

@@ -192,9 +192,9 @@ _STREET_ROWS: weakref.WeakKeyDictionary[Any, tuple[Any, BoundedCache]] = (
     weakref.WeakKeyDictionary()
 )
 
-#: At most this many bytes of street-distance rows are computed at once (8 MiB rows of a
-#: 1,000,000-node map; 800 rows of a 10,000-node one): the rows of a tour's stops are
-#: searched in blocks, never as one stops x nodes table.
+#: At most this many bytes of street-distance rows are computed at once (8 rows of a
+#: 1,000,000-node map, 838 of a 10,000-node one): the rows of a tour's stops are searched
+#: in blocks, never as one stops x nodes table.
 _STREET_ROWS_BLOCK_BYTES = 64 * 2**20
 
 #: Up to this many landmarks a next-hop tree is whole (every target's tree fits in the
