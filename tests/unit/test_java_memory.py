@@ -28,6 +28,11 @@ from mavsim.sim.context import _context
 from mavsim.sim.prepare import Prepared, prepare
 from mavsim.terrain import landmarks as landmarks_mod
 
+try:
+    from mavsim.models.java import streets as java_streets
+except ImportError:  # the old layout, kept so that these tests run (and fail) on it
+    java_streets = java_fast
+
 #: The shrunk bound of every cache (bytes): 18 int32 tables of the 30 x 30 grid.
 BOUND = 64 * 1024
 
@@ -56,8 +61,8 @@ def small_bounds(monkeypatch: pytest.MonkeyPatch) -> None:
     for module, name in [
         (prepare_mod, "NEXT_HOPS_CACHE_BYTES"),
         (prepare_mod, "HOP_ARRAYS_CACHE_BYTES"),
-        (java_fast, "LOCAL_HOPS_CACHE_BYTES"),
-        (java_fast, "JUMPS_CACHE_BYTES"),
+        (java_streets, "LOCAL_HOPS_CACHE_BYTES"),
+        (java_streets, "JUMPS_CACHE_BYTES"),
         (java_fast, "WALK_TABLE_BYTES"),
         (landmarks_mod, "STREET_ROWS_CACHE_BYTES"),
     ]:
