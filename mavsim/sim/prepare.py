@@ -74,9 +74,9 @@ __all__ = [
 NEXT_HOPS_CACHE_BYTES = 64 * 2**20
 
 #: Bytes of the ``array('i')`` copies of next-hop tables (:meth:`Prepared.hop_array`, the
-#: mavsim-java DES's per-round lookups), 4 bytes per node and target: half the bound of
-#: :data:`NEXT_HOPS_CACHE_BYTES` (the DES flies one tour at a time, a few targets at once),
-#: still every target of carleton.
+#: mavsim-java DES's per-round lookups, which leave the ``int32`` tables uncached), 4
+#: bytes per node and target: half the bound of :data:`NEXT_HOPS_CACHE_BYTES` (the DES
+#: flies one tour at a time, a few targets at once), still every target of carleton.
 HOP_ARRAYS_CACHE_BYTES = 32 * 2**20
 
 #: Next-hop trees searched in one scipy call hold scipy's output (distances, 8 bytes per
@@ -328,8 +328,10 @@ class Prepared:
         """
         got: _HopArray | None = self._hop_arrays.peek(target)
         if got is None:
+            # this cache keeps the copy: the int32 table is not kept a second time
+            hops = self.streets.next_hops_many([target], keep=False)[0]
             table = array("i")
-            table.frombytes(self.streets.next_hops(target).astype(np.int32).tobytes())
+            table.frombytes(hops.astype(np.int32).tobytes())
             got = _HopArray(table)
             self._hop_arrays.put(target, got)
         return got.table

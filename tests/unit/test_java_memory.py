@@ -141,9 +141,10 @@ def test_java_caches_stay_under_their_bounds(engine: str) -> None:
         for name, cache in _caches(prepared).items():
             assert all(_owns_its_data(v) for v in _entries(cache)), name
     # the caches were used (32 tours of 10 legs ask for about 300 targets, 1 MB of tables)
-    # (the fast engine keeps its int16 rows, not the Prepared's int32 tables)
+    # (each engine keeps its own copy of the next hops, not the Prepared's int32 tables:
+    # the DES its array('i') rows, the fast engine its int16 rows)
     if engine == "des":
-        filled = ["StreetIndex._next", "Prepared._hop_arrays", "street rows"]
+        filled = ["Prepared._hop_arrays", "street rows"]
     else:
         filled = ["_StreetTables._nhl", "street rows"]
     for key in filled:
