@@ -15,8 +15,10 @@ in its notes.
 
 from __future__ import annotations
 
+import bisect
 import heapq
 import math
+import weakref
 from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
@@ -177,6 +179,24 @@ _ALL_PAIRS_MAX = 3000
 #: landmarks would be 32 GB).
 NEXT_HOP_CACHE_BYTES = 32 * 2**20
 
+#: Bytes of street-distance rows (8 bytes per street node, one row per source node) kept
+#: per terrain graph (:func:`street_rows_cache`), whatever the landmark set: a row does
+#: not depend on it, so tours over a fixed set search each stop once (carleton: 335 rows
+#: x 3,511 nodes = 9.4 MB, whole), and sets drawn per replication, which meet a stop
+#: about once, never hold more than the bound (419 rows of a 100 x 100 grid).
+STREET_ROWS_CACHE_BYTES = 32 * 2**20
+
+#: The street-distance rows of each terrain graph (weakly: they die with it), with the
+#: street matrix they were searched on.
+_STREET_ROWS: weakref.WeakKeyDictionary[Any, tuple[Any, BoundedCache]] = (
+    weakref.WeakKeyDictionary()
+)
+
+#: At most this many bytes of street-distance rows are computed at once (8 rows of a
+#: 1,000,000-node map, 838 of a 10,000-node one): the rows of a tour's stops are searched
+#: in blocks, never as one stops x nodes table.
+_STREET_ROWS_BLOCK_BYTES = 64 * 2**20
+
 #: Up to this many landmarks a next-hop tree is whole (every target's tree fits in the
 #: cache, and is reused by every replication). Beyond, a tree covers a ball around its
 #: target just wide enough for the landmark asked about: a mission's stops are a few hops
@@ -219,7 +239,6 @@ class LandmarkGraph:
     notes: tuple[str, ...] = ()
     _paths: dict[tuple[str, str], list[str]] = field(default_factory=dict, repr=False)
     _candidates: dict[str, tuple[str, ...]] = field(default_factory=dict, repr=False)
-    _street: tuple[dict[str, int], np.ndarray] | None = field(default=None, repr=False)
     _hops: Any = field(default=None, repr=False)
     _all_hops: np.ndarray | None = field(default=None, repr=False)
     _weights: Any = field(default=None, repr=False)
@@ -335,12 +354,33 @@ class LandmarkGraph:
     def street_distance_m(self, u: str, v: str) -> float:
         """Shortest street-path length between two landmarks (m), through any node.
 
-        Computed for all landmark pairs at once on first use (scipy's Dijkstra).
+        One Dijkstra search of the streets from `u` (scipy) on first use; its row is kept
+        per terrain (:func:`street_rows_cache`).
         """
-        if self._street is None:
-            self._street = _landmark_street_matrix(self.terrain, self.landmarks)
-        index, matrix = self._street
-        return float(matrix[index[u], index[v]])
+        return self.street_distances_m([(u, v)])[0]
+
+    def street_distances_m(self, pairs: Sequence[tuple[str, str]]) -> list[float]:
+        """:meth:`street_distance_m` of each pair ``(u, v)`` of landmarks (m).
+
+        The rows of the distinct sources (a tour's stops) not in the terrain's cache are
+        searched in multi-source calls of at most :data:`_STREET_ROWS_BLOCK_BYTES`, never
+        a landmarks x nodes table.
+        """
+        nodes, _ = street_csr(self.terrain.graph)
+        cache = street_rows_cache(self.terrain)
+        rows: dict[str, np.ndarray] = {}
+        for u, _ in pairs:
+            got = cache.peek(u)
+            if got is not None:
+                rows[u] = got
+        missing = [u for u in dict.fromkeys(u for u, _ in pairs) if u not in rows]
+        step = max(1, _STREET_ROWS_BLOCK_BYTES // (8 * max(len(nodes), 1)))
+        for lo in range(0, len(missing), step):
+            block = missing[lo : lo + step]
+            for u, row in zip(block, street_rows_m(self.terrain, block), strict=True):
+                rows[u] = row = row.copy()  # a view would keep the block alive in the cache
+                cache.put(u, row)
+        return [float(rows[u][bisect.bisect_left(nodes, v)]) for u, v in pairs]
 
     def hop_matrix(self) -> Any:
         """The landmark graph as a CSR matrix of unit weights, rows in :attr:`landmarks` order
@@ -384,20 +424,38 @@ class LandmarkGraph:
         )
 
 
-def _landmark_street_matrix(
-    terrain: Terrain, landmarks: Sequence[str]
-) -> tuple[dict[str, int], np.ndarray]:
+def street_rows_cache(terrain: Terrain) -> BoundedCache:
+    """The street-distance rows of `terrain`'s graph by source node (an LRU cache bounded
+    by :data:`STREET_ROWS_CACHE_BYTES`, one per graph, shared by its landmark graphs)."""
+    _, matrix = street_csr(terrain.graph)
+    got = _STREET_ROWS.get(terrain.graph)
+    if got is None or got[0] is not matrix:  # new, or the graph was changed since
+        got = _STREET_ROWS[terrain.graph] = (matrix, BoundedCache(STREET_ROWS_CACHE_BYTES))
+    return got[1]
+
+
+def street_rows_m(terrain: Terrain, sources: Sequence[str]) -> np.ndarray:
+    """Street distances (m) from each of `sources` to every terrain node, one row each.
+
+    Columns in sorted node-id order (:func:`~mavsim.terrain.csgraph.street_csr`, the
+    street arrays kept per graph). One multi-source Dijkstra search (scipy); each row is
+    that of a single-source search, and a Dijkstra distance is the fixed point
+    ``d(v) = min_u fl(d(u) + w(u, v))`` whatever the node order, so these are the floats
+    of any other exact search of the same graph.
+
+    Returns
+    -------
+    numpy.ndarray of float, shape (len(sources), V)
+        ``inf`` where a node is unreachable.
+    """
     from scipy.sparse.csgraph import dijkstra
 
-    nodes = list(terrain.graph.nodes)
-    _check_table_memory(terrain, 8.0 * len(landmarks) * len(nodes), len(landmarks))
-    pos = {n: i for i, n in enumerate(nodes)}
-    matrix = nx.to_scipy_sparse_array(
-        terrain.graph, nodelist=nodes, weight="length_m", format="csr"
-    )
-    dist = dijkstra(matrix, directed=True, indices=[pos[n] for n in landmarks])
-    cols = [pos[n] for n in landmarks]
-    return {n: i for i, n in enumerate(landmarks)}, np.asarray(dist[:, cols])
+    nodes, matrix = street_csr(terrain.graph)
+    if not sources:
+        return np.empty((0, len(nodes)))
+    _check_table_memory(terrain, 8.0 * len(sources) * len(nodes), len(sources))
+    indices = [bisect.bisect_left(nodes, s) for s in sources]
+    return np.atleast_2d(np.asarray(dijkstra(matrix, directed=True, indices=indices)))
 
 
 def _check_table_memory(terrain: Terrain, needed_bytes: float, marks: int) -> None:

@@ -7,14 +7,19 @@ round by round; every tie policy of the DES, ``legacy_hash`` included (the origi
 HashMap order on legacy maps). Next hops toward each target are the Prepared's (one
 Dijkstra tree per target, never a V x V matrix), reused across replications. The tours
 and landmark sets are the DES's own.
+
+Memory: every table kept across calls lives in an LRU cache bounded by bytes
+(:mod:`mavsim.models.java.streets`: the local next-hop and jump rows; the Prepared's
+``int32`` tables are searched for these rows, not kept), and the replications are walked in
+batches whose per-target tables stay under :data:`WALK_TABLE_BYTES`, so a run's peak
+does not grow with its replications (a landmark set drawn per replication brings new
+targets with every replication).
 """
 
 from __future__ import annotations
 
 import functools
-import hashlib
 import math
-import weakref
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
@@ -24,6 +29,7 @@ from numpy.typing import NDArray
 
 from mavsim.errors import EngineError
 from mavsim.models.java.checks import check_java_scenario
+from mavsim.models.java.streets import _street_tables, _StreetTables
 from mavsim.models.java.theory import plurality_theory
 from mavsim.sim.context import _records, _RunContext
 from mavsim.sim.rules import get_tie_policy, require
@@ -32,7 +38,6 @@ from mavsim.sim.vector import settle_groups, vote_counts
 
 if TYPE_CHECKING:
     from mavsim.scenario import Scenario
-    from mavsim.terrain import Terrain
 
 __all__ = ["java_fast_problems"]
 
@@ -42,6 +47,17 @@ BoolArray = NDArray[np.bool_]
 
 #: Landmark rounds of uniforms drawn per replication at a time (mavsim-java model).
 _JAVA_BLOCK = 64
+
+#: Bytes of the per-target tables of one batch of walks (its local next-hop rows, 2 bytes
+#: per node and target, and with a fixed landmark set its jump rows, 24 more): the
+#: replications are walked in batches of at most this many table bytes (at least one
+#: replication), so the peak is flat in the replications. 64 MiB take 163 tours of 20
+#: stops on a 100 x 100 grid, where a lockstep pass over more walks saves little.
+WALK_TABLE_BYTES = 64 * 2**20
+
+#: Plans drawn at once (:meth:`~mavsim.sim.prepare.Prepared.plans`): a landmark graph
+#: drawn per replication (0.4 MB on a 100 x 100 grid) lives only until its tour is read.
+_PLANS_AT_ONCE = 16
 
 
 def java_fast_problems(scenario: Scenario) -> list[str]:
@@ -54,154 +70,6 @@ def java_fast_problems(scenario: Scenario) -> list[str]:
     if scenario.mission.kind != "tour":
         reasons.append(f"mission.kind is {scenario.mission.kind!r} (fast needs 'tour')")
     return reasons
-
-
-# ----------------------------------------------------------- street graph (java)
-@dataclass(eq=False)
-class _StreetTables:
-    """The street graph as CSR arrays, nodes in sorted-id order."""
-
-    nodes: tuple[str, ...]
-    index: dict[str, int]
-    indptr: IntArray
-    indices: IntArray
-    length_m: FloatArray
-    degree: IntArray
-    keys: IntArray  # row * V + column of every CSR entry, sorted
-    _nhl: dict[int, NDArray[np.int16]]
-    _jumps: dict[str, dict[int, tuple[IntArray, IntArray, FloatArray]]]
-
-    @classmethod
-    def build(cls, terrain: Terrain) -> _StreetTables:
-        import networkx as nx
-
-        nodes = tuple(sorted(terrain.graph.nodes))
-        mat = nx.to_scipy_sparse_array(
-            terrain.graph, nodelist=list(nodes), weight="length_m", format="csr"
-        )
-        mat.sort_indices()
-        indptr = mat.indptr.astype(np.int64)
-        indices = mat.indices.astype(np.int64)
-        v = len(nodes)
-        rows = np.repeat(np.arange(v, dtype=np.int64), np.diff(indptr))
-        return cls(
-            nodes=nodes,
-            index={n: i for i, n in enumerate(nodes)},
-            indptr=indptr,
-            indices=indices,
-            length_m=np.asarray(mat.data, dtype=np.float64),
-            degree=np.diff(indptr),
-            keys=rows * v + indices,
-            _nhl={},
-            _jumps={},
-        )
-
-    def next_hop_local(self, targets: IntArray, streets: Any = None) -> NDArray[np.int16]:
-        """Rows: for each target, the local index (in v's neighbour list) of v's next hop.
-
-        The next hop of v toward t is v's predecessor in a shortest-path tree rooted at t
-        (undirected graph): from ``streets.next_hops`` (the Prepared's cached tables, the
-        same designated hops as the DES) when given, else one Dijkstra tree per target
-        here. Rows are cached per target; -1 at the target itself.
-        """
-        v = len(self.nodes)
-        missing = [int(t) for t in np.unique(targets) if int(t) not in self._nhl]
-        if missing:
-            if streets is not None and list(streets.ids) == list(self.nodes):
-                preds = [np.asarray(h, dtype=np.int64) for h in streets.next_hops_many(missing)]
-            else:
-                from scipy.sparse import csr_array
-                from scipy.sparse.csgraph import dijkstra
-
-                mat = csr_array((self.length_m, self.indices, self.indptr), shape=(v, v))
-                _, pred = dijkstra(mat, directed=False, indices=missing, return_predecessors=True)
-                preds = [row.astype(np.int64) for row in pred]
-            cols = np.arange(v, dtype=np.int64)
-            for t, row in zip(missing, preds, strict=True):
-                local = np.full(v, -1, dtype=np.int16)
-                ok = (row >= 0) & (cols != t)
-                pos = np.searchsorted(self.keys, cols[ok] * v + row[ok])
-                local[ok] = (pos - self.indptr[cols[ok]]).astype(np.int16)
-                self._nhl[t] = local
-        return np.stack([self._nhl[int(t)] for t in targets])
-
-    def jumps(
-        self, targets: IntArray, nhl: NDArray[np.int16], stops: BoolArray
-    ) -> tuple[IntArray, IntArray, FloatArray]:
-        """Where the deterministic next-hop walk from each node toward each target stops.
-
-        From a node that is not a stop (a landmark, or the target itself) the swarm
-        moves along exact next hops without a vote, so those rounds can be taken in one
-        step. Returns ``(node, hops, length_m)`` arrays of shape (T, V): the first stop
-        reached from each node, after how many edges and metres (0 at a stop). Built by
-        pointer jumping (O(log depth) passes) and cached per landmark set and target.
-
-        Parameters
-        ----------
-        targets : ndarray of int, shape (T,)
-            Target nodes; `nhl` holds their rows of :meth:`next_hop_local`.
-        nhl : ndarray of int16, shape (T, V)
-        stops : ndarray of bool, shape (V,)
-            The landmarks.
-        """
-        key = hashlib.sha1(np.packbits(stops).tobytes()).hexdigest()
-        cache = self._jumps.setdefault(key, {})
-        missing = [i for i, t in enumerate(targets.tolist()) if t not in cache]
-        if missing:
-            v = len(self.nodes)
-            rows = np.asarray(missing)
-            tg = targets[rows]
-            local = nhl[rows].astype(np.int64)
-            nodes = np.arange(v, dtype=np.int64)
-            at_stop = stops[None, :] | (nodes[None, :] == tg[:, None])
-            edge = self.indptr[None, :-1] + np.maximum(local, 0)
-            base = (np.arange(rows.size, dtype=np.int64) * v)[:, None]
-            jump = np.where(at_stop, nodes[None, :], self.indices[edge]) + base
-            hops = np.where(at_stop, 0, 1).astype(np.int64)
-            length = np.where(at_stop, 0.0, self.length_m[edge])
-            jump, hops, length = jump.ravel(), hops.ravel(), length.ravel()
-            stop_flat = at_stop.ravel()
-            while True:
-                going = ~stop_flat[jump]
-                if not going.any():
-                    break
-                hops = np.where(going, hops + hops[jump], hops)
-                length = np.where(going, length + length[jump], length)
-                jump = np.where(going, jump[jump], jump)
-            jump = jump.reshape(rows.size, v) - base
-            hops = hops.reshape(rows.size, v)
-            length = length.reshape(rows.size, v)
-            for j, t in enumerate(tg.tolist()):
-                cache[t] = (jump[j], hops[j], length[j])
-        got = [cache[t] for t in targets.tolist()]
-        return (
-            np.stack([g[0] for g in got]),
-            np.stack([g[1] for g in got]),
-            np.stack([g[2] for g in got]),
-        )
-
-
-_STREET_CACHE: weakref.WeakKeyDictionary[Any, _StreetTables] = weakref.WeakKeyDictionary()
-#: Tables by terrain content hash: a sweep prepares each cell anew (a new terrain object
-#: with the same streets), and the next-hop and jump tables take about a second to build
-#: on a map like carleton, so a worker keeps the tables of its last few terrains.
-_STREET_BY_HASH: dict[str, _StreetTables] = {}
-_STREET_BY_HASH_MAX = 4
-
-
-def _street_tables(terrain: Terrain, terrain_hash: str | None = None) -> _StreetTables:
-    """CSR tables of the terrain's street graph, cached per graph object and content."""
-    tables = _STREET_CACHE.get(terrain.graph)
-    if tables is None and terrain_hash is not None:
-        tables = _STREET_BY_HASH.get(terrain_hash)
-    if tables is None:
-        tables = _StreetTables.build(terrain)
-    _STREET_CACHE[terrain.graph] = tables
-    if terrain_hash is not None and terrain_hash not in _STREET_BY_HASH:
-        while len(_STREET_BY_HASH) >= _STREET_BY_HASH_MAX:
-            _STREET_BY_HASH.pop(next(iter(_STREET_BY_HASH)))
-        _STREET_BY_HASH[terrain_hash] = tables
-    return tables
 
 
 # --------------------------------------------------------------- java: the walk
@@ -655,18 +523,18 @@ def _java_tours(
     v = len(st.nodes)
     tours: list[IntArray] = []
     masks = np.zeros((n_rep, v), dtype=bool)
-    plans = ctx.prepared.plans([s.replication for s in streams], scenario)
-    for i, plan in enumerate(plans):
-        marks = plan.lgraph.landmarks
-        idx = np.fromiter((st.index[n] for n in marks), dtype=np.int64, count=len(marks))
-        masks[i, idx] = True
-        tours.append(
-            np.fromiter(
-                (st.index[w] for w in plan.mission.waypoints),
-                dtype=np.int64,
-                count=len(plan.mission.waypoints),
+    reps = [s.replication for s in streams]
+    for lo in range(0, n_rep, _PLANS_AT_ONCE):
+        # a few plans at a time: a landmark graph drawn per replication is read here once
+        plans = ctx.prepared.plans(reps[lo : lo + _PLANS_AT_ONCE], scenario)
+        for i, plan in enumerate(plans, start=lo):
+            marks = plan.lgraph.landmarks
+            idx = np.fromiter((st.index[n] for n in marks), dtype=np.int64, count=len(marks))
+            masks[i, idx] = True
+            waypoints = plan.mission.waypoints
+            tours.append(
+                np.fromiter((st.index[w] for w in waypoints), dtype=np.int64, count=len(waypoints))
             )
-        )
     return np.stack(tours), masks
 
 
@@ -703,7 +571,37 @@ def _java_outcome(
     return out, tours
 
 
+def _walk_batch(ctx: _RunContext, scenario: Scenario) -> int:
+    """Replications per batch of walks: their per-target tables within
+    :data:`WALK_TABLE_BYTES` (at least one replication).
+
+    A replication adds its landmark mask (1 byte per node) and up to one target per
+    leg of its tour (2 bytes per node for its next-hop row, 24 more for its jump row with
+    a fixed landmark set). A fixed landmark set whose tables all fit in half the budget
+    bounds the targets of any number of tours, which then add only their masks.
+    """
+    n_nodes = max(ctx.terrain.graph.number_of_nodes(), 1)
+    fixed = ctx.prepared.landmarks
+    row_bytes = 2 + (24 if fixed is not None else 0)
+    legs = scenario.mission.segments
+    if legs is None:  # a tour of every landmark
+        legs = len(fixed) if fixed is not None else n_nodes
+    if fixed is not None and len(fixed) * n_nodes * row_bytes <= WALK_TABLE_BYTES // 2:
+        legs = 0
+    return max(1, WALK_TABLE_BYTES // (n_nodes * (1 + int(legs) * row_bytes)))
+
+
 def _run_java(ctx: _RunContext, scenario: Scenario, reps: Sequence[int]) -> list[Any]:
+    step = _walk_batch(ctx, scenario)
+    records: list[Any] = []
+    for lo in range(0, len(reps), step):
+        # a replication's draws come from its own streams: the batch does not change them
+        records.extend(_java_records(ctx, scenario, reps[lo : lo + step]))
+    return records
+
+
+def _java_records(ctx: _RunContext, scenario: Scenario, reps: Sequence[int]) -> list[Any]:
+    """The records of one batch of walks."""
     out, tours = _java_outcome(ctx, scenario, reps)
     m = int(scenario.swarm.size)
     speed = float(scenario.swarm.speed_mps)
