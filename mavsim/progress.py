@@ -139,9 +139,15 @@ class Progress:
         self.close()
 
 
-def set_stage_bars(enabled: bool) -> None:
-    """Allow (or forbid, for a command's ``--quiet``) the bars of :func:`stage_progress`."""
+def set_stage_bars(enabled: bool) -> bool:
+    """Allow (or forbid, for a command's ``--quiet``) the bars of :func:`stage_progress`.
+
+    Returns the previous setting, so that a caller in the same process (the command line
+    run from a notebook or a test) can put it back.
+    """
+    previous = _STAGE_BARS[0]
     _STAGE_BARS[0] = bool(enabled)
+    return previous
 
 
 def stage_progress(

@@ -221,7 +221,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     from mavsim.progress import set_stage_bars
 
-    set_stage_bars(not getattr(args, "quiet", False))  # --quiet also silences long stages
+    # --quiet also silences long stages, for this command only (main may run in process)
+    stage_bars = set_stage_bars(not getattr(args, "quiet", False))
     try:
         code = int(args.func(args) or 0)
         try:
@@ -249,3 +250,5 @@ def main(argv: Sequence[str] | None = None) -> int:
             message = _one_line(message)
         print(f"mavsim {args.command}: error: {message}", file=sys.stderr)
         return code
+    finally:
+        set_stage_bars(stage_bars)

@@ -73,10 +73,20 @@ def test_landmark_graph_shows_its_progress_and_quiet_silences_it(
 
 
 @pytest.mark.parametrize(("quiet", "allowed"), [(True, False), (False, True)])
-def test_run_quiet_turns_the_stage_bars_off(tmp_path: Path, quiet: bool, allowed: bool) -> None:
+def test_run_quiet_turns_the_stage_bars_off(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, quiet: bool, allowed: bool
+) -> None:
+    """The command runs with the bars ``not --quiet``, then puts the caller's back."""
     from mavsim.cli import main
 
     set_stage_bars(not allowed)
+    seen: list[bool] = []
+
+    def record(enabled: bool) -> bool:
+        seen.append(bool(enabled))
+        return set_stage_bars(enabled)
+
+    monkeypatch.setattr(progress, "set_stage_bars", record)
     args = [
         "run",
         str(REPO / "scenarios" / "grid10.yaml"),
@@ -86,7 +96,8 @@ def test_run_quiet_turns_the_stage_bars_off(tmp_path: Path, quiet: bool, allowed
         str(tmp_path / "o"),
     ]
     assert main([*args, "--quiet"] if quiet else args) == 0
-    assert progress._STAGE_BARS[0] is allowed
+    assert seen == [allowed, not allowed]  # as --quiet asks for the command, then put back
+    assert progress._STAGE_BARS[0] is (not allowed)
 
 
 def test_next_hops_many_equals_next_hops() -> None:
@@ -98,3 +109,22 @@ def test_next_hops_many_equals_next_hops() -> None:
     one = StreetIndex.from_terrain(t)
     for target, table in zip([3, 0, 3, 17], many, strict=True):
         assert np.array_equal(table, one.next_hops(target))
+
+
+def test_a_quiet_command_run_in_process_leaves_the_bars_as_they_were(tmp_path: Path) -> None:
+    """``main([..., "--quiet"])`` from a notebook or a test silences its own stages only.
+
+    The setting used to stay off after the command returned, so every later stage in the
+    same process (and an order-dependent test) drew nothing.
+    """
+    from mavsim.cli import main
+
+    scenario = REPO / "scenarios" / "grid10.yaml"
+    out = tmp_path / "run"
+    assert main(["run", str(scenario), "--replications", "2", "--quiet", "--out", str(out)]) == 0
+    assert main(["run", str(tmp_path / "missing.yaml"), "--quiet"]) == 2  # an error path too
+    tty = _Tty()
+    bar = stage_progress(10, "landmarks", "after the command", stream=tty, min_interval_s=0.0)
+    bar.update(4)
+    bar.close()
+    assert "4/10 landmarks" in tty.getvalue()
