@@ -41,7 +41,8 @@ matched to the manifest's cells **by value**, never by position: a shard whose h
 differ from the manifest's is refused, naming the file; a damaged one (truncated,
 unreadable, wrong schema) is set aside and run again. The folder is locked
 (:func:`mavsim._atomic.lock_folder`) while a sweep writes it. A lost Dask scheduler (or a
-cluster without workers) ends the sweep with :class:`ClusterLostError`.
+cluster without workers for ``$MAVSIM_DASK_NO_WORKERS_S`` seconds, 10 by default) ends the
+sweep with :class:`ClusterLostError`.
 
 With ``target_ci=W`` a cell keeps receiving chunks until the 95% half-width of its
 ``target_metric`` (a rate of the summary, ``mission_success`` by default, with the

@@ -5,6 +5,7 @@ from __future__ import annotations
 import concurrent.futures as cf
 import contextlib
 import logging
+import math
 import multiprocessing
 import os
 import signal
@@ -32,8 +33,34 @@ DASK_CONNECT_TIMEOUT_S = 10.0
 DASK_CLOSE_TIMEOUT_S = 5.0
 #: How often the parent checks that its executor can still run chunks (s).
 CLUSTER_POLL_S = 1.0
-#: A Dask cluster without any worker for this long is lost (s).
+#: A Dask cluster without any worker for this long is lost (s), unless
+#: ``$MAVSIM_DASK_NO_WORKERS_S`` says otherwise.
 NO_WORKERS_GRACE_S = 10.0
+#: The environment variable that sets how long a Dask cluster may be without workers.
+NO_WORKERS_ENV = "MAVSIM_DASK_NO_WORKERS_S"
+
+
+def no_workers_grace_s() -> float:
+    """How long a Dask cluster may have no worker before the sweep ends (s).
+
+    ``$MAVSIM_DASK_NO_WORKERS_S``, else :data:`NO_WORKERS_GRACE_S`. A restarted worker
+    rejoins within it; a cluster whose workers all went away ends the sweep after it.
+
+    Raises
+    ------
+    InputError
+        If the variable is not a positive number of seconds.
+    """
+    text = os.environ.get(NO_WORKERS_ENV, "").strip()
+    if not text:
+        return NO_WORKERS_GRACE_S
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value > 0):
+        raise InputError(f"{NO_WORKERS_ENV} must be a positive number of seconds; got {text!r}")
+    return value
 
 
 # -- executors -----------------------------------------------------------------------------
@@ -89,14 +116,32 @@ def _worker_init(lifeline: Any) -> None:
 
 
 #: Modules the fork server imports once, so that new workers start in milliseconds.
+#: Everything a chunk imports on first use belongs here: a module left out is imported
+#: again by every worker (and again after each restart of the pool), and the theory
+#: columns alone pull in scipy.stats, pandas and networkx, about 1.5 s per worker.
 _PRELOAD = (
     "mavsim.batch",
     "mavsim.records",
     "mavsim.analysis",
     "mavsim.sim",
     "mavsim.sim.prepare",
-    "mavsim.models.paper.des",
     "mavsim.sim.fast",
+    "mavsim.sim.vector",
+    "mavsim.sim.bulk",
+    "mavsim.mission",
+    "mavsim.physics.energy",
+    "mavsim.terrain.landmarks",
+    "mavsim.terrain.csgraph",
+    "mavsim.theory",
+    "mavsim.theory_beyond",
+    "mavsim.models.paper.des",
+    "mavsim.models.paper.fast",
+    "mavsim.models.java.des",
+    "mavsim.models.java.fast",
+    # pyarrow loads these on its first pa.array() (the shard of a chunk)
+    "pandas",
+    "pyarrow.pandas_compat",
+    "pyarrow.vendored.version",
 )
 
 
@@ -180,6 +225,8 @@ class _DaskExecutor(_Executor):
                 "dask: needs Dask distributed, an optional extra: pip install 'mavsim[dask]'"
             ) from None
         self.address = address
+        # read before anything starts: a bad value is refused without touching a cluster
+        self._grace_s = no_workers_grace_s()
         self._cluster: Any = None
         # The client logs every dropped connection with a traceback; a lost scheduler or
         # worker is reported by this module in one line instead (see lost()).
@@ -241,7 +288,7 @@ class _DaskExecutor(_Executor):
         # for a while, though, will never finish the sweep.
         if self._no_workers_since is None:
             self._no_workers_since = now
-        if now - self._no_workers_since >= NO_WORKERS_GRACE_S:
+        if now - self._no_workers_since >= self._grace_s:
             return f"lost every worker of the Dask cluster at {self.address}"
         return None
 

@@ -7,7 +7,9 @@ cluster with SIGKILL once the first shard is written:
 - the scheduler: the command must end within 30 s, exit 1, with one line saying what was
   lost, how many chunks are kept and the ``--resume`` command; that resume, on a local
   pool, finishes with the rows of an uninterrupted in-process run;
-- a worker (its nanny restarts it): the sweep finishes with exit 0 and the same rows.
+- a worker (its nanny restarts it): the sweep finishes with exit 0 and the same rows;
+- every worker and its nanny: the sweep waits ``$MAVSIM_DASK_NO_WORKERS_S`` (lowered to
+  1 s here) for one to rejoin, then ends with exit 1 and the resume hint.
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ import pytest
 from conftest import REPO
 
 from mavsim import batch
+from mavsim.batch.executors import NO_WORKERS_ENV
 from mavsim.scenario import load_scenario
 
 distributed = pytest.importorskip("distributed", reason="Dask distributed is not installed")
@@ -152,9 +155,16 @@ def _shards(out: Path) -> int:
     return len(list((out / "shards").glob("chunk-*.parquet")))
 
 
-def _start_and_wait_for_a_shard(args: list[str], out: Path, cwd: Path) -> subprocess.Popen:
+def _start_and_wait_for_a_shard(
+    args: list[str], out: Path, cwd: Path, env: dict[str, str] | None = None
+) -> subprocess.Popen:
     proc = subprocess.Popen(
-        args, cwd=cwd, env=_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+        args,
+        cwd=cwd,
+        env={**_env(), **(env or {})},
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
     )
     deadline = time.monotonic() + 120
     while _shards(out) == 0:
@@ -240,8 +250,14 @@ def test_losing_every_worker_ends_the_sweep_with_a_resume_hint(
     cluster: Cluster, scenario_file: Path, tmp_path: Path
 ) -> None:
     out = tmp_path / "sweep"
+    # A grace of 1 s instead of the default 10 s (test_batch.py checks the default): the
+    # sweep must still wait that long for a worker to rejoin, then give up.
+    grace_s = 1.0
     proc = _start_and_wait_for_a_shard(
-        _sweep_args(scenario_file, out, "--dask", cluster.address), out, tmp_path
+        _sweep_args(scenario_file, out, "--dask", cluster.address),
+        out,
+        tmp_path,
+        env={NO_WORKERS_ENV: f"{grace_s:g}"},
     )
     try:
         for nanny in cluster.workers:  # workers and their nannies: nobody restarts them
@@ -255,7 +271,7 @@ def test_losing_every_worker_ends_the_sweep_with_a_resume_hint(
         if proc.poll() is None:
             proc.kill()
             proc.wait()
-    assert elapsed < 30, f"took {elapsed:.1f} s"
+    assert grace_s <= elapsed < 30, f"took {elapsed:.1f} s"
     assert proc.returncode == 1, err
     lines = [ln for ln in err.splitlines() if ln.strip()]
     assert len(lines) == 1, err

@@ -18,7 +18,7 @@ import numpy as np
 import pandas as pd
 import pyarrow.parquet as pq
 import pytest
-from conftest import effective_counts
+from conftest import REPO, effective_counts
 
 from mavsim import batch, theory
 from mavsim.analysis import RateSums, summarize, summary_row
@@ -561,6 +561,79 @@ def test_a_chunk_that_always_kills_its_worker_fails_alone(scenario, tmp_path):
     assert [(f.chunk.cell, f.chunk.first) for f in result.failures] == [(0, 0)]
     assert f"died {batch.MAX_ATTEMPTS} times" in str(result.failures[0])
     assert result.summary["replications"].tolist() == [2, 4]
+
+
+_IMPORTS_SCRIPT = """
+import json, sys
+from mavsim import batch
+from mavsim.batch.executors import _PRELOAD
+from mavsim.scenario import scenario_from_dict
+
+for name in _PRELOAD:  # what a pool worker, forked from the fork server, starts with
+    __import__(name)
+imported = set()
+
+def chunk(task):
+    before = set(sys.modules)
+    outcome = batch.run_chunk(task)
+    imported.update(set(sys.modules) - before)
+    return outcome
+
+paper = json.loads(sys.argv[1])
+java = {k: paper[k] for k in ("name", "terrain", "swarm", "errors", "run")}
+for data in (paper, {**java, "model": "mavsim-java"}):  # java: its default tour
+    for engine in ("des", "fast"):
+        data["run"]["engine"] = engine
+        out = f"{sys.argv[2]}/{data['model']}-{engine}"
+        batch.run_sweep(scenario_from_dict(data), {}, replications=2, out_dir=out,
+                        workers=1, _chunk_fn=chunk)
+print(json.dumps(sorted(imported)))
+"""
+
+
+def test_pool_workers_start_with_everything_a_chunk_imports(tmp_path):
+    """The fork server preloads what a chunk imports, so each new worker (and each one
+    that replaces a worker that died) starts in milliseconds, not after importing
+    scipy.stats, pandas and networkx again (about 1.5 s each).
+
+    The chunks run in a fresh interpreter that has imported only ``_PRELOAD``, as a
+    worker forked from the server has; anything a chunk of either model or engine
+    imports beyond that is listed.
+    """
+    proc = subprocess.run(
+        [sys.executable, "-c", _IMPORTS_SCRIPT, json.dumps(BASE), str(tmp_path)],
+        capture_output=True,
+        text=True,
+        check=False,
+        timeout=300,
+    )
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    imported = json.loads(proc.stdout.strip().splitlines()[-1])
+    heavy = ("mavsim", "scipy", "pandas", "networkx", "numpy", "pyarrow")
+    assert [m for m in imported if m.split(".")[0] in heavy] == []
+
+
+def test_the_no_workers_grace_is_the_documented_10_s(monkeypatch):
+    from mavsim.batch.executors import NO_WORKERS_ENV, no_workers_grace_s
+
+    monkeypatch.delenv(NO_WORKERS_ENV, raising=False)
+    assert no_workers_grace_s() == batch.executors.NO_WORKERS_GRACE_S == 10.0
+    model = (REPO / "docs" / "model.md").read_text(encoding="utf-8")
+    assert f"no worker for `{NO_WORKERS_ENV}` seconds, 10 s\nby default" in model
+    monkeypatch.setenv(NO_WORKERS_ENV, "0.5")
+    assert no_workers_grace_s() == 0.5
+
+
+@pytest.mark.parametrize("text", ["soon", "0", "-1", "nan", "inf"])
+def test_a_bad_no_workers_grace_is_refused(monkeypatch, text):
+    from mavsim.batch.executors import NO_WORKERS_ENV, no_workers_grace_s
+
+    monkeypatch.setenv(NO_WORKERS_ENV, text)
+    with pytest.raises(InputError) as err:
+        no_workers_grace_s()
+    assert str(err.value) == (
+        f"{NO_WORKERS_ENV} must be a positive number of seconds; got {text!r}"
+    )
 
 
 # -- target-ci -----------------------------------------------------------------------------
