@@ -1,5 +1,11 @@
 """The notebooks execute without error, quickly, and are stored without outputs; they use
-only the public API (``mavsim`` and the names of ``mavsim.__all__``)."""
+only the public API (``mavsim`` and the names of ``mavsim.__all__``).
+
+The notebooks run one after the other in one kernel (its start and the imports of mavsim,
+pandas and matplotlib cost about 3 s each time); each starts with ``%reset -f``, which
+empties the namespace, so a notebook that forgets an import or a name of its own still
+fails as it would in a fresh kernel.
+"""
 
 from __future__ import annotations
 
@@ -8,12 +14,15 @@ import json
 import shutil
 import sys
 import time
+from collections.abc import Iterator
 from pathlib import Path
 
 import nbformat
 import pytest
 from conftest import REPO
+from jupyter_client import AsyncKernelManager
 from nbclient import NotebookClient
+from nbclient.util import run_sync
 
 import mavsim
 
@@ -32,6 +41,24 @@ def jupyter_path(tmp_path_factory: pytest.TempPathFactory) -> Path:
         json.dumps({"argv": argv, "display_name": "mavsim tests", "language": "python"})
     )
     return root
+
+
+@pytest.fixture(scope="module")
+def kernel(
+    jupyter_path: Path, tmp_path_factory: pytest.TempPathFactory
+) -> Iterator[tuple[AsyncKernelManager, Path]]:
+    """One kernel for every notebook, started in a folder outside the repository (the
+    notebooks find their scenarios through the package, not through ../scenarios)."""
+    folder = tmp_path_factory.mktemp("elsewhere")
+    with pytest.MonkeyPatch.context() as env:
+        env.setenv("JUPYTER_PATH", str(jupyter_path))
+        env.setenv("MPLBACKEND", "Agg")
+        manager = AsyncKernelManager(kernel_name=KERNEL)
+        run_sync(manager.start_kernel)(cwd=str(folder))
+    try:
+        yield manager, folder
+    finally:
+        run_sync(manager.shutdown_kernel)(now=True)
 
 
 def test_there_are_notebooks() -> None:
@@ -84,24 +111,19 @@ def test_notebook_uses_only_the_public_api(path: Path) -> None:
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
-def test_notebook_executes(
-    path: Path, jupyter_path: Path, monkeypatch: pytest.MonkeyPatch, tmp_path: Path
-) -> None:
-    monkeypatch.setenv("JUPYTER_PATH", str(jupyter_path))
-    monkeypatch.setenv("MPLBACKEND", "Agg")
-    # a copy in a folder outside the repository, run from there: the notebooks find
-    # their scenarios through the package, not through ../scenarios
-    copy = tmp_path / "elsewhere" / path.name
-    copy.parent.mkdir()
+def test_notebook_executes(path: Path, kernel: tuple[AsyncKernelManager, Path]) -> None:
+    manager, folder = kernel
+    if not run_sync(manager.is_alive)():  # a notebook before this one killed it
+        run_sync(manager.restart_kernel)(now=True)
+    # a copy in the kernel's folder outside the repository, run from there
+    copy = folder / path.name
     shutil.copy(path, copy)
     book = nbformat.read(copy, as_version=4)
     assert "../scenarios" not in "".join(c.source for c in book.cells)
-    client = NotebookClient(
-        book,
-        kernel_name=KERNEL,
-        timeout=120,
-        resources={"metadata": {"path": str(copy.parent)}},
-    )
+    # nothing of the notebooks run before in this kernel: every name, import and module
+    # alias of the user namespace goes
+    book.cells.insert(0, nbformat.v4.new_code_cell("%reset -f"))
+    client = NotebookClient(book, km=manager, timeout=120)
     t0 = time.perf_counter()
     client.execute()  # raises CellExecutionError on the first failing cell
     wall = time.perf_counter() - t0

@@ -747,11 +747,13 @@ from mavsim.scenario import scenario_from_dict
 
 scn = scenario_from_dict(json.loads(sys.argv[1]))
 out = Path(sys.argv[2])
-kw = {"replications": 300, "chunk_size": 100, "workers": 2, "engine": "fast"}
+# one chunk per cell: the parent's per-chunk bookkeeping is test_batch_memory.py's
+kw = {"replications": 300, "chunk_size": 300, "workers": 2, "engine": "fast"}
 # Both grids have more cells than the worker's cache of prepared terrains holds.
 few = {"errors.advice": (0.1, 0.2, 0.3), "swarm.size": (1, 3)}
 many = {"errors.advice": (0.1, 0.2, 0.3, 0.4, 0.5, 0.6), "swarm.size": (1, 3, 5, 7)}
-batch.run_sweep(scn, few, out_dir=out / "warm", **kw)  # warm imports
+# warm imports and the fork server (the same code paths, on fewer replications)
+batch.run_sweep(scn, few, out_dir=out / "warm", **{**kw, "replications": 20, "chunk_size": 10})
 peaks = []
 for name, grid in (("a", few), ("b", many)):
     tracemalloc.start()
@@ -766,7 +768,7 @@ def test_parent_memory_does_not_grow_with_the_number_of_cells(tmp_path):
     """Workers write the rows; the parent keeps counters and reads one cell at a time.
 
     The parent's Python allocations (tracemalloc; the workers are other processes) are
-    measured for a sweep of 6 cells and one of 24 cells with the same chunks, in a fresh
+    measured for a sweep of 6 cells and one of 24 cells of 300 rows each, in a fresh
     interpreter: tracemalloc traces every thread, and threads left by other tests in the
     same process (a Dask client, say) would be counted too.
     """
