@@ -54,6 +54,14 @@ SLOW_TIER: dict[str, tuple[str, str]] = {
         "validate accepts exactly the seeds whose replication 0 runs, in every mode (100 "
         "seeds: the old fault disagreed on 37 of 300; the slow test checks all 300)",
     ),
+    # processes, pools, clusters, timeouts: waits for a real deadline at its default
+    "tests/unit/test_terrain_download.py::test_silent_server_times_out_within_10_s": (
+        "tests/unit/test_terrain_download.py::test_the_default_timeouts_are_the_documented_ones",
+        "osmnx's reads wait 6 s, not its own 180 s, without MAVSIM_OSM_TIMEOUT_S (the value, "
+        "in process; it fails with 180 when the setting is dropped), and "
+        "test_silent_server_times_out_at_a_lowered_deadline runs the same silent server "
+        "with a deadline of 1 s; the slow test waits the default 6 s for real",
+    ),
 }
 
 

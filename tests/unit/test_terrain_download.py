@@ -7,7 +7,8 @@ it. Checked: the graph equals the one from the XML file, a second load is served
 osmnx's cache in ``MAVSIM_CACHE_DIR`` (the server's hit count stays put, also with the
 server shut down), and failures are fast: a closed port, and a server that accepts
 connections but never answers (TerrainError in under 10 s with osmnx's default timeout
-replaced, the message naming the place and ``terrain.file``).
+replaced, the message naming the place and ``terrain.file``; in the default tier with the
+deadline lowered to 1 s, and the default timeouts checked as values).
 """
 
 from __future__ import annotations
@@ -232,10 +233,11 @@ def test_closed_port_fails_fast_and_says_what_to_do(
     assert "terrain.file" in message
 
 
-def test_silent_server_times_out_within_10_s(
-    monkeypatch: pytest.MonkeyPatch, tmp_path: Path
-) -> None:
-    # accepts TCP connections (kernel backlog) but never reads or answers
+def _silent_server_fails(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path, timeout_s: str | None
+) -> tuple[TerrainError, float]:
+    """Download a place from a server that accepts TCP connections (kernel backlog) but
+    never reads or answers; the error and the seconds it took."""
     silent = socket.socket()
     silent.bind(("127.0.0.1", 0))
     silent.listen(16)
@@ -244,16 +246,57 @@ def test_silent_server_times_out_within_10_s(
     monkeypatch.setenv("MAVSIM_NOMINATIM_URL", f"http://127.0.0.1:{port}/nominatim/")
     monkeypatch.setenv("MAVSIM_CACHE_DIR", str(tmp_path / "cache"))
     monkeypatch.setenv("NO_PROXY", "127.0.0.1,localhost")
-    monkeypatch.delenv("MAVSIM_OSM_TIMEOUT_S", raising=False)
+    if timeout_s is None:
+        monkeypatch.delenv("MAVSIM_OSM_TIMEOUT_S", raising=False)
+    else:
+        monkeypatch.setenv("MAVSIM_OSM_TIMEOUT_S", timeout_s)
     started = time.monotonic()
     try:
         with pytest.raises(TerrainError) as err:
             load_terrain(TerrainSpec(kind="osm", place=PLACE))
     finally:
         silent.close()
-    assert time.monotonic() - started < 10
-    assert repr(PLACE) in str(err.value)
-    assert "terrain.file" in str(err.value)
+    return err.value, time.monotonic() - started
+
+
+def test_silent_server_times_out_within_10_s(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    """With the default timeouts (6 s per read): the slow tier's end-to-end check."""
+    error, took_s = _silent_server_fails(monkeypatch, tmp_path, None)
+    assert took_s < 10
+    assert repr(PLACE) in str(error)
+    assert "terrain.file" in str(error)
+
+
+def test_silent_server_times_out_at_a_lowered_deadline(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    """The same silent server with MAVSIM_OSM_TIMEOUT_S=1: the download ends at the lowered
+    deadline (the reads get 1 s too; their default of 6 s is checked as a value below)."""
+    error, took_s = _silent_server_fails(monkeypatch, tmp_path, "1")
+    assert 1 <= took_s < 5
+    assert repr(PLACE) in str(error)
+    assert "terrain.file" in str(error)
+
+
+def test_the_default_timeouts_are_the_documented_ones(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Without MAVSIM_OSM_TIMEOUT_S, osmnx's reads wait 6 s (not its own 180 s) and a
+    whole download 60 s, as the module and docs/model.md say."""
+    from mavsim.terrain import osm
+
+    monkeypatch.delenv("MAVSIM_OSM_TIMEOUT_S", raising=False)
+    assert osm.READ_TIMEOUT_S == 6.0
+    assert osm.DEFAULT_TIMEOUT_S == 60.0
+    assert osm._timeout_s() == 60.0
+    with osm._osmnx_settings() as ox:
+        assert ox.settings.requests_timeout == 6.0
+    assert osm.__doc__ is not None
+    doc = " ".join(osm.__doc__.split())
+    assert "(default 60), and each read a timeout of 6 s" in doc
+    assert "no network means a :class:`~mavsim.errors.TerrainError` within 10 s" in doc
+    model = " ".join((REPO / "docs" / "model.md").read_text(encoding="utf-8").split())
+    assert "(`MAVSIM_OSM_TIMEOUT_S`, 60 s by default)" in model
 
 
 def test_osmnx_settings_are_restored(fake_osm: FakeOSM) -> None:
