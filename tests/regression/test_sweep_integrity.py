@@ -436,21 +436,25 @@ def test_an_offline_osm_sweep_fails_once_and_writes_nothing(tmp_path):
     assert not out.exists()
 
 
-def test_legacy_hash_on_a_generated_grid_fails_once_before_the_sweep(tmp_path):
+def test_legacy_hash_on_a_generated_grid_fails_once_before_the_sweep(tmp_path, capsys):
     out = tmp_path / "sweep"
-    done = mavsim(
-        "sweep", REPO / "scenarios" / "java-grid10.yaml",
+    code, _, err = cli(
+        capsys, "sweep", REPO / "scenarios" / "java-grid10.yaml",
         "--set", "decision.tie_break=legacy_hash", "--grid", "swarm.size=1,3,5", "-r", 4,
-        "--chunk-size", 1, "--workers", 2, "--out", out, "--quiet", cwd=tmp_path,
+        "--chunk-size", 1, "--workers", 2, "--out", out, "--quiet",
     )  # fmt: skip
-    assert done.returncode == 2, done.stderr
-    assert "legacy_hash needs a legacy map" in one_line(done.stderr)
+    assert code == 2, err
+    assert "legacy_hash needs a legacy map" in one_line(err)
     assert not out.exists()
+
+
+#: Variables of this environment that the download tests do not pass on.
+_NOT_INHERITED = ("HTTP_PROXY", "HTTPS_PROXY", "http_proxy", "https_proxy", "MAVSIM_OSM_TIMEOUT_S")
 
 
 def mavsim_env(env: dict[str, str], *args, cwd: Path) -> subprocess.CompletedProcess:
     full = {**os.environ, **env, "PYTHONPATH": str(REPO)}
-    for k in ("HTTP_PROXY", "HTTPS_PROXY", "http_proxy", "https_proxy", "MAVSIM_OSM_TIMEOUT_S"):
+    for k in _NOT_INHERITED:
         full.pop(k, None)
     return subprocess.run(
         [sys.executable, "-m", "mavsim", *map(str, args)],
@@ -499,7 +503,10 @@ def _fake_osm_module():
     return module
 
 
-def test_resume_refuses_a_changed_cached_download(tmp_path):
+def test_resume_refuses_a_changed_cached_download(tmp_path, monkeypatch, capsys):
+    """The sweep is the real command (a fresh interpreter, whose pool workers see its
+    environment); the refused resume, which stops before any worker starts, runs in
+    process."""
     fake = _fake_osm_module()
     srv = fake.FakeOSM()
     cache = tmp_path / "cache"
@@ -541,8 +548,12 @@ def test_resume_refuses_a_changed_cached_download(tmp_path):
         path.write_text(json.dumps(data))
     assert edited == 1, "the cached Overpass answer was not found"
 
-    resumed = mavsim_env(env, *args, "--resume", cwd=tmp_path)
-    assert resumed.returncode == 2, resumed.stderr
-    line = one_line(resumed.stderr)
+    for key, value in env.items():
+        monkeypatch.setenv(key, value)
+    for key in _NOT_INHERITED:
+        monkeypatch.delenv(key, raising=False)
+    code, _, err = cli(capsys, *args, "--resume")
+    assert code == 2, err
+    line = one_line(err)
     assert "changed terrain" in line
     assert shard_files(out) == before

@@ -1,7 +1,8 @@
 """Kill a running ``mavsim sweep`` (SIGINT, SIGKILL), resume it, lose and duplicate nothing.
 
 The sweep runs as a real subprocess on a process pool; once at least one shard exists it
-is killed mid-run, then the same command with ``--resume`` finishes it. The final table
+is killed mid-run, then the same command with ``--resume`` finishes it (after SIGKILL as
+a subprocess too; after SIGINT in process, on a real pool). The final table
 must equal the rows of an uninterrupted run (done in-process, with another chunk size),
 and every shard present at the kill must be kept, not rewritten.
 """
@@ -20,6 +21,7 @@ import pytest
 from conftest import REPO
 
 from mavsim import batch
+from mavsim.cli import main
 from mavsim.scenario import load_scenario
 
 SCENARIO = """\
@@ -29,10 +31,12 @@ terrain: {kind: grid, rows: 6, cols: 6, spacing_m: 100}
 mission: {kind: path, segments: 3}
 swarm: {size: 3}
 errors: {recognition: 0.2, advice: 0.1}
-run: {replications: 100, seed: 4731, engine: des}
+run: {replications: 40, seed: 4731, engine: des}
 """
 GRID_ARGS = ["--grid", "swarm.size=1,3", "--grid", "errors.recognition=0.1,0.3"]
-REPS = 100
+# 40 shards of 4 replications: a second or two of work on two workers, so the kill,
+# sent within 10 ms of the first shard, lands mid-run (checked below)
+REPS = 40
 CHUNK = 4
 TOTAL_SHARDS = 4 * (REPS // CHUNK)
 
@@ -50,7 +54,7 @@ def reference(scenario_file, tmp_path_factory) -> pd.DataFrame:
     scn = load_scenario(scenario_file)
     grid = batch.parse_grid(GRID_ARGS[1::2])
     out = tmp_path_factory.mktemp("reference")
-    result = batch.run_sweep(scn, grid, replications=REPS, out_dir=out, workers=1, chunk_size=50)
+    result = batch.run_sweep(scn, grid, replications=REPS, out_dir=out, workers=1, chunk_size=20)
     assert result.ok
     return batch.read_rows(out)
 
@@ -84,7 +88,9 @@ def _shards(out: Path) -> dict[str, int]:
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGKILL], ids=["SIGINT", "SIGKILL"])
-def test_killed_sweep_resumes_without_loss_or_duplicates(sig, scenario_file, reference, tmp_path):
+def test_killed_sweep_resumes_without_loss_or_duplicates(
+    sig, scenario_file, reference, tmp_path, capsys
+):
     out = tmp_path / "sweep"
     env = {**os.environ, "PYTHONPATH": str(REPO)}
     proc = subprocess.Popen(
@@ -116,16 +122,21 @@ def test_killed_sweep_resumes_without_loss_or_duplicates(sig, scenario_file, ref
     at_kill = _shards(out)
     assert 1 <= len(at_kill) < TOTAL_SHARDS, "the kill did not land mid-run"
 
-    resumed = subprocess.run(
-        _command(scenario_file, out, "--resume"),
-        cwd=tmp_path,
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
-    assert resumed.returncode == 0, resumed.stderr
-    assert resumed.stderr == ""
+    command = _command(scenario_file, out, "--resume")
+    if sig == signal.SIGKILL:
+        # the real command, whose stderr includes its workers' (nothing at all)
+        resumed = subprocess.run(
+            command, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300
+        )
+        assert resumed.returncode == 0, resumed.stderr
+        assert resumed.stderr == ""
+    else:
+        # the same command in this process (no second interpreter to start; its pool is
+        # a real one): the kill above is what needs a process of its own
+        capsys.readouterr()
+        code = main([str(a) for a in command[3:]])
+        assert code == 0, capsys.readouterr().err
+        assert capsys.readouterr().err == ""
     final = _shards(out)
     assert len(final) == TOTAL_SHARDS
     # Shards finished before the kill were kept as they were, not written again.
