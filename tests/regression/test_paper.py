@@ -18,6 +18,7 @@ from mavsim.cli import main
 from mavsim.fmt import SIGNIFICANT, format_interval, format_metric, format_number
 from mavsim.scenario import load_scenario, replace_dotted
 from mavsim.sim import simulate
+from mavsim.sim.prepare import Prepared, prepare
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -152,12 +153,24 @@ HANDFUL: tuple[tuple[str, int, float], ...] = (
 HANDFUL_REPLICATIONS = 100
 
 
-def _cell_stats(name: str, m: int, p: float, **over: str) -> dict[str, published.Stat]:
+@pytest.fixture(scope="module")
+def prepared_maps() -> dict[str, Prepared]:
+    """Each map's prepared terrain and landmark graph, built by its first cell and reused
+    by the others (``simulate`` builds its own where :meth:`Prepared.compatible` says no).
+    """
+    return {}
+
+
+def _cell_stats(
+    prepared_maps: dict[str, Prepared], name: str, m: int, p: float, **over: str
+) -> dict[str, published.Stat]:
     (pmap,) = paper.paper_maps(paper.shared_data_dir(), [name])
     assert pmap.source == "legacy"
     scn = paper.java_scenario(pmap, p, HANDFUL_REPLICATIONS)
     scn = replace_dotted(scn, {"swarm.size": m, **over})
-    recs = simulate(scn).records
+    if name not in prepared_maps:
+        prepared_maps[name] = prepare(scn)
+    recs = simulate(scn, prepared=prepared_maps[name]).records
     out = {}
     for metric, (_k, column, _label) in published.METRICS.items():
         x = np.array([getattr(r, column) for r in recs], dtype=float)
@@ -167,20 +180,24 @@ def _cell_stats(name: str, m: int, p: float, **over: str) -> dict[str, published
 
 @pytest.mark.shared
 @pytest.mark.parametrize(("name", "m", "p"), HANDFUL)
-def test_handful_of_published_cells(shared_data: Path, name: str, m: int, p: float) -> None:
+def test_handful_of_published_cells(
+    shared_data: Path, prepared_maps: dict[str, Prepared], name: str, m: int, p: float
+) -> None:
     """Each |z| <= 4 (a 6e-5 two-sided chance per metric if mavsim is the original)."""
     pub = published.published_cells()[(name, p, m)]
-    sim = _cell_stats(name, m, p)
+    sim = _cell_stats(prepared_maps, name, m, p)
     for metric in published.METRICS:
         z = published.welch_z(sim[metric], pub[metric])
         assert abs(z) <= 4, (metric, sim[metric], pub[metric], z)
 
 
 @pytest.mark.shared
-def test_fair_ties_do_not_reproduce_carleton(shared_data: Path) -> None:
+def test_fair_ties_do_not_reproduce_carleton(
+    shared_data: Path, prepared_maps: dict[str, Prepared]
+) -> None:
     """The same cell with tie_break random: the accuracy is off by many standard errors."""
     pub = published.published_cells()[("carleton", 0.3, 3)]
-    sim = _cell_stats("carleton", 3, 0.3, **{"decision.tie_break": "random"})
+    sim = _cell_stats(prepared_maps, "carleton", 3, 0.3, **{"decision.tie_break": "random"})
     assert published.welch_z(sim["accuracy"], pub["accuracy"]) > 6
 
 
