@@ -56,8 +56,9 @@ COUNTERS = (
 )
 
 
-@pytest.fixture
-def page() -> Iterator[Page]:
+@pytest.fixture(scope="module")
+def browser() -> Iterator[Page]:
+    """One Chromium for the module (each start costs about a second), offline."""
     assert CHROMIUM is not None
     p = Page(CHROMIUM)
     try:
@@ -76,6 +77,16 @@ def page() -> Iterator[Page]:
         yield p
     finally:
         p.close()
+
+
+@pytest.fixture
+def page(browser: Page) -> Page:
+    """The browser's page, emptied: on about:blank, the events of earlier tests dropped
+    (so that a test sees only its own errors and load events)."""
+    browser.send("Page.navigate", url="about:blank")
+    browser.wait_event("Page.loadEventFired")
+    browser.events.clear()
+    return browser
 
 
 def _splitting_flight() -> replay.Flight:
