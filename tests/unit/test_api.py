@@ -7,6 +7,7 @@ import re
 import shutil
 import subprocess
 import sys
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -50,6 +51,20 @@ def _cli(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
         check=False,
         cwd=cwd,
     )
+
+
+def _cli_here(
+    capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch, *args: str, cwd: Path
+) -> subprocess.CompletedProcess[str]:
+    """The same command line in this process (:func:`mavsim.cli.main`, what ``python -m
+    mavsim`` calls), run from `cwd`: no second interpreter to start and import."""
+    from mavsim.cli import main
+
+    monkeypatch.chdir(cwd)
+    capsys.readouterr()
+    code = main(list(args))
+    out, err = capsys.readouterr()
+    return subprocess.CompletedProcess(["mavsim", *args], code, out, err)
 
 
 def _untimed(summary: dict[str, Any]) -> dict[str, Any]:
@@ -188,14 +203,25 @@ def test_terrain_applies_to_a_file_only() -> None:
 
 
 @pytest.mark.parametrize(
-    ("scenario", "engine", "replications"),
-    [("grid10", "fast", 60), ("grid10", "des", 12), ("java-grid10", "des", 4)],
+    ("scenario", "engine", "replications", "where"),
+    [
+        ("grid10", "fast", 60, "in-process"),
+        ("grid10", "des", 12, "subprocess"),  # the real command once
+        ("java-grid10", "des", 4, "in-process"),
+    ],
 )
 def test_run_gives_the_records_and_summary_of_the_cli(
-    tmp_path: Path, scenario: str, engine: str, replications: int
+    tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+    monkeypatch: pytest.MonkeyPatch,
+    scenario: str,
+    engine: str,
+    replications: int,
+    where: str,
 ) -> None:
     path = mavsim.scenario_path(scenario)
-    proc = _cli(
+    cli = _cli if where == "subprocess" else partial(_cli_here, capsys, monkeypatch)
+    proc = cli(
         "run",
         str(path),
         "--seed",
@@ -255,9 +281,15 @@ def test_trace_records_every_decision() -> None:
 # ------------------------------------------------------------------ sweep == mavsim sweep
 
 
-def test_sweep_gives_the_summary_of_the_cli(tmp_path: Path) -> None:
+def test_sweep_gives_the_summary_of_the_cli(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """In process: the real ``mavsim sweep`` runs as a subprocess in test_sweep_resume.py
+    and test_sweep_cluster.py."""
     path = mavsim.scenario_path("grid10")
-    proc = _cli(
+    proc = _cli_here(
+        capsys,
+        monkeypatch,
         "sweep",
         str(path),
         "--grid",
