@@ -75,13 +75,25 @@ def _mavsim(args: list[str], env: dict[str, str] | None = None) -> subprocess.Co
     )
 
 
-@pytest.mark.parametrize("how", ["--debug", "MAVSIM_DEBUG=1"])
-def test_traceback_only_when_asked(tmp_path: Path, how: str) -> None:
+@pytest.fixture(scope="module")
+def refused_run(
+    tmp_path_factory: pytest.TempPathFactory,
+) -> tuple[list[str], subprocess.CompletedProcess]:
+    """A ``mavsim run`` refused for a bad terrain, without --debug: its arguments and
+    outcome (read by both cases below)."""
+    tmp_path = tmp_path_factory.mktemp("refused")
     scenario = tmp_path / "s.yaml"
     scenario.write_text("swarm: {size: 3}\nmission: {segments: 1}\n")
     terrain = _graphml_with_negative_length(tmp_path)
     args = ["run", str(scenario), "--terrain", str(terrain), "--out", str(tmp_path / "o")]
-    quiet = _mavsim(args)
+    return args, _mavsim(args)
+
+
+@pytest.mark.parametrize("how", ["--debug", "MAVSIM_DEBUG=1"])
+def test_traceback_only_when_asked(
+    refused_run: tuple[list[str], subprocess.CompletedProcess], how: str
+) -> None:
+    args, quiet = refused_run
     assert quiet.returncode == 2
     assert "Traceback" not in quiet.stderr
     assert quiet.stderr.count("\n") == 1
