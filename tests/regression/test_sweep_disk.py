@@ -21,6 +21,7 @@ import pytest
 from conftest import REPO
 
 from mavsim import batch, records
+from mavsim.cli import main
 from mavsim.errors import OutputError
 
 SCENARIO = """\
@@ -125,7 +126,8 @@ def test_an_unwritable_out_is_refused_before_any_simulation(read_only, scenario_
     assert list(read_only.iterdir()) == []
 
 
-def test_an_out_below_a_file_is_refused_before_any_simulation(scenario_file, tmp_path):
+def test_an_out_below_a_file_is_refused_before_any_simulation(scenario_file, tmp_path, capsys):
+    """In process (the command's code; the real command is the test above)."""
     blocker = tmp_path / "a-file"
     blocker.write_text("x")
     for command in (
@@ -133,21 +135,22 @@ def test_an_out_below_a_file_is_refused_before_any_simulation(scenario_file, tmp
         ("run", scenario_file, "-r", 100_000, "--engine", "des", "--out", blocker / "run"),
     ):
         t0 = time.monotonic()
-        done = mavsim(*command, "--quiet", cwd=tmp_path, timeout=60)
+        capsys.readouterr()
+        code = main([str(a) for a in (*command, "--quiet")])
+        err = capsys.readouterr().err
         assert time.monotonic() - t0 < 20
-        assert done.returncode == 2, done.stderr
-        lines = done.stderr.splitlines()
-        assert len(lines) == 1, done.stderr
+        assert code == 2, err
+        lines = err.splitlines()
+        assert len(lines) == 1, err
         assert "is not a folder" in lines[0]
-        assert "Traceback" not in done.stderr
+        assert "Traceback" not in err
     assert blocker.read_text() == "x"
 
 
 def test_a_run_folder_is_replaced_as_a_whole(scenario_file, tmp_path, monkeypatch):
     """A failure between two files of a run must leave the old folder, not a mix."""
     out = tmp_path / "run"
-    first = mavsim("run", scenario_file, "-r", 3, "--out", out, "--quiet", cwd=tmp_path)
-    assert first.returncode == 0, first.stderr
+    assert main(["run", str(scenario_file), "-r", "3", "--out", str(out), "--quiet"]) == 0
     before = {p.name: p.read_bytes() for p in out.iterdir()}
 
     from mavsim.scenario import load_scenario
