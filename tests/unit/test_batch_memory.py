@@ -57,9 +57,9 @@ def test_parent_memory_is_flat_in_replications(tmp_path: Path) -> None:
     grid = {"swarm.size": (1, 2)}
     _peak_bytes(tmp_path / "warm", 50, grid)  # first-call imports and caches
     small = _peak_bytes(tmp_path / "small", 1_000, grid)
-    large = _peak_bytes(tmp_path / "large", 20_000, grid)
-    # 38,000 more chunks: a task listed per chunk (a few hundred bytes each) would add
-    # about 10 MB; flat bookkeeping adds nothing but noise.
+    large = _peak_bytes(tmp_path / "large", 5_000, grid)
+    # 8,000 more chunks: a task listed per chunk (the fault this guards: 1.2 MB -> 5.8 MB
+    # on 471afa7) adds about 600 bytes each; flat bookkeeping adds nothing but noise.
     assert large - small < 1_000_000, (small, large)
 
 
@@ -89,5 +89,6 @@ def test_parent_memory_is_flat_in_replications_with_a_target(tmp_path: Path) -> 
 
     peak(tmp_path / "warm", 200)
     small = peak(tmp_path / "small", 1_000)
+    # 19,000 more chunks: the fault of listing each batch's tasks up front added 3 MB here
     large = peak(tmp_path / "large", 20_000)
     assert large - small < 1_000_000, (small, large)
