@@ -647,9 +647,10 @@ def _half_width(summary_row_: pd.Series) -> float:
 def test_target_ci_adds_chunks_until_the_half_width_is_reached(tmp_path):
     scn = make_scenario()
     grid = {"swarm.size": (1, 3)}
+    # a half-width of 0.03 takes about 1,000 replications a cell: many batches of 40
     kw = {
         "replications": 40,
-        "target_ci": 0.02,
+        "target_ci": 0.03,
         "max_replications": 4000,
         "chunk_size": 40,
         "engine": "fast",
@@ -657,7 +658,7 @@ def test_target_ci_adds_chunks_until_the_half_width_is_reached(tmp_path):
     one = batch.run_sweep(scn, grid, out_dir=tmp_path / "w1", workers=1, **kw)
     assert one.summary["stopped"].tolist() == ["target", "target"]
     for _, row in one.summary.iterrows():
-        assert _half_width(row) < 0.02
+        assert _half_width(row) < 0.03
         assert 40 < row["replications"] < 4000
         assert row["replications"] % 40 == 0
     # The stop is decided on whole batches, so it does not depend on the executor.
@@ -668,14 +669,14 @@ def test_target_ci_adds_chunks_until_the_half_width_is_reached(tmp_path):
     for cell, n in enumerate(one.summary["replications"]):
         sub = rows[(rows["cell"] == cell) & (rows["replication"] < 40)]
         lo, hi = RateSums.of(sub["recognition_wrong"], sub["recognition_decisions"]).interval()
-        assert (hi - lo) / 2 >= 0.02
+        assert (hi - lo) / 2 >= 0.03
         assert len(rows[rows["cell"] == cell]) == n
 
 
 def test_target_ci_resumes_to_the_same_stop(tmp_path):
     kw = {
         "replications": 40,
-        "target_ci": 0.025,
+        "target_ci": 0.035,
         "max_replications": 4000,
         "chunk_size": 40,
         "engine": "fast",
