@@ -8,8 +8,9 @@ cluster with SIGKILL once the first shard is written:
   lost, how many chunks are kept and the ``--resume`` command; that resume, on a local
   pool, finishes with the rows of an uninterrupted in-process run;
 - a worker (its nanny restarts it): the sweep finishes with exit 0 and the same rows;
-- every worker and its nanny: the sweep waits ``$MAVSIM_DASK_NO_WORKERS_S`` (lowered to
-  1 s here) for one to rejoin, then ends with exit 1 and the resume hint.
+- every worker (bare workers, without nannies to restart them): the sweep waits
+  ``$MAVSIM_DASK_NO_WORKERS_S`` (lowered to 1 s here) for one to rejoin, then ends with
+  exit 1 and the resume hint.
 """
 
 from __future__ import annotations
@@ -85,6 +86,18 @@ class Cluster:
 
 @pytest.fixture
 def cluster(tmp_path: Path) -> Iterator[Cluster]:
+    """A scheduler and two workers, each under a nanny that restarts it."""
+    yield from _start_cluster(tmp_path, nanny=True)
+
+
+@pytest.fixture
+def cluster_without_nannies(tmp_path: Path) -> Iterator[Cluster]:
+    """A scheduler and two bare workers (one interpreter each, not two): nobody restarts
+    a worker that dies."""
+    yield from _start_cluster(tmp_path, nanny=False)
+
+
+def _start_cluster(tmp_path: Path, *, nanny: bool) -> Iterator[Cluster]:
     port = _free_port()
     address = f"tcp://127.0.0.1:{port}"
     logs = tmp_path / "dask-logs"
@@ -110,6 +123,7 @@ def cluster(tmp_path: Path) -> Iterator[Cluster]:
                 "127.0.0.1",
                 "--local-directory",
                 str(tmp_path / f"worker{i}"),
+                "--nanny" if nanny else "--no-nanny",
             ],
             env=_env(),
             stdout=subprocess.DEVNULL,
@@ -247,8 +261,9 @@ def test_a_worker_killed_mid_sweep_changes_no_row(
 
 
 def test_losing_every_worker_ends_the_sweep_with_a_resume_hint(
-    cluster: Cluster, scenario_file: Path, tmp_path: Path
+    cluster_without_nannies: Cluster, scenario_file: Path, tmp_path: Path
 ) -> None:
+    cluster = cluster_without_nannies
     out = tmp_path / "sweep"
     # A grace of 1 s instead of the default 10 s (test_batch.py checks the default): the
     # sweep must still wait that long for a worker to rejoin, then give up.
@@ -260,10 +275,10 @@ def test_losing_every_worker_ends_the_sweep_with_a_resume_hint(
         env={NO_WORKERS_ENV: f"{grace_s:g}"},
     )
     try:
-        for nanny in cluster.workers:  # workers and their nannies: nobody restarts them
-            for child in psutil.Process(nanny.pid).children(recursive=True):
+        for worker in cluster.workers:  # bare workers (and any child): nobody restarts them
+            for child in psutil.Process(worker.pid).children(recursive=True):
                 child.send_signal(signal.SIGKILL)
-            nanny.send_signal(signal.SIGKILL)
+            worker.send_signal(signal.SIGKILL)
         t0 = time.monotonic()
         _, err = proc.communicate(timeout=60)
         elapsed = time.monotonic() - t0
