@@ -107,3 +107,24 @@ def test_dask_reschedules_a_chunk_whose_worker_died(reference, tmp_path):
     assert result.ok, result.failures
     assert (tmp_path / "shards" / "chunk-1-0-2.killed").exists()
     pd.testing.assert_frame_equal(batch.read_rows(tmp_path), reference)
+
+
+def test_a_bad_no_workers_grace_is_one_line_before_any_cluster(tmp_path, capsys, monkeypatch):
+    """$MAVSIM_DASK_NO_WORKERS_S that is not a positive number: exit 2, one line naming it,
+    before the scheduler is contacted (nobody listens at the address) or a shard written."""
+    from mavsim.batch.executors import NO_WORKERS_ENV
+    from mavsim.cli import main
+
+    monkeypatch.setenv(NO_WORKERS_ENV, "soon")
+    scenario = tmp_path / "dask.yaml"
+    scenario.write_text(json.dumps(SCENARIO), encoding="utf-8")  # JSON is YAML
+    out = tmp_path / "out"
+    argv = ["sweep", str(scenario), "--grid", "swarm.size=1,3", "-r", "2", "--quiet"]
+    code = main([*argv, "--dask", "tcp://127.0.0.1:9", "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == 2, err
+    assert "Traceback" not in err
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert len(lines) == 1, err
+    assert f"{NO_WORKERS_ENV} must be a positive number of seconds; got 'soon'" in lines[0]
+    assert not out.exists()
