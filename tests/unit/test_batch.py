@@ -18,7 +18,7 @@ import numpy as np
 import pandas as pd
 import pyarrow.parquet as pq
 import pytest
-from conftest import effective_counts
+from conftest import REPO, effective_counts
 
 from mavsim import batch, theory
 from mavsim.analysis import RateSums, summarize, summary_row
@@ -563,6 +563,79 @@ def test_a_chunk_that_always_kills_its_worker_fails_alone(scenario, tmp_path):
     assert result.summary["replications"].tolist() == [2, 4]
 
 
+_IMPORTS_SCRIPT = """
+import json, sys
+from mavsim import batch
+from mavsim.batch.executors import _PRELOAD
+from mavsim.scenario import scenario_from_dict
+
+for name in _PRELOAD:  # what a pool worker, forked from the fork server, starts with
+    __import__(name)
+imported = set()
+
+def chunk(task):
+    before = set(sys.modules)
+    outcome = batch.run_chunk(task)
+    imported.update(set(sys.modules) - before)
+    return outcome
+
+paper = json.loads(sys.argv[1])
+java = {k: paper[k] for k in ("name", "terrain", "swarm", "errors", "run")}
+for data in (paper, {**java, "model": "mavsim-java"}):  # java: its default tour
+    for engine in ("des", "fast"):
+        data["run"]["engine"] = engine
+        out = f"{sys.argv[2]}/{data['model']}-{engine}"
+        batch.run_sweep(scenario_from_dict(data), {}, replications=2, out_dir=out,
+                        workers=1, _chunk_fn=chunk)
+print(json.dumps(sorted(imported)))
+"""
+
+
+def test_pool_workers_start_with_everything_a_chunk_imports(tmp_path):
+    """The fork server preloads what a chunk imports, so each new worker (and each one
+    that replaces a worker that died) starts in milliseconds, not after importing
+    scipy.stats, pandas and networkx again (about 1.5 s each).
+
+    The chunks run in a fresh interpreter that has imported only ``_PRELOAD``, as a
+    worker forked from the server has; anything a chunk of either model or engine
+    imports beyond that is listed.
+    """
+    proc = subprocess.run(
+        [sys.executable, "-c", _IMPORTS_SCRIPT, json.dumps(BASE), str(tmp_path)],
+        capture_output=True,
+        text=True,
+        check=False,
+        timeout=300,
+    )
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    imported = json.loads(proc.stdout.strip().splitlines()[-1])
+    heavy = ("mavsim", "scipy", "pandas", "networkx", "numpy", "pyarrow")
+    assert [m for m in imported if m.split(".")[0] in heavy] == []
+
+
+def test_the_no_workers_grace_is_the_documented_10_s(monkeypatch):
+    from mavsim.batch.executors import NO_WORKERS_ENV, no_workers_grace_s
+
+    monkeypatch.delenv(NO_WORKERS_ENV, raising=False)
+    assert no_workers_grace_s() == batch.executors.NO_WORKERS_GRACE_S == 10.0
+    model = (REPO / "docs" / "model.md").read_text(encoding="utf-8")
+    assert f"no worker for `{NO_WORKERS_ENV}` seconds, 10 s\nby default" in model
+    monkeypatch.setenv(NO_WORKERS_ENV, "0.5")
+    assert no_workers_grace_s() == 0.5
+
+
+@pytest.mark.parametrize("text", ["soon", "0", "-1", "nan", "inf"])
+def test_a_bad_no_workers_grace_is_refused(monkeypatch, text):
+    from mavsim.batch.executors import NO_WORKERS_ENV, no_workers_grace_s
+
+    monkeypatch.setenv(NO_WORKERS_ENV, text)
+    with pytest.raises(InputError) as err:
+        no_workers_grace_s()
+    assert str(err.value) == (
+        f"{NO_WORKERS_ENV} must be a positive number of seconds; got {text!r}"
+    )
+
+
 # -- target-ci -----------------------------------------------------------------------------
 
 
@@ -574,9 +647,10 @@ def _half_width(summary_row_: pd.Series) -> float:
 def test_target_ci_adds_chunks_until_the_half_width_is_reached(tmp_path):
     scn = make_scenario()
     grid = {"swarm.size": (1, 3)}
+    # a half-width of 0.03 takes about 1,000 replications a cell: many batches of 40
     kw = {
         "replications": 40,
-        "target_ci": 0.02,
+        "target_ci": 0.03,
         "max_replications": 4000,
         "chunk_size": 40,
         "engine": "fast",
@@ -584,7 +658,7 @@ def test_target_ci_adds_chunks_until_the_half_width_is_reached(tmp_path):
     one = batch.run_sweep(scn, grid, out_dir=tmp_path / "w1", workers=1, **kw)
     assert one.summary["stopped"].tolist() == ["target", "target"]
     for _, row in one.summary.iterrows():
-        assert _half_width(row) < 0.02
+        assert _half_width(row) < 0.03
         assert 40 < row["replications"] < 4000
         assert row["replications"] % 40 == 0
     # The stop is decided on whole batches, so it does not depend on the executor.
@@ -595,14 +669,14 @@ def test_target_ci_adds_chunks_until_the_half_width_is_reached(tmp_path):
     for cell, n in enumerate(one.summary["replications"]):
         sub = rows[(rows["cell"] == cell) & (rows["replication"] < 40)]
         lo, hi = RateSums.of(sub["recognition_wrong"], sub["recognition_decisions"]).interval()
-        assert (hi - lo) / 2 >= 0.02
+        assert (hi - lo) / 2 >= 0.03
         assert len(rows[rows["cell"] == cell]) == n
 
 
 def test_target_ci_resumes_to_the_same_stop(tmp_path):
     kw = {
         "replications": 40,
-        "target_ci": 0.025,
+        "target_ci": 0.035,
         "max_replications": 4000,
         "chunk_size": 40,
         "engine": "fast",
@@ -674,11 +748,13 @@ from mavsim.scenario import scenario_from_dict
 
 scn = scenario_from_dict(json.loads(sys.argv[1]))
 out = Path(sys.argv[2])
-kw = {"replications": 300, "chunk_size": 100, "workers": 2, "engine": "fast"}
+# one chunk per cell: the parent's per-chunk bookkeeping is test_batch_memory.py's
+kw = {"replications": 300, "chunk_size": 300, "workers": 2, "engine": "fast"}
 # Both grids have more cells than the worker's cache of prepared terrains holds.
 few = {"errors.advice": (0.1, 0.2, 0.3), "swarm.size": (1, 3)}
 many = {"errors.advice": (0.1, 0.2, 0.3, 0.4, 0.5, 0.6), "swarm.size": (1, 3, 5, 7)}
-batch.run_sweep(scn, few, out_dir=out / "warm", **kw)  # warm imports
+# warm imports and the fork server (the same code paths, on fewer replications)
+batch.run_sweep(scn, few, out_dir=out / "warm", **{**kw, "replications": 20, "chunk_size": 10})
 peaks = []
 for name, grid in (("a", few), ("b", many)):
     tracemalloc.start()
@@ -693,7 +769,7 @@ def test_parent_memory_does_not_grow_with_the_number_of_cells(tmp_path):
     """Workers write the rows; the parent keeps counters and reads one cell at a time.
 
     The parent's Python allocations (tracemalloc; the workers are other processes) are
-    measured for a sweep of 6 cells and one of 24 cells with the same chunks, in a fresh
+    measured for a sweep of 6 cells and one of 24 cells of 300 rows each, in a fresh
     interpreter: tracemalloc traces every thread, and threads left by other tests in the
     same process (a Dask client, say) would be counted too.
     """
