@@ -78,6 +78,36 @@ def _binom_pmf(k: Any, n: Any, p: Any) -> np.ndarray:
     return out
 
 
+#: Below this, Boost's incomplete beta (scipy's binomial sf and cdf) loses digits: about
+#: 1e-4 relative at 1e-294 (m = 51, p = 1.4e-12), against 1e-15 above 1e-270.
+_DEEP_TAIL = 1e-270
+
+
+def _deep_tail(tail: np.ndarray, k: np.ndarray, n: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """``tail`` = ``P[Binomial(n, p) >= k]``, recomputed where it is below :data:`_DEEP_TAIL`.
+
+    There ``k`` lies far above the mean, so the tail is ``pmf(k)`` times a fast series:
+    term ``i + 1`` is term ``i`` times ``(n - j) / (j + 1) * p / (1 - p)``, ``j = k + i``,
+    a ratio below 1 that only falls. Each term is exact to rounding, so the sum is too.
+    """
+    # below _TINY_P only k = 1 leaves a float (p^2 underflows), which scipy gets right
+    deep = (tail < _DEEP_TAIL) & (k <= n) & (p >= _TINY_P)
+    if not np.any(deep):
+        return tail
+    kd, nd, pd = (np.asarray(a, dtype=float)[deep] for a in (k, n, p))
+    odds = pd / (1.0 - pd)
+    term, total, j = np.ones_like(pd), np.ones_like(pd), kd.copy()
+    for _ in range(10_000):  # converges in tens of terms: the ratio is tiny this deep
+        term = term * np.where(j < nd, (nd - j) / (j + 1.0), 0.0) * odds
+        total += term
+        j += 1.0
+        if not np.any(term > 1e-17 * total):
+            break
+    out = np.array(tail, dtype=float, copy=True)
+    out[deep] = _binom_pmf(kd, nd, pd) * total
+    return out
+
+
 def _tails(m: np.ndarray, p: np.ndarray, tie: str) -> tuple[np.ndarray, np.ndarray]:
     """(error, success) of a majority vote, each computed as a direct tail.
 
@@ -90,8 +120,9 @@ def _tails(m: np.ndarray, p: np.ndarray, tie: str) -> tuple[np.ndarray, np.ndarr
     # W <= lo: surely correct; W >= hi: surely wrong
     lo = np.where(even, half - 1, half)
     hi = half + 1
-    sure_wrong = stats.binom.sf(hi - 1, m, p)  # P[W >= hi]
-    sure_right = stats.binom.cdf(lo, m, p)  # P[W <= lo]
+    sure_wrong = _deep_tail(stats.binom.sf(hi - 1, m, p), hi, m, p)  # P[W >= hi]
+    # P[W <= lo] = P[Binomial(m, 1 - p) >= m - lo]
+    sure_right = _deep_tail(stats.binom.cdf(lo, m, p), m - lo, m, 1.0 - p)
     tie_mass = np.where(even, _binom_pmf(half, m, p), 0.0)
     w_right = {"optimistic": 1.0, "random": 0.5, "pessimistic": 0.0}[tie]
     error = sure_wrong + (1.0 - w_right) * tie_mass

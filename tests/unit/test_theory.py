@@ -79,7 +79,28 @@ def test_majority_error_tiny_tails_against_mpmath(m: int, p: float) -> None:
     ref = mp_tail(m, p, lo)
     got = majority_error(m, p)
     assert got > 0
-    assert got == pytest.approx(float(ref), rel=1e-10)
+    assert got == pytest.approx(float(ref), rel=1e-10, abs=0)  # abs: approx's 1e-12 default
+
+
+@pytest.mark.parametrize(
+    ("m", "p", "tie"),
+    [(51, 1.4e-12, "optimistic"), (52, 1.4e-12, "random"), (53, 1e-12, "pessimistic")],
+)
+def test_majority_error_keeps_its_digits_near_the_smallest_floats(
+    m: int, p: float, tie: str
+) -> None:
+    """Tails near 1e-300: scipy's binomial sf lost the 4th digit there (1.56198e-294 for
+    1.56210e-294 at m = 51, p = 1.4e-12), which a property test of ties found."""
+    half = m // 2
+    w = {"optimistic": 0.0, "random": 0.5, "pessimistic": 1.0}[tie] if m % 2 == 0 else 0.0
+    ref = mp_tail(m, p, half + 1) + w * (mp_tail(m, p, half) - mp_tail(m, p, half + 1))
+    assert majority_error(m, p, tie) == pytest.approx(float(ref), rel=1e-12, abs=0)
+    # success is the same deep tail when the MAVs are mostly wrong: W ~ Bin(m, q), the
+    # correct votes m - W ~ Bin(m, 1 - q), and 1 - q is exact in floats here
+    q = 1.0 - p
+    tie_ok = (1.0 - w) * (mp_tail(m, 1.0 - q, half) - mp_tail(m, 1.0 - q, half + 1))
+    ref_ok = mp_tail(m, 1.0 - q, half + 1) + (tie_ok if m % 2 == 0 else 0)
+    assert majority_success(m, q, tie) == pytest.approx(float(ref_ok), rel=1e-12, abs=0)
 
 
 def test_majority_success_tiny_tail_for_p_above_half() -> None:
@@ -88,7 +109,7 @@ def test_majority_success_tiny_tail_for_p_above_half() -> None:
     ref = mp_tail(m, 1 - p, 501)
     got = majority_success(m, p)
     assert float(ref) < 1e-200
-    assert got == pytest.approx(float(ref), rel=1e-9)
+    assert got == pytest.approx(float(ref), rel=1e-9, abs=0)
     # 1 - majority_error would have lost it entirely
     assert 1.0 - majority_error(m, p) == 0.0
 
