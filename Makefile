@@ -26,12 +26,18 @@ install-browser:
 run: $(STAMP)
 	$(BIN)/mavsim run scenarios/grid10.yaml
 
+# The tests keep compiled bytecode (mavsim's, the tests' and pytest's rewritten plugins)
+# under .pytest_cache, also where PYTHONDONTWRITEBYTECODE is set: each xdist worker and each
+# mavsim child would otherwise compile them again (3-4 CPU-s a worker at collection).
+PYTEST := PYTHONDONTWRITEBYTECODE= PYTHONPYCACHEPREFIX=$(CURDIR)/.pytest_cache/pycache \
+	$(BIN)/python -m pytest
+
 ## test: the default test suite (the slow tier is `make test-slow`)
 test: $(STAMP)
-	$(BIN)/python -m pytest -n auto -q
+	$(PYTEST) -n auto -q
 
 test-slow: $(STAMP)
-	$(BIN)/python -m pytest -n auto -q -m slow
+	$(PYTEST) -n auto -q -m slow
 
 lint: $(STAMP)
 	$(BIN)/ruff check .
