@@ -61,10 +61,13 @@ def run(quick: bool) -> list[Section]:
         "(cumulative) in mavsim/terrain/landmarks.py hop_distances, called by "
         "make_mission for every replication; commit 3edd349a (an all-pairs hop table kept "
         "by the landmark graph) removed it from the top (DES 1.4 -> 1.0 ms per replication "
-        "on this workload). Still open: on grids the mavsim-java DES computes the street "
-        "distances among each replication's landmarks anew (_landmark_street_matrix, about "
-        "a quarter of its time, cumulative). The rows above are this run's; the DES lives "
-        "in mavsim/models/paper/des.py and mavsim/models/java/des.py."
+        "on this workload). On grids the mavsim-java DES used to search the street "
+        "distances among all of each replication's landmarks (a landmark x node table, "
+        "about a quarter of its time, cumulative, on 'java grid10'); a tour now searches "
+        "from its stops only, with the rows kept per terrain in a bounded cache "
+        "(street_rows_m: 21% -> 2% of that workload, 3.1 -> 1.0 ms per replication). "
+        "The rows above are this run's; the DES lives in mavsim/models/paper/des.py and "
+        "mavsim/models/java/des.py."
     )
     sec.notes.append(
         "cProfile inflates the cost of small Python functions; read shares, not absolute times."
