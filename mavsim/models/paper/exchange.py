@@ -13,7 +13,10 @@ with ``energy.radio`` the sender pays ``send_j`` per broadcast and each receiver
 from __future__ import annotations
 
 from collections.abc import Sequence
+from itertools import chain, compress
 from typing import TYPE_CHECKING
+
+import numpy as np
 
 from mavsim.sim.rules import NO_WEIGHT, add_weight
 
@@ -61,20 +64,27 @@ def _send(rep: Replication, group: Group, sender: Mav, receivers: list[Mav]) -> 
 def broadcast(rep: Replication, sender: Mav, receivers: list[Mav], reading: str) -> None:
     """Send `reading` from `sender` to `receivers` through the radio."""
     now = rep.env.now
-    ok = rep.radio.deliver_many((sender.x, sender.y), [(m.x, m.y) for m in receivers], now)
+    n = len(receivers)
+    # one flat float array, not a list of tuples: np.asarray of tuples is the slow path
+    xy = np.fromiter(chain.from_iterable((m.x, m.y) for m in receivers), np.float64, 2 * n)
+    ok = rep.radio.deliver_many((sender.x, sender.y), xy, now)
     delivered = int(ok.sum())
-    rep.messages_sent += len(receivers)
+    rep.messages_sent += n
     rep.messages_delivered += delivered
-    rep.messages_lost += len(receivers) - delivered
-    got = ok.tolist()
+    rep.messages_lost += n - delivered
+    # the receivers that got the copy, in order (a swarm in range gets it everywhere)
+    arrived = receivers if delivered == n else list(compress(receivers, ok.tolist()))
     if rep.receive_j > 0:  # a late copy is received (and paid for), not counted
-        for m, arrived in zip(receivers, got, strict=True):
-            if arrived:
-                charge(rep, m, rep.receive_j)
+        for m in arrived:
+            charge(rep, m, rep.receive_j)
     if not rep.latency_ok:
         return  # delivered after the vote window: too late to count
-    for m, arrived in zip(receivers, got, strict=True):
-        if arrived:
-            m.inbox[reading] = m.inbox.get(reading, 0) + 1
-            if rep.weighted:
-                m.inbox_w[reading] = add_weight(m.inbox_w.get(reading, NO_WEIGHT), sender.weight)
+    # per-receiver dict updates are the DES's inner loop for big swarms: keep them bare
+    for m in arrived:
+        inbox = m.inbox
+        inbox[reading] = inbox.get(reading, 0) + 1
+    if rep.weighted:
+        weight = sender.weight
+        for m in arrived:
+            held = m.inbox_w
+            held[reading] = add_weight(held.get(reading, NO_WEIGHT), weight)
