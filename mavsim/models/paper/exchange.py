@@ -13,7 +13,7 @@ with ``energy.radio`` the sender pays ``send_j`` per broadcast and each receiver
 from __future__ import annotations
 
 from collections.abc import Sequence
-from itertools import chain, compress
+from itertools import compress
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -36,7 +36,17 @@ def charge(rep: Replication, mav: Mav, energy_j: float) -> None:
 
 def send_reading(rep: Replication, group: Group, mav: Mav) -> None:
     """`mav` broadcasts its reading to the other members of `group`."""
-    _send(rep, group, mav, [m for m in group.members if m is not mav])
+    members = group.members
+    if group.ideal and rep.receive_j <= 0:
+        # every other member gets the copy and nobody pays for it: count, name nobody
+        # (Mav compares by identity, so `in` is exact)
+        if rep.send_j > 0:
+            charge(rep, mav, rep.send_j)
+        n = len(members) - (mav in members)
+        rep.messages_sent += n
+        rep.messages_delivered += n
+        return
+    _send(rep, group, mav, [m for m in members if m is not mav])
 
 
 def resend_to(rep: Replication, host: Group, newcomers: Sequence[Mav]) -> None:
@@ -65,8 +75,8 @@ def broadcast(rep: Replication, sender: Mav, receivers: list[Mav], reading: str)
     """Send `reading` from `sender` to `receivers` through the radio."""
     now = rep.env.now
     n = len(receivers)
-    # one flat float array, not a list of tuples: np.asarray of tuples is the slow path
-    xy = np.fromiter(chain.from_iterable((m.x, m.y) for m in receivers), np.float64, 2 * n)
+    # (n, 2) from two float lists: np.asarray of a list of tuples is the slow path
+    xy = np.array([[m.x for m in receivers], [m.y for m in receivers]], dtype=np.float64).T
     ok = rep.radio.deliver_many((sender.x, sender.y), xy, now)
     delivered = int(ok.sum())
     rep.messages_sent += n
