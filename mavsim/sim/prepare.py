@@ -311,6 +311,7 @@ class Prepared:
     _terrain_hash: str | None = field(default=None, repr=False)
     _positions: dict[str, tuple[float, float]] | None = field(default=None, repr=False)
     _hop_arrays: BoundedCache = field(default_factory=_hop_arrays_cache, repr=False)
+    _power_rates: dict[float, tuple[float, float]] = field(default_factory=dict, repr=False)
 
     def __getstate__(self) -> dict[str, Any]:
         # Caches are rebuilt lazily where the object lands (e.g. a worker process).
@@ -335,6 +336,21 @@ class Prepared:
             got = _HopArray(table)
             self._hop_arrays.put(target, got)
         return got.table
+
+    def power_rates(self, speed_mps: float) -> tuple[float, float]:
+        """Hover power (W) and flight energy per metre at `speed_mps` (J/m), computed once.
+
+        Every DES replication needs both; the power model evaluates (and range-checks) its
+        polynomial on each call, which is a fair share of a short replication's cost.
+        """
+        got = self._power_rates.get(speed_mps)
+        if got is None:
+            got = (
+                float(self.power.hover_power_w),
+                float(self.power.flight_energy_j(1.0, speed_mps)),
+            )
+            self._power_rates[speed_mps] = got
+        return got
 
     @property
     def positions(self) -> dict[str, tuple[float, float]]:

@@ -445,10 +445,11 @@ class Replication(Readings):
         self.speed_mps = float(s.swarm.speed_mps)
         self.spacing_m = float(s.swarm.formation_spacing_m)
         self.formation = str(s.swarm.formation)
+        # formation offsets by group size: a group hovers at every decision
+        self._offsets: dict[int, list[list[float]]] = {}
         self.battery_j = math.inf if s.swarm.battery_j is None else float(s.swarm.battery_j)
         self.window_s = float(s.radio.vote_window_s)
-        self.hover_w = float(self.power.hover_power_w)
-        self.energy_per_m = float(self.power.flight_energy_j(1.0, self.speed_mps))
+        self.hover_w, self.energy_per_m = prepared.power_rates(self.speed_mps)
         self.hover_window_j = self.hover_w * self.window_s
         self.planned_size = int(s.swarm.size)
         self.quorum = str(s.decision.quorum)
@@ -611,7 +612,10 @@ class Replication(Readings):
     def positions(self, n: int, landmark: str) -> list[tuple[float, float]]:
         """Where the `n` MAVs of a group hover at `landmark`, rank by rank (m)."""
         cx, cy = self.pos[landmark]
-        offsets = formation_offsets(self.formation, n, self.spacing_m).tolist()
+        offsets = self._offsets.get(n)
+        if offsets is None:
+            offsets = formation_offsets(self.formation, n, self.spacing_m).tolist()
+            self._offsets[n] = offsets
         return [(cx + dx, cy + dy) for dx, dy in offsets]
 
     def place(self, members: list[Mav], landmark: str) -> None:
