@@ -187,6 +187,13 @@ SLOW_TIER: dict[str, tuple[str, str]] = {
         "test_silent_server_times_out_at_a_lowered_deadline runs the same silent server "
         "with a deadline of 1 s; the slow test waits the default 6 s for real",
     ),
+    # validation and recovery, round 2 (suite cost, issue 20)
+    "tests/validation/test_validation_paper.py::test_mission_success_equals_plan_success[4]": (
+        "tests/validation/test_validation_paper.py::test_mission_success_equals_plan_success",
+        "m = 1, 3 and 5 keep the per-replication plans and the product over five segments; "
+        "the four-MAV optimistic-tie decision errors that enter m = 4's product are checked "
+        "by test_decision_errors_equal_pm_qm[4] (1,200 replications of the same DES)",
+    ),
 }
 
 
