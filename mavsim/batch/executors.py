@@ -151,10 +151,7 @@ class _ProcessExecutor(_Executor):
     def __init__(self, workers: int) -> None:
         super().__init__()
         self.capacity = workers
-        methods = multiprocessing.get_all_start_methods()
-        # Never plain fork: the parent may run threads (e.g. a Dask client), and a forked
-        # worker would inherit the write end of the lifeline pipe below.
-        method = "forkserver" if "forkserver" in methods else "spawn"
+        method = _fork_method()
         self._ctx = multiprocessing.get_context(method)
         if method == "forkserver":
             # Workers fork from a server that has imported the engines once.
@@ -213,6 +210,32 @@ def _quiet_loggers(prefix: str) -> dict[str, int]:
     return levels
 
 
+def _fork_method() -> str:
+    # Never plain fork: the parent may run threads (e.g. a Dask client), and a forked
+    # worker would inherit the write end of the process pool's lifeline pipe.
+    return "forkserver" if "forkserver" in multiprocessing.get_all_start_methods() else "spawn"
+
+
+def _worker_processes_config() -> Any:
+    """Dask configuration under which a LocalCluster's workers fork from a preloaded server.
+
+    Dask spawns its workers by default: each fresh interpreter imports NumPy, pandas and
+    the engines again (seconds per worker on a small machine), and again for each worker a
+    nanny restarts. Forked from this process's one fork server, shared with the process
+    pool, they start in a fraction of that. Returns the configuration object; its
+    ``__exit__`` restores the previous method.
+    """
+    import dask
+    from distributed.utils import get_mp_context
+
+    method = _fork_method()
+    config = dask.config.set({"distributed.worker.multiprocessing-method": method})
+    if method == "forkserver":
+        # Dask sets its own preload on first use; set it now, and add the engines.
+        get_mp_context().set_forkserver_preload(["distributed", *_PRELOAD])
+    return config
+
+
 class _DaskExecutor(_Executor):
     kind = "dask"
 
@@ -228,6 +251,7 @@ class _DaskExecutor(_Executor):
         # read before anything starts: a bad value is refused without touching a cluster
         self._grace_s = no_workers_grace_s()
         self._cluster: Any = None
+        self._mp_config: Any = None
         # The client logs every dropped connection with a traceback; a lost scheduler or
         # worker is reported by this module in one line instead (see lost()).
         # tornado and asyncio log the futures a lost connection cancels ("Exception in
@@ -240,9 +264,9 @@ class _DaskExecutor(_Executor):
         self._was_lost = False
         try:
             if address == "local":
-                n = workers or os.cpu_count() or 1
+                self._mp_config = _worker_processes_config()
                 self._cluster = distributed.LocalCluster(
-                    n_workers=n,
+                    n_workers=workers or os.cpu_count() or 1,
                     threads_per_worker=1,
                     processes=True,
                     host="127.0.0.1",
@@ -303,6 +327,9 @@ class _DaskExecutor(_Executor):
         with contextlib.suppress(Exception):
             if self._cluster is not None:
                 self._cluster.close()
+        if self._mp_config is not None:
+            self._mp_config.__exit__(None, None, None)
+            self._mp_config = None
         if not self._was_lost:
             # After a loss the client's own threads still log their reconnection attempts.
             for name, level in self._log_levels.items():

@@ -79,6 +79,31 @@ def test_dask_scheduler_address_gives_identical_rows(reference, tmp_path):
     pd.testing.assert_frame_equal(result.summary, batch.summarize_folder(tmp_path))
 
 
+def test_local_cluster_workers_start_with_the_engines_imported():
+    """A LocalCluster's workers fork from the fork server that preloaded the engines.
+
+    Spawned (Dask's default), each worker is a fresh interpreter that imports NumPy,
+    pandas and the engines again, seconds per worker; the method is restored after.
+    """
+    import dask
+
+    from mavsim.batch.executors import _PRELOAD, _DaskExecutor
+
+    method_key = "distributed.worker.multiprocessing-method"
+    before = dask.config.get(method_key)
+    executor = _DaskExecutor("local", 1)
+    try:
+        # a lambda travels by value: importing this test module would import more
+        missing = executor._client.run(
+            lambda names=_PRELOAD: [n for n in names if n not in __import__("sys").modules]
+        )
+    finally:
+        executor.shutdown(cancel=False)
+    assert len(missing) == 1
+    assert list(missing.values()) == [[]]
+    assert dask.config.get(method_key) == before
+
+
 def kill_worker_once(task: batch.ChunkTask) -> batch.ChunkOutcome:
     """Kill the Dask worker process the first time chunk (1, 0..) runs."""
     import os
