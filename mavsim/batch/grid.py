@@ -5,7 +5,7 @@ from __future__ import annotations
 import itertools
 import json
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any
 
 import pyarrow as pa
@@ -128,10 +128,13 @@ def expand(scenario: Scenario, grid: Mapping[str, Sequence[Any]]) -> list[Cell]:
         plain = scenario_to_dict(resolved)
         cell_values = {k: _dotted_get(plain, k) for k in columns}
         seed = cell_seed(root_seed, cell_values) if cell_values else root_seed
-        fixed = {"run.seed": seed}
-        if resolved.run.plan_seed is None:  # common random plans (docs/metrics.md)
-            fixed["run.plan_seed"] = root_seed
-        cell_scn = replace_dotted(resolved, fixed)
+        plan_seed = resolved.run.plan_seed
+        if plan_seed is None:  # common random plans (docs/metrics.md)
+            plan_seed = root_seed
+        # Both seeds are in range by construction (cell_seed, and the validated root
+        # seed) and no cross-check reads them: replacing them needs no second validation
+        # of the whole scenario (half the cost of expanding a grid).
+        cell_scn = replace(resolved, run=replace(resolved.run, seed=seed, plan_seed=plan_seed))
         cells.append(
             Cell(
                 index,

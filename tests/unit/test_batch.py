@@ -160,6 +160,23 @@ def test_expand_is_a_fixed_cartesian_product_with_seeds_from_the_values(scenario
     assert alone[0].seed == cells[3].seed
 
 
+def test_each_cell_scenario_is_the_validated_one(scenario):
+    """Expansion sets the cell's seeds without validating the scenario a second time; the
+    result must equal the validated copy, hash included, with and without a plan seed."""
+    from mavsim.scenario import replace_dotted, scenario_hash
+
+    for base in (scenario, replace_dotted(scenario, {"run.plan_seed": -1})):
+        for c in batch.expand(base, GRID):
+            fixed = {"run.seed": c.seed}
+            if base.run.plan_seed is None:
+                fixed["run.plan_seed"] = base.run.seed
+            want = replace_dotted(replace_dotted(base, c.values), fixed)
+            assert c.scenario == want
+            assert c.scenario_hash == scenario_hash(want)
+            assert c.scenario.run.plan_seed == (7 if base.run.plan_seed is None else -1)
+    assert scenario.run.seed == 7
+
+
 def test_expand_resolves_values_so_equal_numbers_give_one_seed(scenario):
     as_int = batch.expand(scenario, {"errors.advice": (0,)})[0]
     as_float = batch.expand(scenario, {"errors.advice": (0.0,)})[0]
