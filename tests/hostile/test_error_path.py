@@ -172,7 +172,7 @@ def test_a_download_shows_progress_and_stops_at_the_deadline(tmp_path: Path) -> 
         code, drawn = _stderr_on_a_terminal(
             ["show", str(scenario)],
             {
-                "MAVSIM_OSM_TIMEOUT_S": "2",
+                "MAVSIM_OSM_TIMEOUT_S": "1",
                 "MAVSIM_OVERPASS_URL": f"{server.url}/api",
                 "MAVSIM_CACHE_DIR": str(tmp_path / "c"),
                 "NO_PROXY": "127.0.0.1,localhost",
@@ -184,4 +184,4 @@ def test_a_download_shows_progress_and_stops_at_the_deadline(tmp_path: Path) -> 
     assert code == 2, drawn
     assert time.monotonic() - started < 20
     assert "downloading bbox [7.0, 45.0, 7.01, 45.01]" in drawn
-    assert "deadline of 2 s" in drawn
+    assert "deadline of 1 s" in drawn
