@@ -38,11 +38,12 @@ def send_reading(rep: Replication, group: Group, mav: Mav) -> None:
     """`mav` broadcasts its reading to the other members of `group`."""
     members = group.members
     if group.ideal and rep.receive_j <= 0:
-        # every other member gets the copy and nobody pays for it: count, name nobody
-        # (Mav compares by identity, so `in` is exact)
+        # every other member gets the copy and nobody pays for it: count, name nobody.
+        # The reader is a member (Group.read); no scan of the members: once per reading,
+        # a scan made each decision point cost O(m^2) (10 s a replication at m = 10,000)
         if rep.send_j > 0:
             charge(rep, mav, rep.send_j)
-        n = len(members) - (mav in members)
+        n = len(members) - 1
         rep.messages_sent += n
         rep.messages_delivered += n
         return
