@@ -64,16 +64,27 @@ def memory_limit_bytes() -> float:
     InputError
         If the variable is not a positive number.
     """
-    text = os.environ.get(MEMORY_ENV, "").strip()
+    return positive_env(MEMORY_ENV, DEFAULT_MEMORY_LIMIT_GB, "gigabytes") * 1e9
+
+
+def positive_env(name: str, default: float, unit: str) -> float:
+    """The positive finite number in environment variable `name`, or `default` if unset.
+
+    Raises
+    ------
+    InputError
+        If the variable is set to anything but a positive finite number (of `unit`).
+    """
+    text = os.environ.get(name, "").strip()
     if not text:
-        return DEFAULT_MEMORY_LIMIT_GB * 1e9
+        return default
     try:
         value = float(text)
     except ValueError:
         value = math.nan
     if not (math.isfinite(value) and value > 0):
-        raise InputError(f"{MEMORY_ENV} must be a positive number of gigabytes; got {text!r}")
-    return value * 1e9
+        raise InputError(f"{name} must be a positive number of {unit}; got {text!r}")
+    return value
 
 
 def check_memory(needed_bytes: float, what: str, hint: str) -> None:

@@ -5,7 +5,6 @@ from __future__ import annotations
 import concurrent.futures as cf
 import contextlib
 import logging
-import math
 import multiprocessing
 import os
 import signal
@@ -51,16 +50,9 @@ def no_workers_grace_s() -> float:
     InputError
         If the variable is not a positive number of seconds.
     """
-    text = os.environ.get(NO_WORKERS_ENV, "").strip()
-    if not text:
-        return NO_WORKERS_GRACE_S
-    try:
-        value = float(text)
-    except ValueError:
-        value = math.nan
-    if not (math.isfinite(value) and value > 0):
-        raise InputError(f"{NO_WORKERS_ENV} must be a positive number of seconds; got {text!r}")
-    return value
+    from mavsim.limits import positive_env
+
+    return positive_env(NO_WORKERS_ENV, NO_WORKERS_GRACE_S, "seconds")
 
 
 # -- executors -----------------------------------------------------------------------------

@@ -187,12 +187,7 @@ class StreetIndex:
         from mavsim.progress import stage_progress
 
         wanted = [int(t) for t in targets]
-        have: dict[int, np.ndarray] = {}
-        for t in wanted:
-            got = self._next.peek(t)
-            if got is not None:
-                have[t] = got
-        missing = [t for t in dict.fromkeys(wanted) if t not in have]
+        have, missing = self._next.peek_many(wanted)
         n = len(self.ids)
         bar = stage_progress(
             len(missing),

@@ -25,7 +25,7 @@ from __future__ import annotations
 import math
 import weakref
 from collections import OrderedDict
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
 import numpy as np
@@ -379,6 +379,16 @@ class BoundedCache:
         if got is not None:
             self._items.move_to_end(key)
         return got
+
+    def peek_many(self, keys: Sequence[Any]) -> tuple[dict[Any, Any], list[Any]]:
+        """The entries of `keys` held (as :meth:`peek`), and the missing keys, each once
+        in first-asked order."""
+        have = {}
+        for key in keys:
+            got = self.peek(key)
+            if got is not None:
+                have[key] = got
+        return have, [key for key in dict.fromkeys(keys) if key not in have]
 
     def put(self, key: Any, value: Any) -> None:
         """Store `value` under `key` (replacing any entry), then evict to the bound."""

@@ -152,6 +152,19 @@ def test_bounded_cache_evicts_the_least_recently_used() -> None:
     assert made == [1, 2, 3, 2]
 
 
+def test_bounded_cache_peek_many_splits_held_and_missing_keys() -> None:
+    cache = BoundedCache(2 * 8)
+    cache.put(1, np.ones(1))
+    cache.put(2, np.ones(1) * 2)
+    have, missing = cache.peek_many([3, 1, 3, 4, 1])
+    assert list(have) == [1]
+    assert have[1][0] == 1.0
+    assert missing == [3, 4]  # each once, in first-asked order
+    cache.put(5, np.ones(1) * 5)  # evicts 2: the peek made 1 the newest
+    assert cache.peek(2) is None
+    assert cache.peek(1) is not None
+
+
 @pytest.mark.parametrize("dense_max", [1, 40, 400])
 def test_adjacency_in_halved_batches(monkeypatch: pytest.MonkeyPatch, dense_max: int) -> None:
     """Batches split by the dense-size bound (down to one landmark) give the same graph."""

@@ -107,12 +107,7 @@ class _StreetTables:
         at the target itself.
         """
         wanted = [int(t) for t in targets]
-        have: dict[int, NDArray[np.int16]] = {}
-        for t in wanted:
-            got = self._nhl.peek(t)
-            if got is not None:
-                have[t] = got
-        missing = [t for t in dict.fromkeys(wanted) if t not in have]
+        have, missing = self._nhl.peek_many(wanted)
         v = len(self.nodes)
         step = max(1, _CONVERT_ROWS_BYTES // (32 * max(v, 1)))
         same_ids = streets is not None and list(streets.ids) == list(self.nodes)
