@@ -2,7 +2,7 @@
 
 All 335 landmarks of the shared legacy carleton map in seeded random order, m = 30,
 p = q = 0.1. Each engine runs in its own interpreter (``--child``) so that its peak
-resident memory (``ru_maxrss``) is its own: terrain loading and preparation included,
+resident memory (``VmHWM``) is its own: terrain loading and preparation included,
 which is what a user of ``mavsim run`` pays. Time per round is the wall time of the
 simulation (preparation excluded, reported apart) over all rounds of all replications:
 for ``fast`` a run of >= 400 replications at once, as issue 7 asks.

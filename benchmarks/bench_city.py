@@ -21,14 +21,13 @@ from __future__ import annotations
 
 import argparse
 import json
-import resource
 import sys
 import tempfile
 import time
 from pathlib import Path
 from typing import Any
 
-from bench_util import Ratio, Section, paper_scenario, run_child
+from bench_util import Ratio, Section, maxrss_mb, paper_scenario, run_child
 
 #: Street nodes of the synthetic city (about; intersections and intermediate way nodes).
 CITY_NODES = 100_000
@@ -163,7 +162,7 @@ def _child_prepare(kind: str, nodes: int) -> dict[str, Any]:
         "nodes": prepared.terrain.graph.number_of_nodes(),
         "landmarks": len(lg.landmarks),
         "edges": lg.graph.number_of_edges(),
-        "rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+        "rss_mb": maxrss_mb(),
     }
 
 
@@ -199,7 +198,7 @@ def prepares(quick: bool) -> Section:
 
 def _stage(stages: list[dict[str, Any]], name: str, t0: float, **extra: Any) -> float:
     now = time.perf_counter()
-    rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    rss = maxrss_mb()
     stages.append(
         {"stage": name, "wall_s": round(now - t0, 2), "peak_rss_mb": round(rss), **extra}
     )
@@ -275,7 +274,7 @@ def osm_city(quick: bool) -> Section:
     sd.rows = got["stages"]
     sd.notes.append(
         "One child process; peak_rss_mb is the child's peak resident memory after each "
-        "stage (ru_maxrss, monotonic). The .osm file (ways with highway and name tags, "
+        "stage (VmHWM, monotonic). The .osm file (ways with highway and name tags, "
         "one-ways, dead ends, traffic signals) is generated in a temporary folder and "
         "removed; the loader is mavsim's osm source (osmnx graph_from_xml, simplification, "
         "projection, consolidation at the default 10 m)."

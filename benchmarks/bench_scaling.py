@@ -43,10 +43,11 @@ BASE_COMMIT = "731ad6a"
 
 #: Runs the command line in a child and prints its peak RSS as the last line.
 _CHILD = (
-    "import json, resource, sys\n"
+    "import json, sys\n"
     "from mavsim.cli import main\n"
     "rc = main(sys.argv[1:])\n"
-    "rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024\n"
+    "hwm = [ln for ln in open('/proc/self/status') if ln.startswith('VmHWM:')]\n"
+    "rss = int(hwm[0].split()[1]) / 1024  # this process's own peak (see maxrss_mb)\n"
     "print(json.dumps({'rc': rc, 'rss_mb': rss}))\n"
 )
 

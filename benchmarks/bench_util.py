@@ -68,7 +68,19 @@ def timed(fn: Callable[[], Any]) -> tuple[Any, float]:
 
 
 def maxrss_mb() -> float:
-    """Peak resident memory of this process (MB; Linux reports KiB)."""
+    """Peak resident memory of this process (MB): the high-water mark of its own memory.
+
+    Linux's ``ru_maxrss`` carries the peak of the process a child was forked from across
+    ``exec``: every child of a 400 MB harness reported at least 400 MB, whatever it did.
+    ``VmHWM`` in /proc/self/status belongs to this address space alone (``ru_maxrss``
+    where there is no /proc).
+    """
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1]) / 1024.0  # kB
+    except OSError:
+        pass
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
@@ -76,7 +88,7 @@ def run_child(module: str, *args: str, timeout_s: float = 900.0) -> dict[str, An
     """Run ``python benchmarks/<module>.py --child ARGS`` and parse its last JSON line.
 
     Children measure one engine each in a fresh interpreter, so that peak resident memory
-    (``ru_maxrss``) belongs to that run alone.
+    (:func:`maxrss_mb`) belongs to that run alone.
     """
     cmd = [sys.executable, str(REPO / "benchmarks" / f"{module}.py"), "--child", *args]
     env = dict(os.environ, PYTHONPATH=str(REPO) + os.pathsep + os.environ.get("PYTHONPATH", ""))
