@@ -149,8 +149,10 @@ def _pcg64_states(seed: int, reps: Sequence[int], stream_id: int) -> list[tuple[
 
 _M64 = (1 << 64) - 1
 
-#: Rows of states stepped together by :func:`_pcg64_doubles` (bounds its temporaries).
-_DRAW_ROWS = 65536
+#: Rows of states stepped together by :func:`_pcg64_doubles`: its ten scratch arrays of
+#: this many words stay in the core's cache (4096: 1.5 us per replication for 110 doubles,
+#: 65536: 2.7 us, on the benchmark machine).
+_DRAW_ROWS = 4096
 
 
 def _pcg64_doubles(
@@ -163,7 +165,8 @@ def _pcg64_doubles(
     ``state = state * MULT + inc``, then the XSL-RR output of the new state) and of
     ``next_double`` (the top 53 bits times 2**-53), stepping every state at once instead of
     re-seeding one generator per replication. Checked once per process against numpy
-    (:func:`_draws_ok`).
+    (:func:`_draws_ok`). Every operation writes into scratch arrays of one row block, so a
+    step allocates nothing.
 
     Parameters
     ----------
@@ -177,24 +180,62 @@ def _pcg64_doubles(
     -------
     numpy.ndarray of float64, shape (states, count)
     """
-    st_lo, st_hi, inc_lo, inc_hi = (np.array(w, dtype=np.uint64) for w in words)
-    out = np.empty((st_lo.size, count), dtype=np.float64)
-    m_lo, m_hi = np.uint64(_PCG_MULT & _M64), np.uint64(_PCG_MULT >> 64)
-    s58, s11, m63 = np.uint64(58), np.uint64(11), np.uint64(63)
+    st_lo, st_hi, inc_lo, inc_hi = (np.asarray(w, dtype=np.uint64) for w in words)
+    n = st_lo.size
+    out = np.empty((count, n), dtype=np.float64)  # one contiguous row per draw
+    u64 = np.uint64
+    m_lo, m_hi = u64(_PCG_MULT & _M64), u64(_PCG_MULT >> 64)
+    y0, y1 = u64(_PCG_MULT & _M32), u64((_PCG_MULT >> 32) & _M32)  # m_lo's 32-bit halves
+    m32, s32, s58, s11, m63 = u64(_M32), u64(32), u64(58), u64(11), u64(63)
     scale = 1.0 / 9007199254740992.0
-    for lo_row in range(0, st_lo.size, _DRAW_ROWS):
-        rows = slice(lo_row, lo_row + _DRAW_ROWS)
-        lo, hi, ilo, ihi = st_lo[rows], st_hi[rows], inc_lo[rows], inc_hi[rows]
-        for j in range(count):
-            p_hi = _mulhi64(lo, m_lo) + hi * m_lo + lo * m_hi
-            p_lo = lo * m_lo
-            lo = p_lo + ilo
-            hi = p_hi + ihi + (lo < p_lo).astype(np.uint64)
-            rot = hi >> s58
-            x = hi ^ lo
-            bits = (x >> rot) | (x << ((np.uint64(0) - rot) & m63))
-            out[rows, j] = (bits >> s11).astype(np.float64) * scale
-    return out
+    mul, add, band, rsh = np.multiply, np.add, np.bitwise_and, np.right_shift
+    block = max(1, min(_DRAW_ROWS, n))
+    scratch = [np.empty(block, dtype=np.uint64) for _ in range(6)]
+    carry_all = np.empty(block, dtype=np.bool_)
+    for first in range(0, n, block):
+        rows = slice(first, first + block)
+        lo, hi = st_lo[rows].copy(), st_hi[rows].copy()
+        ilo, ihi = inc_lo[rows], inc_hi[rows]
+        x0, x1, t, w, a, x = (s[: lo.size] for s in scratch)
+        carry = carry_all[: lo.size]
+        for draw in out[:, rows]:
+            # high word of lo * m_lo by 32-bit halves; no partial sum overflows 64 bits
+            band(lo, m32, out=x0)
+            rsh(lo, s32, out=x1)
+            mul(x0, y0, out=t)
+            rsh(t, s32, out=t)
+            mul(x1, y0, out=w)
+            add(t, w, out=t)  # x1*y0 + (x0*y0 >> 32)
+            band(t, m32, out=a)
+            mul(x0, y1, out=w)
+            add(w, a, out=w)  # (t & M32) + x0*y1
+            rsh(t, s32, out=t)
+            rsh(w, s32, out=w)
+            add(t, w, out=t)
+            mul(x1, y1, out=w)
+            add(t, w, out=t)
+            # state * MULT + inc, modulo 2**128
+            mul(hi, m_lo, out=hi)
+            add(hi, t, out=hi)
+            mul(lo, m_hi, out=t)
+            add(hi, t, out=hi)
+            add(hi, ihi, out=hi)
+            mul(lo, m_lo, out=lo)
+            add(lo, ilo, out=a)
+            np.less(a, ilo, out=carry)  # the low word wrapped
+            add(hi, carry, out=hi, casting="unsafe")
+            lo, a = a, lo
+            # XSL-RR: (hi ^ lo) rotated right by hi's top 6 bits; its top 53 bits
+            rsh(hi, s58, out=t)
+            np.bitwise_xor(hi, lo, out=x)
+            rsh(x, t, out=x0)
+            np.negative(t, out=t)
+            band(t, m63, out=t)
+            np.left_shift(x, t, out=x1)
+            np.bitwise_or(x0, x1, out=x0)
+            rsh(x0, s11, out=x0)
+            mul(x0, scale, out=draw, casting="unsafe")
+    return out.T.copy()
 
 
 @functools.cache
