@@ -179,6 +179,9 @@ def _pcg64_doubles(
     Returns
     -------
     numpy.ndarray of float64, shape (states, count)
+        A transposed view: the states vary fastest in memory, so a kernel's work on one
+        draw of every replication (and its sums over the MAVs of each) runs on
+        contiguous rows.
     """
     st_lo, st_hi, inc_lo, inc_hi = (np.asarray(w, dtype=np.uint64) for w in words)
     n = st_lo.size
@@ -235,7 +238,7 @@ def _pcg64_doubles(
             np.bitwise_or(x0, x1, out=x0)
             rsh(x0, s11, out=x0)
             mul(x0, scale, out=draw, casting="unsafe")
-    return out.T.copy()
+    return out.T
 
 
 @functools.cache
@@ -409,10 +412,13 @@ class _BulkStreams:
         """``Streams(seed, rep).get(name).random(shape)`` for every replication, stacked.
 
         Drawn by the vectorised PCG64 (:func:`_pcg64_doubles`, all replications stepped at
-        once) when it matches this numpy, else through the reusable generator."""
+        once) when it matches this numpy, else through the reusable generator. The
+        vectorised draws come as a view whose replication axis varies fastest in memory.
+        """
         if _transcription_ok() and _draws_ok():
             count = int(np.prod(shape, dtype=np.int64))
             words = _pcg64_state_words_of(self.seed, self.reps, STREAM_ID[name])
+            # a view, not a copy: (states, count) -> (states, *shape) splits the draw axis
             return _pcg64_doubles(words, count).reshape((len(self.reps), *shape))
         out = np.empty((len(self.reps), *shape), dtype=np.float64)
         draw = self._gen.random

@@ -336,7 +336,10 @@ def _paper_kernel(
     def tie_draw(rows: IntArray, live: IntArray) -> FloatArray:
         return ties.draw(live[rows])
 
-    on = np.ones((n_rep, m), dtype=bool)
+    # (R, m) with the replications fastest in memory, as the uniforms come: a sum over
+    # the MAVs of every replication then adds m contiguous rows
+    on = np.ones((m, n_rep), dtype=bool).T
+    n_on = np.full(n_rep, m, dtype=np.int64)  # MAVs still on the plan
     # Byzantine MAVs: with the ideal radio fast needs, the MAVs are exchangeable, so the
     # liars may be the first f columns; under binary both strategies send the one wrong option
     liar = np.arange(m) < int(scenario.swarm.byzantine)
@@ -365,17 +368,19 @@ def _paper_kernel(
         kind: str, i: int, u: FloatArray, prob: float | FloatArray, n_alt: IntArray
     ) -> None:
         # rows whose group is gone take part with no voter: every update below is zero
-        o = on
-        n = o.sum(axis=1)
+        nonlocal n_on
+        o, n = on, n_on
         alive = n > 0
         if not alive.any():
             return
         wrong_read, value = _read_values(u, prob, n_alt, binary, o.shape)
-        honest_wrong, n_read = wrong_read & o, n
+        n_wrong = (wrong_read & o).sum(axis=1)
+        n_honest_wrong, n_read = n_wrong, n
         if has_liars:  # binary only (paper_fast_problems): a lie is the wrong option 1
             wrong_read, honest_wrong, n_read = _with_liars(wrong_read, o, liar, n_alt)
             value = wrong_read.view(np.int8)
-        n_wrong = (wrong_read & o).sum(axis=1)
+            n_wrong = (wrong_read & o).sum(axis=1)
+            n_honest_wrong = honest_wrong.sum(axis=1)
         if width == 2:  # two values: the counts are n - w and w
             counts = np.stack([n - n_wrong, n_wrong], axis=1)
         else:
@@ -413,7 +418,7 @@ def _paper_kernel(
         decisions[kind] += n
         wrong[kind] += np.where(alive, lost, 0)
         readings[kind] += n_read  # honest readings only, as the DES counts them
-        readings_wrong[kind] += honest_wrong.sum(axis=1)
+        readings_wrong[kind] += n_honest_wrong
         pairs = n * (n - 1)  # ideal radio: every reading reaches every other member
         sent[:] += pairs
         delivered[:] += pairs
@@ -428,18 +433,19 @@ def _paper_kernel(
         e_lost[:] += lost * e_on
         d_lost[:] += lost * d_on
         on[:] = stay
+        n_on = n_new
 
     for i in range(k):
         decide("advice", i, u_adv[:, i, :], q_at[i], n_adv[:, i])
-        flying = on.any(axis=1)
+        flying = n_on > 0
         e_on[flying] += leg_j[flying, i]
         d_on[flying] += legs[flying, i]
         t_on[flying] += legs[flying, i] / speed
         decide("recognition", i, u_rec[:, i, :], p_at[i], n_rec[:, i])
         # the DES counts leading segments that some group flew with every decision
         # correct; under abort the MAVs still on the plan are such a group
-        seg_ok += on.any(axis=1)
-    n_final = on.sum(axis=1)
+        seg_ok += n_on > 0
+    n_final = n_on
     return _PaperOutcome(
         on_plan=n_final,
         segments_correct=seg_ok,
