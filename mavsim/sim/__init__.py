@@ -77,6 +77,8 @@ def fast_available() -> bool:
 def _replications(scenario: Scenario, replications: Iterable[int] | None) -> list[int]:
     if replications is None:
         return list(range(scenario.run.replications))
+    if isinstance(replications, range) and (not replications or min(replications) >= 0):
+        return list(replications)  # integers already: skip the per-element checks
     reps = []
     for r in replications:
         if isinstance(r, bool) or int(r) != r or r < 0:
