@@ -254,9 +254,13 @@ def _value_weights(
     certain = np.broadcast_to(weights[0], on.shape)
     log_odds = np.broadcast_to(weights[1], on.shape)
     sel = [(value == v) & on for v in range(width)]
+    # row-major before the float sums: numpy adds a row's floats pairwise in that layout
+    # and one by one in the other, and the last bits may decide a near tie
     return (
         np.stack([np.where(x, certain, 0).sum(axis=1) for x in sel], axis=1),
-        np.stack([np.where(x, log_odds, 0.0).sum(axis=1) for x in sel], axis=1),
+        np.stack(
+            [np.ascontiguousarray(np.where(x, log_odds, 0.0)).sum(axis=1) for x in sel], axis=1
+        ),
     )
 
 
