@@ -8,6 +8,7 @@ from mavsim.models.paper.fast import _value_weights
 from mavsim.sim.bulk import _BulkStreams
 from mavsim.sim.rules import vote_weights
 from mavsim.sim.streams import Streams
+from mavsim.sim.vector import row_counts
 
 
 def test_uniforms_come_with_the_replications_fastest_in_memory() -> None:
@@ -37,3 +38,22 @@ def test_vote_weight_sums_do_not_depend_on_the_layout_of_the_readings() -> None:
     log_odds = np.broadcast_to(weights[1], (n_rep, m))
     want = np.where((value_c == 1) & on_c, log_odds, 0.0).sum(axis=1)
     assert np.array_equal(odds_c[:, 1], want)
+
+
+def test_row_counts_equal_numpys_sums_in_every_layout() -> None:
+    rng = np.random.default_rng(8)
+    for cols in (1, 2, 11, 255, 256, 700):
+        x = rng.random((301, cols)) < 0.4
+        variants = [
+            x,
+            np.asfortranarray(x),
+            x[::3, ::2],  # strided both ways
+            x.T.copy().T,
+            np.broadcast_to(x[:, :1], x.shape),  # one column shared by every MAV
+            np.ones((5, cols), dtype=bool),  # a full row of up to 700: no byte overflow
+            x[:0],
+        ]
+        for v in variants:
+            got = row_counts(v)
+            assert got.dtype == np.int64
+            assert np.array_equal(got, v.sum(axis=1)), (cols, v.strides)

@@ -32,7 +32,7 @@ from mavsim.sim.bulk import _BulkStreams, _LazyTies
 from mavsim.sim.context import _fixed_lgraph, _records, _RunContext
 from mavsim.sim.rules import model_problems, require, vote_weights
 from mavsim.sim.streams import plan_seed_of
-from mavsim.sim.vector import _small_counts, _wrong_value, settle_groups
+from mavsim.sim.vector import _small_counts, _wrong_value, row_counts, settle_groups
 
 if TYPE_CHECKING:
     from mavsim.physics.energy import PowerModel
@@ -273,7 +273,7 @@ def _with_liars(
     reading counters keep the honest MAVs only, as the DES counts them.
     """
     honest_wrong = wrong_read & on & ~liar
-    n_read = (on & ~liar).sum(axis=1)
+    n_read = row_counts(on & ~liar)
     sent_wrong = wrong_read | (liar[None, :] & (n_alt > 0)[:, None])
     return sent_wrong, honest_wrong, n_read
 
@@ -378,13 +378,13 @@ def _paper_kernel(
         if not alive.any():
             return
         wrong_read, value = _read_values(u, prob, n_alt, binary, o.shape)
-        n_wrong = (wrong_read & o).sum(axis=1)
+        n_wrong = row_counts(wrong_read & o)
         n_honest_wrong, n_read = n_wrong, n
         if has_liars:  # binary only (paper_fast_problems): a lie is the wrong option 1
             wrong_read, honest_wrong, n_read = _with_liars(wrong_read, o, liar, n_alt)
             value = wrong_read.view(np.int8)
-            n_wrong = (wrong_read & o).sum(axis=1)
-            n_honest_wrong = honest_wrong.sum(axis=1)
+            n_wrong = row_counts(wrong_read & o)
+            n_honest_wrong = row_counts(honest_wrong)
         if width == 2:  # two values: the counts are n - w and w
             counts = np.stack([n - n_wrong, n_wrong], axis=1)
         else:
@@ -413,9 +413,9 @@ def _paper_kernel(
             kept = np.take_along_axis(keep, value.astype(np.intp), axis=1)
             final = np.where(kept, value, chosen[:, None])
             stay = o & (final == 0)
-            n_new = stay.sum(axis=1)
+            n_new = row_counts(stay)
             # the group parts into one group per value its MAVs end on
-            parts = (_small_counts(np.maximum(final, 0), width, o) > 0).sum(axis=1)
+            parts = row_counts(_small_counts(np.maximum(final, 0), width, o) > 0)
         lost = n - n_new
         splits[:] += np.where(alive, parts - 1, 0)
         # one decision per deciding MAV; the MAVs that leave the plan decided wrong
@@ -432,8 +432,8 @@ def _paper_kernel(
             seg_pairs[:] += n
         seg_wrong[:] += np.where(alive, lost, 0)
         # the vote window is hovered by every MAV of the group; the lost ones stop here
-        e_on[alive] += hover_j
-        t_on[alive] += window
+        np.add(e_on, hover_j, out=e_on, where=alive)
+        np.add(t_on, window, out=t_on, where=alive)
         e_lost[:] += lost * e_on
         d_lost[:] += lost * d_on
         on[:] = stay
@@ -442,9 +442,9 @@ def _paper_kernel(
     for i in range(k):
         decide("advice", i, u_adv[:, i, :], q_at[i], n_adv[:, i])
         flying = n_on > 0
-        e_on[flying] += leg_j[flying, i]
-        d_on[flying] += legs[flying, i]
-        t_on[flying] += legs[flying, i] / speed
+        np.add(e_on, leg_j[:, i], out=e_on, where=flying)
+        np.add(d_on, legs[:, i], out=d_on, where=flying)
+        np.add(t_on, legs[:, i] / speed, out=t_on, where=flying)
         decide("recognition", i, u_rec[:, i, :], p_at[i], n_rec[:, i])
         # the DES counts leading segments that some group flew with every decision
         # correct; under abort the MAVs still on the plan are such a group
