@@ -126,10 +126,11 @@ SLOW_TIER: dict[str, tuple[str, str]] = {
         "10 reads the same one sign",
     ),
     "tests/validation/test_validation_paper.py::test_error_rises_monotonically_with_loss": (
-        "tests/unit/test_recovery.py::test_quorum_matches_the_binomial_mixture_under_loss",
-        "the DES under independent loss 0.5 against the exact binomial mixture, planned and heard"
-        " quorum (a wrong loss rate fails it); test_isolated_mavs_decide_alone[loss-1] keeps loss"
-        " 1 and test_mission_success_equals_plan_success loss 0",
+        "tests/unit/test_recovery.py::test_planned_quorum_detects_a_loss_rate_applied_short",
+        "the DES under independent loss 0.5 against the exact binomial mixture at m = 15 (a loss"
+        " applied at 0.7 of its rate fails it by 11 standard errors; the m = 5 planned and heard"
+        " mixture tests are too weak for that); test_isolated_mavs_decide_alone[loss-1] keeps"
+        " loss 1 and test_mission_success_equals_plan_success loss 0",
     ),
     "tests/unit/test_recovery.py::test_backtrack_no_trap_on_the_paris_legacy_map": (
         "tests/unit/test_recovery.py::test_backtrack_escapes_the_triangle_trap",

@@ -371,6 +371,37 @@ def test_quorum_matches_the_binomial_mixture_under_loss(quorum: str) -> None:
     assert abs(mean - want) <= Z * sd / math.sqrt(n), (mean, want)
 
 
+def test_planned_quorum_detects_a_loss_rate_applied_short() -> None:
+    """The planned quorum at m = 15 is sensitive enough to tell loss 0.5 from 0.35.
+
+    The m = 5 mixture test above cannot: a radio that dropped 30 % fewer messages than asked
+    moves its mean by 0.027, inside its 4.5 standard errors. At m = 15, p = 0.2 the planned
+    quorum's accuracy moves by 0.061 between loss 0.5 and 0.35, and 600 replications make
+    that about 12 standard errors; the test checks that margin before the simulated mean.
+    """
+    m, p, loss, n = 15, 0.2, 0.5, 600
+    s = scenario_from_dict(
+        {
+            "model": "paper",
+            "terrain": {"kind": "grid", "rows": 4, "cols": 4, "spacing_m": 100},
+            "mission": {"kind": "path", "segments": 1},
+            "swarm": {"size": m},
+            "errors": {"recognition": p, "advice": 0.0},
+            "decision": {"quorum": "planned"},
+            "radio": {"model": "ideal", "loss": loss},
+            "run": {"seed": 15},
+        }
+    )
+    recs = simulate(s, range(n), engine="des").records
+    acc = [1 - r.recognition_wrong / r.recognition_decisions for r in recs]
+    mean = sum(acc) / n
+    se = math.sqrt(sum((a - mean) ** 2 for a in acc) / (n - 1)) / math.sqrt(n)
+    want = quorum_vote_success(m, p, loss, "planned")
+    short = quorum_vote_success(m, p, 0.7 * loss, "planned")
+    assert abs(short - want) > (2 * Z) * se  # the test has the power it claims
+    assert abs(mean - want) <= Z * se, (mean, want, short)
+
+
 def test_heard_quorum_in_a_line_matches_the_per_mav_form() -> None:
     """Disk 2.01 m, line of 5: the ends hear 1, the others 2; the mean of the five forms."""
     m, p, n = 5, 0.3, 1500
