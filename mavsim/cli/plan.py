@@ -159,22 +159,25 @@ def _check_probability(value: float | None, flag: str) -> None:
         raise InputError(f"{flag}: {value:g} is not a probability; give a value in [0, 1]")
 
 
+def _check_without_scenario(args: argparse.Namespace) -> None:
+    """Without a SCENARIO.yaml, --p, --q and --k are needed and --terrain is not allowed."""
+    if args.scenario is not None:
+        return
+    missing = [f for f, v in (("--p", args.p), ("--q", args.q), ("--k", args.k)) if v is None]
+    if missing:
+        raise InputError("without a scenario give " + ", ".join(missing) + " (or a SCENARIO.yaml)")
+    if args.terrain is not None:
+        raise InputError("--terrain needs a SCENARIO.yaml")
+
+
 def _scenario(args: argparse.Namespace) -> Any:
     """The scenario with the command-line overrides applied (validated)."""
     from mavsim.scenario import load_scenario, replace_dotted, scenario_from_dict
 
+    _check_without_scenario(args)
     if args.scenario is not None:
         scenario = load_scenario(args.scenario, args.overrides, args.terrain)
     else:
-        if args.p is None or args.q is None or args.k is None:
-            missing = [
-                f for f, v in (("--p", args.p), ("--q", args.q), ("--k", args.k)) if v is None
-            ]
-            raise InputError(
-                "without a scenario give " + ", ".join(missing) + " (or a SCENARIO.yaml)"
-            )
-        if args.terrain is not None:
-            raise InputError("--terrain needs a SCENARIO.yaml")
         scenario = scenario_from_dict({}, "<defaults>")
         if args.overrides:
             import yaml
@@ -365,6 +368,7 @@ def run(args: argparse.Namespace) -> int:
             raise InputError(f"--plot {args.plot}: use one of {', '.join(IMAGE_FORMATS)}")
         check_output_path(args.plot, "--plot", folder=False)  # before --verify simulates
     check_int_option(args.byzantine, "--byzantine", 0, MAX_PLAN_M)
+    _check_without_scenario(args)
     from mavsim import plan as planner  # scipy: only once the options are known good
 
     scenario = _scenario(args)

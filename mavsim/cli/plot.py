@@ -168,6 +168,11 @@ def run(args: argparse.Namespace) -> int:
     p_values = _p_values(args)
     out = Path(args.output) if args.output else Path(f"{args.kind}.png")
     check_output_path(out, "-o/--output", folder=False)
+    if args.results is not None and not Path(args.results).exists():
+        # refused here as plot_results would, before pandas and matplotlib load
+        if args.kind == "map":
+            raise InputError(f"map: {args.results}: no such scenario file")
+        raise InputError(f"{args.results}: no such results folder or file")
     from mavsim.plot import plot_results  # matplotlib: only once the options are known good
 
     written = plot_results(

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import pathlib
 import subprocess
 import sys
 
@@ -88,3 +89,28 @@ def test_no_help_text_shows_a_doubled_percent(capsys: pytest.CaptureFixture[str]
         with pytest.raises(SystemExit):
             main([name, "--help"])
         assert "%%" not in capsys.readouterr().out, name
+
+
+def test_missing_inputs_are_refused_before_the_heavy_libraries_load(
+    tmp_path: pathlib.Path,
+) -> None:
+    """A missing results folder or scenario, or plan without --p, is one line and exit 2
+    before pandas, matplotlib or scipy load (each took about 0.8 s to refuse)."""
+    from conftest import refusals_loading
+
+    refusals = [
+        (["plot", "--kind", "error-vs-m", "MISSING"], "MISSING: no such results folder or file"),
+        (["plot", "--kind", "map", "MISSING.yaml"], "map: MISSING.yaml: no such scenario file"),
+        (["plan", "--target", "0.9"], "without a scenario give --p, --q, --k"),
+        (
+            ["plan", "--target", "0.9", "--p", "0.1", "--q", "0.1", "--k", "3", "--terrain", "x"],
+            "--terrain needs a SCENARIO.yaml",
+        ),
+    ]
+    got = refusals_loading([a for a, _ in refusals], ("pandas", "matplotlib", "scipy"), tmp_path)
+    for (argv, message), (code, err, loaded) in zip(refusals, got, strict=True):
+        assert code == 2, (argv, err)
+        assert message in err, (argv, err)
+        assert err.count("\n") == 1, (argv, err)
+        assert loaded == [], f"{' '.join(argv)} loaded {loaded} before refusing: {err}"
+    assert list(tmp_path.iterdir()) == []
