@@ -89,14 +89,20 @@ class _Executor:
         return {"kind": self.kind, "workers": self.capacity}
 
 
-def _worker_init(lifeline: Any) -> None:
-    """Set up a pool worker: leave Ctrl-C to the parent, and die with it.
+def _worker_init(lifeline: Any, environ: dict[str, str]) -> None:
+    """Set up a pool worker: the parent's environment; leave Ctrl-C to it, and die with it.
+
+    A worker forks from a server that kept the environment of the moment it started (the
+    first sweep of the process); `environ` is the parent's when this pool was made, so a
+    variable set or removed since (in a notebook, say) reaches the workers.
 
     A worker blocked on the task queue never notices that the parent was killed
     (SIGKILL), so a daemon thread waits on the read end of a pipe whose only writer is
     the parent; it reads EOF when the parent is gone and ends the worker. A chunk then
     stops mid-way and leaves at most a temporary file, which resume removes.
     """
+    os.environ.clear()
+    os.environ.update(environ)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
     def watch() -> None:
@@ -158,7 +164,7 @@ class _ProcessExecutor(_Executor):
             max_workers=self.capacity,
             mp_context=self._ctx,
             initializer=_worker_init,
-            initargs=(read_end,),
+            initargs=(read_end, dict(os.environ)),
         )
         return pool, write_end
 
@@ -266,6 +272,11 @@ class _DaskExecutor(_Executor):
                     silence_logs=logging.ERROR,
                 )
                 self._client = distributed.Client(self._cluster)
+                from mavsim.batch.dask_environ import _SweepEnviron
+
+                # forked from the preloaded server: give them this process's environment
+                # (a remote cluster's workers keep their own)
+                self._client.register_plugin(_SweepEnviron(dict(os.environ)))
             else:
                 self._client = distributed.Client(address, timeout=DASK_CONNECT_TIMEOUT_S)
         except (OSError, TimeoutError) as exc:

@@ -153,3 +153,25 @@ def test_a_bad_no_workers_grace_is_one_line_before_any_cluster(tmp_path, capsys,
     assert len(lines) == 1, err
     assert f"{NO_WORKERS_ENV} must be a positive number of seconds; got 'soon'" in lines[0]
     assert not out.exists()
+
+
+def test_local_cluster_workers_see_the_sweeps_environment(monkeypatch):
+    """Forked from the fork server, the workers get this process's environment, also after
+    a restart; the server's own (from when it started) would miss a variable set since."""
+    import os
+
+    from mavsim.batch.executors import _DaskExecutor, _ProcessExecutor
+
+    probe = "MAVSIM_TEST_PROBE"
+    monkeypatch.delenv(probe, raising=False)
+    pool = _ProcessExecutor(1)  # the fork server is running from here on
+    pool.shutdown(cancel=False)
+    monkeypatch.setenv(probe, "set after the server started")
+    executor = _DaskExecutor("local", 1)
+    try:
+        first = executor.submit(os.getenv, probe).result(timeout=60)
+        executor._client.restart()
+        again = executor.submit(os.getenv, probe).result(timeout=60)
+    finally:
+        executor.shutdown(cancel=False)
+    assert first == again == "set after the server started"
