@@ -54,6 +54,7 @@ from mavsim.records import (
     HEADLINE_SUCCESS,
     REPLICATION_FIELDS,
     REPLICATION_SCHEMA,
+    RecordColumns,
     ReplicationRecord,
 )
 from mavsim.scenario.spec import PerMavErrors
@@ -469,6 +470,8 @@ def _columns(
 ) -> dict[str, NDArray[Any]]:
     """Record columns as numpy arrays, from records, a pyarrow Table or a DataFrame."""
     table: Any = records
+    if isinstance(records, RecordColumns):  # the fast engine's: no record is built
+        return {name: records.column(name) for name in REPLICATION_FIELDS}
     if hasattr(records, "column_names"):  # pyarrow.Table
         return {name: table.column(name).to_numpy() for name in REPLICATION_FIELDS}
     if hasattr(records, "columns") and hasattr(records, "__getitem__"):  # pandas.DataFrame

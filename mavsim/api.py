@@ -29,7 +29,13 @@ from mavsim.batch import merge_grid, parse_grid, read_manifest, read_rows, run_s
 from mavsim.batch import summarize_folder as _summarize_folder
 from mavsim.errors import InputError, MavsimError, MavsimWarning
 from mavsim.physics.energy import PowerModel, get_power_model
-from mavsim.records import decisions_table, records_table, tie_break_origin, write_run
+from mavsim.records import (
+    decisions_table,
+    records_table,
+    sorted_by_replication,
+    tie_break_origin,
+    write_run,
+)
 from mavsim.scenario import Scenario, replace_dotted
 from mavsim.scenario import load_scenario as _load_file
 from mavsim.sim import RunResult, simulate
@@ -216,8 +222,7 @@ class RunOutput:
     def records(self) -> pd.DataFrame:
         """One row per replication, sorted by replication: the columns and types of
         ``replications.parquet``."""
-        ordered = sorted(self.result.records, key=lambda r: r.replication)
-        return records_table(ordered).to_pandas()
+        return records_table(sorted_by_replication(self.result.records)).to_pandas()
 
     @cached_property
     def decisions(self) -> pd.DataFrame:

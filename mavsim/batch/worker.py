@@ -9,6 +9,8 @@ import stat
 import time
 from typing import TYPE_CHECKING, Any
 
+import numpy as np
+
 from mavsim.analysis import rate_sums
 from mavsim.batch.chunks import ChunkOutcome, ChunkTask
 from mavsim.batch.store import shard_table
@@ -84,7 +86,7 @@ def run_chunk(task: ChunkTask) -> ChunkOutcome:
     MavsimError
         If the engine does not return exactly the requested replications.
     """
-    from mavsim.records import write_parquet_atomic
+    from mavsim.records import replication_indices, sorted_by_replication, write_parquet_atomic
     from mavsim.sim import simulate
 
     t0 = time.perf_counter()
@@ -102,10 +104,13 @@ def run_chunk(task: ChunkTask) -> ChunkOutcome:
         engine=task.engine,
         prepared=prepared,
     )
-    records = sorted(result.records, key=lambda r: r.replication)
-    got = [r.replication for r in records]
-    if got != list(range(c.first, c.last + 1)):
-        raise MavsimError(f"engine returned replications {got[:3]}... for {c.first}-{c.last}")
+    # the fast engine's records stay columns: sorted, checked and tabled without objects
+    records = sorted_by_replication(result.records)
+    got = replication_indices(records)
+    if not np.array_equal(got, np.arange(c.first, c.last + 1)):
+        raise MavsimError(
+            f"engine returned replications {got[:3].tolist()}... for {c.first}-{c.last}"
+        )
     table = shard_table(records, task)
     rec = rate_sums(table, task.target_metric)
     if task.shard_path is not None:

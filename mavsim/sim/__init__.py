@@ -22,7 +22,7 @@ from __future__ import annotations
 import importlib
 import importlib.util
 import time
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
@@ -45,8 +45,10 @@ class RunResult:
 
     Attributes
     ----------
-    records : list of ReplicationRecord
-        One per replication, in the order of the replication indices asked for.
+    records : sequence of ReplicationRecord
+        One per replication, in the order of the replication indices asked for: a list
+        from the DES, a :class:`~mavsim.records.RecordColumns` from the fast engine (its
+        columns, each record built when it is read).
     decisions : list of DecisionRecord
         Every swarm decision (only with ``trace=True``; else empty).
     engine : str
@@ -57,7 +59,7 @@ class RunResult:
         Wall-clock time of the run (s).
     """
 
-    records: list[ReplicationRecord] = field(default_factory=list)
+    records: Sequence[ReplicationRecord] = field(default_factory=list)
     decisions: list[DecisionRecord] = field(default_factory=list)
     engine: str = "des"
     events: int = 0
@@ -158,11 +160,12 @@ def simulate(
 
     run_replication = get_model(scenario.model).des_runner()
 
-    result = RunResult(engine="des")
+    records: list[ReplicationRecord] = []
+    result = RunResult(records=records, engine="des")
     total = len(reps)
     for done, rep in enumerate(reps, start=1):
         record, decisions = run_replication(prepared, scenario, rep, trace=trace)
-        result.records.append(record)
+        records.append(record)
         result.decisions.extend(decisions)
         result.events += record.events
         if progress is not None:

@@ -1,8 +1,8 @@
 """What the vectorised runners share: their view of a prepared scenario and the records.
 
 :class:`_RunContext` is what a model's fast runner takes from a
-:class:`~mavsim.sim.prepare.Prepared`; :func:`_records` assembles
-:class:`~mavsim.records.ReplicationRecord` objects from columns of arrays.
+:class:`~mavsim.sim.prepare.Prepared`; :func:`_records` wraps the runner's columns of
+arrays in a :class:`~mavsim.records.RecordColumns` (no record objects are built).
 """
 
 from __future__ import annotations
@@ -10,13 +10,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
-import numpy as np
-
 from mavsim.errors import EngineError
 from mavsim.models.registry import get_model
 
 if TYPE_CHECKING:
     from mavsim.physics.energy import PowerModel
+    from mavsim.records import RecordColumns
     from mavsim.scenario import Scenario
     from mavsim.sim.prepare import Prepared
     from mavsim.terrain import Terrain
@@ -61,20 +60,16 @@ def _fixed_lgraph(ctx: _RunContext) -> LandmarkGraph:
     return lgraph
 
 
-def _records(columns: dict[str, Any], n: int) -> list[Any]:
-    """ReplicationRecords from columns (arrays or lists of length n, or scalars)."""
-    from mavsim.records import REPLICATION_FIELDS, ReplicationRecord
+def _records(columns: dict[str, Any], n: int) -> RecordColumns:
+    """The records of `n` replications from columns (arrays or lists of length n, or scalars).
 
-    cols = []
-    for name in REPLICATION_FIELDS:
-        v = columns[name]
-        if isinstance(v, np.ndarray):
-            cols.append(v.tolist())
-        elif isinstance(v, list):
-            cols.append(v)
-        else:
-            cols.append([v] * n)
-    if any(len(c) != n for c in cols):
-        raise EngineError(f"record columns of unequal lengths (want {n} rows)")
-    # map over the columns: half the cost of unpacking one zipped row per record
-    return list(map(ReplicationRecord, *cols))
+    Raises
+    ------
+    EngineError
+        If a column's length is not `n` (or a field is missing).
+    """
+    from mavsim.records import RecordColumns
+
+    # the records stay columns: building one object per replication cost a fifth of the
+    # engine's time, and every writer and summary turned them back into columns
+    return RecordColumns(columns, n)

@@ -107,13 +107,15 @@ def run_fast(
     Returns
     -------
     RunResult
-        ``engine == "fast"``; ``events`` is the number of vectorised steps.
+        ``engine == "fast"``; ``events`` is the number of vectorised steps; ``records``
+        is a :class:`~mavsim.records.RecordColumns`.
 
     Raises
     ------
     EngineError
         When :func:`fast_applicable` says the scenario needs the DES.
     """
+    from mavsim.records import RecordColumns
     from mavsim.sim import RunResult
 
     ok, why = fast_applicable(scenario, trace)
@@ -123,10 +125,10 @@ def run_fast(
     reps = [int(r) for r in replications]
     ctx = _context(prepared, scenario)
     if not reps:
-        records: list[Any] = []
+        records = RecordColumns.concat([])
     else:
         records = get_model(scenario.model).fast_runner()(ctx, scenario, reps)
-    events = int(sum(r.events for r in records))
+    events = int(records.column("events").sum())
     return RunResult(
         records=records,
         decisions=[],

@@ -31,6 +31,7 @@ from mavsim.errors import EngineError
 from mavsim.models.java.checks import check_java_scenario
 from mavsim.models.java.streets import _street_tables, _StreetTables
 from mavsim.models.java.theory import plurality_theory
+from mavsim.records import RecordColumns
 from mavsim.sim.context import _records, _RunContext
 from mavsim.sim.rules import get_tie_policy, require
 from mavsim.sim.streams import Streams, streams_for
@@ -591,16 +592,16 @@ def _walk_batch(ctx: _RunContext, scenario: Scenario) -> int:
     return max(1, WALK_TABLE_BYTES // (n_nodes * (1 + int(legs) * row_bytes)))
 
 
-def _run_java(ctx: _RunContext, scenario: Scenario, reps: Sequence[int]) -> list[Any]:
+def _run_java(ctx: _RunContext, scenario: Scenario, reps: Sequence[int]) -> RecordColumns:
     step = _walk_batch(ctx, scenario)
-    records: list[Any] = []
-    for lo in range(0, len(reps), step):
-        # a replication's draws come from its own streams: the batch does not change them
-        records.extend(_java_records(ctx, scenario, reps[lo : lo + step]))
-    return records
+    # a replication's draws come from its own streams: the batch does not change them
+    parts = [
+        _java_records(ctx, scenario, reps[lo : lo + step]) for lo in range(0, len(reps), step)
+    ]
+    return RecordColumns.concat(parts)
 
 
-def _java_records(ctx: _RunContext, scenario: Scenario, reps: Sequence[int]) -> list[Any]:
+def _java_records(ctx: _RunContext, scenario: Scenario, reps: Sequence[int]) -> RecordColumns:
     """The records of one batch of walks."""
     out, tours = _java_outcome(ctx, scenario, reps)
     m = int(scenario.swarm.size)

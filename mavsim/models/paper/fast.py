@@ -28,6 +28,7 @@ from mavsim.models.paper.correlation import common_error_prob
 from mavsim.models.paper.plans import _make_plan, _PathSampler, _Plan
 from mavsim.models.paper.unequal import ROWS, draws_needed, is_per_mav, is_unequal, mav_probs
 from mavsim.physics.radio_energy import radio_costs_j
+from mavsim.records import RecordColumns
 from mavsim.sim.bulk import _BulkStreams, _LazyTies
 from mavsim.sim.context import _fixed_lgraph, _records, _RunContext
 from mavsim.sim.rules import model_problems, require, vote_weights
@@ -488,7 +489,7 @@ def _radio_energy(scenario: Scenario, out: _PaperOutcome, k: int) -> tuple[Float
     return swarm_j.astype(float), radio_energy_theory_j(scenario, k)
 
 
-def _run_paper(ctx: _RunContext, scenario: Scenario, reps: Sequence[int]) -> list[Any]:
+def _run_paper(ctx: _RunContext, scenario: Scenario, reps: Sequence[int]) -> RecordColumns:
     reps = [int(r) for r in reps]
     seed = int(scenario.run.seed)
     plans, tables = _paper_plans(ctx, scenario, reps, _BulkStreams(plan_seed_of(scenario), reps))
@@ -501,7 +502,7 @@ def _run_paper(ctx: _RunContext, scenario: Scenario, reps: Sequence[int]) -> lis
             by_len.setdefault(len(pl.leg_m), []).append(i)
     m = int(scenario.swarm.size)
     half_m = (m + 1) // 2
-    records: list[Any] = [None] * len(reps)
+    parts: list[RecordColumns] = []
     for k, idx in by_len.items():
         sub = [reps[i] for i in idx]
         out = _paper_kernel(
@@ -563,6 +564,9 @@ def _run_paper(ctx: _RunContext, scenario: Scenario, reps: Sequence[int]) -> lis
             "events": out.steps,
             "engine": "fast",
         }
-        for i, rec in zip(idx, _records(cols, n), strict=True):
-            records[i] = rec
-    return records
+        parts.append(_records(cols, n))
+    if len(parts) == 1:  # one plan length: the rows are already in the order asked for
+        return parts[0]
+    # row j of the concatenation is replication position order[j]: invert that
+    order = np.concatenate([np.asarray(idx, dtype=np.intp) for idx in by_len.values()])
+    return RecordColumns.concat(parts).take(np.argsort(order, kind="stable"))
