@@ -678,7 +678,7 @@ def make_manifest(
     """The manifest of a run: resolved scenario, hashes, seed, engine, versions, time."""
     from mavsim.scenario import scenario_hash, scenario_to_dict
 
-    reps = sorted(replication_indices(result.records).tolist())
+    reps = replication_indices(result.records)
     files = [REPLICATIONS_FILE, MANIFEST_FILE, SUMMARY_FILE]
     if trace:
         files.insert(1, DECISIONS_FILE)
@@ -688,9 +688,9 @@ def make_manifest(
         "scenario_hash": scenario_hash(scenario),
         "terrain_hash": terrain_hash,
         "seed": scenario.run.seed,
-        "replications": len(reps),
-        "replication_first": reps[0] if reps else None,
-        "replication_last": reps[-1] if reps else None,
+        "replications": int(reps.size),
+        "replication_first": int(reps.min()) if reps.size else None,
+        "replication_last": int(reps.max()) if reps.size else None,
         "engine": result.engine,
         "events": getattr(result, "events", None),
         "wall_s": getattr(result, "wall_s", None),
