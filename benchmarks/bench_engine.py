@@ -109,17 +109,25 @@ def run(quick: bool) -> list[Section]:
             g.random(2)
 
     _, streams_s = timed(seed_and_draw)
+    _, objects_s = timed(lambda: list(fast.records))
     per_rep_us = 1e6 * fast_wall / n_fast
     s2.notes.append(
         f"fast: {per_rep_us:.1f} us per replication, of which {1e6 * streams_s / n_fast:.1f} us "
         "seed and draw its three named streams (advice, recognition, mission; bulk seeding, "
         "bit-identical to Streams); the rest is the 20 vectorised decisions, the plan draw "
-        "and building the ReplicationRecord objects. des: "
+        "and the record columns. des: "
         f"{1e3 * des_wall / n_des:.2f} ms per replication ({des.events / n_des:.0f} events)."
     )
     s2.notes.append(
+        "The fast engine's records stay columns (mavsim.records.RecordColumns): tables, "
+        "summaries, sweep shards and run folders read the arrays. Building every "
+        f"ReplicationRecord object afterwards (list(result.records)) costs "
+        f"{1e6 * objects_s / n_fast:.1f} us per replication, paid only by code that reads "
+        "the records one by one (before, every fast run paid it)."
+    )
+    s2.notes.append(
         "The DES is lean (groups share their SimPy events), so the fast engine's floor of "
-        "per-replication stream seeding and record objects bounds the ratio; where it falls "
-        "short of 100x this is why."
+        "per-replication stream seeding bounds the ratio; where it falls short of 100x "
+        "this is why."
     )
     return [s1, s2]
