@@ -204,7 +204,8 @@ class RunOutput:
     summary : dict
         The numbers ``mavsim run --json`` prints (docs/metrics.md).
     result : RunResult
-        The raw engine output (records as dataclasses, decisions, events, wall time).
+        The raw engine output (records as ReplicationRecord objects, or the fast
+        engine's RecordColumns; decisions, events, wall time).
     terrain_hash : str or None
         The hash of the terrain stored in the manifest.
     trace : bool
