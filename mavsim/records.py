@@ -1,5 +1,8 @@
 """Record types and their writers (docs/model.md 3.7, docs/architecture.md "Record fields").
 
+(Over 800 lines on purpose: the record types, their columnar form and their writers are
+one schema's; splitting them would spread :data:`REPLICATION_SCHEMA` over modules.)
+
 One record type per granularity: :class:`ReplicationRecord` (one row per replication,
 filled by every engine) and :class:`DecisionRecord` (one row per swarm decision, with
 ``--trace``). They become pyarrow tables with a fixed, explicit schema
@@ -14,9 +17,7 @@ Writers never leave a half-written file: :func:`write_parquet_atomic` and
 renamed into place, so the folder appears complete or not at all.
 
 :class:`RecordColumns` holds the records of a vectorised run as columns (a sequence of
-records built on access), so the writers and summaries never build the objects. The
-module is a little over 800 lines because the record types, their columnar form and
-their writers share one schema.
+records built on access), so the writers and summaries never build the objects.
 """
 
 from __future__ import annotations
