@@ -119,7 +119,7 @@ def run(quick: bool) -> list[Section]:
         f"{1e3 * des_wall / n_des:.2f} ms per replication ({des.events / n_des:.0f} events)."
     )
     s2.notes.append(
-        "The fast engine's records stay columns (mavsim.records.RecordColumns): tables, "
+        "The fast engine's records stay columns (mavsim.record_columns.RecordColumns): tables, "
         "summaries, sweep shards and run folders read the arrays. Building every "
         f"ReplicationRecord object afterwards (list(result.records)) costs "
         f"{1e6 * objects_s / n_fast:.1f} us per replication, paid only by code that reads "

@@ -50,11 +50,11 @@ from numpy.typing import NDArray
 
 from mavsim.models.paper.theory import THEORY_TIES
 from mavsim.models.registry import get_model
+from mavsim.record_columns import RecordColumns
 from mavsim.records import (
     HEADLINE_SUCCESS,
     REPLICATION_FIELDS,
     REPLICATION_SCHEMA,
-    RecordColumns,
     ReplicationRecord,
 )
 from mavsim.scenario.spec import PerMavErrors

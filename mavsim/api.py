@@ -29,13 +29,8 @@ from mavsim.batch import merge_grid, parse_grid, read_manifest, read_rows, run_s
 from mavsim.batch import summarize_folder as _summarize_folder
 from mavsim.errors import InputError, MavsimError, MavsimWarning
 from mavsim.physics.energy import PowerModel, get_power_model
-from mavsim.records import (
-    decisions_table,
-    records_table,
-    sorted_by_replication,
-    tie_break_origin,
-    write_run,
-)
+from mavsim.record_columns import sorted_by_replication
+from mavsim.records import decisions_table, records_table, tie_break_origin, write_run
 from mavsim.scenario import Scenario, replace_dotted
 from mavsim.scenario import load_scenario as _load_file
 from mavsim.sim import RunResult, simulate

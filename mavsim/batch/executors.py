@@ -120,6 +120,7 @@ def _worker_init(lifeline: Any, environ: dict[str, str]) -> None:
 _PRELOAD = (
     "mavsim.batch",
     "mavsim.records",
+    "mavsim.record_columns",
     "mavsim.analysis",
     "mavsim.sim",
     "mavsim.sim.prepare",

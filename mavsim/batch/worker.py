@@ -86,7 +86,8 @@ def run_chunk(task: ChunkTask) -> ChunkOutcome:
     MavsimError
         If the engine does not return exactly the requested replications.
     """
-    from mavsim.records import replication_indices, sorted_by_replication, write_parquet_atomic
+    from mavsim.record_columns import replication_indices, sorted_by_replication
+    from mavsim.records import write_parquet_atomic
     from mavsim.sim import simulate
 
     t0 = time.perf_counter()

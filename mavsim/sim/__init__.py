@@ -47,7 +47,7 @@ class RunResult:
     ----------
     records : sequence of ReplicationRecord
         One per replication, in the order of the replication indices asked for: a list
-        from the DES, a :class:`~mavsim.records.RecordColumns` from the fast engine (its
+        from the DES, a :class:`~mavsim.record_columns.RecordColumns` from the fast engine (its
         columns, each record built when it is read).
     decisions : list of DecisionRecord
         Every swarm decision (only with ``trace=True``; else empty).

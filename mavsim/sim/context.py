@@ -2,7 +2,7 @@
 
 :class:`_RunContext` is what a model's fast runner takes from a
 :class:`~mavsim.sim.prepare.Prepared`; :func:`_records` wraps the runner's columns of
-arrays in a :class:`~mavsim.records.RecordColumns` (no record objects are built).
+arrays in a :class:`~mavsim.record_columns.RecordColumns` (no record objects are built).
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ from mavsim.models.registry import get_model
 
 if TYPE_CHECKING:
     from mavsim.physics.energy import PowerModel
-    from mavsim.records import RecordColumns
+    from mavsim.record_columns import RecordColumns
     from mavsim.scenario import Scenario
     from mavsim.sim.prepare import Prepared
     from mavsim.terrain import Terrain
@@ -68,7 +68,7 @@ def _records(columns: dict[str, Any], n: int) -> RecordColumns:
     EngineError
         If a column's length is not `n` (or a field is missing).
     """
-    from mavsim.records import RecordColumns
+    from mavsim.record_columns import RecordColumns
 
     # the records stay columns: building one object per replication cost a fifth of the
     # engine's time, and every writer and summary turned them back into columns

@@ -108,14 +108,14 @@ def run_fast(
     -------
     RunResult
         ``engine == "fast"``; ``events`` is the number of vectorised steps; ``records``
-        is a :class:`~mavsim.records.RecordColumns`.
+        is a :class:`~mavsim.record_columns.RecordColumns`.
 
     Raises
     ------
     EngineError
         When :func:`fast_applicable` says the scenario needs the DES.
     """
-    from mavsim.records import RecordColumns
+    from mavsim.record_columns import RecordColumns
     from mavsim.sim import RunResult
 
     ok, why = fast_applicable(scenario, trace)

@@ -18,17 +18,16 @@ import pytest
 
 import mavsim.models.java.fast as java_fast
 import mavsim.models.paper.fast as paper_fast
-import mavsim.records as records_mod
+import mavsim.record_columns as columns_mod
 from mavsim.analysis import _columns
 from mavsim.errors import EngineError
 from mavsim.models.paper.plans import _make_plan
+from mavsim.record_columns import RecordColumns, sorted_by_replication
 from mavsim.records import (
     REPLICATION_FIELDS,
     REPLICATION_SCHEMA,
-    RecordColumns,
     ReplicationRecord,
     records_table,
-    sorted_by_replication,
 )
 from mavsim.scenario import scenario_from_dict
 from mavsim.sim import simulate
@@ -127,7 +126,7 @@ def test_indexing_gives_the_records_of_the_object_path(pair: Any) -> None:
 def test_iteration_and_list_equal_the_object_path(pair: Any, monkeypatch: Any) -> None:
     rc, objs = pair
     _assert_same_records(list(rc), objs)
-    monkeypatch.setattr(records_mod, "_ITER_BLOCK", 4)  # rows cross a block boundary
+    monkeypatch.setattr(columns_mod, "_ITER_BLOCK", 4)  # rows cross a block boundary
     _assert_same_records(list(rc), objs)
     _assert_same_records(list(reversed(rc)), objs[::-1])
     # rows 0, 2, 4 have no NaN built per row (dataclass == treats NaN as unequal to itself

@@ -31,7 +31,7 @@ from mavsim.errors import EngineError
 from mavsim.models.java.checks import check_java_scenario
 from mavsim.models.java.streets import _street_tables, _StreetTables
 from mavsim.models.java.theory import plurality_theory
-from mavsim.records import RecordColumns
+from mavsim.record_columns import RecordColumns
 from mavsim.sim.context import _records, _RunContext
 from mavsim.sim.rules import get_tie_policy, require
 from mavsim.sim.streams import Streams, streams_for

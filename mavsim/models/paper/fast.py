@@ -28,7 +28,7 @@ from mavsim.models.paper.correlation import common_error_prob
 from mavsim.models.paper.plans import _make_plan, _PathSampler, _Plan
 from mavsim.models.paper.unequal import ROWS, draws_needed, is_per_mav, is_unequal, mav_probs
 from mavsim.physics.radio_energy import radio_costs_j
-from mavsim.records import RecordColumns
+from mavsim.record_columns import RecordColumns
 from mavsim.sim.bulk import _BulkStreams, _LazyTies
 from mavsim.sim.context import _fixed_lgraph, _records, _RunContext
 from mavsim.sim.rules import model_problems, require, vote_weights
