@@ -71,7 +71,17 @@ def run(quick: bool) -> list[Section]:
     cold, cold_wall = timed(
         lambda: simulate(sc, range(10_000_000, 10_000_000 + n_fast), engine="fast", prepared=pr)
     )
-    fast, fast_wall = timed(lambda: simulate(sc, range(n_fast), engine="fast", prepared=pr))
+    # three runs of each engine, taken in turn so that other work on the machine weighs on
+    # both alike; the best of each is compared (item 1 keeps the first DES run)
+    des_walls, fast_walls = [des_wall], []
+    for turn in range(3):
+        if turn:
+            des_walls.append(
+                timed(lambda: simulate(sc, range(n_des), engine="des", prepared=pr))[1]
+            )
+        fast, wall = timed(lambda: simulate(sc, range(n_fast), engine="fast", prepared=pr))
+        fast_walls.append(wall)
+    des_wall, fast_wall = min(des_walls), min(fast_walls)
     assert fast.engine == "fast"
     assert cold.engine == "fast"
     des_rps = n_des / des_wall
@@ -98,15 +108,16 @@ def run(quick: bool) -> list[Section]:
         },
     ]
     s2.ratios = [Ratio("2", "fast / des replications per s", fast_rps / des_rps, 100.0)]
-    # where the fast engine's time goes: the per-replication named streams alone
+    # where the fast engine's time goes: the per-replication named streams alone, drawn
+    # as the engine draws them
     from mavsim.sim.bulk import _BulkStreams
+    from mavsim.sim.streams import plan_seed_of
 
     def seed_and_draw() -> None:
         bulk = _BulkStreams(sc.run.seed, range(n_fast))
         bulk.uniforms("advice", (10, 11))
         bulk.uniforms("recognition", (10, 11))
-        for g in bulk.each("mission"):
-            g.random(2)
+        _BulkStreams(plan_seed_of(sc), range(n_fast)).uniforms("mission", (2,))
 
     _, streams_s = timed(seed_and_draw)
     _, objects_s = timed(lambda: list(fast.records))
@@ -116,7 +127,10 @@ def run(quick: bool) -> list[Section]:
         "seed and draw its three named streams (advice, recognition, mission; bulk seeding, "
         "bit-identical to Streams); the rest is the 20 vectorised decisions, the plan draw "
         "and the record columns. des: "
-        f"{1e3 * des_wall / n_des:.2f} ms per replication ({des.events / n_des:.0f} events)."
+        f"{1e3 * des_wall / n_des:.2f} ms per replication ({des.events / n_des:.0f} events). "
+        "Best of three runs each, taken in turn; all of them (s): des "
+        f"{', '.join(f'{w:.3f}' for w in des_walls)}; fast "
+        f"{', '.join(f'{w:.3f}' for w in fast_walls)}."
     )
     s2.notes.append(
         "The fast engine's records stay columns (mavsim.record_columns.RecordColumns): tables, "
@@ -126,8 +140,10 @@ def run(quick: bool) -> list[Section]:
         "the records one by one (before, every fast run paid it)."
     )
     s2.notes.append(
-        "The DES is lean (groups share their SimPy events), so the fast engine's floor of "
-        "per-replication stream seeding bounds the ratio; where it falls short of 100x "
-        "this is why."
+        "The DES is lean (groups share their SimPy events). The fast engine steps every "
+        "replication's PCG64 streams at once in numpy (cache-sized row blocks, no "
+        "allocation per step), keeps the MAVs' state with the replications fastest in "
+        "memory (a sum over a group's MAVs adds contiguous rows) and carries each group's "
+        "size from step to step: its floor is the 222 random doubles of a replication."
     )
     return [s1, s2]
