@@ -81,15 +81,26 @@ def _same_value(a: Any, b: Any) -> bool:
 
 
 def _packed(arr: NDArray[Any]) -> Any:
-    """A column as pickled: a constant as its value, integers in their narrowest dtype."""
+    """A column as pickled: a constant as its value, integers in their narrowest dtype.
+
+    A float column is a constant only when its bits are (``0.0 == -0.0``, and NaNs never
+    compare equal), so the pickle gives back the very same values.
+    """
     if arr.size and arr.dtype != object:
-        first = arr[0]
-        if (arr == first).all() or (arr.dtype == np.float64 and np.isnan(arr).all()):
-            return first.item()
+        bits = arr.view(np.uint64) if arr.dtype == np.float64 else arr
+        if (bits == bits[0]).all():
+            return arr[0].item()
     if arr.dtype == np.int64 and arr.size:
         lo, hi = int(arr.min()), int(arr.max())
         return arr.astype(np.result_type(np.min_scalar_type(lo), np.min_scalar_type(hi)))
     return arr
+
+
+def _cell(column: Any, i: int) -> Any:
+    """Row `i` of a column as a plain Python value (strings are held as objects already)."""
+    if not isinstance(column, np.ndarray):
+        return column
+    return column[i] if column.dtype == object else column[i].item()
 
 
 class RecordColumns(Sequence[ReplicationRecord]):
@@ -230,9 +241,7 @@ class RecordColumns(Sequence[ReplicationRecord]):
             i += self._n
         if not 0 <= i < self._n:
             raise IndexError(f"record index {index} out of range for {self._n} records")
-        return ReplicationRecord(
-            *(v[i].item() if isinstance(v, np.ndarray) else v for v in self._cols.values())
-        )
+        return ReplicationRecord(*(_cell(v, i) for v in self._cols.values()))
 
     def __iter__(self) -> Iterator[ReplicationRecord]:
         for lo in range(0, self._n, _ITER_BLOCK):

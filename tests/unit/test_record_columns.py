@@ -363,3 +363,37 @@ def test_empty_fast_run_is_an_empty_container() -> None:
     assert result.events == 0
     assert records_table(result.records).num_rows == 0
     assert isinstance(records_table(result.records), pa.Table)
+
+
+def _varied_columns(n: int) -> dict[str, Any]:
+    """Every column an array (strings too), floats with -0.0, NaN and infinities."""
+    floats = np.array([0.0, -0.0, math.nan, math.inf, 1.5, -0.0, 2.0, 0.0][:n])
+    by_type = {
+        "int64": np.arange(n, dtype=np.int64) - 2,
+        "double": floats,
+        "bool": np.arange(n) % 2 == 0,
+        "string": [f"s{i}" for i in range(n)],
+    }
+    return {f.name: by_type[str(f.type)] for f in REPLICATION_SCHEMA}
+
+
+def test_string_columns_held_as_arrays_index_and_iterate() -> None:
+    cols = _varied_columns(8)
+    rc = RecordColumns(cols, 8)
+    assert rc[3].engine == "s3"
+    assert rc[-1].engine == "s7"
+    assert [r.engine for r in rc] == [f"s{i}" for i in range(8)]
+    assert type(rc[2].replication) is int
+
+
+def test_pickle_keeps_every_bit_of_the_floats() -> None:
+    # 0.0 == -0.0: a column of both must not be packed as one constant
+    for n in (8, 2):  # 2: a column of [0.0, -0.0] only
+        rc = RecordColumns(_varied_columns(n), n)
+        back = pickle.loads(pickle.dumps(rc))
+        for name in REPLICATION_FIELDS:
+            a, b = rc.column(name), back.column(name)
+            if a.dtype == np.float64:
+                assert a.view(np.uint64).tolist() == b.view(np.uint64).tolist(), name
+            else:
+                assert a.tolist() == b.tolist(), name
