@@ -343,14 +343,15 @@ def test_heard_quorum_uses_the_neighbours() -> None:
     assert ok_near - ok_far > Z * se
 
 
-@pytest.mark.parametrize("quorum", ["planned", "heard"])
-def test_quorum_matches_the_binomial_mixture_under_loss(quorum: str) -> None:
-    """One recognition, independent loss 0.5: each MAV's accuracy is the mixture.
+def _accuracy_under_loss(
+    m: int, p: float, loss: float, quorum: str, n: int, seed: int
+) -> tuple[float, float]:
+    """Mean and standard error of the per-replication accuracy of one lossy recognition.
 
     A one-segment plan with q = 0: the recognition is the only decision with errors and
-    every MAV takes it. Per-replication accuracy is the cluster; its mean is compared.
+    every MAV takes it. A replication's MAVs are one cluster, so the standard error is
+    that of the per-replication means.
     """
-    m, p, loss, n = 5, 0.3, 0.5, 1500
     s = scenario_from_dict(
         {
             "model": "paper",
@@ -360,42 +361,35 @@ def test_quorum_matches_the_binomial_mixture_under_loss(quorum: str) -> None:
             "errors": {"recognition": p, "advice": 0.0},
             "decision": {"quorum": quorum},
             "radio": {"model": "ideal", "loss": loss},
-            "run": {"seed": 5},
+            "run": {"seed": seed},
         }
     )
     recs = simulate(s, range(n), engine="des").records
     acc = [1 - r.recognition_wrong / r.recognition_decisions for r in recs]
     mean = sum(acc) / n
     sd = math.sqrt(sum((a - mean) ** 2 for a in acc) / (n - 1))
+    return mean, sd / math.sqrt(n)
+
+
+@pytest.mark.parametrize("quorum", ["planned", "heard"])
+def test_quorum_matches_the_binomial_mixture_under_loss(quorum: str) -> None:
+    """One recognition, independent loss 0.5: each MAV's accuracy is the mixture."""
+    m, p, loss = 5, 0.3, 0.5
+    mean, se = _accuracy_under_loss(m, p, loss, quorum, n=1500, seed=5)
     want = quorum_vote_success(m, p, loss, quorum)
-    assert abs(mean - want) <= Z * sd / math.sqrt(n), (mean, want)
+    assert abs(mean - want) <= Z * se, (mean, want)
 
 
 def test_planned_quorum_detects_a_loss_rate_applied_short() -> None:
     """The planned quorum at m = 15 is sensitive enough to tell loss 0.5 from 0.35.
 
     The m = 5 mixture test above cannot: a radio that dropped 30 % fewer messages than asked
-    moves its mean by 0.027, inside its 4.5 standard errors. At m = 15, p = 0.2 the planned
+    moves its mean by 0.027, inside its 4 standard errors. At m = 15, p = 0.2 the planned
     quorum's accuracy moves by 0.061 between loss 0.5 and 0.35, and 600 replications make
     that about 12 standard errors; the test checks that margin before the simulated mean.
     """
-    m, p, loss, n = 15, 0.2, 0.5, 600
-    s = scenario_from_dict(
-        {
-            "model": "paper",
-            "terrain": {"kind": "grid", "rows": 4, "cols": 4, "spacing_m": 100},
-            "mission": {"kind": "path", "segments": 1},
-            "swarm": {"size": m},
-            "errors": {"recognition": p, "advice": 0.0},
-            "decision": {"quorum": "planned"},
-            "radio": {"model": "ideal", "loss": loss},
-            "run": {"seed": 15},
-        }
-    )
-    recs = simulate(s, range(n), engine="des").records
-    acc = [1 - r.recognition_wrong / r.recognition_decisions for r in recs]
-    mean = sum(acc) / n
-    se = math.sqrt(sum((a - mean) ** 2 for a in acc) / (n - 1)) / math.sqrt(n)
+    m, p, loss = 15, 0.2, 0.5
+    mean, se = _accuracy_under_loss(m, p, loss, "planned", n=600, seed=15)
     want = quorum_vote_success(m, p, loss, "planned")
     short = quorum_vote_success(m, p, 0.7 * loss, "planned")
     assert abs(short - want) > (2 * Z) * se  # the test has the power it claims
