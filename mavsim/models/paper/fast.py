@@ -499,8 +499,25 @@ def _radio_energy(scenario: Scenario, out: _PaperOutcome, k: int) -> tuple[Float
     return swarm_j.astype(float), radio_energy_theory_j(scenario, k)
 
 
+#: Replications per kernel call. The kernel's arrays (the 2 k (m + 1) uniforms of each
+#: replication and the MAVs' masks) then stay near 30 MB at the paper's m = 11, k = 10
+#: however many replications a run asks for; 8,192 to 65,536 run equally fast per
+#: replication on the benchmark machine, one call of 160,000 7 % slower.
+BATCH_REPLICATIONS = 16384
+
+
 def _run_paper(ctx: _RunContext, scenario: Scenario, reps: Sequence[int]) -> RecordColumns:
     reps = [int(r) for r in reps]
+    # a replication's draws come from its own streams: the batches do not change them
+    return RecordColumns.concat(
+        [
+            _run_paper_batch(ctx, scenario, reps[lo : lo + BATCH_REPLICATIONS])
+            for lo in range(0, len(reps), BATCH_REPLICATIONS)
+        ]
+    )
+
+
+def _run_paper_batch(ctx: _RunContext, scenario: Scenario, reps: list[int]) -> RecordColumns:
     seed = int(scenario.run.seed)
     plans, tables = _paper_plans(ctx, scenario, reps, _BulkStreams(plan_seed_of(scenario), reps))
     # plans of one batch may differ in length only with per-replication landmark sets
