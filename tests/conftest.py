@@ -17,6 +17,10 @@ settings.register_profile("repeatable", derandomize=True, print_blob=True)
 settings.register_profile("explore", derandomize=False, print_blob=True)
 settings.load_profile("repeatable")
 
+# The tests exercise the terrain loaders themselves and write nothing to the user's cache
+# folder; the tests of the terrain cache turn it on with a folder of their own.
+os.environ["MAVSIM_TERRAIN_CACHE"] = "off"
+
 REPO = Path(__file__).resolve().parents[1]
 SCENARIOS = REPO / "scenarios"
 SHARED_DATA = (REPO.parent / "shared" / "data").resolve()

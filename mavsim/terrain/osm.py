@@ -485,12 +485,27 @@ def process_osm_graph(
 def osm_terrain(spec: TerrainSpec) -> Terrain:
     """Load an OSM terrain from ``spec.file`` or download it (place, bbox or point).
 
+    A file's terrain comes from :mod:`mavsim.terrain.cache` when it was built before.
+
     Raises
     ------
     TerrainError
         Missing or malformed file, no highway ways, download failure (within 10 s when
         there is no network; the message names the area and ``terrain.file``).
+    InputError
+        ``$MAVSIM_TERRAIN_CACHE`` is neither ``on`` nor ``off`` (for a file).
     """
+    if spec.file:
+        from mavsim.terrain import check_terrain
+        from mavsim.terrain.cache import cached_terrain
+
+        regular_file(spec.file, "OSM XML file")  # before hashing: a FIFO would block
+        return cached_terrain(spec, lambda: check_terrain(_built(spec)))
+    return _built(spec)
+
+
+def _built(spec: TerrainSpec) -> Terrain:
+    """The terrain of ``spec`` built by osmnx (the cache's miss)."""
     notes: list[str] = []
     way_tags = [key for key, _, _ in network_clauses(spec.network_type)]
     if spec.file:
