@@ -299,14 +299,21 @@ def network_clauses(network_type: str) -> list[tuple[str, str, str]]:
     return [(k, op, rx) for k, op, rx in _CLAUSE.findall(text)]
 
 
+def _tag_values(value: Any) -> tuple[str, ...]:
+    """A way tag's values as the filter reads them (osmnx gives a list for merged ways)."""
+    if isinstance(value, list):
+        return tuple(str(v) for v in value)
+    return () if value is None else (str(value),)
+
+
 def _passes(data: dict[str, Any], clauses: Sequence[tuple[str, str, str]]) -> bool:
-    for key, op, rx in clauses:
-        value = data.get(key)
-        values = (
-            [str(v) for v in value]
-            if isinstance(value, list)
-            else ([] if value is None else [str(value)])
-        )
+    return _values_pass(tuple(_tag_values(data.get(key)) for key, _, _ in clauses), clauses)
+
+
+def _values_pass(
+    tag_values: tuple[tuple[str, ...], ...], clauses: Sequence[tuple[str, str, str]]
+) -> bool:
+    for values, (_, op, rx) in zip(tag_values, clauses, strict=True):
         if op == "":
             if not values:
                 return False
@@ -337,7 +344,17 @@ def _read_xml(path: str, way_tags: Sequence[str] = ()) -> Any:
 def _highway_only(g: Any, notes: list[str], network_type: str) -> Any:
     """Drop edges outside the network type's highways, nodes left alone, minor components."""
     clauses = network_clauses(network_type)
-    drop = [(u, v, k) for u, v, k, d in g.edges(keys=True, data=True) if not _passes(d, clauses)]
+    # a city has a few hundred distinct tag combinations for ~10^5 edges: each is matched
+    # against the regexes once
+    verdicts: dict[tuple[tuple[str, ...], ...], bool] = {}
+    drop = []
+    for u, v, k, d in g.edges(keys=True, data=True):
+        tag_values = tuple(_tag_values(d.get(key)) for key, _, _ in clauses)
+        ok = verdicts.get(tag_values)
+        if ok is None:
+            ok = verdicts[tag_values] = _values_pass(tag_values, clauses)
+        if not ok:
+            drop.append((u, v, k))
     g.remove_edges_from(drop)
     lonely = [n for n in g.nodes if g.degree(n) == 0]
     g.remove_nodes_from(lonely)
