@@ -1,9 +1,12 @@
-"""The cache of terrains built from local OSM XML files (docs/model.md 3.1).
+"""The cache of terrains built by osmnx from local files (docs/model.md 3.1).
 
 Building a city's terrain from its ``.osm`` file (osmnx's parser, simplification,
 projection, consolidation) takes tens of seconds and always gives the same result, so the
 result is kept in ``cache_dir()/terrains`` (``$MAVSIM_CACHE_DIR``) and later loads of the
 same file (another ``mavsim run``, a sweep's workers, ``show``, ``replay``) read it back.
+GraphML written by osmnx is cached too (osmnx's loader, projection and conversion take
+seconds); mavsim's own GraphML and legacy folders are read as fast as an entry and are not.
+Downloads are not: osmnx caches their answers, and the pipeline after them runs again.
 
 The key is content-addressed: the SHA-256 of the file's bytes (never its time or size)
 together with the canonical JSON of the whole ``TerrainSpec``, the versions of mavsim,

@@ -7,7 +7,9 @@ gives the same terrain (same :func:`~mavsim.terrain.terrain_hash`).
 
 An osmnx file (``osmnx.save_graphml``) is read with ``osmnx.load_graphml``; an unprojected
 (lat/lon) graph is projected to its UTM zone, then converted like a downloaded network
-(largest component, undirected, lengths in metres). It is not consolidated again.
+(largest component, undirected, lengths in metres). It is not consolidated again. That
+takes seconds for a city, so the result is kept by :mod:`mavsim.terrain.cache`, like an
+OSM XML file's.
 """
 
 from __future__ import annotations
@@ -211,10 +213,36 @@ def load_graphml(path: str | Path) -> Terrain:
     )
 
 
+#: How far into a file mavsim's GraphML declares its ``mavsim_terrain`` key (networkx
+#: writes the key declarations first).
+_SNIFF_BYTES = 1 << 16
+
+
+def _written_by_mavsim(path: Path) -> bool:
+    try:
+        with open(path, "rb") as fh:
+            return b'attr.name="mavsim_terrain"' in fh.read(_SNIFF_BYTES)
+    except OSError:
+        return False  # the loader says why
+
+
 def _load(spec: TerrainSpec) -> Terrain:
+    """Read ``spec.file``; an osmnx file's terrain through :mod:`mavsim.terrain.cache`.
+
+    An osmnx file costs osmnx's loader, a projection and the conversion (3.7 s for a
+    5,900-node city, 1 s of it importing osmnx); a mavsim file is the terrain itself and
+    reads as fast as a cache entry (0.36 s), so it is not cached.
+    """
     if not spec.file:
         raise TerrainError("terrain.kind is graphml but terrain.file is not set")
-    return load_graphml(spec.file)
+    path = Path(spec.file)
+    regular_file(path, "GraphML file")
+    if _written_by_mavsim(path):
+        return load_graphml(path)
+    from mavsim.terrain import check_terrain
+    from mavsim.terrain.cache import cached_terrain
+
+    return cached_terrain(spec, lambda: check_terrain(load_graphml(path)))
 
 
 #: ``terrain.kind: graphml``: a GraphML file written by mavsim or osmnx.

@@ -346,3 +346,34 @@ def test_unicamp_cold_and_warm(
         uncached = simulate(sc, range(20), engine="fast").records
     assert simulate(sc, range(20), engine="fast").records == uncached
     assert len(parses) == 3
+
+
+def test_osmnx_graphml_is_cached_and_mavsim_graphml_is_not(
+    cache_on: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import osmnx as ox
+
+    from mavsim.terrain import save_graphml
+
+    written = tmp_path / "blocks-osmnx.graphml"
+    ox.save_graphml(ox.graph_from_xml(FIXTURE), written)
+    calls: list[str] = []
+    real = ox.load_graphml
+
+    def counted(path: Any, *args: Any, **kwargs: Any) -> Any:
+        calls.append(Path(path).name)
+        return real(path, *args, **kwargs)
+
+    monkeypatch.setattr(ox, "load_graphml", counted)
+    spec = TerrainSpec(kind="graphml", file=str(written))
+    cold = load_terrain(spec)
+    warm = load_terrain(spec)
+    assert calls == ["blocks-osmnx.graphml"]
+    assert snapshot(warm) == snapshot(cold) == snapshot(_fresh(spec, monkeypatch))
+    assert len(_entries(cache_on)) == 1
+    # mavsim's own GraphML is the terrain itself: read directly, nothing cached
+    own = tmp_path / "blocks-mavsim.graphml"
+    save_graphml(cold, own)
+    again = load_terrain(TerrainSpec(kind="graphml", file=str(own)))
+    assert terrain_hash(again) == terrain_hash(cold)
+    assert len(_entries(cache_on)) == 1
