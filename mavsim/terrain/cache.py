@@ -9,8 +9,9 @@ seconds); mavsim's own GraphML and legacy folders are read as fast as an entry a
 Downloads are not: osmnx caches their answers, and the pipeline after them runs again.
 
 The key is content-addressed: the SHA-256 of the file's bytes (never its time or size)
-together with the canonical JSON of the whole ``TerrainSpec``, the versions of mavsim,
-osmnx and networkx and :data:`FORMAT_VERSION`. An entry is gzipped JSON (no pickle: a
+together with the canonical JSON of the whole ``TerrainSpec``, the versions of mavsim and
+of the libraries in :data:`LIBRARIES` (osmnx, networkx, ...), the source of the loaders
+(:data:`CODE`) and :data:`FORMAT_VERSION`. An entry is gzipped JSON (no pickle: a
 cache file cannot run code) holding the terrain as built: its name, source, notes and
 graph attributes, the nodes in their order with their attributes, and the edges in an
 order that rebuilds every node's adjacency in the same order, so a hit is the same
@@ -28,6 +29,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import functools
 import gzip
 import hashlib
 import json
@@ -65,6 +67,11 @@ CACHE_MODES: tuple[str, ...] = ("on", "off")
 #: The entry format; a new one makes older entries misses.
 FORMAT = "mavsim-terrain-cache"
 FORMAT_VERSION = 1
+#: The libraries whose versions enter the key: osmnx and what its pipeline computes with
+#: (graphs, projection, geometry of the consolidation).
+LIBRARIES = ("osmnx", "networkx", "pyproj", "shapely", "geopandas")
+#: The modules (in this package) whose source enters the key.
+CODE = ("__init__.py", "osm.py", "graphml.py", "cache.py")
 #: The bound of the folder (bytes). A 95,000-node city's entry is about 1 MB, so this
 #: keeps hundreds of cities, while a folder left to grow over years of edited extracts
 #: (each edit is a new key) cannot fill a disk.
@@ -103,6 +110,19 @@ def terrain_cache_dir() -> Path:
     return cache_dir() / "terrains"
 
 
+@functools.cache
+def _code_hash() -> str:
+    """SHA-256 of the loaders' source: an edited loader (same version, e.g. an editable
+    install between two commits) is not served the terrains of the old one."""
+    h = hashlib.sha256()
+    for name in CODE:
+        try:
+            h.update((Path(__file__).parent / name).read_bytes())
+        except OSError:
+            h.update(name.encode())
+    return h.hexdigest()
+
+
 def _version(package: str) -> str:
     try:
         return version(package)
@@ -125,8 +145,8 @@ def cache_key(spec: TerrainSpec) -> str | None:
         "format": FORMAT,
         "format_version": FORMAT_VERSION,
         "mavsim": __version__,
-        "osmnx": _version("osmnx"),
-        "networkx": _version("networkx"),
+        "code": _code_hash(),
+        **{package: _version(package) for package in LIBRARIES},
         "spec": dataclasses.asdict(spec),
     }
     h = hashlib.sha256(json.dumps(head, sort_keys=True, default=str).encode())

@@ -261,6 +261,15 @@ def test_the_key_is_the_content_and_the_spec(
     assert parses == ["blocks.osm", "blocks.osm"]
     assert terrain_hash(after) != terrain_hash(before)
     assert len(_entries(cache_on)) == 2
+    # another osmnx (or networkx, ...) or an edited loader is another key
+    key = tcache.cache_key(spec)
+    with pytest.MonkeyPatch.context() as m:
+        m.setattr(tcache, "_version", lambda package: f"{package} 99.0")
+        assert tcache.cache_key(spec) != key
+    with pytest.MonkeyPatch.context() as m:
+        m.setattr(tcache, "_code_hash", lambda: "an edited loader")
+        assert tcache.cache_key(spec) != key
+    assert tcache.cache_key(spec) == key
     # another setting of the spec is another entry
     other = TerrainSpec(kind="osm", file=str(path), consolidate_m=0.0)
     assert tcache.cache_key(other) != tcache.cache_key(spec)
