@@ -10,8 +10,9 @@
     :mod:`city` (a perturbed street lattice with scattered ids, intersections as
     landmarks), each in a fresh interpreter;
 (d) the offline city-sized OSM pipeline: the synthetic city written as an ``.osm`` file,
-    read by the real loader (osmnx), landmark selection and graph, a small sweep and a
-    replay, each stage's wall time and the peak resident memory after it, in a child.
+    read by the real loader (osmnx) into an empty terrain cache, read again (a hit),
+    landmark selection and graph, a small sweep and a replay, each stage's wall time and
+    the peak resident memory after it, in a child.
 
 CPU time is reported beside wall time where the machine is shared: ratios in one run are
 what counts.
@@ -21,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import tempfile
 import time
@@ -213,7 +215,7 @@ def _child_osm(nodes: int) -> dict[str, Any]:
     from mavsim.flight import reconstruct
     from mavsim.scenario import scenario_from_dict
     from mavsim.sim.prepare import prepare
-    from mavsim.terrain import load_terrain
+    from mavsim.terrain import load_terrain, terrain_hash
 
     stages: list[dict[str, Any]] = []
     with tempfile.TemporaryDirectory(prefix="mavsim-city-") as tmp:
@@ -233,10 +235,21 @@ def _child_osm(nodes: int) -> dict[str, Any]:
             "run": {"replications": 200, "seed": 18},
         }
         scenario = scenario_from_dict(data, source="<benchmark>")
-        terrain = load_terrain(scenario.terrain)
+        # an empty terrain cache of its own: the first load is cold, every later one a hit
+        os.environ["MAVSIM_CACHE_DIR"] = str(Path(tmp) / "cache")
+        os.environ["MAVSIM_TERRAIN_CACHE"] = "on"
+        cold = load_terrain(scenario.terrain)
+        entries = list((Path(tmp) / "cache" / "terrains").glob("*.json.gz"))
         t = _stage(
-            stages, "osm loader (osmnx)", t, what=f"{terrain.graph.number_of_nodes():,} nodes"
+            stages,
+            "cold load (osmnx, then cached)",
+            t,
+            what=f"{cold.graph.number_of_nodes():,} nodes; "
+            f"entry {sum(e.stat().st_size for e in entries) / 1e6:.1f} MB",
         )
+        terrain = load_terrain(scenario.terrain)
+        assert terrain_hash(terrain) == terrain_hash(cold)
+        t = _stage(stages, "warm load (a new load_terrain)", t, what="a cache hit")
         prepared = prepare(scenario, terrain=terrain)
         assert prepared.lgraph is not None
         t = _stage(
@@ -278,6 +291,15 @@ def osm_city(quick: bool) -> Section:
         "one-ways, dead ends, traffic signals) is generated in a temporary folder and "
         "removed; the loader is mavsim's osm source (osmnx graph_from_xml, simplification, "
         "projection, consolidation at the default 10 m)."
+    )
+    sd.notes.append(
+        "The child's terrain cache is an empty temporary folder. Cold load: hashing the "
+        "file, osmnx's pipeline and writing the cache entry. Warm load: a new load_terrain "
+        "of the same file in the same process (hashing it and reading the entry; osmnx is "
+        "already imported here, while a new process would not import it at all). "
+        "Landmarks: landmark selection and the landmark graph on the warm terrain. Sweep "
+        "and replay each load the terrain again, from the cache: their times are the "
+        "replications and the rebuild of replication 0 with its HTML page."
     )
     return sd
 
