@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from mavsim.errors import InputError, MavsimError, Problem
+from mavsim.errors import InputError, MavsimError, Problem, TerrainError
 from mavsim.scenario import SECTIONS, is_local_terrain, schema
 
 if TYPE_CHECKING:
@@ -64,9 +64,9 @@ def check_mission_feasible(scenario: Scenario) -> list[Problem]:
 
     try:
         terrain = load_terrain(scenario.terrain)
-    except InputError:
-        raise  # the environment's fault (MAVSIM_TERRAIN_CACHE), not the scenario's
     except MavsimError as exc:
+        if isinstance(exc, InputError) and not isinstance(exc, TerrainError):
+            raise  # the environment's fault (MAVSIM_TERRAIN_CACHE), not the scenario's
         return [
             _problem_for(
                 scenario, exc, "terrain.file" if scenario.terrain.file else "terrain.kind"
