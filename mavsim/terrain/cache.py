@@ -57,6 +57,7 @@ __all__ = [
     "cache_enabled",
     "cache_key",
     "cached_terrain",
+    "snapshot",
     "terrain_cache_dir",
 ]
 

@@ -7,7 +7,9 @@ same adjacency order, attributes, name, source, notes and terrain hash, so that 
 the same cold and warm.
 
 conftest turns the cache off for the rest of the suite; these tests turn it on with a
-cache folder of their own.
+cache folder of their own. The regression tests of the fault itself (a second process, a
+sweep's workers and a replay without osmnx) are in
+tests/regression/test_terrain_cache_reuse.py.
 """
 
 from __future__ import annotations
