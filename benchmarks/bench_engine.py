@@ -119,8 +119,9 @@ def run(quick: bool) -> list[Section]:
         bulk.uniforms("recognition", (10, 11))
         _BulkStreams(plan_seed_of(sc), range(n_fast)).uniforms("mission", (2,))
 
-    _, streams_s = timed(seed_and_draw)
-    _, objects_s = timed(lambda: list(fast.records))
+    # best of three as well: a part timed once could come out above the whole
+    streams_s = min(timed(seed_and_draw)[1] for _ in range(3))
+    objects_s = min(timed(lambda: list(fast.records))[1] for _ in range(3))
     per_rep_us = 1e6 * fast_wall / n_fast
     s2.notes.append(
         f"fast: {per_rep_us:.1f} us per replication, of which {1e6 * streams_s / n_fast:.1f} us "
