@@ -20,7 +20,6 @@ import os
 import subprocess
 import sys
 import time
-from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -45,20 +44,25 @@ def cache_on(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> Path:
     return tmp_path / "cache" / "terrains"
 
 
-@pytest.fixture
-def parses(monkeypatch: pytest.MonkeyPatch) -> Iterator[list[str]]:
-    """Each call of osmnx's XML parser (the real one runs), by file name."""
+def _count_calls(monkeypatch: pytest.MonkeyPatch, name: str) -> list[str]:
+    """Each call of osmnx's function `name` (the real one runs), by file name."""
     import osmnx as ox
 
     calls: list[str] = []
-    real = ox.graph_from_xml
+    real = getattr(ox, name)
 
     def counted(path: Any, *args: Any, **kwargs: Any) -> Any:
         calls.append(Path(path).name)
         return real(path, *args, **kwargs)
 
-    monkeypatch.setattr(ox, "graph_from_xml", counted)
+    monkeypatch.setattr(ox, name, counted)
     return calls
+
+
+@pytest.fixture
+def parses(monkeypatch: pytest.MonkeyPatch) -> list[str]:
+    """Each call of osmnx's XML parser (the real one runs), by file name."""
+    return _count_calls(monkeypatch, "graph_from_xml")
 
 
 def _osm_copy(tmp_path: Path, name: str = "blocks.osm") -> Path:
@@ -368,14 +372,7 @@ def test_osmnx_graphml_is_cached_and_mavsim_graphml_is_not(
 
     written = tmp_path / "blocks-osmnx.graphml"
     ox.save_graphml(ox.graph_from_xml(FIXTURE), written)
-    calls: list[str] = []
-    real = ox.load_graphml
-
-    def counted(path: Any, *args: Any, **kwargs: Any) -> Any:
-        calls.append(Path(path).name)
-        return real(path, *args, **kwargs)
-
-    monkeypatch.setattr(ox, "load_graphml", counted)
+    calls = _count_calls(monkeypatch, "load_graphml")
     spec = TerrainSpec(kind="graphml", file=str(written))
     cold = load_terrain(spec)
     warm = load_terrain(spec)
