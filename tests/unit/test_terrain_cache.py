@@ -113,25 +113,37 @@ def test_a_hit_is_the_terrain_of_a_fresh_load(
     assert len(parses) == 2
 
 
+def _osm_scenario(name: str, path: Path, *, segments: int, seed: int) -> Any:
+    """A paper scenario on the OSM file `path`, landmarks at its intersections."""
+    data = {
+        "name": name,
+        "model": "paper",
+        "terrain": {"kind": "osm", "file": str(path)},
+        "landmarks": {"select": "intersections"},
+        "mission": {"kind": "path", "segments": segments},
+        "swarm": {"size": 5},
+        "errors": {"recognition": 0.2, "advice": 0.2},
+        "run": {"seed": seed},
+    }
+    return scenario_from_dict(data)
+
+
+def _uncached_records(sc: Any, n: int, engine: str, monkeypatch: pytest.MonkeyPatch) -> Any:
+    """The records of `n` replications with the terrain cache off (the loader itself)."""
+    from mavsim.sim import simulate
+
+    with monkeypatch.context() as m:
+        m.setenv("MAVSIM_TERRAIN_CACHE", "off")
+        return simulate(sc, range(n), engine=engine).records
+
+
 def test_a_run_is_the_same_cold_and_warm(
     cache_on: Path, parses: list[str], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     from mavsim.sim import simulate
 
-    data = {
-        "name": "blocks",
-        "model": "paper",
-        "terrain": {"kind": "osm", "file": str(_osm_copy(tmp_path))},
-        "landmarks": {"select": "intersections"},
-        "mission": {"kind": "path", "segments": 4},
-        "swarm": {"size": 5},
-        "errors": {"recognition": 0.2, "advice": 0.2},
-        "run": {"seed": 7},
-    }
-    sc = scenario_from_dict(data)
-    with monkeypatch.context() as m:
-        m.setenv("MAVSIM_TERRAIN_CACHE", "off")
-        uncached = simulate(sc, range(60), engine="des").records
+    sc = _osm_scenario("blocks", _osm_copy(tmp_path), segments=4, seed=7)
+    uncached = _uncached_records(sc, 60, "des", monkeypatch)
     cold = simulate(sc, range(60), engine="des").records
     warm = simulate(sc, range(60), engine="des").records
     assert parses == ["blocks.osm", "blocks.osm"]  # uncached, cold; warm read the cache
@@ -339,26 +351,14 @@ def test_unicamp_cold_and_warm(
     # a real extract: consolidation, merged tags and street names, thousands of nodes
     from mavsim.sim import simulate
 
-    data = {
-        "name": "unicamp",
-        "model": "paper",
-        "terrain": {"kind": "osm", "file": str(shared_data / "osm" / "unicamp.osm")},
-        "landmarks": {"select": "intersections"},
-        "mission": {"kind": "path", "segments": 5},
-        "swarm": {"size": 5},
-        "errors": {"recognition": 0.2, "advice": 0.2},
-        "run": {"seed": 11},
-    }
-    sc = scenario_from_dict(data)
+    sc = _osm_scenario("unicamp", shared_data / "osm" / "unicamp.osm", segments=5, seed=11)
     fresh = _fresh(sc.terrain, monkeypatch)
     cold = load_terrain(sc.terrain)
     warm = load_terrain(sc.terrain)
     assert parses == ["unicamp.osm", "unicamp.osm"]
     assert snapshot(warm) == snapshot(cold) == snapshot(fresh)
     assert warm.graph.number_of_nodes() > 1000
-    with monkeypatch.context() as m:
-        m.setenv("MAVSIM_TERRAIN_CACHE", "off")
-        uncached = simulate(sc, range(20), engine="fast").records
+    uncached = _uncached_records(sc, 20, "fast", monkeypatch)
     assert simulate(sc, range(20), engine="fast").records == uncached
     assert len(parses) == 3
 
